@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The one place that installs system packages (Debian bookworm).
+#   deploy/install-deps.sh          build, test and run (default)
+#   deploy/install-deps.sh runtime  only what disktuned and disktune need to run
+# Idempotent: packages already present are skipped, and apt is not touched at all
+# when nothing is missing.
+set -euo pipefail
+
+mode="${1:-build}"
+case "$mode" in
+  build)
+    pkgs=(
+      ca-certificates cmake g++ make pkg-config
+      libgrpc++-dev libgrpc-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+      libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+      libgtest-dev libgmock-dev libbenchmark-dev
+      libcli11-dev libcairo2-dev
+    )
+    ;;
+  runtime)
+    pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2)
+    ;;
+  *)
+    echo "usage: $0 [build|runtime]" >&2
+    exit 2
+    ;;
+esac
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#pkgs[@]} packages present ($mode)"
+  exit 0
+fi
+
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,17 @@
+# The geometry library: plain C++20, no gRPC or protobuf. CGAL is confined to the .cc files
+# listed under CGAL_SOURCES so that only they pay for its headers.
+set(CGAL_SOURCES
+  packing_verifier.cc
+)
+add_library(disktune_engine STATIC
+  background_grid.cc
+  domain.cc
+  maximal_poisson_disk_sampling.cc
+  packing.cc
+  sizing_function.cc
+  wkt_reader.cc
+  ${CGAL_SOURCES}
+)
+target_include_directories(disktune_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings
+                      PRIVATE CGAL::CGAL)

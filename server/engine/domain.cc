@@ -1,0 +1,2 @@
+#include "server/engine/domain.h"
+// stub: replaced by the domain work

@@ -1,0 +1,37 @@
+// Unbiased maximal Poisson-disk sampling (MPS) with a flat quadtree of active cells
+// (Ebeida et al. 2011, 2012): darts are thrown uniformly into the union of the active cells,
+// which always contains the uncovered part of D, and cells are split and pruned as they fill.
+#ifndef DISKTUNE_SERVER_ENGINE_MAXIMAL_POISSON_DISK_SAMPLING_H_
+#define DISKTUNE_SERVER_ENGINE_MAXIMAL_POISSON_DISK_SAMPLING_H_
+
+#include <cstdint>
+
+#include "absl/status/statusor.h"
+#include "server/engine/domain.h"
+#include "server/engine/packing.h"
+#include "server/engine/run_control.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+
+struct MpsOptions {
+  // Misses allowed per active cell at a level before the cells are split.
+  double miss_budget_per_cell = 0.8;
+  // Deepest split below the base level (cells then span r_min / sqrt(2) / 2^depth).
+  int max_depth = 30;
+};
+
+// An estimate of the disk count of an MPS of D, cheap enough to check a cap before sampling.
+double EstimateMpsDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
+
+// Samples a maximal, conflict-free packing of D. Deterministic for (domain, sizing, seed).
+// `bound_sizing` must be bound to `domain`. Returns CANCELLED or DEADLINE_EXCEEDED when `control`
+// stops it, RESOURCE_EXHAUSTED when the background grid would be too large.
+absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
+                                                  const SizingFunction& bound_sizing,
+                                                  uint64_t seed, const RunControl& control = {},
+                                                  const MpsOptions& options = {});
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_MAXIMAL_POISSON_DISK_SAMPLING_H_

@@ -1,0 +1,73 @@
+// A disk packing: centres in a domain, radii from a sizing function, and a background grid
+// for neighbour queries. It enforces nothing by itself: the sampler and the tuning phases
+// keep it conflict-free and maximal, and packing_verifier checks that they did.
+#ifndef DISKTUNE_SERVER_ENGINE_PACKING_H_
+#define DISKTUNE_SERVER_ENGINE_PACKING_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "server/engine/background_grid.h"
+#include "server/engine/domain.h"
+#include "server/engine/geometry.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+
+class Packing {
+ public:
+  // `sizing` must be bound to `domain` (SizingFunction::BindTo).
+  Packing(Domain domain, SizingFunction sizing);
+
+  const Domain& domain() const { return domain_; }
+  const SizingFunction& sizing() const { return sizing_; }
+  int64_t size() const { return static_cast<int64_t>(centers_.size()); }
+  bool empty() const { return centers_.empty(); }
+  Point2 center(int32_t i) const { return centers_[i]; }
+  double radius(int32_t i) const { return radii_.empty() ? uniform_radius_ : radii_[i]; }
+  const std::vector<Point2>& centers() const { return centers_; }
+  // Empty when the sizing is uniform.
+  const std::vector<double>& radii() const { return radii_; }
+  double max_radius() const { return sizing_.max_radius(); }
+
+  // Adds a disk centred at p (wrapped into the torus) with radius r(p); returns its index.
+  int32_t Add(Point2 p);
+  // Removes disk i; the last disk takes index i.
+  void Remove(int32_t i);
+  // Moves disk i to p (wrapped), with radius r(p).
+  void Move(int32_t i, Point2 p);
+  void Reserve(size_t n);
+
+  // Calls f(j, d) for every disk j whose centre lies within `dist` of p, where d is the
+  // displacement from p to centre j (minimum image on the torus).
+  template <typename F>
+  void ForEachWithin(Point2 p, double dist, F&& f) const {
+    const double d2max = dist * dist;
+    grid_.ForEachCandidate(p, dist, [&](int32_t j) {
+      const Vector2 d = domain_.Displacement(p, centers_[j]);
+      if (SquaredLength(d) <= d2max) f(j, d);
+    });
+  }
+
+  // x is covered when |x - p_j| <= r_j (1 + eps) for some j.
+  bool Covers(Point2 x) const;
+  // x may take a new or moved centre when |x - p_j| >= r_j (1 - eps) for every j != ignore.
+  bool AcceptsCenter(Point2 x, int32_t ignore = -1) const;
+  // sum pi (r_i / 2)^2 / area(D).
+  double density() const;
+  // Bytes held for the disks and the grid (the session memory figure).
+  size_t MemoryBytes() const;
+
+ private:
+  Domain domain_;
+  SizingFunction sizing_;
+  double uniform_radius_ = 0;
+  std::vector<Point2> centers_;
+  std::vector<double> radii_;
+  double radius_square_sum_ = 0;  // for density(); exact for uniform sizing
+  BackgroundGrid grid_;
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_PACKING_H_
