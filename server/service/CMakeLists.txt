@@ -1,1 +1,17 @@
-# (filled in by the service work)
+# The thin gRPC layer over the engine. Only convert.cc and packing_service_impl.cc include
+# generated headers (they compile slowly); the store and the status mapping do not.
+find_package(CLI11 CONFIG REQUIRED)
+
+add_library(disktune_service STATIC
+  convert.cc
+  packing_service_impl.cc
+  server_options.cc
+  session_store.cc
+  status_util.cc
+)
+target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++
+                      absl::status absl::statusor absl::strings absl::str_format Threads::Threads)
+
+add_executable(disktuned main.cc)
+target_link_libraries(disktuned PRIVATE disktune_service gRPC::grpc++_reflection CLI11::CLI11)

@@ -1,0 +1,202 @@
+#include "server/service/convert.h"
+
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+
+namespace disktune {
+namespace {
+
+// Rewraps an engine error so the caller sees which field it came from; keeps the code.
+absl::Status Prefixed(const absl::Status& status, absl::string_view path) {
+  return absl::Status(status.code(), absl::StrCat(path, ": ", status.message()));
+}
+
+absl::Status RequireFinite(double value, absl::string_view path, absl::string_view field) {
+  if (!std::isfinite(value)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ".", field, " must be a finite number, got ", value));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RequirePositive(double value, absl::string_view path, absl::string_view field) {
+  if (absl::Status s = RequireFinite(value, path, field); !s.ok()) return s;
+  if (!(value > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ".", field, " must be > 0, got ", value));
+  }
+  return absl::OkStatus();
+}
+
+// 0 < r_min <= r_max, both finite.
+absl::Status RequireClamps(double r_min, double r_max, absl::string_view path) {
+  if (absl::Status s = RequirePositive(r_min, path, "r_min"); !s.ok()) return s;
+  if (absl::Status s = RequirePositive(r_max, path, "r_max"); !s.ok()) return s;
+  if (r_max < r_min) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ".r_max must be >= r_min, got r_min = ", r_min, ", r_max = ", r_max));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SizingFunction> LinearFromProto(const v1::LinearSizing& p, absl::string_view path) {
+  for (const auto& [value, field] :
+       {std::pair{p.origin_x(), "origin_x"}, std::pair{p.origin_y(), "origin_y"},
+        std::pair{p.r0(), "r0"}, std::pair{p.gradient_x(), "gradient_x"},
+        std::pair{p.gradient_y(), "gradient_y"}}) {
+    if (absl::Status s = RequireFinite(value, path, field); !s.ok()) return s;
+  }
+  if (absl::Status s = RequireClamps(p.r_min(), p.r_max(), path); !s.ok()) return s;
+  const double slope = std::hypot(p.gradient_x(), p.gradient_y());
+  if (slope > 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path,
+        " gradient (gradient_x, gradient_y) must have length <= 1 (r must be 1-Lipschitz), "
+        "got length ",
+        slope));
+  }
+  absl::StatusOr<SizingFunction> sizing = SizingFunction::Linear(
+      {p.origin_x(), p.origin_y()}, p.r0(), {p.gradient_x(), p.gradient_y()}, p.r_min(), p.r_max());
+  if (!sizing.ok()) return Prefixed(sizing.status(), path);
+  return sizing;
+}
+
+absl::StatusOr<SizingFunction> RadialFromProto(const v1::RadialSizing& p, absl::string_view path) {
+  for (const auto& [value, field] :
+       {std::pair{p.center_x(), "center_x"}, std::pair{p.center_y(), "center_y"},
+        std::pair{p.r_center(), "r_center"}, std::pair{p.slope(), "slope"}}) {
+    if (absl::Status s = RequireFinite(value, path, field); !s.ok()) return s;
+  }
+  if (absl::Status s = RequireClamps(p.r_min(), p.r_max(), path); !s.ok()) return s;
+  if (std::abs(p.slope()) > 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ".slope must be in [-1, 1] (r must be 1-Lipschitz), got ", p.slope()));
+  }
+  absl::StatusOr<SizingFunction> sizing = SizingFunction::Radial(
+      {p.center_x(), p.center_y()}, p.r_center(), p.slope(), p.r_min(), p.r_max());
+  if (!sizing.ok()) return Prefixed(sizing.status(), path);
+  return sizing;
+}
+
+absl::StatusOr<SizingFunction> GridFromProto(const v1::GridSizing& p, const Domain& domain,
+                                             absl::string_view path) {
+  if (p.nx() < 1 || p.ny() < 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ".nx and ", path, ".ny must be >= 1, got nx = ", p.nx(), ", ny = ", p.ny()));
+  }
+  const int64_t nodes = int64_t{p.nx()} * p.ny();
+  if (nodes > kMaxGridNodes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ".nx * ", path, ".ny must be <= ", kMaxGridNodes, ", got ", nodes));
+  }
+  if (p.values_size() != nodes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ".values must hold nx * ny = ", nodes, " radii, got ", p.values_size()));
+  }
+  for (int k = 0; k < p.values_size(); ++k) {
+    if (absl::Status s = RequirePositive(p.values(k), path, absl::StrCat("values[", k, "]"));
+        !s.ok()) {
+      return s;
+    }
+  }
+  Box2 extent = domain.bounding_box();
+  if (!domain.periodic()) {
+    for (const auto& [value, field] :
+         {std::pair{p.min_x(), "min_x"}, std::pair{p.min_y(), "min_y"},
+          std::pair{p.max_x(), "max_x"}, std::pair{p.max_y(), "max_y"}}) {
+      if (absl::Status s = RequireFinite(value, path, field); !s.ok()) return s;
+    }
+    if (!(p.max_x() > p.min_x()) || !(p.max_y() > p.min_y())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, " extent must have max_x > min_x and max_y > min_y, got [", p.min_x(),
+                       ", ", p.max_x(), "] x [", p.min_y(), ", ", p.max_y(), "]"));
+    }
+    extent = Box2{{p.min_x(), p.min_y()}, {p.max_x(), p.max_y()}};
+  }
+  absl::StatusOr<SizingFunction> sizing = SizingFunction::Grid(
+      extent, p.nx(), p.ny(), std::vector<double>(p.values().begin(), p.values().end()));
+  if (!sizing.ok()) return Prefixed(sizing.status(), path);
+  return sizing;
+}
+
+}  // namespace
+
+absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_view path) {
+  switch (proto.kind_case()) {
+    case v1::Domain::kPeriodicSquare: {
+      const std::string field = absl::StrCat(path, ".periodic_square");
+      if (absl::Status s = RequirePositive(proto.periodic_square().side(), field, "side");
+          !s.ok()) {
+        return s;
+      }
+      absl::StatusOr<Domain> domain = Domain::PeriodicSquare(proto.periodic_square().side());
+      if (!domain.ok()) return Prefixed(domain.status(), field);
+      return domain;
+    }
+    case v1::Domain::kPolygon: {
+      const std::string field = absl::StrCat(path, ".polygon.wkt");
+      const std::string& wkt = proto.polygon().wkt();
+      if (wkt.empty()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(field, " must not be empty; give a POLYGON or MULTIPOLYGON in WKT"));
+      }
+      if (wkt.size() > kMaxWktBytes) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(field, " must be at most ", kMaxWktBytes, " bytes, got ", wkt.size()));
+      }
+      absl::StatusOr<Domain> domain = Domain::FromWkt(wkt);
+      if (!domain.ok()) return Prefixed(domain.status(), field);
+      return domain;
+    }
+    case v1::Domain::KIND_NOT_SET:
+      break;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat(path, " is required: set periodic_square or polygon"));
+}
+
+absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Domain& domain,
+                                               absl::string_view path) {
+  switch (proto.kind_case()) {
+    case v1::Sizing::kUniform: {
+      const std::string field = absl::StrCat(path, ".uniform");
+      if (absl::Status s = RequirePositive(proto.uniform().radius(), field, "radius"); !s.ok()) {
+        return s;
+      }
+      absl::StatusOr<SizingFunction> sizing = SizingFunction::Uniform(proto.uniform().radius());
+      if (!sizing.ok()) return Prefixed(sizing.status(), field);
+      return sizing;
+    }
+    case v1::Sizing::kLinear:
+      return LinearFromProto(proto.linear(), absl::StrCat(path, ".linear"));
+    case v1::Sizing::kRadial:
+      return RadialFromProto(proto.radial(), absl::StrCat(path, ".radial"));
+    case v1::Sizing::kGrid:
+      return GridFromProto(proto.grid(), domain, absl::StrCat(path, ".grid"));
+    case v1::Sizing::KIND_NOT_SET:
+      break;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat(path, " is required: set uniform, linear, radial or grid"));
+}
+
+void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
+                  v1::PackingStats* out) {
+  out->set_disk_count(stats.disk_count);
+  out->set_density(stats.density);
+  out->set_conflict_free(stats.conflict_free);
+  out->set_maximal(stats.maximal);
+  out->set_min_distance_ratio(stats.min_distance_ratio);
+  out->set_max_gap_ratio(stats.max_gap_ratio);
+  out->set_conflict_count(stats.conflict_count);
+  out->set_max_gap_x(stats.max_gap_point.x);
+  out->set_max_gap_y(stats.max_gap_point.y);
+  out->set_revision(revision);
+  out->set_verify_seconds(verify_seconds);
+}
+
+}  // namespace disktune

@@ -1,0 +1,38 @@
+// Proto <-> engine conversions for the API v1 messages, with explicit validation of untrusted
+// input before anything reaches the engine. Error messages carry the field path the caller
+// passes in ("session.sizing.uniform.radius must be > 0, got -1").
+#ifndef DISKTUNE_SERVER_SERVICE_CONVERT_H_
+#define DISKTUNE_SERVER_SERVICE_CONVERT_H_
+
+#include <cstddef>
+#include <cstdint>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "disktune/v1/packing.pb.h"
+#include "server/engine/domain.h"
+#include "server/engine/packing_stats.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+
+// Longest WKT text accepted for a polygon domain.
+inline constexpr size_t kMaxWktBytes = size_t{16} << 20;
+// Most nodes a grid sizing may have.
+inline constexpr int64_t kMaxGridNodes = int64_t{1} << 24;
+
+// INVALID_ARGUMENT with `path` in the message when the kind is missing or a value is out of
+// range; the engine's own checks (WKT syntax, self-intersection, ...) come back prefixed by it.
+absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_view path);
+
+// An unbound sizing function. On the torus the grid spans the whole square (its extent fields are
+// ignored), so `domain` is needed. Binding (and the 1-Lipschitz check over D) is the caller's.
+absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Domain& domain,
+                                               absl::string_view path);
+
+void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
+                  v1::PackingStats* out);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_CONVERT_H_

@@ -1,0 +1,96 @@
+// disktuned: the disktune gRPC server. Flags fill ServerOptions here and nowhere else.
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "CLI/CLI.hpp"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
+#include "grpcpp/grpcpp.h"
+#include "grpcpp/health_check_service_interface.h"
+#include "server/service/packing_service_impl.h"
+#include "server/service/server_options.h"
+
+namespace {
+
+// Written to a temporary file and renamed, so a reader never sees a partial port.
+bool WritePortFile(const std::string& path, int port) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << port << "\n";
+    if (!out.good()) return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  disktune::ServerOptions options;
+  std::string port_file;
+  CLI::App app{"disktuned: the disktune packing server (gRPC, disktune.v1.PackingService)"};
+  app.add_option("--address", options.address, "HOST:PORT to listen on; port 0 picks a free one")
+      ->capture_default_str();
+  app.add_option("--max-disks-per-session", options.max_disks_per_session,
+                 "refuse packings estimated to hold more disks")
+      ->capture_default_str();
+  app.add_option("--max-sessions", options.max_sessions, "most sessions held at once")
+      ->capture_default_str();
+  app.add_option("--max-message-bytes", options.max_message_bytes,
+                 "largest request or response message")
+      ->capture_default_str();
+  app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (const absl::Status status = options.Validate(); !status.ok()) {
+    std::cerr << "disktuned: invalid options: " << status.message() << "\n";
+    return 2;
+  }
+
+  // Blocked before any thread starts, so every gRPC thread inherits the mask and only
+  // sigwait below sees SIGTERM / SIGINT.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  disktune::PackingServiceImpl service(options);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  builder.RegisterService(&service);
+  const std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    std::cerr << "disktuned: could not listen on " << options.address
+              << " (address in use or malformed?)\n";
+    return 1;
+  }
+  const std::string host = options.address.substr(0, options.address.rfind(':'));
+  std::cout << "disktuned listening on " << host << ":" << port << std::endl;
+  if (!port_file.empty() && !WritePortFile(port_file, port)) {
+    std::cerr << "disktuned: could not write the port file " << port_file << "\n";
+    server->Shutdown();
+    return 1;
+  }
+
+  int signal_number = 0;
+  while (sigwait(&stop_signals, &signal_number) != 0) {
+  }
+  std::cout << "disktuned: signal " << signal_number << ", draining calls (up to 10 s)"
+            << std::endl;
+  // In-flight calls get 10 s to finish; then they are cancelled.
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  server->Wait();
+  return 0;
+}

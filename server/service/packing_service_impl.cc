@@ -1,0 +1,299 @@
+#include "server/service/packing_service_impl.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <random>
+#include <shared_mutex>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "google/protobuf/util/time_util.h"
+#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/packing_verifier.h"
+#include "server/engine/run_control.h"
+#include "server/engine/status_macros.h"
+#include "server/service/convert.h"
+#include "server/service/status_util.h"
+
+namespace disktune {
+namespace {
+
+constexpr absl::string_view kNamePrefix = "sessions/";
+constexpr int kDefaultPageSize = 50;
+constexpr int kMaxPageSize = 1000;
+
+using SteadyClock = std::chrono::steady_clock;
+
+// The call's deadline on the engine's clock (the engine compares against steady_clock).
+SteadyClock::time_point SteadyDeadline(const grpc::ServerContext& context) {
+  const auto deadline = context.deadline();
+  const auto now = std::chrono::system_clock::now();
+  // Infinite or absurdly far deadlines mean "none"; this also avoids overflow below.
+  if (deadline >= now + std::chrono::hours(24 * 365)) return SteadyClock::time_point::max();
+  return SteadyClock::now() +
+         std::chrono::duration_cast<SteadyClock::duration>(std::max(deadline - now, {}));
+}
+
+// The engine polls an atomic flag; gRPC's sync API exposes cancellation only as
+// ServerContext::IsCancelled(). A watcher thread copies one into the other while the engine
+// works, so even engine loops that never report progress stop promptly.
+class CallControl {
+ public:
+  explicit CallControl(grpc::ServerContext* context)
+      : context_(context),
+        control_(SteadyDeadline(*context), &cancelled_, [this](const Progress&) { Poll(); }),
+        watcher_([this] { Watch(); }) {}
+  CallControl(const CallControl&) = delete;
+  CallControl& operator=(const CallControl&) = delete;
+  ~CallControl() {
+    {
+      const std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+    }
+    cv_.notify_one();
+    watcher_.join();
+  }
+
+  const RunControl& control() const { return control_; }
+
+ private:
+  void Poll() {
+    if (context_->IsCancelled()) cancelled_.store(true, std::memory_order_relaxed);
+  }
+  void Watch() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!done_) {
+      Poll();
+      cv_.wait_for(lock, std::chrono::milliseconds(10));
+    }
+  }
+
+  grpc::ServerContext* const context_;
+  std::atomic<bool> cancelled_{false};
+  const RunControl control_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false;    // guarded by mu_
+  std::thread watcher_;  // last: starts after everything it uses
+};
+
+double SecondsSince(SteadyClock::time_point start) {
+  return std::chrono::duration<double>(SteadyClock::now() - start).count();
+}
+
+// Verified figures of the entry's current revision; the caller holds its shared lock.
+absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const SessionEntry& entry) {
+  if (std::optional<CachedStats> cached = entry.StatsFor(entry.revision())) return *cached;
+  const CallControl call(context);
+  const auto start = SteadyClock::now();
+  ASSIGN_OR_RETURN(PackingStats stats, VerifyPacking(entry.packing(), call.control()));
+  CachedStats result{entry.revision(), stats, SecondsSince(start)};
+  entry.CacheStats(result);
+  return result;
+}
+
+uint64_t RandomSeed() {
+  std::random_device device;
+  return (uint64_t{device()} << 32) ^ device();
+}
+
+}  // namespace
+
+absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field) {
+  if (name.substr(0, kNamePrefix.size()) == kNamePrefix) {
+    const absl::string_view id = name.substr(kNamePrefix.size());
+    if (SessionStore::IsWellFormedId(id)) return std::string(id);
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      field, " must be \"sessions/{id}\" with id matching [a-z0-9][a-z0-9-]{0,62}, got \"",
+      absl::CHexEscape(name.substr(0, 100)), "\""));
+}
+
+PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
+    : options_(options), store_(options.max_sessions) {}
+
+absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::string_view name,
+                                                                         std::string* id) const {
+  ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
+  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(parsed));
+  if (id != nullptr) *id = std::move(parsed);
+  return entry;
+}
+
+absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl::string_view id,
+                                             const SessionEntry& entry, v1::Session* out) const {
+  if (!out->ParseFromString(entry.spec())) {
+    return absl::InternalError("a stored session could not be decoded");
+  }
+  out->set_name(absl::StrCat(kNamePrefix, id));
+  const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, entry));
+  out->set_revision(stats.revision);
+  StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
+  return absl::OkStatus();
+}
+
+absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
+                                                 const v1::CreateSessionRequest& request,
+                                                 v1::Session* response) {
+  if (!request.has_session()) {
+    return absl::InvalidArgumentError("session is required: give its domain and sizing");
+  }
+  const v1::Session& session = request.session();
+  // Cheap refusals first, so a full store or taken id costs no sampling.
+  RETURN_IF_ERROR(store_.CheckInsertable(request.session_id()));
+  ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
+  ASSIGN_OR_RETURN(const SizingFunction sizing,
+                   SizingFromProto(session.sizing(), domain, "session.sizing"));
+  absl::StatusOr<SizingFunction> bound = sizing.BindTo(domain);
+  if (!bound.ok()) {
+    return absl::Status(bound.status().code(),
+                        absl::StrCat("session.sizing: ", bound.status().message()));
+  }
+  const double estimate = EstimateMpsDiskCount(domain, *bound);
+  if (!(estimate <= static_cast<double>(options_.max_disks_per_session))) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "the packing would hold about %.0f disks, over this server's cap of %d; use a larger "
+        "radius or a smaller domain",
+        estimate, options_.max_disks_per_session));
+  }
+  const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
+
+  const CallControl call(context);
+  const auto start = SteadyClock::now();
+  ASSIGN_OR_RETURN(Packing packing,
+                   SampleMaximalPoissonDisks(domain, *bound, seed, call.control()));
+  const double generate_seconds = SecondsSince(start);
+  const auto verify_start = SteadyClock::now();
+  ASSIGN_OR_RETURN(const PackingStats stats, VerifyPacking(packing, call.control()));
+  const CachedStats cached{1, stats, SecondsSince(verify_start)};
+
+  // The resource's immutable fields, kept as bytes so the store stays protobuf-free.
+  v1::Session spec;
+  *spec.mutable_domain() = session.domain();
+  *spec.mutable_sizing() = session.sizing();
+  spec.set_seed(seed);
+  *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
+  spec.set_generate_seconds(generate_seconds);
+  auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
+  entry->CacheStats(cached);
+  ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
+
+  *response = std::move(spec);
+  response->set_name(absl::StrCat(kNamePrefix, id));
+  response->set_revision(cached.revision);
+  StatsToProto(cached.stats, cached.revision, cached.verify_seconds, response->mutable_stats());
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
+                                               const v1::CreateSessionRequest* request,
+                                               v1::Session* response) {
+  return ToGrpcStatus(DoCreateSession(context, *request, response));
+}
+
+grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
+                                            const v1::GetSessionRequest* request,
+                                            v1::Session* response) {
+  std::string id;
+  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name(), &id);
+  if (!entry.ok()) return ToGrpcStatus(entry.status());
+  return ToGrpcStatus(FillSession(context, id, **entry, response));
+}
+
+absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
+                                                const v1::ListSessionsRequest& request,
+                                                v1::ListSessionsResponse* response) const {
+  if (request.page_size() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "page_size must be >= 0 (0 means ", kDefaultPageSize, "), got ", request.page_size()));
+  }
+  const int page_size =
+      request.page_size() == 0 ? kDefaultPageSize : std::min(request.page_size(), kMaxPageSize);
+  ASSIGN_OR_RETURN(const SessionStore::Page page, store_.List(page_size, request.page_token()));
+  for (const auto& [id, entry] : page.entries) {
+    RETURN_IF_ERROR(FillSession(context, id, *entry, response->add_sessions()));
+  }
+  response->set_next_page_token(page.next_page_token);
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
+                                              const v1::ListSessionsRequest* request,
+                                              v1::ListSessionsResponse* response) {
+  return ToGrpcStatus(DoListSessions(context, *request, response));
+}
+
+grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
+                                               const v1::DeleteSessionRequest* request,
+                                               google::protobuf::Empty* response) {
+  absl::StatusOr<std::string> id = ParseSessionName(request->name(), "name");
+  if (!id.ok()) return ToGrpcStatus(id.status());
+  return ToGrpcStatus(store_.Erase(*id));
+}
+
+grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
+                                          const v1::GetStatsRequest* request,
+                                          v1::PackingStats* response) {
+  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
+  if (!entry.ok()) return ToGrpcStatus(entry.status());
+  const std::shared_lock<std::shared_mutex> lock((*entry)->mutex());
+  absl::StatusOr<CachedStats> stats = StatsOf(context, **entry);
+  if (!stats.ok()) return ToGrpcStatus(stats.status());
+  StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
+  return grpc::Status::OK;
+}
+
+absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
+                                                const v1::StreamPointsRequest& request,
+                                                grpc::ServerWriter<v1::PointsChunk>* writer) const {
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  // One snapshot copied under the shared lock: the chunks agree on the revision, and a slow
+  // client never holds the lock against writers.
+  std::vector<double> xyr;
+  int64_t revision = 0;
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const Packing& packing = entry->packing();
+    revision = entry->revision();
+    xyr.resize(static_cast<size_t>(packing.size()) * 3);
+    for (int32_t i = 0; i < packing.size(); ++i) {
+      const Point2 c = packing.center(i);
+      xyr[3 * static_cast<size_t>(i)] = c.x;
+      xyr[3 * static_cast<size_t>(i) + 1] = c.y;
+      xyr[3 * static_cast<size_t>(i) + 2] = packing.radius(i);
+    }
+  }
+  const int64_t total = static_cast<int64_t>(xyr.size() / 3);
+  int64_t offset = 0;
+  do {
+    if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+    const int64_t count = std::min<int64_t>(kDisksPerChunk, total - offset);
+    v1::PointsChunk chunk;
+    chunk.set_offset(offset);
+    chunk.set_total(total);
+    chunk.set_revision(revision);
+    chunk.mutable_xyr()->Add(xyr.begin() + 3 * offset, xyr.begin() + 3 * (offset + count));
+    if (!writer->Write(chunk)) {
+      return absl::CancelledError("the client stopped reading the stream");
+    }
+    offset += count;
+  } while (offset < total);
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
+                                              const v1::StreamPointsRequest* request,
+                                              grpc::ServerWriter<v1::PointsChunk>* writer) {
+  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+}
+
+}  // namespace disktune

@@ -1,0 +1,61 @@
+// The PackingService handlers: validate, convert, call the engine, convert, return.
+#ifndef DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
+#define DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "disktune/v1/packing_service.grpc.pb.h"
+#include "server/service/server_options.h"
+#include "server/service/session_store.h"
+
+namespace disktune {
+
+// Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
+inline constexpr int kDisksPerChunk = 32768;
+
+class PackingServiceImpl final : public v1::PackingService::Service {
+ public:
+  // `options` must be valid (ServerOptions::Validate).
+  explicit PackingServiceImpl(const ServerOptions& options);
+
+  grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,
+                             v1::Session* response) override;
+  grpc::Status GetSession(grpc::ServerContext* context, const v1::GetSessionRequest* request,
+                          v1::Session* response) override;
+  grpc::Status ListSessions(grpc::ServerContext* context, const v1::ListSessionsRequest* request,
+                            v1::ListSessionsResponse* response) override;
+  grpc::Status DeleteSession(grpc::ServerContext* context, const v1::DeleteSessionRequest* request,
+                             google::protobuf::Empty* response) override;
+  grpc::Status GetStats(grpc::ServerContext* context, const v1::GetStatsRequest* request,
+                        v1::PackingStats* response) override;
+  grpc::Status StreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest* request,
+                            grpc::ServerWriter<v1::PointsChunk>* writer) override;
+
+ private:
+  absl::Status DoCreateSession(grpc::ServerContext* context,
+                               const v1::CreateSessionRequest& request, v1::Session* response);
+  // The Session resource of `entry` at its current revision (verifying it if not yet cached).
+  absl::Status FillSession(grpc::ServerContext* context, absl::string_view id,
+                           const SessionEntry& entry, v1::Session* out) const;
+  absl::Status DoListSessions(grpc::ServerContext* context, const v1::ListSessionsRequest& request,
+                              v1::ListSessionsResponse* response) const;
+  absl::Status DoStreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest& request,
+                              grpc::ServerWriter<v1::PointsChunk>* writer) const;
+  // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND.
+  absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(absl::string_view name,
+                                                       std::string* id = nullptr) const;
+
+  const ServerOptions options_;
+  SessionStore store_;
+};
+
+// "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.
+absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_

@@ -1,0 +1,137 @@
+#include "server/service/session_store.h"
+
+#include <utility>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace disktune {
+namespace {
+
+constexpr size_t kMaxIdLength = 63;
+// Marks tokens as ours, so that a random string is not taken for a position.
+constexpr absl::string_view kTokenPrefix = "after:";
+
+bool IsIdChar(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-'; }
+
+}  // namespace
+
+std::optional<CachedStats> SessionEntry::StatsFor(int64_t revision) const {
+  const std::lock_guard<std::mutex> lock(stats_mu_);
+  if (stats_.has_value() && stats_->revision == revision) return stats_;
+  return std::nullopt;
+}
+
+void SessionEntry::CacheStats(CachedStats stats) const {
+  const std::lock_guard<std::mutex> lock(stats_mu_);
+  if (!stats_.has_value() || stats_->revision <= stats.revision) stats_ = std::move(stats);
+}
+
+absl::Status SessionStore::ValidateRequestedId(absl::string_view id) {
+  bool ok = !id.empty() && id.size() <= kMaxIdLength && id[0] >= 'a' && id[0] <= 'z';
+  for (const char c : id) ok = ok && IsIdChar(c);
+  if (!ok) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "session_id must match [a-z][a-z0-9-]{0,62} (a lower-case letter, then up to 62 "
+        "lower-case letters, digits or hyphens), got \"",
+        absl::CHexEscape(id.substr(0, 80)), "\""));
+  }
+  return absl::OkStatus();
+}
+
+bool SessionStore::IsWellFormedId(absl::string_view id) {
+  if (id.empty() || id.size() > kMaxIdLength || id[0] == '-') return false;
+  for (const char c : id) {
+    if (!IsIdChar(c)) return false;
+  }
+  return true;
+}
+
+absl::Status SessionStore::CheckInsertableLocked(absl::string_view requested_id) const {
+  if (!requested_id.empty()) {
+    if (absl::Status s = ValidateRequestedId(requested_id); !s.ok()) return s;
+    if (sessions_.find(requested_id) != sessions_.end()) {
+      return absl::AlreadyExistsError(
+          absl::StrCat("session \"sessions/", requested_id,
+                       "\" already exists; choose another session_id or delete it first"));
+    }
+  }
+  if (static_cast<int>(sessions_.size()) >= max_sessions_) {
+    return absl::ResourceExhaustedError(absl::StrCat("this server already holds ", max_sessions_,
+                                                     " sessions, its maximum; delete one first"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SessionStore::CheckInsertable(absl::string_view requested_id) const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return CheckInsertableLocked(requested_id);
+}
+
+absl::StatusOr<std::string> SessionStore::Insert(absl::string_view requested_id,
+                                                 std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
+  std::string id(requested_id);
+  while (id.empty() || sessions_.find(id) != sessions_.end()) {
+    id = absl::StrFormat("%016x", id_rng_());
+  }
+  sessions_.emplace(id, std::move(entry));
+  return id;
+}
+
+absl::StatusOr<std::shared_ptr<SessionEntry>> SessionStore::Get(absl::string_view id) const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) {
+    return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
+  }
+  return it->second;
+}
+
+absl::Status SessionStore::Erase(absl::string_view id) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) {
+    return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
+  }
+  // In-flight readers keep their shared_ptr; the packing is freed when the last one is done.
+  sessions_.erase(it);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
+                                                      absl::string_view page_token) const {
+  std::string after;
+  if (!page_token.empty()) {
+    std::string decoded;
+    if (!absl::WebSafeBase64Unescape(page_token, &decoded) ||
+        decoded.substr(0, kTokenPrefix.size()) != kTokenPrefix ||
+        !IsWellFormedId(absl::string_view(decoded).substr(kTokenPrefix.size()))) {
+      return absl::InvalidArgumentError(
+          "page_token is not a token this server issued; pass the next_page_token of the "
+          "previous ListSessions response, or empty for the first page");
+    }
+    after = decoded.substr(kTokenPrefix.size());
+  }
+  Page page;
+  const std::lock_guard<std::mutex> lock(mu_);
+  // upper_bound: a token stays valid when its session was deleted meanwhile.
+  auto it = after.empty() ? sessions_.begin() : sessions_.upper_bound(after);
+  for (; it != sessions_.end() && static_cast<int>(page.entries.size()) < page_size; ++it) {
+    page.entries.emplace_back(it->first, it->second);
+  }
+  if (it != sessions_.end() && !page.entries.empty()) {
+    page.next_page_token =
+        absl::WebSafeBase64Escape(absl::StrCat(kTokenPrefix, page.entries.back().first));
+  }
+  return page;
+}
+
+int SessionStore::size() const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int>(sessions_.size());
+}
+
+}  // namespace disktune

@@ -1,0 +1,103 @@
+// The server's sessions: a thread-safe, in-memory map of id -> entry. Each entry guards its
+// packing with its own reader/writer lock so reads see one consistent revision while later
+// tuning calls write. No protobuf here: the service layer keeps the resource's create-time fields
+// as serialized bytes.
+#ifndef DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
+#define DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <shared_mutex>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "server/engine/packing.h"
+#include "server/engine/packing_stats.h"
+
+namespace disktune {
+
+// Verified figures of one revision.
+struct CachedStats {
+  int64_t revision = 0;
+  PackingStats stats;
+  double verify_seconds = 0;
+};
+
+class SessionEntry {
+ public:
+  SessionEntry(std::string spec, Packing packing)
+      : spec_(std::move(spec)), packing_(std::move(packing)) {}
+
+  // The create-time fields of the resource (serialized by the service layer); immutable.
+  const std::string& spec() const { return spec_; }
+
+  // Guards packing(), revision() and set_revision(); take it shared to read, unique to write.
+  std::shared_mutex& mutex() const { return mu_; }
+  const Packing& packing() const { return packing_; }
+  Packing& mutable_packing() { return packing_; }
+  int64_t revision() const { return revision_; }
+  void set_revision(int64_t revision) { revision_ = revision; }
+
+  // The cached figures if they describe `revision`.
+  std::optional<CachedStats> StatsFor(int64_t revision) const;
+  // Readers holding the shared lock fill the cache, hence const.
+  void CacheStats(CachedStats stats) const;
+
+ private:
+  const std::string spec_;
+  mutable std::shared_mutex mu_;
+  Packing packing_;
+  int64_t revision_ = 1;
+  mutable std::mutex stats_mu_;
+  mutable std::optional<CachedStats> stats_;  // guarded by stats_mu_
+};
+
+class SessionStore {
+ public:
+  explicit SessionStore(int max_sessions) : max_sessions_(max_sessions) {}
+
+  // AIP-122 syntax for caller-chosen ids: [a-z][a-z0-9-]{0,62}.
+  static absl::Status ValidateRequestedId(absl::string_view id);
+  // Ids that names may carry: caller-chosen ones and the server's 16 hex digits.
+  static bool IsWellFormedId(absl::string_view id);
+
+  // Fails early, before expensive work, the way Insert would: malformed or taken requested id,
+  // or the store is full. Empty `requested_id` means the server picks one.
+  absl::Status CheckInsertable(absl::string_view requested_id) const;
+  // Stores `entry` under `requested_id`, or a fresh random id when empty; returns the id.
+  // INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
+  absl::StatusOr<std::string> Insert(absl::string_view requested_id,
+                                     std::shared_ptr<SessionEntry> entry);
+  // NOT_FOUND when unknown.
+  absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view id) const;
+  absl::Status Erase(absl::string_view id);
+
+  struct Page {
+    std::vector<std::pair<std::string, std::shared_ptr<SessionEntry>>> entries;
+    std::string next_page_token;  // empty on the last page
+  };
+  // Up to page_size (> 0) entries in id order after the position `page_token` encodes.
+  // INVALID_ARGUMENT for a token this store did not issue.
+  absl::StatusOr<Page> List(int page_size, absl::string_view page_token) const;
+
+  int size() const;
+
+ private:
+  absl::Status CheckInsertableLocked(absl::string_view requested_id) const;
+
+  const int max_sessions_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<SessionEntry>, std::less<>> sessions_;  // guarded by mu_
+  std::mt19937_64 id_rng_{std::random_device{}()};                              // guarded by mu_
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
