@@ -1,0 +1,512 @@
+// disktune: the command-line client of disktuned. Every call carries a deadline (--timeout); a
+// failed call prints "error: <CODE_NAME>: <message>" to stderr and exits 1; usage errors exit 2.
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "CLI/CLI.hpp"
+#include "disktune/v1/packing_service.grpc.pb.h"
+#include "google/protobuf/util/json_util.h"
+#include "google/protobuf/util/time_util.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+
+namespace {
+
+namespace v1 = disktune::v1;
+
+constexpr int kExitRpcFailure = 1;
+constexpr int kExitUsage = 2;
+
+// A usage mistake found after parsing (bad number, unreadable file, ...).
+struct UsageError {
+  std::string message;
+};
+
+const char* CodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+int Fail(const grpc::Status& status) {
+  std::cerr << "error: " << CodeName(status.error_code()) << ": " << status.error_message() << "\n";
+  return kExitRpcFailure;
+}
+
+// Accepts what strtod accepts (including nan and inf: the server, not the client, judges values).
+double ParseDouble(const std::string& text, const std::string& what) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size()) {
+    throw UsageError{what + " must be a number, got \"" + text + "\""};
+  }
+  return value;
+}
+
+std::vector<double> ParseDoubleList(const std::string& text, const std::string& what) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) values.push_back(ParseDouble(item, what));
+  return values;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UsageError{"cannot read the file \"" + path + "\""};
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// "minx miny maxx maxy nx ny" then nx * ny radii, row-major (j then i), whitespace-separated.
+v1::GridSizing ReadGridFile(const std::string& path) {
+  std::stringstream in(ReadFile(path));
+  v1::GridSizing grid;
+  double min_x, min_y, max_x, max_y;
+  long long nx, ny;
+  if (!(in >> min_x >> min_y >> max_x >> max_y >> nx >> ny) || nx < 1 || ny < 1 ||
+      nx * ny > (1LL << 24)) {
+    throw UsageError{"the grid file \"" + path +
+                     "\" must start with \"minx miny maxx maxy nx ny\" (nx, ny >= 1)"};
+  }
+  grid.set_min_x(min_x);
+  grid.set_min_y(min_y);
+  grid.set_max_x(max_x);
+  grid.set_max_y(max_y);
+  grid.set_nx(static_cast<int>(nx));
+  grid.set_ny(static_cast<int>(ny));
+  for (long long k = 0; k < nx * ny; ++k) {
+    double value;
+    if (!(in >> value)) {
+      throw UsageError{"the grid file \"" + path +
+                       "\" must hold nx * ny = " + std::to_string(nx * ny) +
+                       " values after its first line, got " + std::to_string(k)};
+    }
+    grid.add_values(value);
+  }
+  return grid;
+}
+
+v1::Sizing ParseSizing(const std::string& spec) {
+  v1::Sizing sizing;
+  const size_t colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  const std::string args = colon == std::string::npos ? "" : spec.substr(colon + 1);
+  if (kind == "linear") {
+    const std::vector<double> v = ParseDoubleList(args, "--sizing linear");
+    if (v.size() != 7) throw UsageError{"--sizing linear:ox,oy,r0,gx,gy,rmin,rmax needs 7 numbers"};
+    v1::LinearSizing* l = sizing.mutable_linear();
+    l->set_origin_x(v[0]);
+    l->set_origin_y(v[1]);
+    l->set_r0(v[2]);
+    l->set_gradient_x(v[3]);
+    l->set_gradient_y(v[4]);
+    l->set_r_min(v[5]);
+    l->set_r_max(v[6]);
+  } else if (kind == "radial") {
+    const std::vector<double> v = ParseDoubleList(args, "--sizing radial");
+    if (v.size() != 6) throw UsageError{"--sizing radial:cx,cy,rc,slope,rmin,rmax needs 6 numbers"};
+    v1::RadialSizing* r = sizing.mutable_radial();
+    r->set_center_x(v[0]);
+    r->set_center_y(v[1]);
+    r->set_r_center(v[2]);
+    r->set_slope(v[3]);
+    r->set_r_min(v[4]);
+    r->set_r_max(v[5]);
+  } else if (kind == "grid") {
+    *sizing.mutable_grid() = ReadGridFile(args);
+  } else {
+    throw UsageError{"--sizing must be linear:..., radial:... or grid:FILE, got \"" + spec + "\""};
+  }
+  return sizing;
+}
+
+std::string SessionName(const std::string& name_or_id) {
+  return name_or_id.rfind("sessions/", 0) == 0 ? name_or_id : "sessions/" + name_or_id;
+}
+
+std::string ToJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = true;
+  std::string json;
+  if (!google::protobuf::util::MessageToJsonString(message, &json, options).ok()) {
+    return "{}\n";
+  }
+  return json;
+}
+
+void PrintStats(const v1::PackingStats& s) {
+  std::printf("disk_count: %lld\n", static_cast<long long>(s.disk_count()));
+  std::printf("density: %.6f\n", s.density());
+  std::printf("conflict_free: %s\n", s.conflict_free() ? "true" : "false");
+  std::printf("maximal: %s\n", s.maximal() ? "true" : "false");
+  std::printf("min_distance_ratio: %.9g\n", s.min_distance_ratio());
+  std::printf("max_gap_ratio: %.9g\n", s.max_gap_ratio());
+  std::printf("conflict_count: %lld\n", static_cast<long long>(s.conflict_count()));
+  std::printf("max_gap_point: %.9g %.9g\n", s.max_gap_x(), s.max_gap_y());
+  std::printf("revision: %lld\n", static_cast<long long>(s.revision()));
+  std::printf("verify_seconds: %.3f\n", s.verify_seconds());
+}
+
+std::string DomainSummary(const v1::Domain& d) {
+  if (d.has_periodic_square()) {
+    char text[64];
+    std::snprintf(text, sizeof text, "torus side %.9g", d.periodic_square().side());
+    return text;
+  }
+  if (d.has_polygon()) return "polygon (" + std::to_string(d.polygon().wkt().size()) + " B WKT)";
+  return "?";
+}
+
+std::string SizingSummary(const v1::Sizing& s) {
+  char text[96];
+  switch (s.kind_case()) {
+    case v1::Sizing::kUniform:
+      std::snprintf(text, sizeof text, "uniform r=%.9g", s.uniform().radius());
+      return text;
+    case v1::Sizing::kLinear:
+      return "linear";
+    case v1::Sizing::kRadial:
+      return "radial";
+    case v1::Sizing::kGrid:
+      return "grid";
+    default:
+      return "?";
+  }
+}
+
+void PrintSession(const v1::Session& s) {
+  std::printf("name: %s\n", s.name().c_str());
+  std::printf("domain: %s\n", DomainSummary(s.domain()).c_str());
+  std::printf("sizing: %s\n", SizingSummary(s.sizing()).c_str());
+  std::printf("seed: %llu\n", static_cast<unsigned long long>(s.seed()));
+  std::printf("create_time: %s\n",
+              google::protobuf::util::TimeUtil::ToString(s.create_time()).c_str());
+  std::printf("generate_seconds: %.3f\n", s.generate_seconds());
+  PrintStats(s.stats());
+}
+
+class Client {
+ public:
+  Client(const std::string& server, double timeout_seconds) : timeout_(timeout_seconds) {
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(256 << 20);
+    args.SetMaxSendMessageSize(256 << 20);
+    channel_ = grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), args);
+    stub_ = v1::PackingService::NewStub(channel_);
+  }
+
+  // Every call gets the same relative deadline.
+  void Prepare(grpc::ClientContext* context) const {
+    context->set_deadline(std::chrono::system_clock::now() +
+                          std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                              std::chrono::duration<double>(timeout_)));
+  }
+  v1::PackingService::Stub& stub() { return *stub_; }
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
+
+ private:
+  double timeout_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::PackingService::Stub> stub_;
+};
+
+// Writes the points as CSV with 17 significant digits; returns the disks written.
+int StreamPointsCsv(Client& client, const std::string& name, std::FILE* out, int64_t* written) {
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::StreamPointsRequest request;
+  request.set_name(name);
+  std::unique_ptr<grpc::ClientReader<v1::PointsChunk>> reader =
+      client.stub().StreamPoints(&context, request);
+  std::fputs("x,y,radius\n", out);
+  v1::PointsChunk chunk;
+  int64_t total = -1, revision = -1;
+  *written = 0;
+  std::vector<char> line(3 * 32 + 4);
+  std::vector<char> buffer;
+  while (reader->Read(&chunk)) {
+    if (chunk.offset() != *written || (total >= 0 && chunk.total() != total) ||
+        (revision >= 0 && chunk.revision() != revision) || chunk.xyr_size() % 3 != 0) {
+      context.TryCancel();
+      reader->Finish();
+      return Fail(grpc::Status(grpc::StatusCode::DATA_LOSS,
+                               "the server sent an inconsistent points stream"));
+    }
+    total = chunk.total();
+    revision = chunk.revision();
+    buffer.clear();
+    for (int k = 0; k < chunk.xyr_size(); ++k) {
+      char* p = line.data();
+      // to_chars in general format with precision 17 is %.17g, several times faster.
+      p = std::to_chars(p, line.data() + line.size(), chunk.xyr(k), std::chars_format::general, 17)
+              .ptr;
+      *p++ = (k % 3 == 2) ? '\n' : ',';
+      buffer.insert(buffer.end(), line.data(), p);
+    }
+    std::fwrite(buffer.data(), 1, buffer.size(), out);
+    *written += chunk.xyr_size() / 3;
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return Fail(status);
+  if (total >= 0 && *written != total) {
+    return Fail(grpc::Status(grpc::StatusCode::DATA_LOSS, "the points stream ended early"));
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "disktune: client of the disktuned packing server.\n"
+      "Session names may be given as sessions/ID or ID. On failure prints\n"
+      "\"error: <CODE_NAME>: <message>\" to stderr; exit 1 for a failed call, 2 for usage."};
+  app.require_subcommand(1);
+  app.fallthrough();  // global flags may come after the command, too
+  std::string server = "127.0.0.1:50051";
+  double timeout = 60;
+  bool json = false;
+  app.add_option("--server", server, "HOST:PORT of disktuned")->capture_default_str();
+  app.add_option("--timeout", timeout, "deadline of every call, in seconds")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--json", json, "print results as JSON (protobuf's JSON mapping)");
+
+  CLI::App* create = app.add_subcommand("create", "sample a packing into a new session");
+  std::string domain_kind, side_text, wkt_file, radius_text, sizing_spec, id;
+  std::optional<uint64_t> seed;
+  create->add_option("--domain", domain_kind, "domain kind: torus (with --side)")
+      ->check(CLI::IsMember({"torus"}));
+  create->add_option("--side", side_text, "torus side length");
+  create->add_option("--domain-wkt", wkt_file,
+                     "polygon domain: a file holding WKT POLYGON or "
+                     "MULTIPOLYGON (outer ring, then holes)");
+  create->add_option("--radius", radius_text, "uniform sizing: the disk radius");
+  create->add_option(
+      "--sizing", sizing_spec,
+      "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | radial:cx,cy,rc,slope,rmin,rmax | "
+      "grid:FILE, where FILE holds \"minx miny maxx maxy nx ny\" on its first line, then nx*ny "
+      "radii (row-major: all i for j = 0, then j = 1, ...), whitespace-separated");
+  create->add_option("--seed", seed, "random seed (the server picks one when unset)");
+  create->add_option("--id", id, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
+
+  std::string name;
+  CLI::App* get = app.add_subcommand("get", "show a session");
+  get->add_option("NAME", name, "sessions/ID or ID")->required();
+  CLI::App* list = app.add_subcommand("list", "list sessions");
+  int page_size = 0;
+  std::string page_token;
+  bool all = false;
+  list->add_option("--page-size", page_size, "sessions a page (server default 50, max 1000)");
+  list->add_option("--page-token", page_token, "next_page_token of a previous list");
+  list->add_flag("--all", all, "follow next_page_token to the last page");
+  CLI::App* del = app.add_subcommand("delete", "delete a session");
+  del->add_option("NAME", name, "sessions/ID or ID")->required();
+  CLI::App* stats = app.add_subcommand("stats", "show a session's verified figures");
+  stats->add_option("NAME", name, "sessions/ID or ID")->required();
+  CLI::App* points = app.add_subcommand("points", "write a session's disks as CSV x,y,radius");
+  std::string out_path;
+  points->add_option("NAME", name, "sessions/ID or ID")->required();
+  points->add_option("--out", out_path, "CSV file, or - for stdout")->required();
+  CLI::App* health = app.add_subcommand("health", "grpc.health.v1 Check of the server");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitUsage;
+  }
+
+  try {
+    Client client(server, timeout);
+    if (*create) {
+      v1::CreateSessionRequest request;
+      request.set_session_id(id);
+      v1::Session* session = request.mutable_session();
+      if (!wkt_file.empty() && !domain_kind.empty()) {
+        throw UsageError{"give either --domain torus --side L or --domain-wkt FILE, not both"};
+      }
+      if (!wkt_file.empty()) {
+        session->mutable_domain()->mutable_polygon()->set_wkt(ReadFile(wkt_file));
+      } else if (domain_kind == "torus") {
+        if (side_text.empty()) throw UsageError{"--domain torus needs --side L"};
+        session->mutable_domain()->mutable_periodic_square()->set_side(
+            ParseDouble(side_text, "--side"));
+      } else {
+        throw UsageError{"give a domain: --domain torus --side L, or --domain-wkt FILE"};
+      }
+      if (radius_text.empty() == sizing_spec.empty()) {
+        throw UsageError{"give exactly one of --radius R (uniform) or --sizing SPEC"};
+      }
+      if (!radius_text.empty()) {
+        session->mutable_sizing()->mutable_uniform()->set_radius(
+            ParseDouble(radius_text, "--radius"));
+      } else {
+        *session->mutable_sizing() = ParseSizing(sizing_spec);
+      }
+      if (seed.has_value()) session->set_seed(*seed);
+      grpc::ClientContext context;
+      client.Prepare(&context);
+      v1::Session response;
+      const grpc::Status status = client.stub().CreateSession(&context, request, &response);
+      if (!status.ok()) return Fail(status);
+      if (json) {
+        std::cout << ToJson(response);
+      } else {
+        std::cout << response.name() << "\n";
+      }
+      return 0;
+    }
+    if (*get) {
+      grpc::ClientContext context;
+      client.Prepare(&context);
+      v1::GetSessionRequest request;
+      request.set_name(SessionName(name));
+      v1::Session response;
+      const grpc::Status status = client.stub().GetSession(&context, request, &response);
+      if (!status.ok()) return Fail(status);
+      if (json) {
+        std::cout << ToJson(response);
+      } else {
+        PrintSession(response);
+      }
+      return 0;
+    }
+    if (*list) {
+      v1::ListSessionsResponse merged;
+      std::string token = page_token;
+      do {
+        grpc::ClientContext context;
+        client.Prepare(&context);
+        v1::ListSessionsRequest request;
+        request.set_page_size(page_size);
+        request.set_page_token(token);
+        v1::ListSessionsResponse response;
+        const grpc::Status status = client.stub().ListSessions(&context, request, &response);
+        if (!status.ok()) return Fail(status);
+        for (v1::Session& s : *response.mutable_sessions()) *merged.add_sessions() = std::move(s);
+        token = response.next_page_token();
+        merged.set_next_page_token(token);
+      } while (all && !token.empty());
+      if (json) {
+        std::cout << ToJson(merged);
+      } else {
+        std::printf("%-32s %10s %9s %8s %5s %5s\n", "NAME", "DISKS", "DENSITY", "REVISION", "CFREE",
+                    "MAXML");
+        for (const v1::Session& s : merged.sessions()) {
+          std::printf("%-32s %10lld %9.6f %8lld %5s %5s\n", s.name().c_str(),
+                      static_cast<long long>(s.stats().disk_count()), s.stats().density(),
+                      static_cast<long long>(s.revision()),
+                      s.stats().conflict_free() ? "yes" : "no", s.stats().maximal() ? "yes" : "no");
+        }
+        if (!merged.next_page_token().empty()) {
+          std::printf("next_page_token: %s\n", merged.next_page_token().c_str());
+        }
+      }
+      return 0;
+    }
+    if (*del) {
+      grpc::ClientContext context;
+      client.Prepare(&context);
+      v1::DeleteSessionRequest request;
+      request.set_name(SessionName(name));
+      google::protobuf::Empty response;
+      const grpc::Status status = client.stub().DeleteSession(&context, request, &response);
+      if (!status.ok()) return Fail(status);
+      if (!json) std::cout << "deleted " << request.name() << "\n";
+      if (json) std::cout << "{}\n";
+      return 0;
+    }
+    if (*stats) {
+      grpc::ClientContext context;
+      client.Prepare(&context);
+      v1::GetStatsRequest request;
+      request.set_name(SessionName(name));
+      v1::PackingStats response;
+      const grpc::Status status = client.stub().GetStats(&context, request, &response);
+      if (!status.ok()) return Fail(status);
+      if (json) {
+        std::cout << ToJson(response);
+      } else {
+        PrintStats(response);
+      }
+      return 0;
+    }
+    if (*points) {
+      std::FILE* out = out_path == "-" ? stdout : std::fopen(out_path.c_str(), "wb");
+      if (out == nullptr) throw UsageError{"cannot write the file \"" + out_path + "\""};
+      int64_t written = 0;
+      const int rc = StreamPointsCsv(client, SessionName(name), out, &written);
+      const bool closed = out == stdout ? std::fflush(out) == 0 : std::fclose(out) == 0;
+      if (rc != 0) return rc;
+      if (!closed) throw UsageError{"writing \"" + out_path + "\" failed"};
+      if (out_path != "-") std::cerr << "wrote " << written << " disks to " << out_path << "\n";
+      return 0;
+    }
+    if (*health) {
+      auto stub = grpc::health::v1::Health::NewStub(client.channel());
+      grpc::ClientContext context;
+      client.Prepare(&context);
+      grpc::health::v1::HealthCheckRequest request;
+      grpc::health::v1::HealthCheckResponse response;
+      const grpc::Status status = stub->Check(&context, request, &response);
+      if (!status.ok()) return Fail(status);
+      std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status())
+                << "\n";
+      return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 1;
+    }
+  } catch (const UsageError& e) {
+    std::cerr << "error: usage: " << e.message << "\n";
+    return kExitUsage;
+  }
+  return kExitUsage;
+}
