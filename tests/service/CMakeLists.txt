@@ -1,1 +1,6 @@
-# (filled in by the service work)
+# Service tests: the handlers run in-process behind a real grpc::Server (in-process channel).
+file(GLOB service_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+add_executable(service_tests ${service_test_sources})
+target_link_libraries(service_tests PRIVATE disktune_service GTest::gtest GTest::gmock
+                      GTest::gtest_main)
+gtest_discover_tests(service_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
