@@ -1,1 +1,440 @@
-// stub
+#include "server/engine/maximal_poisson_disk_sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+
+namespace disktune {
+namespace {
+
+// MPS of a uniform radius on the unit torus jams near this area fraction (guide section 3).
+constexpr double kMpsDensity = 0.547;
+// Base grids larger than this are refused: they would cost far more memory than the disks.
+constexpr double kMaxBaseCells = 256.0 * 1024 * 1024;
+constexpr double kEmpty = std::numeric_limits<double>::infinity();
+
+// An active cell of the flat quadtree at the current level: integer coordinates in units of
+// the level's cell side. The top bit of y marks cells that cross the domain boundary; x ==
+// kDead marks a cell found covered during the level (compacted away later, keeping the order).
+struct Cell {
+  uint32_t x;
+  uint32_t y;
+};
+constexpr uint32_t kBoundaryBit = 1u << 31;
+constexpr uint32_t kDead = std::numeric_limits<uint32_t>::max();
+
+// xoshiro256++ (Blackman and Vigna 2019), seeded by SplitMix64: a small, fast generator of
+// high statistical quality. Spelled out here so that a seed gives the same packing with every
+// standard library; std::mt19937_64 cost a fifth of the sampler's time.
+class Random {
+ public:
+  explicit Random(uint64_t seed) {
+    for (uint64_t& word : s_) {
+      seed += 0x9e3779b97f4a7c15ULL;
+      uint64_t z = seed;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      word = z ^ (z >> 31);
+    }
+  }
+  uint64_t Next() {
+    const uint64_t result = Rotl(s_[0] + s_[3], 23) + s_[0];
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = Rotl(s_[3], 45);
+    return result;
+  }
+  // Uniform in [0, 1) with 53 random bits.
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+  // Uniform in [0, n) (Lemire's multiply-shift; the bias is below 2^-40 for our n).
+  size_t Index(size_t n) {
+    return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
+  }
+
+ private:
+  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t s_[4];
+};
+
+// The sampler keeps its own grid of base cells of side <= r_min / sqrt(2), so that a cell holds
+// at most one centre, stored inline (no indirection in the hot loops). The grid has a halo of
+// `reach` cells on every side: on the torus the halo holds the periodic copies of the centres
+// near the opposite edges, so neighbour scans never wrap; for polygons it stays empty.
+class Sampler {
+ public:
+  Sampler(const Domain& domain, const SizingFunction& sizing, uint64_t seed,
+          const RunControl& control, const MpsOptions& options)
+      : domain_(domain),
+        sizing_(sizing),
+        control_(control),
+        options_(options),
+        random_(seed),
+        periodic_(domain.periodic()),
+        uniform_(sizing.uniform()),
+        r_min_(sizing.min_radius()),
+        r_max_(sizing.max_radius()) {}
+
+  absl::StatusOr<Packing> Run() {
+    if (absl::Status s = InitGrid(); !s.ok()) return s;
+    estimate_ = std::max(1.0, EstimateMpsDiskCount(domain_, sizing_));
+    for (int level = 0;; ++level) {
+      side_ = base_side_ / std::ldexp(1.0, level);
+      if (absl::Status s = ThrowDarts(); !s.ok()) return s;
+      Compact();
+      // Below the last level the cells are beneath the predicates' resolution.
+      if (live_ == 0 || level >= max_level_) break;
+      if (absl::Status s = Refine(); !s.ok()) return s;
+    }
+    // The packing in grid order: neighbours in space are neighbours in memory, which the
+    // verifier and the tuning phases profit from.
+    Packing packing(domain_, sizing_);
+    packing.Reserve(static_cast<size_t>(disk_count_));
+    for (int y = 0; y < ny_; ++y) {
+      const Point2* row = &cell_center_[static_cast<size_t>(y + halo_) * stride_ + halo_];
+      for (int x = 0; x < nx_; ++x) {
+        if (row[x].x != kEmpty) packing.Add(row[x]);
+      }
+    }
+    control_.Report({"sampling", packing.size(), 1.0});
+    return packing;
+  }
+
+ private:
+  absl::Status InitGrid() {
+    const Box2& box = domain_.bounding_box();
+    base_side_ = r_min_ / std::numbers::sqrt2;
+    const double cells = std::ceil(box.width() / base_side_) * std::ceil(box.height() / base_side_);
+    if (!(cells <= kMaxBaseCells)) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("sampling would need a grid of ", cells, " cells: the smallest radius ",
+                       r_min_, " is too small for a domain of ", box.width(), " x ", box.height()));
+    }
+    origin_ = box.lo;
+    if (periodic_) {
+      // The cells must tile the torus exactly: shrink them to a whole number a side.
+      nx_ = ny_ = std::max(1, static_cast<int>(std::ceil(box.width() / base_side_)));
+      base_side_ = box.width() / nx_;
+      period_ = box.width();
+    } else {
+      nx_ = std::max(1, static_cast<int>(std::ceil(box.width() / base_side_)));
+      ny_ = std::max(1, static_cast<int>(std::ceil(box.height() / base_side_)));
+    }
+    halo_ = static_cast<int>(std::ceil(r_max_ / base_side_));
+    stride_ = nx_ + 2 * halo_;
+    const size_t padded = static_cast<size_t>(stride_) * (ny_ + 2 * halo_);
+    cell_center_.assign(padded, Point2{kEmpty, kEmpty});
+    if (!uniform_) cell_radius_.assign(padded, 0.0);
+    // Offsets of the cells that may hold a centre within r_max of a point in the central cell,
+    // nearest first so that a conflict is usually found in the first few.
+    std::vector<std::pair<double, int>> offsets;
+    for (int dy = -halo_; dy <= halo_; ++dy) {
+      for (int dx = -halo_; dx <= halo_; ++dx) {
+        const double gx = std::max(std::abs(dx) - 1, 0) * base_side_;
+        const double gy = std::max(std::abs(dy) - 1, 0) * base_side_;
+        const double gap2 = gx * gx + gy * gy;
+        if (gap2 < r_max_ * r_max_)
+          offsets.push_back({gap2 + 1e-3 * (dx * dx + dy * dy), dy * stride_ + dx});
+      }
+    }
+    std::sort(offsets.begin(), offsets.end());
+    for (const auto& [gap, offset] : offsets) offsets_.push_back(offset);
+
+    // Keep level coordinates (n 2^level) below 2^31.
+    max_level_ = options_.max_depth;
+    while (max_level_ > 0 && std::ldexp(static_cast<double>(std::max(nx_, ny_)), max_level_) >=
+                                 static_cast<double>(kBoundaryBit)) {
+      --max_level_;
+    }
+    active_.reserve(static_cast<size_t>(nx_) * ny_);
+    for (int y = 0; y < ny_; ++y) {
+      for (int x = 0; x < nx_; ++x) {
+        const BoxRelation rel =
+            periodic_ ? BoxRelation::kInside : domain_.Classify(LevelBox(x, y, base_side_));
+        if (rel == BoxRelation::kOutside) continue;
+        active_.push_back(
+            {static_cast<uint32_t>(x),
+             static_cast<uint32_t>(y) | (rel == BoxRelation::kCrossesBoundary ? kBoundaryBit : 0)});
+      }
+    }
+    live_ = active_.size();
+    return absl::OkStatus();
+  }
+
+  Box2 LevelBox(uint32_t x, uint32_t y, double side) const {
+    const Point2 lo{origin_.x + x * side, origin_.y + y * side};
+    return {lo, {lo.x + side, lo.y + side}};
+  }
+
+  // The padded index of the base cell holding p (clamped onto the grid).
+  size_t BaseIndex(Point2 p) const {
+    const int bx = std::clamp(static_cast<int>((p.x - origin_.x) / base_side_), 0, nx_ - 1);
+    const int by = std::clamp(static_cast<int>((p.y - origin_.y) / base_side_), 0, ny_ - 1);
+    return static_cast<size_t>(by + halo_) * stride_ + (bx + halo_);
+  }
+
+  double CellRadius(size_t i) const { return uniform_ ? r_min_ : cell_radius_[i]; }
+
+  // The index of a cell whose disk contains x (|x - c| < r), or -1 when x is uncovered.
+  int64_t CoveringCell(Point2 x) const {
+    const size_t base = BaseIndex(x);
+    const Point2* cells = cell_center_.data();
+    for (const int offset : offsets_) {
+      const size_t i = base + offset;
+      const double r = CellRadius(i);
+      if (SquaredDistance(x, cells[i]) < r * r) return static_cast<int64_t>(i);
+    }
+    return -1;
+  }
+
+  void Store(int x, int y, Point2 c, double r) {
+    const size_t i = static_cast<size_t>(y + halo_) * stride_ + (x + halo_);
+    cell_center_[i] = c;
+    if (!uniform_) cell_radius_[i] = r;
+  }
+
+  void AddDisk(Point2 c) {
+    ++disk_count_;
+    const double r = uniform_ ? r_min_ : sizing_.Radius(c);
+    const int bx = std::clamp(static_cast<int>((c.x - origin_.x) / base_side_), 0, nx_ - 1);
+    const int by = std::clamp(static_cast<int>((c.y - origin_.y) / base_side_), 0, ny_ - 1);
+    if (!periodic_) {
+      Store(bx, by, c, r);
+      return;
+    }
+    // Every periodic copy that falls on the padded grid (several on a torus smaller than the
+    // halo).
+    const int wraps = (halo_ + nx_ - 1) / nx_;
+    for (int ky = -wraps; ky <= wraps; ++ky) {
+      const int y = by + ky * ny_;
+      if (y < -halo_ || y >= ny_ + halo_) continue;
+      for (int kx = -wraps; kx <= wraps; ++kx) {
+        const int x = bx + kx * nx_;
+        if (x < -halo_ || x >= nx_ + halo_) continue;
+        Store(x, y, {c.x + kx * period_, c.y + ky * period_}, r);
+      }
+    }
+  }
+
+  // Whether the disk of padded cell i covers all of pts (within the tolerance).
+  bool CoversAll(size_t i, const Point2* pts, int n) const {
+    const double r = CellRadius(i);
+    const double r2 = r * r * (1 + kEps);
+    for (int k = 0; k < n; ++k) {
+      if (SquaredDistance(pts[k], cell_center_[i]) > r2) return false;
+    }
+    return true;
+  }
+
+  // Darts uniform over the union of the live cells, all of one size: each accepted centre is
+  // uniform over the uncovered part of D (rejection of covered darts keeps it so). Darts are drawn
+  // in blocks, in the same order as one at a time, so that the cells a dart will read can be
+  // prefetched a few darts ahead: at 10^6 disks the grid is far larger than the caches.
+  absl::Status ThrowDarts() {
+    const auto budget =
+        static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
+    constexpr int kBlock = 4096, kAheadCell = 16, kAheadRows = 8;
+    struct Dart {
+      uint32_t k;
+      double u, v;
+    };
+    std::vector<Dart> block(kBlock);
+    int64_t thrown = 0;
+    while (thrown < budget && live_ > 0) {
+      if (control_.ShouldStop()) return control_.StopStatus();
+      if (++blocks_ % 64 == 0) {
+        control_.Report({"sampling", disk_count_,
+                         std::min(0.99, static_cast<double>(disk_count_) / estimate_)});
+      }
+      if (active_.size() > 2 * live_ + 1024) Compact();
+      const size_t n = active_.size();
+      for (Dart& d : block) {
+        d.k = static_cast<uint32_t>(random_.Index(n));
+        d.u = random_.Uniform();
+        d.v = random_.Uniform();
+      }
+      for (int i = 0; i < kBlock; ++i) {
+        if (i + kAheadCell < kBlock) __builtin_prefetch(&active_[block[i + kAheadCell].k]);
+        if (i + kAheadRows < kBlock) PrefetchNeighbours(active_[block[i + kAheadRows].k]);
+        Cell& cell = active_[block[i].k];
+        if (cell.x == kDead) continue;  // rejected; not a dart over the live cells
+        ++thrown;
+        const bool boundary = (cell.y & kBoundaryBit) != 0;
+        const Point2 lo{origin_.x + cell.x * side_, origin_.y + (cell.y & ~kBoundaryBit) * side_};
+        const Point2 x{lo.x + side_ * block[i].u, lo.y + side_ * block[i].v};
+        if (periodic_ && (x.x >= period_ || x.y >= period_)) continue;  // round-off at the seam
+        if (boundary && !domain_.Contains(x)) continue;
+        if (const int64_t hit = CoveringCell(x); hit >= 0) {
+          // A miss. If the disk that covers the dart covers the whole cell, retire the cell now:
+          // later darts then waste less time on it.
+          if (!boundary) {
+            const Point2 corners[4] = {
+                lo, {lo.x + side_, lo.y}, {lo.x, lo.y + side_}, {lo.x + side_, lo.y + side_}};
+            if (CoversAll(static_cast<size_t>(hit), corners, 4)) Retire(cell);
+          }
+          continue;
+        }
+        AddDisk(x);
+        // The cell's diagonal is at most r_min: the new disk covers all of it.
+        Retire(cell);
+        if (live_ == 0) break;
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  void PrefetchNeighbours(const Cell& cell) const {
+    if (cell.x == kDead) return;
+    const Point2 p{origin_.x + (cell.x + 0.5) * side_,
+                   origin_.y + ((cell.y & ~kBoundaryBit) + 0.5) * side_};
+    const Point2* row = &cell_center_[BaseIndex(p) - static_cast<size_t>(halo_) * stride_ - halo_];
+    for (int dy = 0; dy <= 2 * halo_; ++dy, row += stride_) {
+      for (int dx = 0; dx <= 2 * halo_; dx += 4) __builtin_prefetch(row + dx);
+    }
+  }
+
+  void Retire(Cell& cell) {
+    cell.x = kDead;
+    --live_;
+  }
+
+  // Drops dead cells, keeping the order (and with it the locality of the refinement pass).
+  void Compact() {
+    std::erase_if(active_, [](const Cell& c) { return c.x == kDead; });
+    live_ = active_.size();
+  }
+
+  // Splits every active cell into four and keeps the children that meet D and are not covered by
+  // a single disk. The 3 x 3 lattice points of a parent are tested once against each nearby
+  // disk, as bit masks; children at the boundary use the exact clip vertices instead.
+  absl::Status Refine() {
+    std::vector<Cell> next;
+    next.reserve(active_.size() * 2);
+    const double half = side_ / 2;
+    // Bit (row * 3 + col) is lattice point (col, row); each child needs its four corners.
+    static constexpr uint16_t kChildMask[4] = {0b000011011, 0b000110110, 0b011011000, 0b110110000};
+    std::vector<Point2> clip;
+    for (size_t n = 0; n < active_.size(); ++n) {
+      if ((n & 65535) == 0 && control_.ShouldStop()) return control_.StopStatus();
+      const Cell c = active_[n];
+      const bool boundary = (c.y & kBoundaryBit) != 0;
+      const uint32_t cy = c.y & ~kBoundaryBit;
+      const Point2 lo{origin_.x + c.x * side_, origin_.y + cy * side_};
+      Point2 lattice[9];
+      for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col)
+          lattice[row * 3 + col] = {lo.x + col * half, lo.y + row * half};
+      }
+      const Point2 mid = lattice[4];
+      // A disk reaching a lattice point has its centre within r + half diagonal of the middle;
+      // one within r - half diagonal covers the whole parent.
+      const size_t base = BaseIndex(mid);
+      const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
+      uint16_t covered_children = 0;
+      for (const int offset : offsets_) {
+        const size_t i = base + offset;
+        const Point2 ctr = cell_center_[i];
+        if (ctr.x == kEmpty) continue;
+        const double r = CellRadius(i);
+        const double d2 = SquaredDistance(mid, ctr);
+        if (d2 > (r + half_diagonal) * (r + half_diagonal)) continue;
+        if (r > half_diagonal && d2 <= (r - half_diagonal) * (r - half_diagonal)) {
+          covered_children = 0b1111;
+          break;
+        }
+        const double r2 = r * r * (1 + kEps);
+        uint16_t inside = 0;
+        for (int k = 0; k < 9; ++k) {
+          if (SquaredDistance(lattice[k], ctr) <= r2) inside |= uint16_t{1} << k;
+        }
+        for (int k = 0; k < 4; ++k) {
+          if ((inside & kChildMask[k]) == kChildMask[k]) covered_children |= uint16_t{1} << k;
+        }
+        if (covered_children == 0b1111) break;
+      }
+      for (uint32_t k = 0; k < 4; ++k) {
+        if (covered_children & (1u << k)) continue;
+        const uint32_t x = 2 * c.x + (k & 1), y = 2 * cy + (k >> 1);
+        bool child_boundary = false;
+        if (boundary) {
+          const Box2 b = LevelBox(x, y, half);
+          const BoxRelation rel = domain_.Classify(b);
+          if (rel == BoxRelation::kOutside) continue;
+          child_boundary = rel == BoxRelation::kCrossesBoundary;
+          if (child_boundary && ClipCovered(b, &clip)) continue;
+        }
+        next.push_back({x, y | (child_boundary ? kBoundaryBit : 0)});
+      }
+    }
+    active_ = std::move(next);
+    live_ = active_.size();
+    return absl::OkStatus();
+  }
+
+  // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex.
+  bool ClipCovered(const Box2& box, std::vector<Point2>* clip) const {
+    clip->clear();
+    domain_.AppendClipVertices(box, clip);
+    if (clip->empty()) return true;  // box ∩ D is empty or degenerate
+    const size_t base = BaseIndex((*clip)[0]);
+    for (const int offset : offsets_) {
+      const size_t i = base + offset;
+      if (cell_center_[i].x == kEmpty) continue;
+      if (CoversAll(i, clip->data(), static_cast<int>(clip->size()))) return true;
+    }
+    return false;
+  }
+
+  const Domain& domain_;
+  const SizingFunction& sizing_;
+  const RunControl& control_;
+  const MpsOptions options_;
+  Random random_;
+  const bool periodic_;
+  const bool uniform_;
+  const double r_min_, r_max_;
+  double estimate_ = 1;
+  int64_t disk_count_ = 0;
+  int64_t blocks_ = 0;
+
+  Point2 origin_;
+  double base_side_ = 0;  // level-0 cell side, <= r_min / sqrt(2): one centre a cell at most
+  double side_ = 0;       // the current level's cell side
+  double period_ = 0;
+  int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, max_level_ = 0;
+  std::vector<Point2> cell_center_;  // padded base grid; kEmpty where no centre
+  std::vector<double> cell_radius_;  // padded base grid, variable radii only
+  std::vector<int> offsets_;         // neighbour cells by padded index offset, nearest first
+  std::vector<Cell> active_;
+  size_t live_ = 0;
+};
+
+}  // namespace
+
+double EstimateMpsDiskCount(const Domain& domain, const SizingFunction& bound_sizing) {
+  // N pi r^2 / 4 = rho area, integrated over a variable r.
+  return kMpsDensity * 4 / std::numbers::pi * bound_sizing.InverseSquareIntegral(domain);
+}
+
+absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
+                                                  const SizingFunction& bound_sizing, uint64_t seed,
+                                                  const RunControl& control,
+                                                  const MpsOptions& options) {
+  if (!(bound_sizing.min_radius() > 0) ||
+      !(bound_sizing.max_radius() >= bound_sizing.min_radius())) {
+    return absl::FailedPreconditionError("the sizing function is not bound to the domain");
+  }
+  Sampler sampler(domain, bound_sizing, seed, control, options);
+  return sampler.Run();
+}
+
+}  // namespace disktune

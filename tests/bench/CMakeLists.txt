@@ -1,1 +1,9 @@
-# (filled in by the bench work)
+# Google Benchmark programs. Run them from a Release build, e.g.
+#   build/tests/bench/mps_bench --benchmark_counters_tabular=true
+find_package(benchmark REQUIRED)
+
+add_executable(mps_bench mps_bench.cc)
+target_link_libraries(mps_bench PRIVATE disktune_engine benchmark::benchmark)
+
+add_executable(verify_bench verify_bench.cc)
+target_link_libraries(verify_bench PRIVATE disktune_engine benchmark::benchmark)

@@ -1,0 +1,3 @@
+// placeholder until the verifier lands
+#include <benchmark/benchmark.h>
+BENCHMARK_MAIN();
