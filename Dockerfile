@@ -1,0 +1,23 @@
+# Multi-stage: build on debian:bookworm, run on debian:bookworm-slim as a non-root user.
+#   docker build -t disktune .
+#   docker run --rm -p 50051:50051 disktune
+FROM debian:bookworm AS build
+COPY deploy/install-deps.sh /src/deploy/install-deps.sh
+RUN /src/deploy/install-deps.sh build
+COPY . /src
+RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release \
+      -DDISKTUNE_BUILD_TESTS=OFF -DDISKTUNE_BUILD_BENCHMARKS=OFF \
+ && cmake --build /build -j"$(nproc)" \
+ && strip /build/server/service/disktuned /build/client/disktune
+
+FROM debian:bookworm-slim
+COPY deploy/install-deps.sh /tmp/install-deps.sh
+RUN /tmp/install-deps.sh runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh \
+ && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin disktune
+COPY --from=build /build/server/service/disktuned /build/client/disktune /usr/local/bin/
+USER disktune
+EXPOSE 50051
+HEALTHCHECK --interval=15s --timeout=5s --start-period=5s \
+  CMD ["disktune", "--server", "127.0.0.1:50051", "--timeout", "3", "health"]
+# Inside a container the service must listen on every interface to be reachable.
+ENTRYPOINT ["disktuned", "--address", "0.0.0.0:50051"]
