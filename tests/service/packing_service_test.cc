@@ -323,7 +323,7 @@ TEST(PackingServiceTest, NamesMustBeSessionsSlashId) {
   v1::Session keeper;
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.05, "keeper"), &keeper).ok());
   for (const char* bad : {"", "keeper", "sessions/", "sessions/Keeper", "sessions/a/b",
-                                 "session/keeper", "sessions/-a", "sessions/keeper "}) {
+                          "session/keeper", "sessions/-a", "sessions/keeper "}) {
     SCOPED_TRACE(bad);
     v1::Session session;
     EXPECT_STATUS(server.Get(bad, &session), grpc::StatusCode::INVALID_ARGUMENT,
