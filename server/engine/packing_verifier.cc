@@ -249,19 +249,113 @@ absl::StatusOr<Gap> Coverage(const Packing& packing, Mode mode, double r_max, do
   return gap;
 }
 
-void CheckConflicts(const Packing& packing, double r_max, PackingStats* stats) {
-  const int64_t n = packing.size();
-  for (int32_t i = 0; i < n; ++i) {
-    const double r_i = packing.radius(i);
-    packing.ForEachWithin(packing.center(i), 2 * r_max, [&](int32_t j, Vector2 d) {
-      if (j <= i) return;  // each pair once
-      const double r = std::min(r_i, packing.radius(j));
-      const double dist = Length(d);
-      stats->min_distance_ratio = std::min(stats->min_distance_ratio, dist / r);
-      if (dist < r * (1 - kEps)) ++stats->conflict_count;
-    });
+// Pairs closer than 2 r_max, each once. The packing's grid (ForEachWithin) is the reference
+// search, used for small grids; for speed, large packings are sorted into a contiguous copy with
+// cells of side >= 2 r_max and scanned over half of each cell's 3x3 neighbourhood (the torus
+// shift taken per cell, not per pair).
+class PairScan {
+ public:
+  PairScan(const Packing& packing, double r_max) : packing_(packing), reach_(2 * r_max) {}
+
+  // f(i, j, squared distance) for every pair closer than 2 r_max.
+  template <typename F>
+  void ForEachPair(F&& f) {
+    const Domain& domain = packing_.domain();
+    const Box2& box = domain.bounding_box();
+    const int64_t n = packing_.size();
+    // At most about 2 cells a disk, so a sparse packing does not pay for empty cells.
+    double side = std::max(reach_, 1e-300);
+    while ((box.width() / side) * (box.height() / side) > 2.0 * static_cast<double>(n) + 16) {
+      side *= 1.25;
+    }
+    const int nx = static_cast<int>(std::min(box.width() / side, 1e9));
+    const int ny = static_cast<int>(std::min(box.height() / side, 1e9));
+    if (nx < 3 || ny < 3) {
+      // Too few cells for the sorted scan (it needs distinct neighbour cells).
+      for (int32_t i = 0; i < n; ++i) {
+        packing_.ForEachWithin(packing_.center(i), reach_, [&](int32_t j, Vector2 d) {
+          if (j > i) f(i, j, SquaredLength(d));
+        });
+      }
+      return;
+    }
+    const double cw = box.width() / nx, ch = box.height() / ny;
+    const auto cell_of = [&](Point2 p) {
+      const int x = std::clamp(static_cast<int>((p.x - box.lo.x) / cw), 0, nx - 1);
+      const int y = std::clamp(static_cast<int>((p.y - box.lo.y) / ch), 0, ny - 1);
+      return static_cast<size_t>(y) * nx + x;
+    };
+    // Counting sort of the disks by cell.
+    std::vector<int32_t> start(static_cast<size_t>(nx) * ny + 1, 0);
+    for (int32_t i = 0; i < n; ++i) ++start[cell_of(packing_.center(i)) + 1];
+    for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+    std::vector<int32_t> order(n);
+    std::vector<Point2> sorted(n);
+    {
+      std::vector<int32_t> fill(start.begin(), start.end() - 1);
+      for (int32_t i = 0; i < n; ++i) {
+        const int32_t k = fill[cell_of(packing_.center(i))]++;
+        order[k] = i;
+        sorted[k] = packing_.center(i);
+      }
+    }
+    const double reach2 = reach_ * reach_;
+    const bool periodic = domain.periodic();
+    const double period = domain.side();
+    // Half of the 3x3 neighbourhood: every pair of distinct neighbour cells is scanned once.
+    constexpr int kOffsets[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    for (int cy = 0; cy < ny; ++cy) {
+      for (int cx = 0; cx < nx; ++cx) {
+        const size_t c = static_cast<size_t>(cy) * nx + cx;
+        const int32_t b0 = start[c], b1 = start[c + 1];
+        for (int32_t a = b0; a < b1; ++a) {
+          for (int32_t b = a + 1; b < b1; ++b) {
+            const double d2 = SquaredDistance(sorted[a], sorted[b]);
+            if (d2 <= reach2) f(order[a], order[b], d2);
+          }
+        }
+        for (const auto& o : kOffsets) {
+          int x = cx + o[0], y = cy + o[1];
+          Vector2 shift{0, 0};
+          if (x < 0 || x >= nx || y >= ny) {
+            if (!periodic) continue;
+            if (x < 0) x += nx, shift.x = -period;
+            if (x >= nx) x -= nx, shift.x = period;
+            if (y >= ny) y -= ny, shift.y = period;
+          }
+          const size_t e = static_cast<size_t>(y) * nx + x;
+          const int32_t e0 = start[e], e1 = start[e + 1];
+          for (int32_t a = b0; a < b1; ++a) {
+            const Point2 pa = sorted[a] - shift;
+            for (int32_t b = e0; b < e1; ++b) {
+              const double d2 = SquaredDistance(pa, sorted[b]);
+              if (d2 <= reach2) f(order[a], order[b], d2);
+            }
+          }
+        }
+      }
+    }
   }
-  stats->conflict_free = stats->conflict_count == 0;
+
+ private:
+  const Packing& packing_;
+  const double reach_;
+};
+
+void CheckConflicts(const Packing& packing, double r_max, PackingStats* stats) {
+  double min_ratio2 = kInf;
+  int64_t conflicts = 0;
+  const bool uniform = packing.radii().empty();
+  const double r_uniform = packing.empty() ? 0 : packing.radius(0);
+  PairScan(packing, r_max).ForEachPair([&](int32_t i, int32_t j, double d2) {
+    const double r = uniform ? r_uniform : std::min(packing.radius(i), packing.radius(j));
+    min_ratio2 = std::min(min_ratio2, d2 / (r * r));
+    const double limit = r * (1 - kEps);
+    if (d2 < limit * limit) ++conflicts;
+  });
+  stats->min_distance_ratio = std::sqrt(min_ratio2);
+  stats->conflict_count = conflicts;
+  stats->conflict_free = conflicts == 0;
 }
 
 template <typename T>

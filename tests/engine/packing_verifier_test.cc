@@ -203,6 +203,15 @@ void AddJitteredGrid(Packing* packing, const Box2& box, int g, double jitter, ui
   }
 }
 
+// The unit square with a square hole, and a non-convex L shape with a sharp notch.
+MultiPolygon SquareWithHole() {
+  return {Polygon{{Ring{{0, 0}, {1, 0}, {1, 1}, {0, 1}},
+                   Ring{{0.35, 0.4}, {0.35, 0.65}, {0.6, 0.65}, {0.6, 0.4}}}}};
+}
+MultiPolygon NotchedL() {
+  return {Polygon{{Ring{{0, 0}, {1, 0}, {1, 0.4}, {0.45, 0.42}, {0.4, 1}, {0, 1}}}}};
+}
+
 TEST(PackingVerifierTest, DenseTriangularLatticeIsConflictFreeAndMaximal) {
   const Lattice lattices[] = {{26, 30}, {90, 104}, {194, 224}};
   const Point2 offsets[] = {{0, 0}, {0.3e-3, 0.7e-3}, {1e-5, 0.5 / 30}};
@@ -323,6 +332,47 @@ TEST(PackingVerifierTest, LargerJitteredTorusMatchesSampledGap) {
   }
 }
 
+// Many disks and many conflicts: the pair figures against all pairs.
+void ExpectPairFiguresMatch(const Packing& packing) {
+  const PackingStats stats = VerifyOrDie(packing);
+  const Domain& domain = packing.domain();
+  int64_t conflicts = 0;
+  double min_ratio = kInf;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    for (int32_t j = i + 1; j < packing.size(); ++j) {
+      const double d = domain.periodic()
+                           ? TorusDistance(packing.center(i), packing.center(j), domain.side())
+                           : Distance(packing.center(i), packing.center(j));
+      const double r = std::min(packing.radius(i), packing.radius(j));
+      min_ratio = std::min(min_ratio, d / r);
+      if (d < r * (1 - kEps)) ++conflicts;
+    }
+  }
+  EXPECT_GT(conflicts, 10);
+  EXPECT_EQ(stats.conflict_count, conflicts);
+  EXPECT_FALSE(stats.conflict_free);
+  EXPECT_NEAR(stats.min_distance_ratio, min_ratio, 1e-12);
+}
+
+TEST(PackingVerifierTest, ConflictsMatchAllPairsOnTorus) {
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    const int g = 25;
+    auto packing = TorusPacking(1, 1.05 / g);
+    AddJitteredGrid(packing.get(), {{0, 0}, {1, 1}}, g, 0.45, seed);
+    ExpectPairFiguresMatch(*packing);
+  }
+}
+
+TEST(PackingVerifierTest, ConflictsMatchAllPairsInPolygon) {
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    const int g = 25;
+    ASSIGN_OR_SKIP(auto packing, MakePacking(Domain::Polygonal(SquareWithHole()),
+                                             SizingFunction::Uniform(1.05 / g)));
+    AddJitteredGrid(packing.get(), {{0, 0}, {1, 1}}, g, 0.45, seed);
+    ExpectPairFiguresMatch(*packing);
+  }
+}
+
 TEST(PackingVerifierTest, EmptyPackingIsNotMaximal) {
   auto packing = TorusPacking(1, 0.1);
   const PackingStats stats = VerifyOrDie(*packing);
@@ -392,15 +442,6 @@ TEST(PackingVerifierTest, HonoursDeadlineAndCancellation) {
   EXPECT_EQ(VerifyPacking(*packing, stop).status().code(), absl::StatusCode::kCancelled);
 }
 
-// The unit square with a square hole, and a non-convex L shape with a sharp notch.
-MultiPolygon SquareWithHole() {
-  return {Polygon{{Ring{{0, 0}, {1, 0}, {1, 1}, {0, 1}},
-                   Ring{{0.35, 0.4}, {0.35, 0.65}, {0.6, 0.65}, {0.6, 0.4}}}}};
-}
-MultiPolygon NotchedL() {
-  return {Polygon{{Ring{{0, 0}, {1, 0}, {1, 0.4}, {0.45, 0.42}, {0.4, 1}, {0, 1}}}}};
-}
-
 TEST(PackingVerifierTest, PolygonMatchesBruteForce) {
   for (const MultiPolygon& shape : {SquareWithHole(), NotchedL()}) {
     for (uint32_t seed = 1; seed <= 6; ++seed) {
@@ -465,13 +506,13 @@ TEST(PackingVerifierTest, VariableRadiusInPolygonMatchesBruteForce) {
 TEST(PackingVerifierTest, DISABLED_MillionDisksTiming) {
   const Lattice lattice{930, 1074};
   {
-    auto packing = TorusPacking(1, lattice.a());
+    auto packing = TorusPacking(1, lattice.nn());
     lattice.Fill(packing.get(), {0, 0});
     const auto t0 = std::chrono::steady_clock::now();
     const PackingStats stats = VerifyOrDie(*packing);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("triangular lattice, %lld disks, r = %.6f: %.3f s\n",
-                static_cast<long long>(stats.disk_count), lattice.a(), s);
+                static_cast<long long>(stats.disk_count), lattice.nn(), s);
     EXPECT_TRUE(stats.maximal);
     EXPECT_TRUE(stats.conflict_free);
   }
