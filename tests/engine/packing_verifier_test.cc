@@ -373,6 +373,21 @@ TEST(PackingVerifierTest, ConflictsMatchAllPairsInPolygon) {
   }
 }
 
+TEST(PackingVerifierTest, HugeGapOnTorusFallsBackToFullCopy) {
+  // A small cluster in the middle: its own triangles are small, but the gap across the torus
+  // edges is far wider than the ghost band (2.5 r), so the verifier must use the 3x3 copy.
+  for (const double spacing : {0.05, 0.07}) {
+    auto packing = TorusPacking(1, 0.05);
+    for (int j = -1; j <= 1; ++j) {
+      for (int i = -1; i <= 1; ++i) packing->Add({0.5 + i * spacing, 0.5 + j * spacing * 0.9});
+    }
+    ExpectMatchesReference(*packing);
+    const PackingStats stats = VerifyOrDie(*packing);
+    EXPECT_GT(stats.max_gap_ratio, 2.5 * 2);
+    EXPECT_FALSE(stats.maximal);
+  }
+}
+
 TEST(PackingVerifierTest, EmptyPackingIsNotMaximal) {
   auto packing = TorusPacking(1, 0.1);
   const PackingStats stats = VerifyOrDie(*packing);
