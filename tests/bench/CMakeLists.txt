@@ -7,3 +7,8 @@ target_link_libraries(mps_bench PRIVATE disktune_engine benchmark::benchmark)
 
 add_executable(verify_bench verify_bench.cc)
 target_link_libraries(verify_bench PRIVATE disktune_engine benchmark::benchmark)
+target_compile_definitions(verify_bench PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+# StreamPoints over loopback TCP against the real service, started in-process.
+add_executable(stream_bench stream_bench.cc)
+target_link_libraries(stream_bench PRIVATE disktune_service benchmark::benchmark)
