@@ -17,11 +17,15 @@ namespace {
 constexpr double kMpsDensity = 0.547;
 // Base grids larger than this are refused: they would cost far more memory than the disks.
 constexpr double kMaxBaseCells = 256.0 * 1024 * 1024;
-constexpr double kEmpty = std::numeric_limits<double>::infinity();
+// A centre is stored as its offset in its base cell in units of 2^-32 of the cell side, x in the
+// high half and y in the low half. Darts are drawn on that lattice, so the code is exact, and a
+// cell takes 8 bytes: the grid of 10^6 disks stays near the caches.
+constexpr uint64_t kEmpty = std::numeric_limits<uint64_t>::max();
+constexpr double kLattice = 0x1.0p-32;
 
-// An active cell of the flat quadtree at the current level: integer coordinates in units of
-// the level's cell side. The top bit of y marks cells that cross the domain boundary; x ==
-// kDead marks a cell found covered during the level (compacted away later, keeping the order).
+// An active cell of the flat quadtree at the current level: integer coordinates in units of the
+// level's cell side. The top bit of y marks cells that cross the domain boundary; x == kDead
+// marks a cell found covered during the level (compacted away later, keeping the order).
 struct Cell {
   uint32_t x;
   uint32_t y;
@@ -29,9 +33,9 @@ struct Cell {
 constexpr uint32_t kBoundaryBit = 1u << 31;
 constexpr uint32_t kDead = std::numeric_limits<uint32_t>::max();
 
-// xoshiro256++ (Blackman and Vigna 2019), seeded by SplitMix64: a small, fast generator of
-// high statistical quality. Spelled out here so that a seed gives the same packing with every
-// standard library; std::mt19937_64 cost a fifth of the sampler's time.
+// xoshiro256++ (Blackman and Vigna 2019), seeded by SplitMix64: a small, fast generator of high
+// statistical quality. Spelled out so that a seed gives the same packing with every standard
+// library; std::mt19937_64 cost a fifth of the sampler's time.
 class Random {
  public:
   explicit Random(uint64_t seed) {
@@ -54,9 +58,7 @@ class Random {
     s_[3] = Rotl(s_[3], 45);
     return result;
   }
-  // Uniform in [0, 1) with 53 random bits.
-  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-  // Uniform in [0, n) (Lemire's multiply-shift; the bias is below 2^-40 for our n).
+  // Uniform in [0, n) (Lemire's multiply-shift; the bias is below 2^-32 for our n).
   size_t Index(size_t n) {
     return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
   }
@@ -67,9 +69,10 @@ class Random {
 };
 
 // The sampler keeps its own grid of base cells of side <= r_min / sqrt(2), so that a cell holds
-// at most one centre, stored inline (no indirection in the hot loops). The grid has a halo of
-// `reach` cells on every side: on the torus the halo holds the periodic copies of the centres
-// near the opposite edges, so neighbour scans never wrap; for polygons it stays empty.
+// at most one centre, stored inline as a code (no indirection in the hot loops). The grid has a
+// halo of `reach` cells on every side: on the torus the halo holds the codes of the centres near
+// the opposite edges, whose positions then come out shifted by the period, so neighbour scans
+// never wrap; for polygons it stays empty.
 class Sampler {
  public:
   Sampler(const Domain& domain, const SizingFunction& sizing, uint64_t seed,
@@ -87,12 +90,12 @@ class Sampler {
   absl::StatusOr<Packing> Run() {
     if (absl::Status s = InitGrid(); !s.ok()) return s;
     estimate_ = std::max(1.0, EstimateMpsDiskCount(domain_, sizing_));
-    for (int level = 0;; ++level) {
-      side_ = base_side_ / std::ldexp(1.0, level);
+    for (level_ = 0;; ++level_) {
+      side_ = std::ldexp(base_side_, -level_);
       if (absl::Status s = ThrowDarts(); !s.ok()) return s;
       Compact();
       // Below the last level the cells are beneath the predicates' resolution.
-      if (live_ == 0 || level >= max_level_) break;
+      if (live_ == 0 || level_ >= max_level_) break;
       if (absl::Status s = Refine(); !s.ok()) return s;
     }
     // The packing in grid order: neighbours in space are neighbours in memory, which the
@@ -100,9 +103,9 @@ class Sampler {
     Packing packing(domain_, sizing_);
     packing.Reserve(static_cast<size_t>(disk_count_));
     for (int y = 0; y < ny_; ++y) {
-      const Point2* row = &cell_center_[static_cast<size_t>(y + halo_) * stride_ + halo_];
+      const uint64_t* row = &cell_code_[BaseOf(0, y).index];
       for (int x = 0; x < nx_; ++x) {
-        if (row[x].x != kEmpty) packing.Add(row[x]);
+        if (row[x] != kEmpty) packing.Add(Center(row[x], x, y));
       }
     }
     control_.Report({"sampling", packing.size(), 1.0});
@@ -110,6 +113,20 @@ class Sampler {
   }
 
  private:
+  struct BaseCell {
+    int x, y;
+    size_t index;  // in the padded grid
+  };
+  struct Offset {
+    int linear;  // in the padded grid
+    int dx, dy;
+  };
+  // An occupied cell near a query, with its centre (shifted to the copy nearest the query).
+  struct Neighbour {
+    size_t index;
+    Point2 center;
+  };
+
   absl::Status InitGrid() {
     const Box2& box = domain_.bounding_box();
     base_side_ = r_min_ / std::numbers::sqrt2;
@@ -132,25 +149,28 @@ class Sampler {
     halo_ = static_cast<int>(std::ceil(r_max_ / base_side_));
     stride_ = nx_ + 2 * halo_;
     const size_t padded = static_cast<size_t>(stride_) * (ny_ + 2 * halo_);
-    cell_center_.assign(padded, Point2{kEmpty, kEmpty});
+    cell_code_.assign(padded, kEmpty);
     if (!uniform_) cell_radius_.assign(padded, 0.0);
-    // Offsets of the cells that may hold a centre within r_max of a point in the central cell,
-    // nearest first so that a conflict is usually found in the first few.
-    std::vector<std::pair<double, int>> offsets;
+    // The cells that may hold a centre within r_max of a point in the central cell, nearest first
+    // so that a conflict is usually found in the first few.
+    std::vector<std::pair<double, Offset>> offsets;
     for (int dy = -halo_; dy <= halo_; ++dy) {
       for (int dx = -halo_; dx <= halo_; ++dx) {
         const double gx = std::max(std::abs(dx) - 1, 0) * base_side_;
         const double gy = std::max(std::abs(dy) - 1, 0) * base_side_;
         const double gap2 = gx * gx + gy * gy;
-        if (gap2 < r_max_ * r_max_)
-          offsets.push_back({gap2 + 1e-3 * (dx * dx + dy * dy), dy * stride_ + dx});
+        if (gap2 < r_max_ * r_max_) {
+          offsets.push_back({gap2 + 1e-3 * base_side_ * base_side_ * (dx * dx + dy * dy),
+                             {dy * stride_ + dx, dx, dy}});
+        }
       }
     }
-    std::sort(offsets.begin(), offsets.end());
-    for (const auto& [gap, offset] : offsets) offsets_.push_back(offset);
+    std::stable_sort(offsets.begin(), offsets.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& entry : offsets) offsets_.push_back(entry.second);
 
-    // Keep level coordinates (n 2^level) below 2^31.
-    max_level_ = options_.max_depth;
+    // Keep level coordinates (n 2^level) below 2^31, and 8 random bits for a dart's offset.
+    max_level_ = std::min(options_.max_depth, 24);
     while (max_level_ > 0 && std::ldexp(static_cast<double>(std::max(nx_, ny_)), max_level_) >=
                                  static_cast<double>(kBoundaryBit)) {
       --max_level_;
@@ -175,79 +195,103 @@ class Sampler {
     return {lo, {lo.x + side, lo.y + side}};
   }
 
-  // The padded index of the base cell holding p (clamped onto the grid).
-  size_t BaseIndex(Point2 p) const {
-    const int bx = std::clamp(static_cast<int>((p.x - origin_.x) / base_side_), 0, nx_ - 1);
-    const int by = std::clamp(static_cast<int>((p.y - origin_.y) / base_side_), 0, ny_ - 1);
-    return static_cast<size_t>(by + halo_) * stride_ + (bx + halo_);
+  BaseCell BaseOf(int x, int y) const {
+    return {x, y, static_cast<size_t>(y + halo_) * stride_ + (x + halo_)};
   }
-
+  // The base cell holding p (clamped onto the grid).
+  BaseCell BaseOf(Point2 p) const {
+    return BaseOf(std::clamp(static_cast<int>((p.x - origin_.x) / base_side_), 0, nx_ - 1),
+                  std::clamp(static_cast<int>((p.y - origin_.y) / base_side_), 0, ny_ - 1));
+  }
+  // The base cell of a level cell.
+  BaseCell BaseOf(const Cell& c) const {
+    return BaseOf(static_cast<int>(c.x >> level_),
+                  static_cast<int>((c.y & ~kBoundaryBit) >> level_));
+  }
+  // The centre coded `code` in the (possibly halo) base cell (x, y).
+  Point2 Center(uint64_t code, int x, int y) const {
+    return {origin_.x + (x + static_cast<double>(code >> 32) * kLattice) * base_side_,
+            origin_.y + (y + static_cast<double>(code & 0xffffffffu) * kLattice) * base_side_};
+  }
   double CellRadius(size_t i) const { return uniform_ ? r_min_ : cell_radius_[i]; }
 
-  // The index of a cell whose disk contains x (|x - c| < r), or -1 when x is uncovered.
-  int64_t CoveringCell(Point2 x) const {
-    const size_t base = BaseIndex(x);
-    const Point2* cells = cell_center_.data();
-    for (const int offset : offsets_) {
-      const size_t i = base + offset;
-      const double r = CellRadius(i);
-      if (SquaredDistance(x, cells[i]) < r * r) return static_cast<int64_t>(i);
+  // Calls f(neighbour) for the occupied cells near base cell b, nearest first, until f returns
+  // true; returns whether one did.
+  template <typename F>
+  bool AnyNeighbour(const BaseCell& b, F&& f) const {
+    const uint64_t* codes = cell_code_.data();
+    for (const Offset& o : offsets_) {
+      const size_t i = b.index + o.linear;
+      const uint64_t code = codes[i];
+      if (code == kEmpty) continue;
+      if (f(Neighbour{i, Center(code, b.x + o.dx, b.y + o.dy)})) return true;
     }
-    return -1;
+    return false;
   }
 
-  void Store(int x, int y, Point2 c, double r) {
-    const size_t i = static_cast<size_t>(y + halo_) * stride_ + (x + halo_);
-    cell_center_[i] = c;
+  // Whether the neighbour's disk covers all of pts (within the tolerance).
+  bool CoversAll(const Neighbour& n, const Point2* pts, size_t count) const {
+    const double r = CellRadius(n.index);
+    const double r2 = r * r * (1 + kEps);
+    for (size_t k = 0; k < count; ++k) {
+      if (SquaredDistance(pts[k], n.center) > r2) return false;
+    }
+    return true;
+  }
+
+  void Store(int x, int y, uint64_t code, double r) {
+    const size_t i = BaseOf(x, y).index;
+    cell_code_[i] = code;
     if (!uniform_) cell_radius_[i] = r;
   }
 
-  void AddDisk(Point2 c) {
+  void AddDisk(const BaseCell& b, uint64_t code, Point2 c) {
     ++disk_count_;
     const double r = uniform_ ? r_min_ : sizing_.Radius(c);
-    const int bx = std::clamp(static_cast<int>((c.x - origin_.x) / base_side_), 0, nx_ - 1);
-    const int by = std::clamp(static_cast<int>((c.y - origin_.y) / base_side_), 0, ny_ - 1);
     if (!periodic_) {
-      Store(bx, by, c, r);
+      Store(b.x, b.y, code, r);
       return;
     }
     // Every periodic copy that falls on the padded grid (several on a torus smaller than the
     // halo).
     const int wraps = (halo_ + nx_ - 1) / nx_;
     for (int ky = -wraps; ky <= wraps; ++ky) {
-      const int y = by + ky * ny_;
+      const int y = b.y + ky * ny_;
       if (y < -halo_ || y >= ny_ + halo_) continue;
       for (int kx = -wraps; kx <= wraps; ++kx) {
-        const int x = bx + kx * nx_;
+        const int x = b.x + kx * nx_;
         if (x < -halo_ || x >= nx_ + halo_) continue;
-        Store(x, y, {c.x + kx * period_, c.y + ky * period_}, r);
+        Store(x, y, code, r);
       }
     }
   }
 
-  // Whether the disk of padded cell i covers all of pts (within the tolerance).
-  bool CoversAll(size_t i, const Point2* pts, int n) const {
-    const double r = CellRadius(i);
-    const double r2 = r * r * (1 + kEps);
-    for (int k = 0; k < n; ++k) {
-      if (SquaredDistance(pts[k], cell_center_[i]) > r2) return false;
+  void PrefetchNeighbours(const Cell& cell) const {
+    if (cell.x == kDead) return;
+    const uint64_t* row =
+        &cell_code_[BaseOf(cell).index - static_cast<size_t>(halo_) * stride_ - halo_];
+    // Each row of the neighbourhood may straddle two cache lines: fetch both ends.
+    for (int dy = 0; dy <= 2 * halo_; ++dy, row += stride_) {
+      for (int dx = 0; dx < 2 * halo_; dx += 8) __builtin_prefetch(row + dx);
+      __builtin_prefetch(row + 2 * halo_);
     }
-    return true;
   }
 
   // Darts uniform over the union of the live cells, all of one size: each accepted centre is
   // uniform over the uncovered part of D (rejection of covered darts keeps it so). Darts are drawn
   // in blocks, in the same order as one at a time, so that the cells a dart will read can be
-  // prefetched a few darts ahead: at 10^6 disks the grid is far larger than the caches.
+  // prefetched a few darts ahead: at 10^6 disks the grid is larger than the caches.
   absl::Status ThrowDarts() {
     const auto budget =
         static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
     constexpr int kBlock = 4096, kAheadCell = 16, kAheadRows = 8;
     struct Dart {
-      uint32_t k;
-      double u, v;
+      uint32_t k;     // index into active_
+      uint64_t bits;  // 32 random bits for the x offset, 32 for y
     };
     std::vector<Dart> block(kBlock);
+    const uint32_t sub_mask = (1u << level_) - 1;
+    const int shift = 32 - level_;
     int64_t thrown = 0;
     while (thrown < budget && live_ > 0) {
       if (control_.ShouldStop()) return control_.StopStatus();
@@ -259,8 +303,7 @@ class Sampler {
       const size_t n = active_.size();
       for (Dart& d : block) {
         d.k = static_cast<uint32_t>(random_.Index(n));
-        d.u = random_.Uniform();
-        d.v = random_.Uniform();
+        d.bits = random_.Next();
       }
       for (int i = 0; i < kBlock; ++i) {
         if (i + kAheadCell < kBlock) __builtin_prefetch(&active_[block[i + kAheadCell].k]);
@@ -269,37 +312,40 @@ class Sampler {
         if (cell.x == kDead) continue;  // rejected; not a dart over the live cells
         ++thrown;
         const bool boundary = (cell.y & kBoundaryBit) != 0;
-        const Point2 lo{origin_.x + cell.x * side_, origin_.y + (cell.y & ~kBoundaryBit) * side_};
-        const Point2 x{lo.x + side_ * block[i].u, lo.y + side_ * block[i].v};
+        const uint32_t cy = cell.y & ~kBoundaryBit;
+        // The level cell is sub-cell (x & mask, y & mask) of its base cell; the lattice offsets
+        // of its points share their top `level` bits with that sub-cell index.
+        const BaseCell b = BaseOf(cell);
+        const uint64_t ox =
+            (static_cast<uint64_t>(cell.x & sub_mask) << shift) | ((block[i].bits >> 32) >> level_);
+        const uint64_t oy = (static_cast<uint64_t>(cy & sub_mask) << shift) |
+                            ((block[i].bits & 0xffffffffu) >> level_);
+        const uint64_t code = (ox << 32) | oy;
+        if (code == kEmpty) continue;  // the one lattice point that marks empty cells
+        const Point2 x = Center(code, b.x, b.y);
         if (periodic_ && (x.x >= period_ || x.y >= period_)) continue;  // round-off at the seam
         if (boundary && !domain_.Contains(x)) continue;
-        if (const int64_t hit = CoveringCell(x); hit >= 0) {
+        bool retire = false;
+        const bool covered = AnyNeighbour(b, [&](const Neighbour& nb) {
+          const double r = CellRadius(nb.index);
+          if (SquaredDistance(x, nb.center) >= r * r) return false;
           // A miss. If the disk that covers the dart covers the whole cell, retire the cell now:
           // later darts then waste less time on it.
           if (!boundary) {
+            const Point2 lo{origin_.x + cell.x * side_, origin_.y + cy * side_};
             const Point2 corners[4] = {
                 lo, {lo.x + side_, lo.y}, {lo.x, lo.y + side_}, {lo.x + side_, lo.y + side_}};
-            if (CoversAll(static_cast<size_t>(hit), corners, 4)) Retire(cell);
+            retire = CoversAll(nb, corners, 4);
           }
-          continue;
-        }
-        AddDisk(x);
-        // The cell's diagonal is at most r_min: the new disk covers all of it.
-        Retire(cell);
+          return true;
+        });
+        if (!covered) AddDisk(b, code, x);
+        // After a hit the cell's diagonal is at most r_min: the new disk covers all of it.
+        if (!covered || retire) Retire(cell);
         if (live_ == 0) break;
       }
     }
     return absl::OkStatus();
-  }
-
-  void PrefetchNeighbours(const Cell& cell) const {
-    if (cell.x == kDead) return;
-    const Point2 p{origin_.x + (cell.x + 0.5) * side_,
-                   origin_.y + ((cell.y & ~kBoundaryBit) + 0.5) * side_};
-    const Point2* row = &cell_center_[BaseIndex(p) - static_cast<size_t>(halo_) * stride_ - halo_];
-    for (int dy = 0; dy <= 2 * halo_; ++dy, row += stride_) {
-      for (int dx = 0; dx <= 2 * halo_; dx += 4) __builtin_prefetch(row + dx);
-    }
   }
 
   void Retire(Cell& cell) {
@@ -320,6 +366,7 @@ class Sampler {
     std::vector<Cell> next;
     next.reserve(active_.size() * 2);
     const double half = side_ / 2;
+    const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
     // Bit (row * 3 + col) is lattice point (col, row); each child needs its four corners.
     static constexpr uint16_t kChildMask[4] = {0b000011011, 0b000110110, 0b011011000, 0b110110000};
     std::vector<Point2> clip;
@@ -331,36 +378,32 @@ class Sampler {
       const Point2 lo{origin_.x + c.x * side_, origin_.y + cy * side_};
       Point2 lattice[9];
       for (int row = 0; row < 3; ++row) {
-        for (int col = 0; col < 3; ++col)
+        for (int col = 0; col < 3; ++col) {
           lattice[row * 3 + col] = {lo.x + col * half, lo.y + row * half};
+        }
       }
       const Point2 mid = lattice[4];
       // A disk reaching a lattice point has its centre within r + half diagonal of the middle;
       // one within r - half diagonal covers the whole parent.
-      const size_t base = BaseIndex(mid);
-      const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
       uint16_t covered_children = 0;
-      for (const int offset : offsets_) {
-        const size_t i = base + offset;
-        const Point2 ctr = cell_center_[i];
-        if (ctr.x == kEmpty) continue;
-        const double r = CellRadius(i);
-        const double d2 = SquaredDistance(mid, ctr);
-        if (d2 > (r + half_diagonal) * (r + half_diagonal)) continue;
+      AnyNeighbour(BaseOf(c), [&](const Neighbour& nb) {
+        const double r = CellRadius(nb.index);
+        const double d2 = SquaredDistance(mid, nb.center);
+        if (d2 > (r + half_diagonal) * (r + half_diagonal)) return false;
         if (r > half_diagonal && d2 <= (r - half_diagonal) * (r - half_diagonal)) {
           covered_children = 0b1111;
-          break;
+          return true;
         }
         const double r2 = r * r * (1 + kEps);
         uint16_t inside = 0;
         for (int k = 0; k < 9; ++k) {
-          if (SquaredDistance(lattice[k], ctr) <= r2) inside |= uint16_t{1} << k;
+          if (SquaredDistance(lattice[k], nb.center) <= r2) inside |= uint16_t{1} << k;
         }
         for (int k = 0; k < 4; ++k) {
           if ((inside & kChildMask[k]) == kChildMask[k]) covered_children |= uint16_t{1} << k;
         }
-        if (covered_children == 0b1111) break;
-      }
+        return covered_children == 0b1111;
+      });
       for (uint32_t k = 0; k < 4; ++k) {
         if (covered_children & (1u << k)) continue;
         const uint32_t x = 2 * c.x + (k & 1), y = 2 * cy + (k >> 1);
@@ -385,13 +428,10 @@ class Sampler {
     clip->clear();
     domain_.AppendClipVertices(box, clip);
     if (clip->empty()) return true;  // box ∩ D is empty or degenerate
-    const size_t base = BaseIndex((*clip)[0]);
-    for (const int offset : offsets_) {
-      const size_t i = base + offset;
-      if (cell_center_[i].x == kEmpty) continue;
-      if (CoversAll(i, clip->data(), static_cast<int>(clip->size()))) return true;
-    }
-    return false;
+    // A disk covering the clip vertices holds (*clip)[0]: its centre is within r_max of it.
+    return AnyNeighbour(BaseOf((*clip)[0]), [&](const Neighbour& nb) {
+      return CoversAll(nb, clip->data(), clip->size());
+    });
   }
 
   const Domain& domain_;
@@ -410,10 +450,10 @@ class Sampler {
   double base_side_ = 0;  // level-0 cell side, <= r_min / sqrt(2): one centre a cell at most
   double side_ = 0;       // the current level's cell side
   double period_ = 0;
-  int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, max_level_ = 0;
-  std::vector<Point2> cell_center_;  // padded base grid; kEmpty where no centre
+  int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, level_ = 0, max_level_ = 0;
+  std::vector<uint64_t> cell_code_;  // padded base grid; kEmpty where no centre
   std::vector<double> cell_radius_;  // padded base grid, variable radii only
-  std::vector<int> offsets_;         // neighbour cells by padded index offset, nearest first
+  std::vector<Offset> offsets_;      // neighbour cells, nearest first
   std::vector<Cell> active_;
   size_t live_ = 0;
 };
