@@ -1,9 +1,13 @@
 #include "server/engine/maximal_poisson_disk_sampling.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -22,6 +26,37 @@ constexpr double kMaxBaseCells = 256.0 * 1024 * 1024;
 // cell takes 8 bytes: the grid of 10^6 disks stays near the caches.
 constexpr uint64_t kEmpty = std::numeric_limits<uint64_t>::max();
 constexpr double kLattice = 0x1.0p-32;
+
+// Large arrays on 2 MiB pages where the kernel allows it (transparent huge pages in madvise
+// mode): the darts read the grid at random, and with 4 KiB pages most reads of a 10^6-disk grid
+// would also miss the TLB.
+template <typename T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <typename U>
+  HugePageAllocator(const HugePageAllocator<U>&) {}
+  static constexpr size_t kHuge = size_t{2} << 20;
+  T* allocate(size_t n) {
+    const size_t bytes = n * sizeof(T);
+    if (bytes < 2 * kHuge) return static_cast<T*>(::operator new(bytes));
+    const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+    void* p = std::aligned_alloc(kHuge, rounded);
+    if (p == nullptr) throw std::bad_alloc();
+    madvise(p, rounded, MADV_HUGEPAGE);  // advice only: failure just means small pages
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, size_t n) {
+    if (n * sizeof(T) < 2 * kHuge) {
+      ::operator delete(p);
+    } else {
+      std::free(p);
+    }
+  }
+  friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
+};
+template <typename T>
+using HugeVector = std::vector<T, HugePageAllocator<T>>;
 
 // An active cell of the flat quadtree at the current level: integer coordinates in units of the
 // level's cell side. The top bit of y marks cells that cross the domain boundary; x == kDead
@@ -363,7 +398,7 @@ class Sampler {
   // a single disk. The 3 x 3 lattice points of a parent are tested once against each nearby
   // disk, as bit masks; children at the boundary use the exact clip vertices instead.
   absl::Status Refine() {
-    std::vector<Cell> next;
+    HugeVector<Cell> next;
     next.reserve(active_.size() * 2);
     const double half = side_ / 2;
     const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
@@ -451,10 +486,10 @@ class Sampler {
   double side_ = 0;       // the current level's cell side
   double period_ = 0;
   int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, level_ = 0, max_level_ = 0;
-  std::vector<uint64_t> cell_code_;  // padded base grid; kEmpty where no centre
-  std::vector<double> cell_radius_;  // padded base grid, variable radii only
-  std::vector<Offset> offsets_;      // neighbour cells, nearest first
-  std::vector<Cell> active_;
+  HugeVector<uint64_t> cell_code_;  // padded base grid; kEmpty where no centre
+  HugeVector<double> cell_radius_;  // padded base grid, variable radii only
+  std::vector<Offset> offsets_;     // neighbour cells, nearest first
+  HugeVector<Cell> active_;
   size_t live_ = 0;
 };
 
