@@ -4,6 +4,7 @@
 // the RPC, then each iteration streams all of it over a real TCP channel.
 #include <benchmark/benchmark.h>
 #include <malloc.h>
+#include <time.h>
 
 #include <chrono>
 #include <cmath>
@@ -27,15 +28,24 @@ constexpr int64_t kTargetDisks = 1'000'000;
 // The radius whose MPS of the unit torus holds about n disks (density 0.547).
 double RadiusForCount(double n) { return std::sqrt(0.547 * 4 / (std::numbers::pi * n)); }
 
-// Resident set size of this process in bytes (0 if /proc is unreadable).
+// Resident set size of this process in bytes (0 if /proc is unreadable). smaps_rollup walks the
+// page tables, so unlike VmRSS in /proc/self/status (per-thread counters folded in lazily) it
+// is exact right after another thread frees or trims memory.
 double ResidentBytes() {
-  std::ifstream status("/proc/self/status");
+  std::ifstream rollup("/proc/self/smaps_rollup");
   std::string line;
-  while (std::getline(status, line)) {
+  while (std::getline(rollup, line)) {
     long kib = 0;
-    if (std::sscanf(line.c_str(), "VmRSS: %ld kB", &kib) == 1) return 1024.0 * kib;
+    if (std::sscanf(line.c_str(), "Rss: %ld kB", &kib) == 1) return 1024.0 * kib;
   }
   return 0;
+}
+
+// CPU seconds used by every thread of this process (server and client alike).
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 // The server, one session and a client channel, set up once for every repetition.
@@ -47,6 +57,8 @@ struct StreamSetup {
   int64_t disk_count = 0;
   double rss_bytes_per_disk = 0;          // RSS growth across CreateSession
   double rss_trimmed_bytes_per_disk = 0;  // the same after malloc_trim(0)
+  double rss_baseline = 0;                // before CreateSession, trimmed
+  double trim_seconds = 0;                // what that malloc_trim(0) cost
   double create_seconds = 0;
 };
 
@@ -92,8 +104,12 @@ std::string SetUp(StreamSetup* setup) {
     return "the created session is not conflict-free and maximal";
   }
   const double rss_after = ResidentBytes();
+  const auto trim_start = std::chrono::steady_clock::now();
   malloc_trim(0);
+  setup->trim_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - trim_start).count();
   const double rss_trimmed = ResidentBytes();
+  setup->rss_baseline = rss_before;
   setup->session_name = created.name();
   setup->disk_count = created.stats().disk_count();
   const double n = static_cast<double>(setup->disk_count);
@@ -112,6 +128,9 @@ void BM_StreamPointsLoopback(benchmark::State& state, const StreamSetup* setup) 
   v1::PointsChunk chunk;
   int64_t points = 0;
   int64_t chunks = 0;
+  // On a shared machine wall time swings with other load; the CPU the server and client spend
+  // per stream does not, and bounds the wall time on an idle machine.
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     xyr.clear();
     grpc::ClientContext context;
@@ -139,7 +158,17 @@ void BM_StreamPointsLoopback(benchmark::State& state, const StreamSetup* setup) 
     points += setup->disk_count;
     benchmark::DoNotOptimize(xyr.data());
   }
+  // What the streams left resident (server snapshots freed but possibly kept by malloc), with
+  // the client's own copy released first.
+  xyr = {};
+  chunk.Clear();
+  const double n = static_cast<double>(setup->disk_count);
+  state.counters["rss_after_streams_B_per_disk"] = (ResidentBytes() - setup->rss_baseline) / n;
+  malloc_trim(0);
+  state.counters["rss_after_streams_trimmed_B_per_disk"] =
+      (ResidentBytes() - setup->rss_baseline) / n;
   const double iterations = static_cast<double>(state.iterations());
+  state.counters["process_cpu_ms"] = 1e3 * (ProcessCpuSeconds() - cpu_start) / iterations;
   state.counters["points"] = static_cast<double>(setup->disk_count);
   state.counters["chunks"] = static_cast<double>(chunks) / iterations;
   state.counters["points_per_s"] =
@@ -149,6 +178,7 @@ void BM_StreamPointsLoopback(benchmark::State& state, const StreamSetup* setup) 
   state.counters["rss_B_per_disk"] = setup->rss_bytes_per_disk;
   state.counters["rss_trimmed_B_per_disk"] = setup->rss_trimmed_bytes_per_disk;
   state.counters["create_s"] = setup->create_seconds;
+  state.counters["trim_ms"] = 1e3 * setup->trim_seconds;
 }
 
 }  // namespace
