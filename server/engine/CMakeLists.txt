@@ -6,9 +6,12 @@ set(CGAL_SOURCES
 add_library(disktune_engine STATIC
   background_grid.cc
   domain.cc
+  eject_void_diameter.cc
+  inject_void_diameter.cc
   maximal_poisson_disk_sampling.cc
   packing.cc
   sizing_function.cc
+  void_corners.cc
   wkt_reader.cc
   ${CGAL_SOURCES}
 )
