@@ -158,6 +158,7 @@ void BM_StreamPointsLoopback(benchmark::State& state, const StreamSetup* setup) 
     points += setup->disk_count;
     benchmark::DoNotOptimize(xyr.data());
   }
+  const double cpu_seconds = ProcessCpuSeconds() - cpu_start;
   // What the streams left resident (server snapshots freed but possibly kept by malloc), with
   // the client's own copy released first.
   xyr = {};
@@ -168,7 +169,7 @@ void BM_StreamPointsLoopback(benchmark::State& state, const StreamSetup* setup) 
   state.counters["rss_after_streams_trimmed_B_per_disk"] =
       (ResidentBytes() - setup->rss_baseline) / n;
   const double iterations = static_cast<double>(state.iterations());
-  state.counters["process_cpu_ms"] = 1e3 * (ProcessCpuSeconds() - cpu_start) / iterations;
+  state.counters["process_cpu_ms"] = 1e3 * cpu_seconds / iterations;
   state.counters["points"] = static_cast<double>(setup->disk_count);
   state.counters["chunks"] = static_cast<double>(chunks) / iterations;
   state.counters["points_per_s"] =
