@@ -121,6 +121,11 @@ PhaseAttempt VoidDiameterEjection::AttemptOn(Packing& packing, int32_t a, int32_
       if (SquaredLength(d) < rj * rj) ok = false;
     });
     if (!ok) continue;
+    // Variable radii: the new disk must not outweigh the two it replaces (density must fall).
+    if (!uniform &&
+        rx * rx >= packing.radius(a) * packing.radius(a) + packing.radius(b) * packing.radius(b)) {
+      continue;
+    }
     if (!uniform && !finder_.CoversVoid(void_, std::span<const LocalDisk>(&candidate, 1), false)) {
       continue;
     }

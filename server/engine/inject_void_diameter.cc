@@ -48,8 +48,15 @@ PhaseAttempt VoidDiameterInjection::AttemptAt(Packing& packing, int32_t p, Tunin
     if (!packing.AcceptsCenter(stored, p)) return undo();
     const int32_t id = packing.Add(stored);
     added_.push_back(id);
-    void_.remaining.push_back({id, x, packing.radius(id)});
-    finder_.ComputeCorners(&void_);
+    finder_.AddRemaining(&void_, {id, x, packing.radius(id)});
+  }
+  if (!uniform) {
+    // Variable radii: replacing p must raise the density, else the injection failed (paper
+    // section 5: one disk that covers every corner is no injection).
+    const double rp = packing.radius(p);
+    double sum = 0;
+    for (const int32_t id : added_) sum += packing.radius(id) * packing.radius(id);
+    if (added_.size() < 2 || sum <= rp * rp) return undo();
   }
   packing.Remove(p);
   PhaseAttempt outcome;

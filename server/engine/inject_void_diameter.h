@@ -4,7 +4,8 @@
 // is covered. p is thereby replaced by k >= 1 disks: k - 1 are injected and one counts as p moved.
 // Every new centre is a void corner, which lies strictly inside no disk (guide section 2), so the
 // packing stays conflict-free; it stays maximal because the loop ends only when the partial void
-// has no corner left.
+// has no corner left. With uniform radii an attempt that places one disk moves p to a corner
+// (density unchanged, as in the paper); with variable radii it is undone unless the density rises.
 #ifndef DISKTUNE_SERVER_ENGINE_INJECT_VOID_DIAMETER_H_
 #define DISKTUNE_SERVER_ENGINE_INJECT_VOID_DIAMETER_H_
 

@@ -202,41 +202,72 @@ void VoidCornerFinder::Find(const Packing& packing, std::span<const int32_t> rem
   ComputeCorners(out);
 }
 
+// x is a corner when it lies in the closure of S's union, strictly inside no remaining disk,
+// (for a point on S's own circles s1, s2) strictly inside no other disk of S, and in D.
+void VoidCornerFinder::Consider(const LocalVoid& v, Point2 x, int s1, int s2, bool check_domain,
+                                std::vector<Point2>* corners) const {
+  bool in_union = false;
+  for (const LocalDisk& s : v.removed) {
+    if (CoveredBy(x, s)) {
+      in_union = true;
+      break;
+    }
+  }
+  if (!in_union) return;
+  if (s1 >= 0) {
+    for (int k = 0; k < static_cast<int>(v.removed.size()); ++k) {
+      if (k != s1 && k != s2 && StrictlyInside(x, v.removed[k])) return;
+    }
+  }
+  for (const LocalDisk& q : v.remaining) {
+    if (StrictlyInside(x, q)) return;
+  }
+  if (check_domain && !domain_.periodic() && !domain_.Contains(x)) return;
+  const double merge = v.removed[0].radius * kEps;
+  for (const Point2& c : *corners) {
+    if (SquaredDistance(c, x) <= merge * merge) return;
+  }
+  corners->push_back(x);
+}
+
+void VoidCornerFinder::GatherBoundary(const std::vector<LocalDisk>& removed) const {
+  segment_scratch_.clear();
+  vertex_scratch_.clear();
+  if (domain_.periodic() || boundary_ == nullptr || removed.empty()) return;
+  const BoundaryIndex& index = *boundary_;
+  Box2 box{removed[0].center, removed[0].center};
+  for (const LocalDisk& s : removed) {
+    const double r = s.radius * (1 + kEps);
+    box.lo.x = std::min(box.lo.x, s.center.x - r);
+    box.lo.y = std::min(box.lo.y, s.center.y - r);
+    box.hi.x = std::max(box.hi.x, s.center.x + r);
+    box.hi.y = std::max(box.hi.y, s.center.y + r);
+  }
+  const int i0 = index.CellX(box.lo.x), i1 = index.CellX(box.hi.x);
+  const int j0 = index.CellY(box.lo.y), j1 = index.CellY(box.hi.y);
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      const size_t c = static_cast<size_t>(j) * index.nx + i;
+      for (uint32_t k = index.segment_start[c]; k < index.segment_start[c + 1]; ++k) {
+        segment_scratch_.push_back(index.segment_ids[k]);
+      }
+      for (uint32_t k = index.vertex_start[c]; k < index.vertex_start[c + 1]; ++k) {
+        if (box.Contains(index.vertices[k])) vertex_scratch_.push_back(index.vertices[k]);
+      }
+    }
+  }
+  std::sort(segment_scratch_.begin(), segment_scratch_.end());
+  segment_scratch_.erase(std::unique(segment_scratch_.begin(), segment_scratch_.end()),
+                         segment_scratch_.end());
+}
+
 void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
   const std::vector<LocalDisk>& removed = v->removed;
   const std::vector<LocalDisk>& remaining = v->remaining;
-  std::vector<Point2>& corners = v->corners;
-  corners.clear();
+  std::vector<Point2>* corners = &v->corners;
+  corners->clear();
+  v->circle_points = false;
   if (removed.empty()) return;
-  const double merge = removed[0].radius * kEps;
-  const double merge2 = merge * merge;
-  const bool polygonal = !domain_.periodic();
-
-  // x is a corner when it lies in the closure of S's union, strictly inside no remaining disk,
-  // (for a point on S's own circles s1, s2) strictly inside no other disk of S, and in D.
-  const auto consider = [&](Point2 x, int s1, int s2, bool check_domain) {
-    bool in_union = false;
-    for (const LocalDisk& s : removed) {
-      if (CoveredBy(x, s)) {
-        in_union = true;
-        break;
-      }
-    }
-    if (!in_union) return;
-    if (s1 >= 0) {
-      for (int k = 0; k < static_cast<int>(removed.size()); ++k) {
-        if (k != s1 && k != s2 && StrictlyInside(x, removed[k])) return;
-      }
-    }
-    for (const LocalDisk& q : remaining) {
-      if (StrictlyInside(x, q)) return;
-    }
-    if (check_domain && polygonal && !domain_.Contains(x)) return;
-    for (const Point2& c : corners) {
-      if (SquaredDistance(c, x) <= merge2) return;
-    }
-    corners.push_back(x);
-  };
 
   Point2 xs[2];
   // (a) crossings of two remaining circles.
@@ -244,7 +275,7 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
     for (size_t j = i + 1; j < remaining.size(); ++j) {
       const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
                                     remaining[j].radius, xs);
-      for (int k = 0; k < n; ++k) consider(xs[k], -1, -1, true);
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, corners);
     }
   }
   // (d) crossings on S's own circles; a circle without any crossing is wholly void or wholly
@@ -254,70 +285,75 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
     for (const LocalDisk& q : remaining) {
       const int n = CircleCrossings(removed[s].center, removed[s].radius, q.center, q.radius, xs);
       s_crossings[s] += n;
-      for (int k = 0; k < n; ++k) consider(xs[k], static_cast<int>(s), -1, true);
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, true, corners);
     }
     for (size_t t = s + 1; t < removed.size(); ++t) {
       const int n = CircleCrossings(removed[s].center, removed[s].radius, removed[t].center,
                                     removed[t].radius, xs);
       s_crossings[s] += n;
       s_crossings[t] += n;
-      for (int k = 0; k < n; ++k) consider(xs[k], static_cast<int>(s), static_cast<int>(t), true);
+      for (int k = 0; k < n; ++k) {
+        Consider(*v, xs[k], static_cast<int>(s), static_cast<int>(t), true, corners);
+      }
     }
   }
 
   // (b), (c) and the boundary part of (d): only polygon edges and vertices near S.
-  if (polygonal && boundary_ != nullptr) {
-    const BoundaryIndex& index = *boundary_;
-    Box2 box{{removed[0].center.x, removed[0].center.y},
-             {removed[0].center.x, removed[0].center.y}};
-    for (const LocalDisk& s : removed) {
-      const double r = s.radius * (1 + kEps);
-      box.lo.x = std::min(box.lo.x, s.center.x - r);
-      box.lo.y = std::min(box.lo.y, s.center.y - r);
-      box.hi.x = std::max(box.hi.x, s.center.x + r);
-      box.hi.y = std::max(box.hi.y, s.center.y + r);
+  GatherBoundary(removed);
+  for (const int32_t id : segment_scratch_) {
+    const Segment2& seg = boundary_->segments[id];
+    for (const LocalDisk& q : remaining) {
+      const int n = SegmentCrossings(seg, q.center, q.radius, xs);
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, corners);
     }
-    const int i0 = index.CellX(box.lo.x), i1 = index.CellX(box.hi.x);
-    const int j0 = index.CellY(box.lo.y), j1 = index.CellY(box.hi.y);
-    segment_scratch_.clear();
-    vertex_scratch_.clear();
-    for (int j = j0; j <= j1; ++j) {
-      for (int i = i0; i <= i1; ++i) {
-        const size_t c = static_cast<size_t>(j) * index.nx + i;
-        for (uint32_t k = index.segment_start[c]; k < index.segment_start[c + 1]; ++k) {
-          segment_scratch_.push_back(index.segment_ids[k]);
-        }
-        for (uint32_t k = index.vertex_start[c]; k < index.vertex_start[c + 1]; ++k) {
-          if (box.Contains(index.vertices[k])) vertex_scratch_.push_back(index.vertices[k]);
-        }
-      }
+    for (size_t s = 0; s < removed.size(); ++s) {
+      const int n = SegmentCrossings(seg, removed[s].center, removed[s].radius, xs);
+      s_crossings[s] += n;
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, false, corners);
     }
-    std::sort(segment_scratch_.begin(), segment_scratch_.end());
-    segment_scratch_.erase(std::unique(segment_scratch_.begin(), segment_scratch_.end()),
-                           segment_scratch_.end());
-    for (const int32_t id : segment_scratch_) {
-      const Segment2& seg = index.segments[id];
-      for (const LocalDisk& q : remaining) {
-        const int n = SegmentCrossings(seg, q.center, q.radius, xs);
-        for (int k = 0; k < n; ++k) consider(xs[k], -1, -1, false);
-      }
-      for (size_t s = 0; s < removed.size(); ++s) {
-        const int n = SegmentCrossings(seg, removed[s].center, removed[s].radius, xs);
-        s_crossings[s] += n;
-        for (int k = 0; k < n; ++k) consider(xs[k], static_cast<int>(s), -1, false);
-      }
-    }
-    for (const Point2& p : vertex_scratch_) consider(p, -1, -1, false);
   }
+  for (const Point2& p : vertex_scratch_) Consider(*v, p, -1, -1, false, corners);
 
   for (size_t s = 0; s < removed.size(); ++s) {
     if (s_crossings[s] != 0) continue;
+    v->circle_points = true;
     const LocalDisk& d = removed[s];
     const Point2 ring[4] = {{d.center.x + d.radius, d.center.y},
                             {d.center.x, d.center.y + d.radius},
                             {d.center.x - d.radius, d.center.y},
                             {d.center.x, d.center.y - d.radius}};
-    for (const Point2& x : ring) consider(x, static_cast<int>(s), -1, true);
+    for (const Point2& x : ring) Consider(*v, x, static_cast<int>(s), -1, true, corners);
+  }
+}
+
+void VoidCornerFinder::AddRemaining(LocalVoid* v, const LocalDisk& disk) const {
+  v->remaining.push_back(disk);
+  // Circle points of a crossing-free S circle may stop standing for it: start over.
+  if (v->circle_points || v->removed.empty()) {
+    ComputeCorners(v);
+    return;
+  }
+  // A new disk only filters the old corners and adds the crossings on its own circle.
+  std::vector<Point2>& corners = v->corners;
+  corners.erase(std::remove_if(corners.begin(), corners.end(),
+                               [&](Point2 c) { return StrictlyInside(c, disk); }),
+                corners.end());
+  Point2 xs[2];
+  const size_t last = v->remaining.size() - 1;
+  for (size_t i = 0; i < last; ++i) {
+    const LocalDisk& q = v->remaining[i];
+    const int n = CircleCrossings(q.center, q.radius, disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, &corners);
+  }
+  for (size_t s = 0; s < v->removed.size(); ++s) {
+    const LocalDisk& d = v->removed[s];
+    const int n = CircleCrossings(d.center, d.radius, disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, true, &corners);
+  }
+  GatherBoundary(v->removed);
+  for (const int32_t id : segment_scratch_) {
+    const int n = SegmentCrossings(boundary_->segments[id], disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, &corners);
   }
 }
 

@@ -54,6 +54,8 @@ struct LocalVoid {
   std::vector<LocalDisk> removed;    // S
   std::vector<LocalDisk> remaining;  // every other disk whose circle may meet a disk of S
   std::vector<Point2> corners;       // local; distinct within r * eps
+  // Some corners are points standing for a crossing-free circle of S (see ComputeCorners).
+  bool circle_points = false;
 };
 
 class VoidCornerFinder {
@@ -72,7 +74,13 @@ class VoidCornerFinder {
 
   // Recomputes v->corners from v->removed and v->remaining (for instance after disks were
   // appended to v->remaining: the corners of the partial void that is left).
+  // A disk of S whose circle crosses nothing is wholly void or wholly covered; four points of
+  // its circle then stand for it (the corner-free void of an isolated disk).
   void ComputeCorners(LocalVoid* v) const;
+  // Appends `disk` to v->remaining and updates v->corners to those of the partial void left, as
+  // ComputeCorners would (up to order), in time linear in the neighbours: the old corners not
+  // strictly inside the disk plus the admissible crossings on its circle.
+  void AddRemaining(LocalVoid* v, const LocalDisk& disk) const;
 
   // True when `candidates` (local, radius given) together with v.remaining cover the void of
   // v.removed: its corners are all strictly inside a candidate, and, unless `uniform` radii let
@@ -87,6 +95,10 @@ class VoidCornerFinder {
 
  private:
   struct BoundaryIndex;
+  void Consider(const LocalVoid& v, Point2 x, int s1, int s2, bool check_domain,
+                std::vector<Point2>* corners) const;
+  // Fills the scratch with the boundary edges and vertices near the disks of S.
+  void GatherBoundary(const std::vector<LocalDisk>& removed) const;
   VoidCornerFinder(Domain domain, double max_radius, std::shared_ptr<const BoundaryIndex> boundary);
 
   Domain domain_;

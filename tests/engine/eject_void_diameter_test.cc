@@ -207,3 +207,40 @@ TEST(VoidDiameterEjectionTest, SaturatesNearPaperLevelOnUnitTorus) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+// Variable radii: the partial void left by the new disk is checked as well.
+TEST(VoidDiameterEjectionTest, InvariantsWithVariableRadii) {
+  const Domain domain = Torus();
+  const auto sizing = SizingFunction::Radial({0.5, 0.5}, 0.015, 0.05, 0.015, 0.035);
+  ASSERT_TRUE(sizing.ok()) << sizing.status();
+  const auto bound = sizing->BindTo(domain);
+  ASSERT_TRUE(bound.ok()) << bound.status();
+  auto packing = SampleMaximalPoissonDisks(domain, *bound, 41);
+  ASSERT_TRUE(packing.ok());
+  RunAndCheck(*packing, 41, 800, 1, "radial sizing");
+}
+
+// Speed on a 10^5-disk torus packing (run by hand: --gtest_also_run_disabled_tests).
+TEST(VoidDiameterEjectionTest, DISABLED_SpeedOn100kDisks) {
+  Packing packing = Mps(Torus(), 0.00264, 51);
+  auto phase = VoidDiameterEjection::Create(packing);
+  ASSERT_TRUE(phase.ok());
+  TuningRng rng(51);
+  const int64_t n0 = packing.size();
+  for (int round = 0; round < 4; ++round) {
+    const double d0 = packing.density();
+    int64_t changes = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int64_t k = 0; k < n0; ++k) changes += phase->Attempt(packing, rng).changes();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("  %lld disks, density %.4f -> %.4f: %.0f attempts/s, %.0f changes/s\n",
+                static_cast<long long>(n0), d0, packing.density(), n0 / s, changes / s);
+  }
+  ExpectValid(packing, "speed run");
+}
+
+}  // namespace
+}  // namespace disktune

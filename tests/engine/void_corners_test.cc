@@ -288,6 +288,42 @@ void CheckCoversVoidAgainstSampling(const Domain& domain, double r, uint64_t see
   EXPECT_GE(agreed, 0.9 * should_cover);
 }
 
+// The incremental update after placing a disk at a corner gives the corners a full recomputation
+// gives (as sets), on the torus and near polygon boundaries.
+void CheckAddRemainingMatchesRecompute(const Domain& domain, double r, uint64_t seed) {
+  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
+  auto packing = SampleMaximalPoissonDisks(domain, sizing, seed);
+  ASSERT_TRUE(packing.ok());
+  const auto finder = VoidCornerFinder::Create(domain, r);
+  ASSERT_TRUE(finder.ok());
+  std::mt19937_64 rng(seed);
+  int updates = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int32_t removed[1] = {static_cast<int32_t>(rng() % packing->size())};
+    LocalVoid v = finder->Find(*packing, removed);
+    while (!v.corners.empty()) {
+      const LocalDisk added{-1, v.corners[rng() % v.corners.size()], r};
+      LocalVoid full = v;
+      full.remaining.push_back(added);
+      finder->ComputeCorners(&full);
+      finder->AddRemaining(&v, added);
+      ASSERT_EQ(v.corners.size(), full.corners.size()) << "seed " << seed << " trial " << trial;
+      for (const Point2& c : full.corners) {
+        EXPECT_TRUE(std::any_of(v.corners.begin(), v.corners.end(),
+                                [&](Point2 o) { return Distance(o, c) <= r * 1e-12; }));
+      }
+      ++updates;
+    }
+  }
+  EXPECT_GT(updates, 300);
+}
+
+TEST(VoidCornersTest, AddRemainingMatchesRecomputation) {
+  CheckAddRemainingMatchesRecompute(Torus(), 0.02, 3);
+  CheckAddRemainingMatchesRecompute(FromWktFile("comb.wkt"), 0.02, 4);
+  CheckAddRemainingMatchesRecompute(FromWktFile("l_shape_holes.wkt"), 0.02, 5);
+}
+
 TEST(VoidCornersTest, CoversVoidAgreesWithSamplingOnTorus) {
   CheckCoversVoidAgainstSampling(Torus(), 0.02, 7);
 }
