@@ -5,12 +5,14 @@ set(CGAL_SOURCES
 )
 add_library(disktune_engine STATIC
   background_grid.cc
+  density_tuner.cc
   domain.cc
   eject_void_diameter.cc
   inject_void_diameter.cc
   maximal_poisson_disk_sampling.cc
   packing.cc
   sizing_function.cc
+  tuning_phase.cc
   void_corners.cc
   wkt_reader.cc
   ${CGAL_SOURCES}

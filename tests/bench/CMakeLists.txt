@@ -12,3 +12,6 @@ target_compile_definitions(verify_bench PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJEC
 # StreamPoints over loopback TCP against the real service, started in-process.
 add_executable(stream_bench stream_bench.cc)
 target_link_libraries(stream_bench PRIVATE disktune_service benchmark::benchmark)
+
+add_executable(tune_bench tune_bench.cc)
+target_link_libraries(tune_bench PRIVATE disktune_engine benchmark::benchmark)

@@ -1,0 +1,186 @@
+#include "server/engine/density_tuner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace disktune {
+
+// The phases this build has, by direction, in order of aggressiveness; missing ones are skipped.
+struct DensityTuner::Phases {
+  std::vector<std::pair<TuningPhase, std::unique_ptr<PhaseOperation>>> inject, eject;
+};
+
+std::string_view TuningStopName(TuningStop stop) {
+  switch (stop) {
+    case TuningStop::kTargetReached:
+      return "target_reached";
+    case TuningStop::kSaturated:
+      return "saturated";
+    case TuningStop::kBudgetExhausted:
+      return "budget";
+    case TuningStop::kCancelled:
+      return "cancelled";
+    case TuningStop::kDeadlineExceeded:
+      return "deadline";
+  }
+  return "unknown";
+}
+
+absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
+                                                  const TuningOptions& options) {
+  if (!(options.target_density >= kSparsestDensity && options.target_density <= kDensestDensity)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "target density ", options.target_density, " is outside the maximal-packing range [",
+        kSparsestDensity, ", ", kDensestDensity, "] (the sparse and dense triangular lattices)"));
+  }
+  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
+    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
+  }
+  if (packing.empty()) return absl::FailedPreconditionError("the packing has no disks to tune");
+  if (options.phase.has_value()) {
+    const bool up = options.target_density > packing.density();
+    if (up != Injects(*options.phase)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the phase ", std::string(PhaseName(*options.phase)), (up ? " lowers" : " raises"),
+          " the density, but the target ", options.target_density, " is ", (up ? "above" : "below"),
+          " the current ", packing.density()));
+    }
+  }
+  auto phases = std::make_unique<Phases>();
+  absl::Status first_error = absl::OkStatus();
+  for (const TuningPhase phase : {kInjectionPhases[0], kInjectionPhases[1], kInjectionPhases[2],
+                                  kEjectionPhases[0], kEjectionPhases[1], kEjectionPhases[2]}) {
+    if (options.phase.has_value() && *options.phase != phase) continue;
+    auto op = MakePhaseOperation(phase, packing);
+    if (!op.ok()) {
+      if (options.phase.has_value()) return op.status();
+      if (first_error.ok() && op.status().code() != absl::StatusCode::kUnimplemented) {
+        first_error = op.status();
+      }
+      continue;
+    }
+    (Injects(phase) ? phases->inject : phases->eject).emplace_back(phase, *std::move(op));
+  }
+  if (phases->inject.empty() && phases->eject.empty()) {
+    return first_error.ok() ? absl::FailedPreconditionError("no tuning phase suits this packing")
+                            : first_error;
+  }
+  // One disk's worth of density: pi r^2 / 4 / area with the mean r^2 of the packing.
+  const double mean_r2 = packing.density() * 4 * packing.domain().area() / std::numbers::pi /
+                         static_cast<double>(packing.size());
+  const double tolerance = std::numbers::pi * mean_r2 / 4 / packing.domain().area();
+  return DensityTuner(options, std::move(phases), tolerance);
+}
+
+DensityTuner::DensityTuner(const TuningOptions& options, std::unique_ptr<Phases> phases,
+                           double tolerance)
+    : options_(options), phases_(std::move(phases)), tolerance_(tolerance), rng_(options.seed) {}
+DensityTuner::DensityTuner(DensityTuner&&) noexcept = default;
+DensityTuner& DensityTuner::operator=(DensityTuner&&) noexcept = default;
+DensityTuner::~DensityTuner() = default;
+
+bool DensityTuner::SelectPhase(const Packing& packing) {
+  const double gap = options_.target_density - packing.density();
+  const int direction = gap > 0 ? 1 : -1;
+  if (direction != direction_) {
+    // A new direction starts gently again; after overshooting, the first phase is the fine one.
+    if (direction_ != 0) ++flips_;
+    direction_ = direction;
+    stage_ = 0;
+  }
+  const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
+  if (stage_ >= static_cast<int>(list.size())) return false;
+  progress_.phase = list[stage_].first;
+  window_attempts_ = 0;
+  window_start_disks_ = packing.size();
+  return true;
+}
+
+std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl& control,
+                                              RunControl::Clock::time_point slice_end) {
+  const auto now = RunControl::Clock::now;
+  if (!started_) {
+    started_ = true;
+    start_ = now();
+    if (!SelectPhase(packing)) stage_ = 1 << 20;
+  }
+  auto finish = [&](TuningStop stop) {
+    progress_.disk_count = packing.size();
+    progress_.density = packing.density();
+    progress_.elapsed_seconds = std::chrono::duration<double>(now() - start_).count();
+    return TuningResult{stop, progress_};
+  };
+  const int64_t n = packing.size();
+  const int64_t window = std::max<int64_t>(
+      options_.stall_window_min, static_cast<int64_t>(options_.stall_window_per_disk * n));
+  for (int64_t k = 0;; ++k) {
+    const double gap = options_.target_density - packing.density();
+    if (std::abs(gap) <= tolerance_) return finish(TuningStop::kTargetReached);
+    // Overshot: turn round with the gentlest phase of the other direction, a few times at most.
+    if ((gap > 0) != (direction_ > 0)) {
+      if (flips_ >= 4 || options_.phase.has_value()) return finish(TuningStop::kTargetReached);
+      if (!SelectPhase(packing)) return finish(TuningStop::kSaturated);
+    }
+    const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
+    if (stage_ >= static_cast<int>(list.size())) return finish(TuningStop::kSaturated);
+    if (options_.max_attempts > 0 && progress_.attempts >= options_.max_attempts) {
+      return finish(TuningStop::kBudgetExhausted);
+    }
+    if (options_.max_changes > 0 && progress_.changes() >= options_.max_changes) {
+      return finish(TuningStop::kBudgetExhausted);
+    }
+    if ((k & 255) == 0) {
+      if (control.ShouldStop()) {
+        return finish(control.StopStatus().code() == absl::StatusCode::kCancelled
+                          ? TuningStop::kCancelled
+                          : TuningStop::kDeadlineExceeded);
+      }
+      const auto t = now();
+      if (options_.max_duration.count() > 0 && t - start_ >= options_.max_duration) {
+        return finish(TuningStop::kBudgetExhausted);
+      }
+      if (k > 0 && t >= slice_end) {
+        progress_.disk_count = packing.size();
+        progress_.density = packing.density();
+        progress_.elapsed_seconds = std::chrono::duration<double>(t - start_).count();
+        return std::nullopt;
+      }
+    }
+    const PhaseAttempt a = list[stage_].second->Attempt(packing, rng_);
+    ++progress_.attempts;
+    ++window_attempts_;
+    if (a.applied) {
+      ++progress_.applied;
+      progress_.injected += a.injected;
+      progress_.ejected += a.ejected;
+      progress_.moved += a.moved;
+    }
+    if (window_attempts_ >= window) {
+      const int64_t moved_towards = direction_ * (packing.size() - window_start_disks_);
+      const double needed =
+          std::max(1.0, options_.stall_progress_per_disk * static_cast<double>(n));
+      if (static_cast<double>(moved_towards) < needed) {
+        // Stalled: the next, more aggressive phase (or saturation when there is none).
+        ++stage_;
+        if (stage_ >= static_cast<int>(list.size()) || options_.phase.has_value()) {
+          return finish(TuningStop::kSaturated);
+        }
+        progress_.phase = list[stage_].first;
+      }
+      window_attempts_ = 0;
+      window_start_disks_ = packing.size();
+    }
+  }
+}
+
+TuningResult DensityTuner::RunToStop(Packing& packing, const RunControl& control) {
+  while (true) {
+    if (auto r = Run(packing, control, RunControl::Clock::time_point::max())) return *r;
+  }
+}
+
+}  // namespace disktune

@@ -1,0 +1,112 @@
+// Tunes a packing's density to a target one disk at a time (paper sections 2 to 4): it runs the
+// least aggressive phase that still makes progress towards the target, moves to the next phase
+// when the current one stalls (measured over a window of attempts, not only at Table 2's
+// levels), and stops at the target, when no phase progresses, at a budget, or when stopped.
+// Every attempt leaves the packing conflict-free and maximal, so it may stop anywhere.
+#ifndef DISKTUNE_SERVER_ENGINE_DENSITY_TUNER_H_
+#define DISKTUNE_SERVER_ENGINE_DENSITY_TUNER_H_
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "absl/status/statusor.h"
+#include "server/engine/packing.h"
+#include "server/engine/run_control.h"
+#include "server/engine/tuning_phase.h"
+#include "server/engine/tuning_random.h"
+
+namespace disktune {
+
+// The lattice limits of a maximal packing (guide section 3): pi / (6 sqrt 3) and pi / (2 sqrt 3).
+inline constexpr double kSparsestDensity = 0.30229989403903630;
+inline constexpr double kDensestDensity = 0.90689968211710892;
+
+struct TuningOptions {
+  double target_density = 0;
+  // Only this phase (in its own direction); unset: the automatic policy.
+  std::optional<TuningPhase> phase;
+  // Budgets; 0 means none.
+  int64_t max_attempts = 0;
+  int64_t max_changes = 0;
+  std::chrono::nanoseconds max_duration{0};
+  uint64_t seed = 0;
+  // A phase has stalled when a window of max(stall_window_min, stall_window_per_disk * N)
+  // attempts moves fewer than max(1, stall_progress_per_disk * N) disks towards the target.
+  int64_t stall_window_min = 2000;
+  double stall_window_per_disk = 1.0;
+  double stall_progress_per_disk = 0.0005;
+};
+
+enum class TuningStop {
+  kTargetReached,
+  kSaturated,
+  kBudgetExhausted,
+  kCancelled,
+  kDeadlineExceeded
+};
+std::string_view TuningStopName(TuningStop stop);
+
+struct TuningProgress {
+  TuningPhase phase = TuningPhase::kInjectVoidDiameter;
+  int64_t attempts = 0;  // phase attempts made
+  int64_t applied = 0;   // attempts that changed the packing
+  int64_t injected = 0, ejected = 0, moved = 0;
+  int64_t disk_count = 0;
+  double density = 0;
+  double elapsed_seconds = 0;
+  int64_t changes() const { return injected + ejected + moved; }
+};
+
+struct TuningResult {
+  TuningStop stop = TuningStop::kTargetReached;
+  TuningProgress progress;
+};
+
+class DensityTuner {
+ public:
+  // INVALID_ARGUMENT for a target outside [kSparsestDensity, kDensestDensity] or negative budgets;
+  // UNIMPLEMENTED when `options.phase` names a phase this build lacks; FAILED_PRECONDITION when no
+  // phase suits the packing.
+  static absl::StatusOr<DensityTuner> Create(const Packing& packing, const TuningOptions& options);
+
+  DensityTuner(DensityTuner&&) noexcept;
+  DensityTuner& operator=(DensityTuner&&) noexcept;
+  ~DensityTuner();
+
+  // Runs until a stop or until `slice_end`, whichever is first: a result when it stopped, nullopt
+  // when only the slice ended (call again; the service releases its lock between slices). The
+  // packing must be the one given to Create, unchanged by others in between.
+  std::optional<TuningResult> Run(Packing& packing, const RunControl& control,
+                                  RunControl::Clock::time_point slice_end);
+  // Runs to a stop.
+  TuningResult RunToStop(Packing& packing, const RunControl& control);
+
+  const TuningProgress& progress() const { return progress_; }
+  // The density difference that counts as reaching the target: one disk's worth.
+  double tolerance() const { return tolerance_; }
+
+ private:
+  struct Phases;
+  DensityTuner(const TuningOptions& options, std::unique_ptr<Phases> phases, double tolerance);
+  // Picks the phase for the current density, or nullopt when none can progress.
+  bool SelectPhase(const Packing& packing);
+
+  TuningOptions options_;
+  std::unique_ptr<Phases> phases_;
+  double tolerance_ = 0;
+  TuningRng rng_;
+  TuningProgress progress_;
+  RunControl::Clock::time_point start_;
+  bool started_ = false;
+  int direction_ = 0;  // +1 injecting, -1 ejecting
+  int stage_ = 0;      // index into the direction's phases
+  int flips_ = 0;      // direction changes after overshooting
+  int64_t window_attempts_ = 0;
+  int64_t window_start_disks_ = 0;
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_DENSITY_TUNER_H_

@@ -1,0 +1,54 @@
+// The six density-tuning phases of the paper (sections 2 and 3), by name, behind one interface so
+// that the tuner can run any of them one attempt at a time.
+#ifndef DISKTUNE_SERVER_ENGINE_TUNING_PHASE_H_
+#define DISKTUNE_SERVER_ENGINE_TUNING_PHASE_H_
+
+#include <array>
+#include <memory>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+#include "server/engine/packing.h"
+#include "server/engine/tuning_random.h"
+
+namespace disktune {
+
+// Ordered from the least to the most aggressive in each direction.
+enum class TuningPhase {
+  kInjectVoidDiameter,
+  kInjectNeighborRepeller,
+  kInjectCrystalGrowth,
+  kEjectVoidDiameter,
+  kEjectNeighborAttractor,
+  kEjectCrystalGrowth,
+};
+
+inline constexpr std::array<TuningPhase, 3> kInjectionPhases = {
+    TuningPhase::kInjectVoidDiameter, TuningPhase::kInjectNeighborRepeller,
+    TuningPhase::kInjectCrystalGrowth};
+inline constexpr std::array<TuningPhase, 3> kEjectionPhases = {TuningPhase::kEjectVoidDiameter,
+                                                               TuningPhase::kEjectNeighborAttractor,
+                                                               TuningPhase::kEjectCrystalGrowth};
+
+// "inject_void_diameter", "eject_neighbor_attractor", ...
+std::string_view PhaseName(TuningPhase phase);
+// The inverse of PhaseName; INVALID_ARGUMENT listing the names otherwise.
+absl::StatusOr<TuningPhase> ParsePhase(std::string_view name);
+inline bool Injects(TuningPhase phase) { return phase <= TuningPhase::kInjectCrystalGrowth; }
+
+// One phase bound to a packing's domain and sizing. Attempt() changes the packing by at most a
+// few disks and leaves it conflict-free and maximal.
+class PhaseOperation {
+ public:
+  virtual ~PhaseOperation() = default;
+  virtual PhaseAttempt Attempt(Packing& packing, TuningRng& rng) = 0;
+};
+
+// UNIMPLEMENTED for phases this build does not have yet; FAILED_PRECONDITION when the packing
+// does not suit the phase (e.g. a torus smaller than 8 r_max).
+absl::StatusOr<std::unique_ptr<PhaseOperation>> MakePhaseOperation(TuningPhase phase,
+                                                                   const Packing& packing);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_TUNING_PHASE_H_

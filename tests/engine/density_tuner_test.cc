@@ -1,0 +1,171 @@
+#include "server/engine/density_tuner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+
+#include "server/engine/domain.h"
+#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/packing_verifier.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+namespace {
+
+Packing TorusMps(double r, uint64_t seed) {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
+  return *SampleMaximalPoissonDisks(domain, sizing, seed);
+}
+
+void ExpectValid(const Packing& packing) {
+  auto stats = VerifyPacking(packing);
+  ASSERT_TRUE(stats.ok()) << stats.status();
+  EXPECT_TRUE(stats->conflict_free) << "min ratio " << stats->min_distance_ratio;
+  EXPECT_TRUE(stats->maximal) << "gap " << stats->max_gap_ratio;
+}
+
+TEST(DensityTunerTest, ReachesTargetsUpAndDownWithinOneDisk) {
+  for (const double target : {0.45, 0.62}) {
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      Packing packing = TorusMps(0.02, seed);
+      TuningOptions options;
+      options.target_density = target;
+      options.seed = seed;
+      auto tuner = DensityTuner::Create(packing, options);
+      ASSERT_TRUE(tuner.ok()) << tuner.status();
+      const TuningResult result = tuner->RunToStop(packing, RunControl());
+      EXPECT_EQ(result.stop, TuningStop::kTargetReached) << TuningStopName(result.stop);
+      EXPECT_LE(std::abs(packing.density() - target), tuner->tolerance()) << packing.density();
+      EXPECT_EQ(result.progress.disk_count, packing.size());
+      EXPECT_GT(result.progress.applied, 0);
+      ExpectValid(packing);
+    }
+  }
+}
+
+TEST(DensityTunerTest, ToleranceIsOneDisk) {
+  Packing packing = TorusMps(0.02, 1);
+  TuningOptions options;
+  options.target_density = 0.5;
+  auto tuner = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok());
+  EXPECT_NEAR(tuner->tolerance(), 3.14159265358979 * 0.02 * 0.02 / 4, 1e-12);
+}
+
+TEST(DensityTunerTest, DeterministicForASeed) {
+  Packing a = TorusMps(0.03, 5), b = TorusMps(0.03, 5);
+  TuningOptions options;
+  options.target_density = 0.6;
+  options.seed = 99;
+  auto ta = DensityTuner::Create(a, options);
+  auto tb = DensityTuner::Create(b, options);
+  ASSERT_TRUE(ta.ok() && tb.ok());
+  ta->RunToStop(a, RunControl());
+  tb->RunToStop(b, RunControl());
+  EXPECT_EQ(a.centers(), b.centers());
+}
+
+TEST(DensityTunerTest, StopsOnBudgets) {
+  Packing packing = TorusMps(0.02, 2);
+  TuningOptions options;
+  options.target_density = 0.7;
+  options.max_attempts = 50;
+  auto tuner = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok());
+  const TuningResult r = tuner->RunToStop(packing, RunControl());
+  EXPECT_EQ(r.stop, TuningStop::kBudgetExhausted);
+  EXPECT_EQ(r.progress.attempts, 50);
+  ExpectValid(packing);
+
+  options.max_attempts = 0;
+  options.max_changes = 7;
+  auto by_changes = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(by_changes.ok());
+  const TuningResult c = by_changes->RunToStop(packing, RunControl());
+  EXPECT_EQ(c.stop, TuningStop::kBudgetExhausted);
+  EXPECT_GE(c.progress.changes(), 7);
+  EXPECT_LE(c.progress.changes(), 7 + 40);  // the last attempt may change several disks
+}
+
+TEST(DensityTunerTest, StopsOnCancellationAndDeadlineWithAValidPacking) {
+  Packing packing = TorusMps(0.01, 3);
+  TuningOptions options;
+  options.target_density = 0.72;
+  auto tuner = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok());
+  std::atomic<bool> cancelled{true};
+  const TuningResult r =
+      tuner->RunToStop(packing, RunControl(RunControl::Clock::time_point::max(), &cancelled));
+  EXPECT_EQ(r.stop, TuningStop::kCancelled);
+  std::atomic<bool> never{false};
+  const TuningResult d = tuner->RunToStop(
+      packing, RunControl(RunControl::Clock::now() + std::chrono::milliseconds(20), &never));
+  EXPECT_EQ(d.stop, TuningStop::kDeadlineExceeded);
+  EXPECT_GT(d.progress.attempts, 0);
+  ExpectValid(packing);
+}
+
+TEST(DensityTunerTest, SlicesResumeWhereTheyEnded) {
+  Packing packing = TorusMps(0.02, 4);
+  TuningOptions options;
+  options.target_density = 0.65;
+  auto tuner = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok());
+  int slices = 0;
+  std::optional<TuningResult> result;
+  while (!result) {
+    ++slices;
+    result =
+        tuner->Run(packing, RunControl(), RunControl::Clock::now() + std::chrono::milliseconds(2));
+    ExpectValid(packing);  // every slice ends on a valid packing
+  }
+  EXPECT_GT(slices, 1);
+  EXPECT_EQ(result->stop, TuningStop::kTargetReached);
+}
+
+TEST(DensityTunerTest, ANamedPhaseSaturatesAlone) {
+  Packing packing = TorusMps(0.03, 6);
+  TuningOptions options;
+  options.target_density = kDensestDensity;
+  options.phase = TuningPhase::kInjectVoidDiameter;
+  auto tuner = DensityTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok()) << tuner.status();
+  const TuningResult r = tuner->RunToStop(packing, RunControl());
+  EXPECT_EQ(r.stop, TuningStop::kSaturated);
+  EXPECT_EQ(r.progress.phase, TuningPhase::kInjectVoidDiameter);
+  EXPECT_GT(packing.density(), 0.65);
+  ExpectValid(packing);
+}
+
+TEST(DensityTunerTest, RejectsBadRequests) {
+  Packing packing = TorusMps(0.03, 7);
+  TuningOptions options;
+  for (const double bad : {0.2, 0.95, std::nan(""), -1.0}) {
+    options.target_density = bad;
+    EXPECT_EQ(DensityTuner::Create(packing, options).status().code(),
+              absl::StatusCode::kInvalidArgument);
+  }
+  options.target_density = 0.4;
+  options.phase = TuningPhase::kInjectVoidDiameter;  // raises density; the target is below
+  const auto wrong_way = DensityTuner::Create(packing, options);
+  EXPECT_EQ(wrong_way.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(wrong_way.status().message().find("raises"), std::string::npos);
+  options.phase.reset();
+  options.max_attempts = -1;
+  EXPECT_EQ(DensityTuner::Create(packing, options).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(TuningPhaseTest, NamesRoundTrip) {
+  for (const TuningPhase p : kInjectionPhases) EXPECT_EQ(*ParsePhase(PhaseName(p)), p);
+  for (const TuningPhase p : kEjectionPhases) EXPECT_EQ(*ParsePhase(PhaseName(p)), p);
+  EXPECT_EQ(PhaseName(TuningPhase::kEjectNeighborAttractor), "eject_neighbor_attractor");
+  const auto bad = ParsePhase("inject_everything");
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("inject_void_diameter"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace disktune
