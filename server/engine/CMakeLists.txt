@@ -12,6 +12,7 @@ add_library(disktune_engine STATIC
   maximal_poisson_disk_sampling.cc
   packing.cc
   sizing_function.cc
+  spectral_analysis.cc
   tuning_phase.cc
   void_corners.cc
   wkt_reader.cc
