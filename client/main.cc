@@ -1,16 +1,23 @@
 // disktune: the command-line client of disktuned. Every call carries a deadline (--timeout); a
 // failed call prints "error: <CODE_NAME>: <message>" to stderr and exits 1; usage errors exit 2.
+#include <unistd.h>
+
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "CLI/CLI.hpp"
@@ -23,6 +30,21 @@
 namespace {
 
 namespace v1 = disktune::v1;
+
+// The sizing syntax, shown by `disktune --help` and `disktune create --help`.
+constexpr char kSizingHelp[] =
+    "  --radius R          uniform: every disk has radius R > 0\n"
+    "  --sizing linear:ox,oy,r0,gx,gy,rmin,rmax\n"
+    "                      r(x) = clamp(r0 + (gx, gy) . (x - (ox, oy)), rmin, rmax);\n"
+    "                      |(gx, gy)| <= 1 (r must be 1-Lipschitz), 0 < rmin <= rmax\n"
+    "  --sizing radial:cx,cy,rc,slope,rmin,rmax\n"
+    "                      r(x) = clamp(rc + slope * |x - (cx, cy)|, rmin, rmax); |slope| <= 1\n"
+    "                      (on the torus |x - c| is the periodic distance)\n"
+    "  --sizing grid:FILE  bilinear radii on a regular grid; FILE holds\n"
+    "                      \"minx miny maxx maxy nx ny\" then nx*ny radii, row-major (all i for\n"
+    "                      j = 0, then j = 1, ...), whitespace-separated; on the torus the grid\n"
+    "                      is periodic and the extent is ignored\n"
+    "  Lengths are in the domain's units; a packing of area A holds about 0.7 A / r^2 disks.\n";
 
 constexpr int kExitRpcFailure = 1;
 constexpr int kExitUsage = 2;
@@ -73,10 +95,60 @@ const char* CodeName(grpc::StatusCode code) {
   }
 }
 
-int Fail(const grpc::Status& status) {
-  std::cerr << "error: " << CodeName(status.error_code()) << ": " << status.error_message() << "\n";
+// `server` adds a hint when the server cannot be reached at all.
+int Fail(const grpc::Status& status, const std::string& server = "") {
+  std::cerr << "error: " << CodeName(status.error_code()) << ": " << status.error_message();
+  if (status.error_code() == grpc::StatusCode::UNAVAILABLE && !server.empty()) {
+    std::cerr << " (is disktuned running at " << server << "? start it with deploy/serve.sh or "
+              << "pass --server HOST:PORT)";
+  }
+  std::cerr << "\n";
   return kExitRpcFailure;
 }
+
+// While a long call runs, shows "<what> 3.2 s" on stderr, redrawn in place; only when stderr is
+// a terminal, so scripts and logs never see it.
+class Spinner {
+ public:
+  explicit Spinner(std::string what) : what_(std::move(what)) {
+    if (!isatty(STDERR_FILENO)) return;
+    thread_ = std::thread([this] { Run(); });
+  }
+  Spinner(const Spinner&) = delete;
+  Spinner& operator=(const Spinner&) = delete;
+  ~Spinner() {
+    if (!thread_.joinable()) return;
+    {
+      const std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+    std::fputs("\r\033[K", stderr);  // erase the line
+    std::fflush(stderr);
+  }
+
+ private:
+  void Run() {
+    static constexpr char kFrames[] = "|/-\\";
+    const auto start = std::chrono::steady_clock::now();
+    std::unique_lock<std::mutex> lock(mu_);
+    for (int frame = 0;
+         !cv_.wait_for(lock, std::chrono::milliseconds(100), [this] { return done_; }); ++frame) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (elapsed < 0.5) continue;  // quick calls never flash a line
+      std::fprintf(stderr, "\r%c %s %.1f s", kFrames[frame % 4], what_.c_str(), elapsed);
+      std::fflush(stderr);
+    }
+  }
+
+  const std::string what_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false;  // guarded by mu_
+  std::thread thread_;
+};
 
 // Accepts what strtod accepts (including nan and inf: the server, not the client, judges values).
 double ParseDouble(const std::string& text, const std::string& what) {
@@ -102,6 +174,24 @@ std::string ReadFile(const std::string& path) {
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+bool IsUtf8(const std::string& text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    const int extra = c < 0x80           ? 0
+                      : (c >> 5) == 0x6  ? 1
+                      : (c >> 4) == 0xe  ? 2
+                      : (c >> 3) == 0x1e ? 3
+                                         : -1;
+    if (extra < 0 || i + extra >= text.size()) return false;
+    for (int k = 1; k <= extra; ++k) {
+      if ((static_cast<unsigned char>(text[i + k]) >> 6) != 0x2) return false;
+    }
+    i += 1 + extra;
+  }
+  return true;
 }
 
 // "minx miny maxx maxy nx ny" then nx * ny radii, row-major (j then i), whitespace-separated.
@@ -183,60 +273,111 @@ std::string ToJson(const google::protobuf::Message& message) {
   return json;
 }
 
+std::string Format(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string Format(const char* format, ...) {
+  char text[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  return text;
+}
+
+// One "label:   value" line, labels padded so the values line up.
+void PrintField(const char* label, const std::string& value) {
+  std::printf("%-20s %s\n", (std::string(label) + ":").c_str(), value.c_str());
+}
+
 void PrintStats(const v1::PackingStats& s) {
-  std::printf("disk_count: %lld\n", static_cast<long long>(s.disk_count()));
-  std::printf("density: %.6f\n", s.density());
-  std::printf("conflict_free: %s\n", s.conflict_free() ? "true" : "false");
-  std::printf("maximal: %s\n", s.maximal() ? "true" : "false");
-  std::printf("min_distance_ratio: %.9g\n", s.min_distance_ratio());
-  std::printf("max_gap_ratio: %.9g\n", s.max_gap_ratio());
-  std::printf("conflict_count: %lld\n", static_cast<long long>(s.conflict_count()));
-  std::printf("max_gap_point: %.9g %.9g\n", s.max_gap_x(), s.max_gap_y());
-  std::printf("revision: %lld\n", static_cast<long long>(s.revision()));
-  std::printf("verify_seconds: %.3f\n", s.verify_seconds());
+  PrintField("disks", std::to_string(s.disk_count()));
+  PrintField("density", Format("%.6f", s.density()));
+  PrintField("conflict-free",
+             s.conflict_free()
+                 ? Format("yes (min distance ratio %.9g >= 1)", s.min_distance_ratio())
+                 : Format("NO: %lld conflicting pairs (min distance ratio %.9g < 1)",
+                          static_cast<long long>(s.conflict_count()), s.min_distance_ratio()));
+  PrintField("maximal",
+             Format("%s (max gap ratio %.9g %s 1, at %.9g, %.9g)", s.maximal() ? "yes" : "NO",
+                    s.max_gap_ratio(), s.maximal() ? "<=" : ">", s.max_gap_x(), s.max_gap_y()));
+  PrintField("revision", std::to_string(s.revision()));
+  PrintField("verified in", Format("%.3f s", s.verify_seconds()));
 }
 
 std::string DomainSummary(const v1::Domain& d) {
-  if (d.has_periodic_square()) {
-    char text[64];
-    std::snprintf(text, sizeof text, "torus side %.9g", d.periodic_square().side());
-    return text;
+  switch (d.kind_case()) {
+    case v1::Domain::kPeriodicSquare:
+      return Format("torus, side %.9g", d.periodic_square().side());
+    case v1::Domain::kPolygon:
+      return Format("polygon (%zu bytes of WKT)", d.polygon().wkt().size());
+    default:
+      return "(none)";
   }
-  if (d.has_polygon()) return "polygon (" + std::to_string(d.polygon().wkt().size()) + " B WKT)";
-  return "?";
 }
 
 std::string SizingSummary(const v1::Sizing& s) {
-  char text[96];
   switch (s.kind_case()) {
     case v1::Sizing::kUniform:
-      std::snprintf(text, sizeof text, "uniform r=%.9g", s.uniform().radius());
-      return text;
-    case v1::Sizing::kLinear:
-      return "linear";
-    case v1::Sizing::kRadial:
-      return "radial";
+      return Format("uniform, radius %.9g", s.uniform().radius());
+    case v1::Sizing::kLinear: {
+      const v1::LinearSizing& l = s.linear();
+      return Format("linear, r0 %.9g at (%.9g, %.9g), gradient (%.9g, %.9g), r in [%.9g, %.9g]",
+                    l.r0(), l.origin_x(), l.origin_y(), l.gradient_x(), l.gradient_y(), l.r_min(),
+                    l.r_max());
+    }
+    case v1::Sizing::kRadial: {
+      const v1::RadialSizing& r = s.radial();
+      return Format("radial, r %.9g at (%.9g, %.9g), slope %.9g, r in [%.9g, %.9g]", r.r_center(),
+                    r.center_x(), r.center_y(), r.slope(), r.r_min(), r.r_max());
+    }
     case v1::Sizing::kGrid:
-      return "grid";
+      return Format("grid, %d x %d nodes", s.grid().nx(), s.grid().ny());
     default:
-      return "?";
+      return "(none)";
+  }
+}
+
+// Short form for the list table.
+std::string SizingKind(const v1::Sizing& s) {
+  switch (s.kind_case()) {
+    case v1::Sizing::kUniform:
+      return Format("uniform r %.6g", s.uniform().radius());
+    case v1::Sizing::kLinear:
+      return Format("linear r in [%.6g, %.6g]", s.linear().r_min(), s.linear().r_max());
+    case v1::Sizing::kRadial:
+      return Format("radial r in [%.6g, %.6g]", s.radial().r_min(), s.radial().r_max());
+    case v1::Sizing::kGrid:
+      return Format("grid %d x %d", s.grid().nx(), s.grid().ny());
+    default:
+      return "(none)";
   }
 }
 
 void PrintSession(const v1::Session& s) {
-  std::printf("name: %s\n", s.name().c_str());
-  std::printf("domain: %s\n", DomainSummary(s.domain()).c_str());
-  std::printf("sizing: %s\n", SizingSummary(s.sizing()).c_str());
-  std::printf("seed: %llu\n", static_cast<unsigned long long>(s.seed()));
-  std::printf("create_time: %s\n",
-              google::protobuf::util::TimeUtil::ToString(s.create_time()).c_str());
-  std::printf("generate_seconds: %.3f\n", s.generate_seconds());
+  PrintField("name", s.name());
+  PrintField("domain", DomainSummary(s.domain()));
+  PrintField("sizing", SizingSummary(s.sizing()));
+  PrintField("seed", std::to_string(s.seed()));
+  PrintField("created", google::protobuf::util::TimeUtil::ToString(s.create_time()));
+  PrintField("generated in", Format("%.3f s", s.generate_seconds()));
   PrintStats(s.stats());
+}
+
+// The one-line verdict `create` writes to stderr (stdout keeps just the name, for scripts).
+std::string CreatedSummary(const v1::Session& s) {
+  const v1::PackingStats& st = s.stats();
+  return Format(
+      "created %s: %lld disks, density %.4f, %s, %s (seed %llu; sampled in %.2f s, "
+      "verified in %.2f s)",
+      s.name().c_str(), static_cast<long long>(st.disk_count()), st.density(),
+      st.conflict_free() ? "conflict-free" : "NOT conflict-free",
+      st.maximal() ? "maximal" : "NOT maximal", static_cast<unsigned long long>(s.seed()),
+      s.generate_seconds(), st.verify_seconds());
 }
 
 class Client {
  public:
-  Client(const std::string& server, double timeout_seconds) : timeout_(timeout_seconds) {
+  Client(const std::string& server, double timeout_seconds)
+      : server_(server), timeout_(timeout_seconds) {
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(256 << 20);
     args.SetMaxSendMessageSize(256 << 20);
@@ -252,8 +393,10 @@ class Client {
   }
   v1::PackingService::Stub& stub() { return *stub_; }
   const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
+  const std::string& server() const { return server_; }
 
  private:
+  std::string server_;
   double timeout_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::PackingService::Stub> stub_;
@@ -296,7 +439,7 @@ int StreamPointsCsv(Client& client, const std::string& name, std::FILE* out, int
     *written += chunk.xyr_size() / 3;
   }
   const grpc::Status status = reader->Finish();
-  if (!status.ok()) return Fail(status);
+  if (!status.ok()) return Fail(status, client.server());
   if (total >= 0 && *written != total) {
     return Fail(grpc::Status(grpc::StatusCode::DATA_LOSS, "the points stream ended early"));
   }
@@ -310,6 +453,7 @@ int main(int argc, char** argv) {
       "disktune: client of the disktuned packing server.\n"
       "Session names may be given as sessions/ID or ID. On failure prints\n"
       "\"error: <CODE_NAME>: <message>\" to stderr; exit 1 for a failed call, 2 for usage."};
+  app.footer(std::string("Sizing (disktune create):\n") + kSizingHelp);
   app.require_subcommand(1);
   app.fallthrough();  // global flags may come after the command, too
   std::string server = "127.0.0.1:50051";
@@ -330,12 +474,17 @@ int main(int argc, char** argv) {
   create->add_option("--domain-wkt", wkt_file,
                      "polygon domain: a file holding WKT POLYGON or "
                      "MULTIPOLYGON (outer ring, then holes)");
-  create->add_option("--radius", radius_text, "uniform sizing: the disk radius");
-  create->add_option(
-      "--sizing", sizing_spec,
-      "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | radial:cx,cy,rc,slope,rmin,rmax | "
-      "grid:FILE, where FILE holds \"minx miny maxx maxy nx ny\" on its first line, then nx*ny "
-      "radii (row-major: all i for j = 0, then j = 1, ...), whitespace-separated");
+  create->add_option("--radius", radius_text, "uniform sizing: the disk radius R");
+  create->add_option("--sizing", sizing_spec,
+                     "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | "
+                     "radial:cx,cy,rc,slope,rmin,rmax | grid:FILE (see below)");
+  create->footer(std::string("Sizing:\n") + kSizingHelp +
+                 "\nPrints the session name on stdout and a one-line verdict on stderr.\n"
+                 "Examples:\n"
+                 "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
+                 "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
+                 "  disktune create --domain torus --side 1 --sizing "
+                 "radial:0.5,0.5,0.005,0.05,0.005,0.02");
   create->add_option("--seed", seed, "random seed (the server picks one when unset)");
   create->add_option("--id", id, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
 
@@ -376,7 +525,12 @@ int main(int argc, char** argv) {
         throw UsageError{"give either --domain torus --side L or --domain-wkt FILE, not both"};
       }
       if (!wkt_file.empty()) {
-        session->mutable_domain()->mutable_polygon()->set_wkt(ReadFile(wkt_file));
+        std::string wkt = ReadFile(wkt_file);
+        // The field is a proto3 string: gRPC would refuse non-UTF-8 bytes with a bare INTERNAL.
+        if (!IsUtf8(wkt)) {
+          throw UsageError{"the WKT file \"" + wkt_file + "\" is not UTF-8 text"};
+        }
+        session->mutable_domain()->mutable_polygon()->set_wkt(std::move(wkt));
       } else if (domain_kind == "torus") {
         if (side_text.empty()) throw UsageError{"--domain torus needs --side L"};
         session->mutable_domain()->mutable_periodic_square()->set_side(
@@ -397,12 +551,17 @@ int main(int argc, char** argv) {
       grpc::ClientContext context;
       client.Prepare(&context);
       v1::Session response;
-      const grpc::Status status = client.stub().CreateSession(&context, request, &response);
-      if (!status.ok()) return Fail(status);
+      grpc::Status status;
+      {
+        const Spinner spinner("sampling and verifying");
+        status = client.stub().CreateSession(&context, request, &response);
+      }
+      if (!status.ok()) return Fail(status, server);
       if (json) {
         std::cout << ToJson(response);
       } else {
         std::cout << response.name() << "\n";
+        std::cerr << CreatedSummary(response) << "\n";
       }
       return 0;
     }
@@ -413,7 +572,7 @@ int main(int argc, char** argv) {
       request.set_name(SessionName(name));
       v1::Session response;
       const grpc::Status status = client.stub().GetSession(&context, request, &response);
-      if (!status.ok()) return Fail(status);
+      if (!status.ok()) return Fail(status, server);
       if (json) {
         std::cout << ToJson(response);
       } else {
@@ -432,7 +591,7 @@ int main(int argc, char** argv) {
         request.set_page_token(token);
         v1::ListSessionsResponse response;
         const grpc::Status status = client.stub().ListSessions(&context, request, &response);
-        if (!status.ok()) return Fail(status);
+        if (!status.ok()) return Fail(status, server);
         for (v1::Session& s : *response.mutable_sessions()) *merged.add_sessions() = std::move(s);
         token = response.next_page_token();
         merged.set_next_page_token(token);
@@ -440,16 +599,22 @@ int main(int argc, char** argv) {
       if (json) {
         std::cout << ToJson(merged);
       } else {
-        std::printf("%-32s %10s %9s %8s %5s %5s\n", "NAME", "DISKS", "DENSITY", "REVISION", "CFREE",
-                    "MAXML");
+        if (merged.sessions().empty()) {
+          std::printf("no sessions\n");
+        } else {
+          std::printf("%-28s %10s %8s %4s %-13s %-7s %s\n", "NAME", "DISKS", "DENSITY", "REV",
+                      "CONFLICT-FREE", "MAXIMAL", "DOMAIN / SIZING");
+        }
         for (const v1::Session& s : merged.sessions()) {
-          std::printf("%-32s %10lld %9.6f %8lld %5s %5s\n", s.name().c_str(),
+          std::printf("%-28s %10lld %8.4f %4lld %-13s %-7s %s / %s\n", s.name().c_str(),
                       static_cast<long long>(s.stats().disk_count()), s.stats().density(),
                       static_cast<long long>(s.revision()),
-                      s.stats().conflict_free() ? "yes" : "no", s.stats().maximal() ? "yes" : "no");
+                      s.stats().conflict_free() ? "yes" : "NO", s.stats().maximal() ? "yes" : "NO",
+                      DomainSummary(s.domain()).c_str(), SizingKind(s.sizing()).c_str());
         }
         if (!merged.next_page_token().empty()) {
-          std::printf("next_page_token: %s\n", merged.next_page_token().c_str());
+          std::printf("more: disktune list --page-token %s (or --all)\n",
+                      merged.next_page_token().c_str());
         }
       }
       return 0;
@@ -461,7 +626,7 @@ int main(int argc, char** argv) {
       request.set_name(SessionName(name));
       google::protobuf::Empty response;
       const grpc::Status status = client.stub().DeleteSession(&context, request, &response);
-      if (!status.ok()) return Fail(status);
+      if (!status.ok()) return Fail(status, server);
       if (!json) std::cout << "deleted " << request.name() << "\n";
       if (json) std::cout << "{}\n";
       return 0;
@@ -473,7 +638,7 @@ int main(int argc, char** argv) {
       request.set_name(SessionName(name));
       v1::PackingStats response;
       const grpc::Status status = client.stub().GetStats(&context, request, &response);
-      if (!status.ok()) return Fail(status);
+      if (!status.ok()) return Fail(status, server);
       if (json) {
         std::cout << ToJson(response);
       } else {
@@ -499,7 +664,7 @@ int main(int argc, char** argv) {
       grpc::health::v1::HealthCheckRequest request;
       grpc::health::v1::HealthCheckResponse response;
       const grpc::Status status = stub->Check(&context, request, &response);
-      if (!status.ok()) return Fail(status);
+      if (!status.ok()) return Fail(status, server);
       std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status())
                 << "\n";
       return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 1;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -32,6 +33,15 @@ bool WritePortFile(const std::string& path, int port) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Blocked first of all, before flag parsing and before any thread exists: every gRPC thread
+  // inherits the mask, and a SIGTERM that comes early stays pending for sigwait below instead of
+  // killing the process with the default action (exit status 143).
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
   disktune::ServerOptions options;
   std::string port_file;
   CLI::App app{"disktuned: the disktune packing server (gRPC, disktune.v1.PackingService)"};
@@ -52,14 +62,6 @@ int main(int argc, char** argv) {
     std::cerr << "disktuned: invalid options: " << status.message() << "\n";
     return 2;
   }
-
-  // Blocked before any thread starts, so every gRPC thread inherits the mask and only
-  // sigwait below sees SIGTERM / SIGINT.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -92,5 +94,11 @@ int main(int argc, char** argv) {
   // In-flight calls get 10 s to finish; then they are cancelled.
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
   server->Wait();
-  return 0;
+  std::cout << "disktuned: drained, exiting" << std::endl;
+  // Every call is finished and the sessions live in memory only, so there is nothing left to
+  // save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins an executor thread that may be
+  // parked for up to 10 s in the TCP backup poller after a large StreamPoints, and freeing a
+  // multi-million-disk store is wasted work at exit.
+  std::cerr.flush();
+  std::_Exit(0);
 }

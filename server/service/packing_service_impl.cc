@@ -1,5 +1,7 @@
 #include "server/service/packing_service_impl.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -173,7 +175,22 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
                    SampleMaximalPoissonDisks(domain, *bound, seed, call.control()));
   const double generate_seconds = SecondsSince(start);
   const auto verify_start = SteadyClock::now();
-  ASSIGN_OR_RETURN(const PackingStats stats, VerifyPacking(packing, call.control()));
+  absl::StatusOr<PackingStats> verified = VerifyPacking(packing, call.control());
+  // The verifier's triangulation is several times the packing's size and glibc keeps freed
+  // memory mapped; hand it back once per create so RSS tracks the sessions actually held.
+  malloc_trim(0);
+  if (!verified.ok()) return verified.status();
+  const PackingStats& stats = *verified;
+  // Every stored session must be a maximal, conflict-free packing; anything else is a sampler
+  // bug, reported rather than served.
+  if (!stats.conflict_free || !stats.maximal) {
+    return absl::InternalError(absl::StrFormat(
+        "the sampler produced a packing that failed verification (conflict_free = %s, maximal = "
+        "%s, min_distance_ratio = %.17g, max_gap_ratio = %.17g, seed = %d); nothing was stored; "
+        "please report this with the request",
+        stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
+        stats.min_distance_ratio, stats.max_gap_ratio, seed));
+  }
   const CachedStats cached{1, stats, SecondsSince(verify_start)};
 
   // The resource's immutable fields, kept as bytes so the store stays protobuf-free.
@@ -183,6 +200,10 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   spec.set_seed(seed);
   *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
   spec.set_generate_seconds(generate_seconds);
+  // A caller that gave up during verification gets CANCELLED / DEADLINE_EXCEEDED and must not
+  // find a session it was told failed.
+  if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+  if (call.control().ShouldStop()) return call.control().StopStatus();
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
   entry->CacheStats(cached);
   ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
@@ -237,7 +258,10 @@ grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                google::protobuf::Empty* response) {
   absl::StatusOr<std::string> id = ParseSessionName(request->name(), "name");
   if (!id.ok()) return ToGrpcStatus(id.status());
-  return ToGrpcStatus(store_.Erase(*id));
+  const absl::Status erased = store_.Erase(*id);
+  // A large packing was just freed (unless a reader still holds it); return it to the system.
+  if (erased.ok()) malloc_trim(0);
+  return ToGrpcStatus(erased);
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
@@ -293,7 +317,10 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               const v1::StreamPointsRequest* request,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
-  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+  const absl::Status status = DoStreamPoints(context, *request, writer);
+  // The snapshot (24 bytes a disk) is freed; keep RSS at the sessions' own size.
+  malloc_trim(0);
+  return ToGrpcStatus(status);
 }
 
 }  // namespace disktune

@@ -35,6 +35,9 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   grpc::Status StreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest* request,
                             grpc::ServerWriter<v1::PointsChunk>* writer) override;
 
+  // Sessions held now (for monitoring and tests).
+  int session_count() const { return store_.size(); }
+
  private:
   absl::Status DoCreateSession(grpc::ServerContext* context,
                                const v1::CreateSessionRequest& request, v1::Session* response);

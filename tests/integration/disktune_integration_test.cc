@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +20,8 @@
 #include <vector>
 
 #include "gmock/gmock.h"
+#include "grpcpp/generic/generic_stub.h"
+#include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 
 extern char** environ;
@@ -74,6 +77,25 @@ struct RunResult {
   std::string err;
 };
 
+// Runs disktune against `address` (no --server when empty); safe from several threads.
+RunResult RunClient(const fs::path& dir, const std::string& address,
+                    const std::vector<std::string>& args) {
+  static std::atomic<int> counter{0};
+  const int k = counter++;
+  const fs::path out = dir / ("run" + std::to_string(k) + ".out");
+  const fs::path err = dir / ("run" + std::to_string(k) + ".err");
+  std::vector<std::string> argv = {DISKTUNE_PATH, "--timeout", "120"};
+  if (!address.empty()) argv.insert(argv.end(), {"--server", address});
+  argv.insert(argv.end(), args.begin(), args.end());
+  RunResult result;
+  const pid_t pid = Spawn(argv, out, err);
+  if (pid < 0) return result;
+  result.exit_code = WaitExitCode(pid);
+  result.out = ReadText(out);
+  result.err = ReadText(err);
+  return result;
+}
+
 class Server {
  public:
   explicit Server(const fs::path& dir) : dir_(dir) {
@@ -99,6 +121,7 @@ class Server {
     return code;
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string log() const { return ReadText(dir_ / "server.out"); }
 
@@ -135,20 +158,7 @@ class DisktuneTest : public ::testing::Test {
 
   // Runs disktune with --server set; safe to call from several threads.
   static RunResult Run(const std::vector<std::string>& args) {
-    static std::atomic<int> counter{0};
-    const int k = counter++;
-    const fs::path out = *dir_ / ("run" + std::to_string(k) + ".out");
-    const fs::path err = *dir_ / ("run" + std::to_string(k) + ".err");
-    std::vector<std::string> argv = {DISKTUNE_PATH, "--server", server_->address(), "--timeout",
-                                     "120"};
-    argv.insert(argv.end(), args.begin(), args.end());
-    RunResult result;
-    const pid_t pid = Spawn(argv, out, err);
-    if (pid < 0) return result;
-    result.exit_code = WaitExitCode(pid);
-    result.out = ReadText(out);
-    result.err = ReadText(err);
-    return result;
+    return RunClient(*dir_, server_->address(), args);
   }
 
   static fs::path Dir() { return *dir_; }
@@ -257,8 +267,9 @@ TEST_F(DisktuneTest, RadialTorusAndPolygonWithHole) {
 
   const RunResult get = Run({"get", "polygon"});
   ASSERT_EQ(get.exit_code, 0) << get.err;
-  EXPECT_THAT(get.out, HasSubstr("name: sessions/polygon"));
-  EXPECT_THAT(get.out, HasSubstr("maximal: true"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("name: +sessions/polygon\n"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("domain: +polygon \\(95 bytes of WKT\\)\n"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("maximal: +yes \\(max gap ratio"));
 }
 
 TEST_F(DisktuneTest, ListDeleteAndNotFound) {
@@ -353,17 +364,254 @@ TEST_F(DisktuneTest, FourConcurrentClients) {
   EXPECT_EQ(failures, std::vector<std::string>(4));
 }
 
-TEST(DisktunedSignalTest, SigtermDrainsAndExitsZero) {
-  std::string pattern = (fs::temp_directory_path() / "disktune-sig-XXXXXX").string();
-  const fs::path dir(mkdtemp(pattern.data()));
-  {
-    Server server(dir);
-    ASSERT_GT(server.port(), 0);
-    EXPECT_THAT(server.log(),
-                HasSubstr("disktuned listening on 127.0.0.1:" + std::to_string(server.port())));
-    EXPECT_EQ(server.Terminate(), 0);
+// A fresh temporary folder, removed with the object.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "disktune-it-XXXXXX").string();
+    path_ = mkdtemp(pattern.data());
   }
-  fs::remove_all(dir);
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+TEST(DisktunedSignalTest, SigtermDrainsAndExitsZero) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  EXPECT_THAT(server.log(),
+              HasSubstr("disktuned listening on 127.0.0.1:" + std::to_string(server.port())));
+  EXPECT_EQ(server.Terminate(), 0);
+  EXPECT_THAT(server.log(), HasSubstr("disktuned: drained, exiting"));
+}
+
+// Linux: no thread but the one in sigwait may take SIGTERM or SIGINT, or the default action
+// would kill the process (exit status 143) instead of draining.
+TEST(DisktunedSignalTest, NoServerThreadCanTakeTheStopSignals) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  // Touch the server so the call threads exist too.
+  ASSERT_EQ(RunClient(dir.path(), server.address(), {"list"}).exit_code, 0);
+  const uint64_t stop_bits = (uint64_t{1} << (SIGTERM - 1)) | (uint64_t{1} << (SIGINT - 1));
+  int threads = 0;
+  for (const auto& task :
+       fs::directory_iterator(fs::path("/proc") / std::to_string(server.pid()) / "task")) {
+    // The main thread sits in sigwait, which unblocks the set while it waits.
+    if (task.path().filename() == std::to_string(server.pid())) continue;
+    const std::string status = ReadText(task.path() / "status");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(status, m, std::regex("SigBlk:\\s*([0-9a-f]+)")));
+    const uint64_t blocked = std::stoull(m[1].str(), nullptr, 16);
+    EXPECT_EQ(blocked & stop_bits, stop_bits)
+        << "thread " << task.path().filename() << " " << ReadText(task.path() / "comm");
+    ++threads;
+  }
+  EXPECT_GE(threads, 3);  // gRPC's pollers, executors and call threads
+  EXPECT_EQ(server.Terminate(), 0);
+}
+
+TEST(DisktunedSignalTest, SigtermDuringALargeCreateLetsItFinishAndExitsZero) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  // About 600,000 disks: a couple of seconds of sampling and verification.
+  RunResult create;
+  std::thread client([&] {
+    create = RunClient(dir.path(), server.address(),
+                       {"create", "--domain", "torus", "--side", "1", "--radius", "0.00107",
+                        "--seed", "5", "--id", "inflight"});
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  const auto start = std::chrono::steady_clock::now();
+  const int exit_code = server.Terminate();
+  const double drain_seconds = SecondsSince(start);
+  client.join();
+  EXPECT_EQ(exit_code, 0);
+  EXPECT_THAT(server.log(), HasSubstr("draining calls"));
+  EXPECT_THAT(server.log(), HasSubstr("drained, exiting"));
+  // The call in flight either finished (within the 10 s drain) or got a clean status.
+  if (create.exit_code == 0) {
+    EXPECT_EQ(create.out, "sessions/inflight\n");
+    EXPECT_THAT(create.err, HasSubstr("conflict-free, maximal"));
+  } else {
+    EXPECT_EQ(create.exit_code, 1);
+    EXPECT_THAT(create.err, ::testing::AnyOf(HasSubstr("error: CANCELLED: "),
+                                             HasSubstr("error: UNAVAILABLE: ")));
+  }
+  std::printf("in-flight create: exit %d; server drained in %.2f s\n", create.exit_code,
+              drain_seconds);
+}
+
+// gRPC 1.51's TCP backup poller parks an executor thread for up to 10 s after a large write; the
+// server must not wait for it at exit.
+TEST(DisktunedSignalTest, ExitIsPromptAfterStreamingALargeSession) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  const RunResult create = RunClient(
+      dir.path(), server.address(),
+      {"create", "--domain", "torus", "--side", "1", "--radius", "0.00107", "--id", "big"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  for (int k = 0; k < 2; ++k) {
+    const RunResult points =
+        RunClient(dir.path(), server.address(), {"points", "big", "--out", "/dev/null"});
+    ASSERT_EQ(points.exit_code, 0) << points.err;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(server.Terminate(), 0);
+  EXPECT_LT(SecondsSince(start), 2.0);
+}
+
+// Server reflection, called as a tool such as grpcurl would: a raw ServerReflectionInfo stream
+// with a hand-encoded list_services request (field 7, the empty string).
+TEST(DisktunedReflectionTest, ListsThePackingAndHealthServices) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  // An idle C++ channel answers the server's graceful-shutdown PING only from its backup poller,
+  // every 5 s by default, which would hold Terminate below that long. Read at grpc_init, and this
+  // is the only test that runs gRPC in this process.
+  setenv("GRPC_CLIENT_CHANNEL_BACKUP_POLL_INTERVAL_MS", "50", 1);
+  grpc::GenericStub stub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
+  grpc::CompletionQueue cq;
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  // Each step is one tag on the queue; a step that fails ends the exchange.
+  auto await = [&cq](intptr_t tag) {
+    void* got = nullptr;
+    bool ok = false;
+    return cq.Next(&got, &ok) && got == reinterpret_cast<void*>(tag) && ok;
+  };
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call = stub.PrepareCall(
+      &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  call->StartCall(reinterpret_cast<void*>(1));
+  ASSERT_TRUE(await(1));
+  const char kListServices[] = {0x3a, 0x00};  // tag (7 << 3) | 2, length 0
+  grpc::Slice slice(kListServices, sizeof kListServices);
+  call->Write(grpc::ByteBuffer(&slice, 1), reinterpret_cast<void*>(2));
+  ASSERT_TRUE(await(2));
+  call->WritesDone(reinterpret_cast<void*>(3));
+  ASSERT_TRUE(await(3));
+  grpc::ByteBuffer response;
+  call->Read(&response, reinterpret_cast<void*>(4));
+  ASSERT_TRUE(await(4));
+  grpc::Status status;
+  call->Finish(&status, reinterpret_cast<void*>(5));
+  ASSERT_TRUE(await(5));
+  std::vector<grpc::Slice> slices;
+  ASSERT_TRUE(response.Dump(&slices).ok());
+  std::string bytes;
+  for (const grpc::Slice& s : slices)
+    bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  EXPECT_THAT(bytes, HasSubstr("disktune.v1.PackingService"));
+  EXPECT_THAT(bytes, HasSubstr("grpc.health.v1.Health"));
+  EXPECT_THAT(bytes, HasSubstr("grpc.reflection.v1alpha.ServerReflection"));
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  cq.Shutdown();
+  void* tag = nullptr;
+  bool ok = false;
+  while (cq.Next(&tag, &ok)) {
+  }
+  EXPECT_EQ(server.Terminate(), 0);
+}
+
+TEST(DisktuneCliTest, UnreachableServerSaysSo) {
+  const TempDir dir;
+  // Port 1 on loopback: nothing listens there.
+  const RunResult list = RunClient(dir.path(), "127.0.0.1:1", {"list"});
+  EXPECT_EQ(list.exit_code, 1);
+  EXPECT_THAT(list.err, HasSubstr("error: UNAVAILABLE: "));
+  EXPECT_THAT(list.err, HasSubstr("is disktuned running at 127.0.0.1:1?"));
+}
+
+TEST(DisktuneCliTest, HelpDocumentsTheSizingSyntax) {
+  const TempDir dir;
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"--help"}, std::vector<std::string>{"create", "--help"}}) {
+    const RunResult help = RunClient(dir.path(), "", args);
+    EXPECT_EQ(help.exit_code, 0) << help.err;
+    for (const char* syntax :
+         {"--radius R", "linear:ox,oy,r0,gx,gy,rmin,rmax", "radial:cx,cy,rc,slope,rmin,rmax",
+          "grid:FILE", "minx miny maxx maxy nx ny", "1-Lipschitz"}) {
+      EXPECT_THAT(help.out, HasSubstr(syntax)) << args[0];
+    }
+  }
+  const RunResult create_help = RunClient(dir.path(), "", {"create", "--help"});
+  EXPECT_THAT(create_help.out, HasSubstr("--domain-wkt"));
+  EXPECT_THAT(create_help.out, HasSubstr("Examples:"));
+}
+
+TEST(DisktuneCliTest, HumanOutputIsReadable) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  const std::string at = server.address();
+  const RunResult empty = RunClient(dir.path(), at, {"list"});
+  ASSERT_EQ(empty.exit_code, 0) << empty.err;
+  EXPECT_EQ(empty.out, "no sessions\n");
+
+  const RunResult create = RunClient(dir.path(), at,
+                                     {"create", "--domain", "torus", "--side", "1", "--radius",
+                                      "0.02", "--seed", "9", "--id", "h"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  EXPECT_EQ(create.out, "sessions/h\n");
+  EXPECT_THAT(create.err,
+              ::testing::MatchesRegex("created sessions/h: [0-9]+ disks, density 0\\.5[0-9]+, "
+                                      "conflict-free, maximal \\(seed 9; sampled in [0-9.]+ s, "
+                                      "verified in [0-9.]+ s\\)\n"));
+
+  const RunResult stats = RunClient(dir.path(), at, {"stats", "h"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_THAT(stats.out, ::testing::ContainsRegex("disks: +[0-9]+\n"));
+  EXPECT_THAT(stats.out, ::testing::ContainsRegex("conflict-free: +yes \\(min distance ratio"));
+  EXPECT_THAT(stats.out, ::testing::ContainsRegex("maximal: +yes \\(max gap ratio"));
+  EXPECT_THAT(stats.out, ::testing::ContainsRegex("revision: +1\n"));
+
+  const RunResult get = RunClient(dir.path(), at, {"get", "h"});
+  ASSERT_EQ(get.exit_code, 0) << get.err;
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("name: +sessions/h\n"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("domain: +torus, side 1\n"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("sizing: +uniform, radius 0.02\n"));
+  EXPECT_THAT(get.out, ::testing::ContainsRegex("seed: +9\n"));
+
+  const RunResult list = RunClient(dir.path(), at, {"list"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_THAT(list.out, ::testing::StartsWith("NAME "));
+  EXPECT_THAT(list.out, ::testing::ContainsRegex(
+                            "\nsessions/h +[0-9]+ +0\\.5[0-9]+ +1 yes +yes +torus, side 1 / "
+                            "uniform r 0.02\n"));
+
+  // JSON: proto field names, and zero / false fields printed too.
+  const RunResult json = RunClient(dir.path(), at, {"get", "h", "--json"});
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  for (const char* field : {"\"name\": \"sessions/h\"", "\"periodic_square\"", "\"disk_count\": \"",
+                            "\"min_distance_ratio\": ", "\"conflict_count\": \"0\"",
+                            "\"generate_seconds\": ", "\"create_time\": \"", "\"seed\": \"9\""}) {
+    EXPECT_THAT(json.out, HasSubstr(field));
+  }
+  EXPECT_THAT(json.out, ::testing::Not(HasSubstr("diskCount")));
+  const RunResult del = RunClient(dir.path(), at, {"delete", "h", "--json"});
+  EXPECT_EQ(del.exit_code, 0);
+  EXPECT_EQ(del.out, "{}\n");
+  const RunResult empty_json = RunClient(dir.path(), at, {"list", "--json"});
+  EXPECT_THAT(empty_json.out, HasSubstr("\"sessions\": []"));
+  EXPECT_THAT(empty_json.out, HasSubstr("\"next_page_token\": \"\""));
+
+  const fs::path latin1 = dir.path() / "latin1.wkt";
+  WriteText(latin1, "POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0)) \xe9");
+  const RunResult bad_file =
+      RunClient(dir.path(), at, {"create", "--domain-wkt", latin1.string(), "--radius", "0.1"});
+  EXPECT_EQ(bad_file.exit_code, 2);
+  EXPECT_THAT(bad_file.err, HasSubstr("is not UTF-8 text"));
+  EXPECT_EQ(server.Terminate(), 0);
 }
 
 }  // namespace

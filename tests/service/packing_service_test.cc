@@ -16,6 +16,7 @@
 #include "gtest/gtest.h"
 #include "server/service/convert.h"
 #include "server/service/packing_service_impl.h"
+#include "tests/service/test_server.h"
 
 namespace disktune {
 namespace {
@@ -30,101 +31,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // A non-convex polygon with a hole (an L with a square hole in its lower arm).
 constexpr char kLWithHoleWkt[] =
     "POLYGON ((0 0, 2 0, 2 1, 1 1, 1 2, 0 2, 0 0), (0.2 0.2, 0.6 0.2, 0.6 0.6, 0.2 0.6, 0.2 0.2))";
-
-class TestServer {
- public:
-  explicit TestServer(ServerOptions options = DefaultOptions()) : service_(options) {
-    grpc::ServerBuilder builder;
-    builder.SetMaxReceiveMessageSize(options.max_message_bytes);
-    builder.SetMaxSendMessageSize(options.max_message_bytes);
-    builder.RegisterService(&service_);
-    server_ = builder.BuildAndStart();
-    grpc::ChannelArguments args;
-    args.SetMaxReceiveMessageSize(options.max_message_bytes);
-    args.SetMaxSendMessageSize(options.max_message_bytes);
-    stub_ = v1::PackingService::NewStub(server_->InProcessChannel(args));
-  }
-  ~TestServer() { server_->Shutdown(); }
-
-  static ServerOptions DefaultOptions() {
-    ServerOptions options;
-    options.max_sessions = 16;
-    options.max_disks_per_session = 400'000;
-    return options;
-  }
-
-  v1::PackingService::Stub& stub() { return *stub_; }
-
-  grpc::Status Create(const v1::CreateSessionRequest& request, v1::Session* out,
-                      std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + timeout);
-    return stub_->CreateSession(&context, request, out);
-  }
-  grpc::Status Get(const std::string& name, v1::Session* out) {
-    grpc::ClientContext context;
-    v1::GetSessionRequest request;
-    request.set_name(name);
-    return stub_->GetSession(&context, request, out);
-  }
-  grpc::Status Stats(const std::string& name, v1::PackingStats* out) {
-    grpc::ClientContext context;
-    v1::GetStatsRequest request;
-    request.set_name(name);
-    return stub_->GetStats(&context, request, out);
-  }
-  grpc::Status Delete(const std::string& name) {
-    grpc::ClientContext context;
-    v1::DeleteSessionRequest request;
-    request.set_name(name);
-    google::protobuf::Empty empty;
-    return stub_->DeleteSession(&context, request, &empty);
-  }
-  grpc::Status List(int page_size, const std::string& token, v1::ListSessionsResponse* out) {
-    grpc::ClientContext context;
-    v1::ListSessionsRequest request;
-    request.set_page_size(page_size);
-    request.set_page_token(token);
-    return stub_->ListSessions(&context, request, out);
-  }
-  grpc::Status Points(const std::string& name, std::vector<v1::PointsChunk>* chunks) {
-    grpc::ClientContext context;
-    v1::StreamPointsRequest request;
-    request.set_name(name);
-    auto reader = stub_->StreamPoints(&context, request);
-    v1::PointsChunk chunk;
-    while (reader->Read(&chunk)) chunks->push_back(chunk);
-    return reader->Finish();
-  }
-
- private:
-  PackingServiceImpl service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::unique_ptr<v1::PackingService::Stub> stub_;
-};
-
-v1::CreateSessionRequest TorusRequest(double side, double radius, const std::string& id = "",
-                                      uint64_t seed = 7) {
-  v1::CreateSessionRequest request;
-  request.set_session_id(id);
-  request.mutable_session()->mutable_domain()->mutable_periodic_square()->set_side(side);
-  request.mutable_session()->mutable_sizing()->mutable_uniform()->set_radius(radius);
-  request.mutable_session()->set_seed(seed);
-  return request;
-}
-
-v1::CreateSessionRequest WktRequest(const std::string& wkt, double radius) {
-  v1::CreateSessionRequest request = TorusRequest(1, radius);
-  request.mutable_session()->mutable_domain()->mutable_polygon()->set_wkt(wkt);
-  return request;
-}
-
-#define EXPECT_STATUS(status, code, substring)                \
-  do {                                                        \
-    const grpc::Status s_ = (status);                         \
-    EXPECT_EQ(s_.error_code(), (code)) << s_.error_message(); \
-    EXPECT_THAT(s_.error_message(), HasSubstr(substring));    \
-  } while (0)
 
 TEST(PackingServiceTest, CreateUniformTorusIsVerifiedMaximalAndConflictFree) {
   TestServer server;
@@ -460,10 +366,12 @@ TEST(PackingServiceTest, DeadlineStopsSamplingAndStoresNothing) {
   EXPECT_EQ(server.Create(TorusRequest(1, 0.0005, "late"), &session, std::chrono::milliseconds(5))
                 .error_code(),
             grpc::StatusCode::DEADLINE_EXCEEDED);
-  // Had the server ignored the deadline, it would store the session when done.
-  std::this_thread::sleep_for(std::chrono::seconds(3));
   EXPECT_STATUS(server.Get("sessions/late", &session), grpc::StatusCode::NOT_FOUND,
                 "does not exist");
+  // Shutdown waits for the handler: had it ignored the deadline it would sample and verify all
+  // 2.8 M disks (about 10 s) and then store the session.
+  EXPECT_LT(server.ShutdownSeconds(), 2.0);
+  EXPECT_EQ(server.service().session_count(), 0);
 }
 
 TEST(PackingServiceTest, ConcurrentCreatesAndReadsAgree) {
