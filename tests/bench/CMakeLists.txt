@@ -15,3 +15,7 @@ target_link_libraries(stream_bench PRIVATE disktune_service benchmark::benchmark
 
 add_executable(tune_bench tune_bench.cc)
 target_link_libraries(tune_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Not a Google Benchmark: prints the issue-3 figure tables and writes the convergence CSV.
+add_executable(tuning_figures tuning_figures.cc)
+target_link_libraries(tuning_figures PRIVATE disktune_engine)
