@@ -240,8 +240,21 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
   const int page_size =
       request.page_size() == 0 ? kDefaultPageSize : std::min(request.page_size(), kMaxPageSize);
   ASSIGN_OR_RETURN(const SessionStore::Page page, store_.List(page_size, request.page_token()));
+  // Sessions carry their WKT (up to 16 MiB each): a page stops short, with a token, before it
+  // would outgrow half the message limit, so every session stays listable.
+  const size_t budget = static_cast<size_t>(options_.max_message_bytes) / 2;
+  size_t bytes = 0;
   for (const auto& [id, entry] : page.entries) {
-    RETURN_IF_ERROR(FillSession(context, id, *entry, response->add_sessions()));
+    v1::Session session;
+    RETURN_IF_ERROR(FillSession(context, id, *entry, &session));
+    const size_t size = session.ByteSizeLong() + 8;  // + tag and length
+    if (response->sessions_size() > 0 && bytes + size > budget) {
+      response->set_next_page_token(SessionStore::PageTokenAfter(
+          response->sessions(response->sessions_size() - 1).name().substr(kNamePrefix.size())));
+      return absl::OkStatus();
+    }
+    bytes += size;
+    *response->add_sessions() = std::move(session);
   }
   response->set_next_page_token(page.next_page_token);
   return absl::OkStatus();

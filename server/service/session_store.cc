@@ -101,6 +101,10 @@ absl::Status SessionStore::Erase(absl::string_view id) {
   return absl::OkStatus();
 }
 
+std::string SessionStore::PageTokenAfter(absl::string_view id) {
+  return absl::WebSafeBase64Escape(absl::StrCat(kTokenPrefix, id));
+}
+
 absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
                                                       absl::string_view page_token) const {
   std::string after;
@@ -123,8 +127,7 @@ absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
     page.entries.emplace_back(it->first, it->second);
   }
   if (it != sessions_.end() && !page.entries.empty()) {
-    page.next_page_token =
-        absl::WebSafeBase64Escape(absl::StrCat(kTokenPrefix, page.entries.back().first));
+    page.next_page_token = PageTokenAfter(page.entries.back().first);
   }
   return page;
 }

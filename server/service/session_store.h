@@ -83,6 +83,8 @@ class SessionStore {
     std::vector<std::pair<std::string, std::shared_ptr<SessionEntry>>> entries;
     std::string next_page_token;  // empty on the last page
   };
+  // The token that makes List continue after `id` (a page the caller cut short).
+  static std::string PageTokenAfter(absl::string_view id);
   // Up to page_size (> 0) entries in id order after the position `page_token` encodes.
   // INVALID_ARGUMENT for a token this store did not issue.
   absl::StatusOr<Page> List(int page_size, absl::string_view page_token) const;

@@ -109,6 +109,39 @@ TEST(PackingServiceRobustnessTest, OversizedFieldsHaveExactCodes) {
   EXPECT_EQ(server.service().session_count(), 0);
 }
 
+TEST(PackingServiceRobustnessTest, ListPagesStayUnderTheMessageLimit) {
+  ServerOptions options = TestServer::DefaultOptions();
+  options.max_message_bytes = 4 << 20;
+  TestServer server(options);
+  // Three sessions whose WKT (padded with blanks) is 1.5 MiB each: one page of all three would
+  // be 4.5 MiB, over the limit; the server cuts pages at half the limit instead.
+  std::string wkt = "POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))";
+  wkt.append(3 << 19, ' ');
+  for (const char* id : {"a", "b", "c"}) {
+    v1::CreateSessionRequest request = WktRequest(wkt, 0.1);
+    request.set_session_id(id);
+    v1::Session session;
+    const grpc::Status status = server.Create(request, &session);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+  }
+  std::vector<std::string> names;
+  std::string token;
+  int pages = 0;
+  do {
+    v1::ListSessionsResponse page;
+    const grpc::Status status = server.List(0, token, &page);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(page.sessions_size(), 1);
+    EXPECT_LE(page.ByteSizeLong(), size_t{2} << 20);
+    for (const v1::Session& s : page.sessions()) {
+      names.push_back(s.name());
+      EXPECT_EQ(s.domain().polygon().wkt().size(), wkt.size());
+    }
+    token = page.next_page_token();
+  } while (!token.empty() && ++pages < 10);
+  EXPECT_EQ(names, (std::vector<std::string>{"sessions/a", "sessions/b", "sessions/c"}));
+}
+
 // Builds hostile CreateSession requests from a fixed seed: numbers from the IEEE edge cases, WKT
 // strings glued from WKT tokens, random oneof combinations, missing parts.
 class RequestFuzzer {
