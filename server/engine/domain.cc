@@ -257,6 +257,7 @@ absl::StatusOr<Domain> Domain::PeriodicSquare(double side) {
   Domain d;
   d.periodic_ = true;
   d.side_ = side;
+  d.half_side_ = side / 2;
   d.area_ = side * side;
   d.bbox_ = Box2{{0, 0}, {side, side}};
   return d;
@@ -543,8 +544,6 @@ bool Domain::Contains(Point2 p) const {
 }
 
 namespace {
-// The representative of t in [-side/2, side/2].
-double MinimumImage(double t, double side) { return t - side * std::nearbyint(t / side); }
 // t mapped into [0, side): fmod keeps the error tiny, and a tiny negative value rounding
 // up to exactly `side` is folded back to 0.
 double WrapCoordinate(double t, double side) {
@@ -554,15 +553,6 @@ double WrapCoordinate(double t, double side) {
   return w;
 }
 }  // namespace
-
-Vector2 Domain::Displacement(Point2 from, Point2 to) const {
-  Vector2 d = to - from;
-  if (periodic_) {
-    d.x = MinimumImage(d.x, side_);
-    d.y = MinimumImage(d.y, side_);
-  }
-  return d;
-}
 
 Point2 Domain::Wrap(Point2 p) const {
   if (!periodic_) return p;

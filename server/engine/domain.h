@@ -2,6 +2,7 @@
 #ifndef DISKTUNE_SERVER_ENGINE_DOMAIN_H_
 #define DISKTUNE_SERVER_ENGINE_DOMAIN_H_
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -48,8 +49,16 @@ class Domain {
 
   // Closed membership: boundary points belong to D. Torus: p in [0, side)^2.
   bool Contains(Point2 p) const;
-  // The shortest vector from `from` to `to` (minimum image on the torus).
-  Vector2 Displacement(Point2 from, Point2 to) const;
+  // The shortest vector from `from` to `to` (minimum image on the torus). Inline: the neighbour
+  // searches call it for every candidate.
+  Vector2 Displacement(Point2 from, Point2 to) const {
+    Vector2 d = to - from;
+    if (periodic_) {
+      d.x = MinimumImage(d.x);
+      d.y = MinimumImage(d.y);
+    }
+    return d;
+  }
   double SquaredDistance(Point2 a, Point2 b) const { return SquaredLength(Displacement(a, b)); }
   // Torus: p mapped into [0, side)^2; polygon: p unchanged.
   Point2 Wrap(Point2 p) const;
@@ -67,9 +76,23 @@ class Domain {
  private:
   struct EdgeIndex;  // a bucket grid of boundary edges, for local queries
   Domain() = default;
+  // The representative of t in [-side/2, side/2]. Differences of wrapped points lie in
+  // (-side, side), where one shift suffices; nearbyint handles anything farther.
+  double MinimumImage(double t) const {
+    if (t > half_side_) {
+      t -= side_;
+    } else if (t < -half_side_) {
+      t += side_;
+    } else {
+      return t;
+    }
+    if (t > half_side_ || t < -half_side_) t -= side_ * std::nearbyint(t / side_);
+    return t;
+  }
 
   bool periodic_ = false;
   double side_ = 0;
+  double half_side_ = 0;
   double area_ = 0;
   Box2 bbox_;
   MultiPolygon polygons_;
