@@ -650,7 +650,13 @@ int main(int argc, char** argv) {
       std::FILE* out = out_path == "-" ? stdout : std::fopen(out_path.c_str(), "wb");
       if (out == nullptr) throw UsageError{"cannot write the file \"" + out_path + "\""};
       int64_t written = 0;
-      const int rc = StreamPointsCsv(client, SessionName(name), out, &written);
+      int rc = 0;
+      {
+        // Not with --out -: the spinner would land among the CSV lines on a terminal.
+        const std::optional<Spinner> spinner =
+            out == stdout ? std::nullopt : std::make_optional<Spinner>("streaming points");
+        rc = StreamPointsCsv(client, SessionName(name), out, &written);
+      }
       const bool closed = out == stdout ? std::fflush(out) == 0 : std::fclose(out) == 0;
       if (rc != 0) return rc;
       if (!closed) throw UsageError{"writing \"" + out_path + "\" failed"};

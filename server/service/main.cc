@@ -2,6 +2,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -9,6 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "CLI/CLI.hpp"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
@@ -89,11 +91,26 @@ int main(int argc, char** argv) {
   int signal_number = 0;
   while (sigwait(&stop_signals, &signal_number) != 0) {
   }
-  std::cout << "disktuned: signal " << signal_number << ", draining calls (up to 10 s)"
-            << std::endl;
-  // In-flight calls get 10 s to finish; then they are cancelled.
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  server->Wait();
+  std::cout << "disktuned: signal " << signal_number
+            << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;
+  // In-flight calls get 10 s to finish; then gRPC cancels them. Shutdown blocks, so it runs
+  // beside this thread, which keeps listening for a second signal.
+  std::atomic<bool> drained{false};
+  std::thread drain([&server, &drained] {
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    server->Wait();
+    drained.store(true);
+  });
+  const timespec poll_interval{0, 50'000'000};
+  bool aborted = false;
+  while (!drained.load()) {
+    if (sigtimedwait(&stop_signals, nullptr, &poll_interval) > 0 && !aborted) {
+      std::cout << "disktuned: second signal, stopping the calls in flight" << std::endl;
+      service.AbortCalls();
+      aborted = true;
+    }
+  }
+  drain.join();
   std::cout << "disktuned: drained, exiting" << std::endl;
   // Every call is finished and the sessions live in memory only, so there is nothing left to
   // save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins an executor thread that may be

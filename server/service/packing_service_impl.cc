@@ -46,11 +46,13 @@ SteadyClock::time_point SteadyDeadline(const grpc::ServerContext& context) {
 
 // The engine polls an atomic flag; gRPC's sync API exposes cancellation only as
 // ServerContext::IsCancelled(). A watcher thread copies one into the other while the engine
-// works, so even engine loops that never report progress stop promptly.
+// works, so even engine loops that never report progress stop promptly. `aborting` (the
+// server's second stop signal) stops the work the same way.
 class CallControl {
  public:
-  explicit CallControl(grpc::ServerContext* context)
+  CallControl(grpc::ServerContext* context, const std::atomic<bool>* aborting)
       : context_(context),
+        aborting_(aborting),
         control_(SteadyDeadline(*context), &cancelled_, [this](const Progress&) { Poll(); }),
         watcher_([this] { Watch(); }) {}
   CallControl(const CallControl&) = delete;
@@ -66,9 +68,22 @@ class CallControl {
 
   const RunControl& control() const { return control_; }
 
+  // The engine's CANCELLED, told apart when the server, not the caller, stopped the call.
+  absl::Status Explain(const absl::Status& status) const {
+    if (status.code() == absl::StatusCode::kCancelled &&
+        aborting_->load(std::memory_order_relaxed)) {
+      return absl::UnavailableError(
+          "the server is shutting down and stopped this call; nothing was stored; retry against a "
+          "running server");
+    }
+    return status;
+  }
+
  private:
   void Poll() {
-    if (context_->IsCancelled()) cancelled_.store(true, std::memory_order_relaxed);
+    if (context_->IsCancelled() || aborting_->load(std::memory_order_relaxed)) {
+      cancelled_.store(true, std::memory_order_relaxed);
+    }
   }
   void Watch() {
     std::unique_lock<std::mutex> lock(mu_);
@@ -79,6 +94,7 @@ class CallControl {
   }
 
   grpc::ServerContext* const context_;
+  const std::atomic<bool>* const aborting_;
   std::atomic<bool> cancelled_{false};
   const RunControl control_;
   std::mutex mu_;
@@ -92,12 +108,14 @@ double SecondsSince(SteadyClock::time_point start) {
 }
 
 // Verified figures of the entry's current revision; the caller holds its shared lock.
-absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const SessionEntry& entry) {
+absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
+                                    const SessionEntry& entry) {
   if (std::optional<CachedStats> cached = entry.StatsFor(entry.revision())) return *cached;
-  const CallControl call(context);
+  const CallControl call(context, aborting);
   const auto start = SteadyClock::now();
-  ASSIGN_OR_RETURN(PackingStats stats, VerifyPacking(entry.packing(), call.control()));
-  CachedStats result{entry.revision(), stats, SecondsSince(start)};
+  absl::StatusOr<PackingStats> stats = VerifyPacking(entry.packing(), call.control());
+  if (!stats.ok()) return call.Explain(stats.status());
+  CachedStats result{entry.revision(), *stats, SecondsSince(start)};
   entry.CacheStats(result);
   return result;
 }
@@ -137,7 +155,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
   const std::shared_lock<std::shared_mutex> lock(entry.mutex());
-  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, entry));
+  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
   return absl::OkStatus();
@@ -169,17 +187,18 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   }
   const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
 
-  const CallControl call(context);
+  const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
-  ASSIGN_OR_RETURN(Packing packing,
-                   SampleMaximalPoissonDisks(domain, *bound, seed, call.control()));
+  absl::StatusOr<Packing> sampled = SampleMaximalPoissonDisks(domain, *bound, seed, call.control());
+  if (!sampled.ok()) return call.Explain(sampled.status());
+  Packing packing = *std::move(sampled);
   const double generate_seconds = SecondsSince(start);
   const auto verify_start = SteadyClock::now();
   absl::StatusOr<PackingStats> verified = VerifyPacking(packing, call.control());
   // The verifier's triangulation is several times the packing's size and glibc keeps freed
   // memory mapped; hand it back once per create so RSS tracks the sessions actually held.
   malloc_trim(0);
-  if (!verified.ok()) return verified.status();
+  if (!verified.ok()) return call.Explain(verified.status());
   const PackingStats& stats = *verified;
   // Every stored session must be a maximal, conflict-free packing; anything else is a sampler
   // bug, reported rather than served.
@@ -203,7 +222,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   // A caller that gave up during verification gets CANCELLED / DEADLINE_EXCEEDED and must not
   // find a session it was told failed.
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
-  if (call.control().ShouldStop()) return call.control().StopStatus();
+  if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
   entry->CacheStats(cached);
   ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
@@ -283,7 +302,7 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
   absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
   if (!entry.ok()) return ToGrpcStatus(entry.status());
   const std::shared_lock<std::shared_mutex> lock((*entry)->mutex());
-  absl::StatusOr<CachedStats> stats = StatsOf(context, **entry);
+  absl::StatusOr<CachedStats> stats = StatsOf(context, &aborting_, **entry);
   if (!stats.ok()) return ToGrpcStatus(stats.status());
   StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
   return grpc::Status::OK;
@@ -313,6 +332,9 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
   int64_t offset = 0;
   do {
     if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+    if (aborting_.load(std::memory_order_relaxed)) {
+      return absl::UnavailableError("the server is shutting down and stopped this stream");
+    }
     const int64_t count = std::min<int64_t>(kDisksPerChunk, total - offset);
     v1::PointsChunk chunk;
     chunk.set_offset(offset);

@@ -2,6 +2,7 @@
 #ifndef DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 #define DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -38,6 +39,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
 
+  // Stops every running call at its next check (a few milliseconds) with UNAVAILABLE, and every
+  // later one likewise; for a second stop signal while the server drains. Thread-safe.
+  void AbortCalls() { aborting_.store(true, std::memory_order_relaxed); }
+
  private:
   absl::Status DoCreateSession(grpc::ServerContext* context,
                                const v1::CreateSessionRequest& request, v1::Session* response);
@@ -54,6 +59,7 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   const ServerOptions options_;
   SessionStore store_;
+  std::atomic<bool> aborting_{false};
 };
 
 // "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.

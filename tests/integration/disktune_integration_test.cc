@@ -450,6 +450,31 @@ TEST(DisktunedSignalTest, SigtermDuringALargeCreateLetsItFinishAndExitsZero) {
               drain_seconds);
 }
 
+TEST(DisktunedSignalTest, SecondSigtermStopsTheCallsInFlight) {
+  const TempDir dir;
+  Server server(dir.path());
+  ASSERT_GT(server.port(), 0);
+  // About 2.8 M disks: some 10 s of work, more than we wait.
+  RunResult create;
+  std::thread client([&] {
+    create = RunClient(
+        dir.path(), server.address(),
+        {"create", "--domain", "torus", "--side", "1", "--radius", "0.0005", "--id", "stopped"});
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  kill(server.pid(), SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto start = std::chrono::steady_clock::now();
+  const int exit_code = server.Terminate();  // the second SIGTERM
+  const double seconds = SecondsSince(start);
+  client.join();
+  EXPECT_EQ(exit_code, 0);
+  EXPECT_LT(seconds, 2.0);
+  EXPECT_THAT(server.log(), HasSubstr("second signal, stopping the calls in flight"));
+  EXPECT_EQ(create.exit_code, 1);
+  EXPECT_THAT(create.err, HasSubstr("error: UNAVAILABLE: "));
+}
+
 // gRPC 1.51's TCP backup poller parks an executor thread for up to 10 s after a large write; the
 // server must not wait for it at exit.
 TEST(DisktunedSignalTest, ExitIsPromptAfterStreamingALargeSession) {

@@ -64,6 +64,26 @@ TEST(PackingServiceRobustnessTest, ClientCancelStopsCreateAndStoresNothing) {
   EXPECT_EQ(server.service().session_count(), 1);
 }
 
+TEST(PackingServiceRobustnessTest, AbortCallsStopsACreateWithUnavailable) {
+  ServerOptions options = TestServer::DefaultOptions();
+  options.max_disks_per_session = 5'000'000;
+  TestServer server(options);
+  std::thread aborter([&server] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    server.mutable_service().AbortCalls();
+  });
+  v1::Session session;
+  const auto start = std::chrono::steady_clock::now();
+  const grpc::Status status = server.Create(TorusRequest(1, 0.0005, "aborted", 3), &session);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  aborter.join();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAVAILABLE) << status.error_message();
+  EXPECT_THAT(status.error_message(), HasSubstr("the server is shutting down"));
+  EXPECT_LT(seconds, 2.0);
+  EXPECT_EQ(server.service().session_count(), 0);
+}
+
 TEST(PackingServiceRobustnessTest, MessageOverTheReceiveLimitIsResourceExhausted) {
   ServerOptions options = TestServer::DefaultOptions();
   options.max_message_bytes = 4 << 20;

@@ -45,6 +45,7 @@ class TestServer {
 
   v1::PackingService::Stub& stub() { return *stub_; }
   const PackingServiceImpl& service() const { return service_; }
+  PackingServiceImpl& mutable_service() { return service_; }
 
   // Shuts the server down, waiting for every handler to return (a handler that ignored
   // cancellation would hold this until its work was done); returns the seconds that took.
