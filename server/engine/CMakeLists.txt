@@ -7,6 +7,7 @@ add_library(disktune_engine STATIC
   background_grid.cc
   density_tuner.cc
   domain.cc
+  eject_neighbor_attractor.cc
   eject_void_diameter.cc
   inject_void_diameter.cc
   maximal_poisson_disk_sampling.cc

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/eject_neighbor_attractor.h"
 #include "server/engine/eject_void_diameter.h"
 #include "server/engine/inject_void_diameter.h"
 
@@ -64,6 +65,8 @@ absl::StatusOr<std::unique_ptr<PhaseOperation>> MakePhaseOperation(TuningPhase p
       return Adapt(VoidDiameterInjection::Create(packing));
     case TuningPhase::kEjectVoidDiameter:
       return Adapt(VoidDiameterEjection::Create(packing));
+    case TuningPhase::kEjectNeighborAttractor:
+      return Adapt(NeighborAttractorEjection::Create(packing));
     default:
       return absl::UnimplementedError(absl::StrCat(
           "the tuning phase ", std::string(PhaseName(phase)), " is not implemented yet"));
