@@ -462,7 +462,7 @@ int main(int argc, char** argv) {
   app.add_option("--server", server, "HOST:PORT of disktuned")->capture_default_str();
   app.add_option("--timeout", timeout, "deadline of every call, in seconds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(0.001, 86400.0));
   app.add_flag("--json", json, "print results as JSON (protobuf's JSON mapping)");
 
   CLI::App* create = app.add_subcommand("create", "sample a packing into a new session");
@@ -484,7 +484,7 @@ int main(int argc, char** argv) {
                  "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
                  "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
                  "  disktune create --domain torus --side 1 --sizing "
-                 "radial:0.5,0.5,0.005,0.05,0.005,0.02");
+                 "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
   create->add_option("--seed", seed, "random seed (the server picks one when unset)");
   create->add_option("--id", id, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
 
@@ -511,8 +511,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : kExitUsage;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::string what = e.what();
+    if (what == "A subcommand is required") {
+      what = "give one command: create, get, list, delete, stats, points or health";
+    }
+    std::cerr << "error: usage: " << what << " (see disktune --help)\n";
+    return kExitUsage;
   }
 
   try {

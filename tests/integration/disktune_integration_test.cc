@@ -333,6 +333,13 @@ TEST_F(DisktuneTest, BadInputFailsWithTheRightCode) {
   EXPECT_EQ(missing_file.exit_code, 2);
   const RunResult unknown_command = Run({"frobnicate"});
   EXPECT_EQ(unknown_command.exit_code, 2);
+  EXPECT_THAT(unknown_command.err, HasSubstr("error: usage: give one command: create, get"));
+  const RunResult no_name = Run({"stats"});
+  EXPECT_EQ(no_name.exit_code, 2);
+  EXPECT_THAT(no_name.err, HasSubstr("error: usage: NAME is required"));
+  const RunResult bad_timeout = Run({"list", "--timeout", "-1"});
+  EXPECT_EQ(bad_timeout.exit_code, 2);
+  EXPECT_THAT(bad_timeout.err, HasSubstr("error: usage: --timeout"));
 }
 
 TEST_F(DisktuneTest, FourConcurrentClients) {
