@@ -7,8 +7,11 @@ add_library(disktune_engine STATIC
   background_grid.cc
   density_tuner.cc
   domain.cc
+  eject_crystal_growth.cc
   eject_neighbor_attractor.cc
   eject_void_diameter.cc
+  inject_crystal_growth.cc
+  inject_neighbor_repeller.cc
   inject_void_diameter.cc
   maximal_poisson_disk_sampling.cc
   packing.cc

@@ -4,8 +4,11 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/eject_crystal_growth.h"
 #include "server/engine/eject_neighbor_attractor.h"
 #include "server/engine/eject_void_diameter.h"
+#include "server/engine/inject_crystal_growth.h"
+#include "server/engine/inject_neighbor_repeller.h"
 #include "server/engine/inject_void_diameter.h"
 
 namespace disktune {
@@ -63,10 +66,16 @@ absl::StatusOr<std::unique_ptr<PhaseOperation>> MakePhaseOperation(TuningPhase p
   switch (phase) {
     case TuningPhase::kInjectVoidDiameter:
       return Adapt(VoidDiameterInjection::Create(packing));
+    case TuningPhase::kInjectNeighborRepeller:
+      return Adapt(NeighborRepellerInjection::Create(packing));
+    case TuningPhase::kInjectCrystalGrowth:
+      return Adapt(CrystalGrowthInjection::Create(packing));
     case TuningPhase::kEjectVoidDiameter:
       return Adapt(VoidDiameterEjection::Create(packing));
     case TuningPhase::kEjectNeighborAttractor:
       return Adapt(NeighborAttractorEjection::Create(packing));
+    case TuningPhase::kEjectCrystalGrowth:
+      return Adapt(CrystalGrowthEjection::Create(packing));
     default:
       return absl::UnimplementedError(absl::StrCat(
           "the tuning phase ", std::string(PhaseName(phase)), " is not implemented yet"));
