@@ -39,10 +39,11 @@ BENCHMARK(BM_MpsUniformTorus)
     ->Arg(1'000'000)
     ->Unit(benchmark::kMillisecond);
 
-// Radial sizing on the unit torus: r grows from r_c at the centre with slope 0.5, clamped.
+// Radial sizing on the unit torus: r grows from r0 at the centre with slope 0.5, clamped to
+// [r0, 2.5 r0]; r0 is chosen so that the packing holds about range(0) disks.
 void BM_MpsRadialTorus(benchmark::State& state) {
   const Domain domain = *Domain::PeriodicSquare(1.0);
-  const double r0 = RadiusForCount(static_cast<double>(state.range(0))) * 0.6;
+  const double r0 = RadiusForCount(static_cast<double>(state.range(0))) * 0.4;
   auto sizing = SizingFunction::Radial({0.5, 0.5}, r0, 0.5, r0, 2.5 * r0);
   if (!sizing.ok()) {
     state.SkipWithError(sizing.status().ToString().c_str());
