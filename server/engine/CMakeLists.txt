@@ -8,7 +8,6 @@ add_library(disktune_engine STATIC
   density_tuner.cc
   domain.cc
   eject_crystal_growth.cc
-  eject_crystal_growth.cc
   eject_neighbor_attractor.cc
   eject_void_diameter.cc
   inject_crystal_growth.cc

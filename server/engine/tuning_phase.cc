@@ -5,7 +5,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/eject_crystal_growth.h"
-#include "server/engine/eject_crystal_growth.h"
 #include "server/engine/eject_neighbor_attractor.h"
 #include "server/engine/eject_void_diameter.h"
 #include "server/engine/inject_crystal_growth.h"
@@ -75,8 +74,6 @@ absl::StatusOr<std::unique_ptr<PhaseOperation>> MakePhaseOperation(TuningPhase p
       return Adapt(VoidDiameterEjection::Create(packing));
     case TuningPhase::kEjectNeighborAttractor:
       return Adapt(NeighborAttractorEjection::Create(packing));
-    case TuningPhase::kEjectCrystalGrowth:
-      return Adapt(CrystalGrowthEjection::Create(packing));
     case TuningPhase::kEjectCrystalGrowth:
       return Adapt(CrystalGrowthEjection::Create(packing));
     default:
