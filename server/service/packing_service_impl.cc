@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -31,6 +32,9 @@ namespace {
 constexpr absl::string_view kNamePrefix = "sessions/";
 constexpr int kDefaultPageSize = 50;
 constexpr int kMaxPageSize = 1000;
+// Sampler grid cells allowed per disk of the cap: uniform sizing needs about 2.9 a disk on the
+// torus, more on polygons that fill little of their bounding box.
+constexpr double kGridCellsPerDisk = 16;
 
 using SteadyClock = std::chrono::steady_clock;
 
@@ -184,6 +188,21 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         "the packing would hold about %.0f disks, over this server's cap of %d; use a larger "
         "radius or a smaller domain",
         estimate, options_.max_disks_per_session));
+  }
+  // The sampler's time and memory follow its base grid, cells of side r_min / sqrt(2) over the
+  // bounding box, not the disk count: a variable sizing with a tiny r_min yields few disks but a
+  // huge grid (e.g. r from 1e-4 to 0.1 on the unit torus: 2e8 cells, 1.6 GB, for ~2000 disks).
+  // The engine caps the grid at 2^28 cells; the server holds it to its own budget.
+  const Box2& box = domain.bounding_box();
+  const double cell_side = bound->min_radius() / std::sqrt(2.0);
+  const double cells = std::ceil(box.width() / cell_side) * std::ceil(box.height() / cell_side);
+  const double max_cells = kGridCellsPerDisk * static_cast<double>(options_.max_disks_per_session);
+  if (!(cells <= max_cells)) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "session.sizing: the smallest radius %.17g is too small for this domain (%.9g x %.9g): "
+        "sampling would need a grid of %.0f cells, over this server's budget of %.0f; raise the "
+        "smallest radius (r_min or the smallest grid value)",
+        bound->min_radius(), box.width(), box.height(), cells, max_cells));
   }
   const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
 

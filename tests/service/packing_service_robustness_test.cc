@@ -84,6 +84,32 @@ TEST(PackingServiceRobustnessTest, AbortCallsStopsACreateWithUnavailable) {
   EXPECT_EQ(server.service().session_count(), 0);
 }
 
+// Few disks, enormous sampler grid: refused up front instead of costing minutes and gigabytes.
+TEST(PackingServiceRobustnessTest, TinySmallestRadiusIsResourceExhausted) {
+  TestServer server;  // cap 400,000 disks: a budget of 6.4 M grid cells
+  v1::CreateSessionRequest request = TorusRequest(1, 1, "tiny-r-min");
+  v1::RadialSizing* radial = request.mutable_session()->mutable_sizing()->mutable_radial();
+  radial->set_center_x(0.5);
+  radial->set_center_y(0.5);
+  radial->set_r_center(1e-4);
+  radial->set_slope(1);
+  radial->set_r_min(1e-4);
+  radial->set_r_max(0.1);
+  v1::Session session;
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_STATUS(server.Create(request, &session), grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "session.sizing: the smallest radius 0.0001 is too small for this domain (1 x 1): "
+                "sampling would need a grid of 200024449 cells, over this server's budget of "
+                "6400000; raise the smallest radius");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
+  // The same shape with a sensible r_min is fine.
+  radial->set_r_center(0.005);
+  radial->set_r_min(0.005);
+  const grpc::Status status = server.Create(request, &session);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_TRUE(session.stats().conflict_free() && session.stats().maximal());
+}
+
 TEST(PackingServiceRobustnessTest, MessageOverTheReceiveLimitIsResourceExhausted) {
   ServerOptions options = TestServer::DefaultOptions();
   options.max_message_bytes = 4 << 20;
