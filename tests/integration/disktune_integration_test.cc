@@ -468,7 +468,8 @@ TEST(DisktunedSignalTest, SecondSigtermStopsTheCallsInFlight) {
         dir.path(), server.address(),
         {"create", "--domain", "torus", "--side", "1", "--radius", "0.0005", "--id", "stopped"});
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Long enough for the client to start and send its call even on a loaded machine.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   kill(server.pid(), SIGTERM);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const auto start = std::chrono::steady_clock::now();
