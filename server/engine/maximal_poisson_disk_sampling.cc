@@ -165,7 +165,7 @@ class Sampler {
   absl::Status InitGrid() {
     const Box2& box = domain_.bounding_box();
     base_side_ = r_min_ / std::numbers::sqrt2;
-    const double cells = std::ceil(box.width() / base_side_) * std::ceil(box.height() / base_side_);
+    const double cells = EstimateMpsGridCells(domain_, sizing_);
     if (!(cells <= kMaxBaseCells)) {
       return absl::ResourceExhaustedError(
           absl::StrCat("sampling would need a grid of ", cells, " cells: the smallest radius ",
@@ -498,6 +498,13 @@ class Sampler {
 double EstimateMpsDiskCount(const Domain& domain, const SizingFunction& bound_sizing) {
   // N pi r^2 / 4 = rho area, integrated over a variable r.
   return kMpsDensity * 4 / std::numbers::pi * bound_sizing.InverseSquareIntegral(domain);
+}
+
+double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_sizing) {
+  const double side = bound_sizing.min_radius() / std::numbers::sqrt2;
+  const Box2& box = domain.bounding_box();
+  return std::max(1.0, std::ceil(box.width() / side)) *
+         std::max(1.0, std::ceil(box.height() / side));
 }
 
 absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,

@@ -24,12 +24,17 @@ struct MpsOptions {
 // An estimate of the disk count of an MPS of D, cheap enough to check a cap before sampling.
 double EstimateMpsDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
 
+// The cells of the sampler's base grid (side r_min / sqrt(2) over the bounding box). The
+// sampler's time and memory follow this, not the disk count: a variable sizing with a tiny r_min
+// makes few disks but a huge grid, so servers should cap it too.
+double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_sizing);
+
 // Samples a maximal, conflict-free packing of D. Deterministic for (domain, sizing, seed).
 // `bound_sizing` must be bound to `domain`. Returns CANCELLED or DEADLINE_EXCEEDED when `control`
 // stops it, RESOURCE_EXHAUSTED when the background grid would be too large.
 absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
-                                                  const SizingFunction& bound_sizing,
-                                                  uint64_t seed, const RunControl& control = {},
+                                                  const SizingFunction& bound_sizing, uint64_t seed,
+                                                  const RunControl& control = {},
                                                   const MpsOptions& options = {});
 
 }  // namespace disktune

@@ -160,6 +160,16 @@ TEST(MaximalPoissonDiskSamplingTest, EstimateIsCloseToTheCount) {
   EXPECT_NEAR(static_cast<double>(packing->size()) / estimate, 1.0, 0.03);
 }
 
+TEST(MaximalPoissonDiskSamplingTest, GridCellEstimateFollowsTheSmallestRadius) {
+  const Domain domain = Torus();
+  ASSERT_OK_AND_ASSIGN(const SizingFunction uniform, Bound(SizingFunction::Uniform(0.01), domain));
+  // Cells of side 0.01 / sqrt(2): ceil(141.42...) = 142 a side.
+  EXPECT_EQ(EstimateMpsGridCells(domain, uniform), 142.0 * 142.0);
+  ASSERT_OK_AND_ASSIGN(const SizingFunction radial,
+                       Bound(SizingFunction::Radial({0.5, 0.5}, 0.001, 0.2, 0.001, 0.05), domain));
+  EXPECT_EQ(EstimateMpsGridCells(domain, radial), 1415.0 * 1415.0);
+}
+
 TEST(MaximalPoissonDiskSamplingTest, StopsOnCancellationAndDeadline) {
   const Domain domain = Torus();
   ASSERT_OK_AND_ASSIGN(const SizingFunction sizing, Bound(SizingFunction::Uniform(0.002), domain));
