@@ -42,9 +42,7 @@ struct Box2 {
   Point2 hi;
   double width() const { return hi.x - lo.x; }
   double height() const { return hi.y - lo.y; }
-  bool Contains(Point2 p) const {
-    return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y;
-  }
+  bool Contains(Point2 p) const { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; }
   bool Intersects(const Box2& o) const {
     return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y;
   }

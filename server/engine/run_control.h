@@ -14,7 +14,7 @@
 namespace disktune {
 
 struct Progress {
-  std::string_view stage;   // "sampling", "verifying", a phase name, ...
+  std::string_view stage;  // "sampling", "verifying", a phase name, ...
   int64_t disk_count = 0;
   double fraction_done = 0;  // in [0, 1] where known, else 0
 };

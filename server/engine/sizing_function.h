@@ -49,14 +49,14 @@ class SizingFunction {
   SizingFunction() = default;
   Kind kind_ = Kind::kUniform;
   // Parameters, by kind.
-  double radius_ = 0;           // uniform
-  Point2 origin_;               // linear origin / radial center
-  Vector2 gradient_;            // linear
-  double r0_ = 0;               // linear r0 / radial r_center
-  double slope_ = 0;            // radial
-  double clamp_lo_ = 0;         // linear and radial clamps
+  double radius_ = 0;    // uniform
+  Point2 origin_;        // linear origin / radial center
+  Vector2 gradient_;     // linear
+  double r0_ = 0;        // linear r0 / radial r_center
+  double slope_ = 0;     // radial
+  double clamp_lo_ = 0;  // linear and radial clamps
   double clamp_hi_ = 0;
-  Box2 extent_;                 // grid
+  Box2 extent_;  // grid
   int nx_ = 0, ny_ = 0;
   std::vector<double> values_;  // grid
   double period_ = 0;           // > 0 once bound to a torus

@@ -204,8 +204,9 @@ class WktParser {
     double value = 0;
     const auto [ptr, ec] = std::from_chars(text_.data() + parse_from, text_.data() + end, value);
     if (ec != std::errc() || ptr != text_.data() + end || !std::isfinite(value)) {
-      return Error(start, absl::StrCat("the ", what, " '", std::string(text_.substr(start, end - start)),
-                                       "' is not a finite double"));
+      return Error(start,
+                   absl::StrCat("the ", what, " '", std::string(text_.substr(start, end - start)),
+                                "' is not a finite double"));
     }
     if (end < text_.size() && (std::isalpha(static_cast<unsigned char>(text_[end])) ||
                                text_[end] == '.' || text_[end] == '_')) {
