@@ -202,25 +202,41 @@ void VoidCornerFinder::Find(const Packing& packing, std::span<const int32_t> rem
   ComputeCorners(out);
 }
 
+void VoidCornerFinder::PrepareTests(const LocalVoid& v) const {
+  const auto test_disk = [](const LocalDisk& d) {
+    const double strict = d.radius * (1 - kEps), cover = d.radius * (1 + kEps);
+    return TestDisk{d.center.x, d.center.y, strict * strict, cover * cover};
+  };
+  removed_tests_.resize(v.removed.size());
+  for (size_t k = 0; k < v.removed.size(); ++k) removed_tests_[k] = test_disk(v.removed[k]);
+  remaining_tests_.resize(v.remaining.size());
+  for (size_t k = 0; k < v.remaining.size(); ++k) remaining_tests_[k] = test_disk(v.remaining[k]);
+}
+
 // x is a corner when it lies in the closure of S's union, strictly inside no remaining disk,
-// (for a point on S's own circles s1, s2) strictly inside no other disk of S, and in D.
+// (for a point on S's own circles s1, s2) strictly inside no other disk of S, and in D. The
+// tests read the scratch PrepareTests filled for v.
 void VoidCornerFinder::Consider(const LocalVoid& v, Point2 x, int s1, int s2, bool check_domain,
                                 std::vector<Point2>* corners) const {
   bool in_union = false;
-  for (const LocalDisk& s : v.removed) {
-    if (CoveredBy(x, s)) {
+  for (const TestDisk& s : removed_tests_) {
+    const double dx = x.x - s.x, dy = x.y - s.y;
+    if (dx * dx + dy * dy <= s.cover2) {
       in_union = true;
       break;
     }
   }
   if (!in_union) return;
   if (s1 >= 0) {
-    for (int k = 0; k < static_cast<int>(v.removed.size()); ++k) {
-      if (k != s1 && k != s2 && StrictlyInside(x, v.removed[k])) return;
+    for (int k = 0; k < static_cast<int>(removed_tests_.size()); ++k) {
+      const TestDisk& s = removed_tests_[k];
+      const double dx = x.x - s.x, dy = x.y - s.y;
+      if (k != s1 && k != s2 && dx * dx + dy * dy < s.strict2) return;
     }
   }
-  for (const LocalDisk& q : v.remaining) {
-    if (StrictlyInside(x, q)) return;
+  for (const TestDisk& q : remaining_tests_) {
+    const double dx = x.x - q.x, dy = x.y - q.y;
+    if (dx * dx + dy * dy < q.strict2) return;
   }
   if (check_domain && !domain_.periodic() && !domain_.Contains(x)) return;
   const double merge = v.removed[0].radius * kEps;
@@ -268,6 +284,7 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
   corners->clear();
   v->circle_points = false;
   if (removed.empty()) return;
+  PrepareTests(*v);
 
   Point2 xs[2];
   // (a) crossings of two remaining circles.
@@ -280,7 +297,8 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
   }
   // (d) crossings on S's own circles; a circle without any crossing is wholly void or wholly
   // covered, and four points of it stand for it (the corner-free void of an isolated disk).
-  std::vector<int> s_crossings(removed.size(), 0);
+  std::vector<int>& s_crossings = crossing_counts_;
+  s_crossings.assign(removed.size(), 0);
   for (size_t s = 0; s < removed.size(); ++s) {
     for (const LocalDisk& q : remaining) {
       const int n = CircleCrossings(removed[s].center, removed[s].radius, q.center, q.radius, xs);
@@ -334,6 +352,7 @@ void VoidCornerFinder::AddRemaining(LocalVoid* v, const LocalDisk& disk) const {
     return;
   }
   // A new disk only filters the old corners and adds the crossings on its own circle.
+  PrepareTests(*v);
   std::vector<Point2>& corners = v->corners;
   corners.erase(std::remove_if(corners.begin(), corners.end(),
                                [&](Point2 c) { return StrictlyInside(c, disk); }),
@@ -371,10 +390,10 @@ bool VoidCornerFinder::CoversVoid(const LocalVoid& v, std::span<const LocalDisk>
   }
   // One disk of the common radius covers a void component iff it covers its corners.
   if (uniform && candidates.size() == 1) return true;
-  LocalVoid rest;
+  LocalVoid& rest = rest_scratch_;
   rest.reference = v.reference;
-  rest.removed = v.removed;
-  rest.remaining = v.remaining;
+  rest.removed.assign(v.removed.begin(), v.removed.end());
+  rest.remaining.assign(v.remaining.begin(), v.remaining.end());
   rest.remaining.insert(rest.remaining.end(), candidates.begin(), candidates.end());
   ComputeCorners(&rest);
   return rest.corners.empty();

@@ -104,9 +104,23 @@ class VoidCornerFinder {
   Domain domain_;
   double max_radius_ = 0;
   std::shared_ptr<const BoundaryIndex> boundary_;  // null on the torus
-  // Scratch for boundary queries: a finder is used by one thread at a time.
+  // A disk as the corner tests see it: centre and squared tolerance radii, precomputed once per
+  // void rather than once per candidate corner.
+  struct TestDisk {
+    double x, y;
+    double strict2;  // (r (1 - eps))^2: StrictlyInside
+    double cover2;   // (r (1 + eps))^2: CoveredBy
+  };
+  // Fills the test scratch from v (S, then the remaining disks, in their order).
+  void PrepareTests(const LocalVoid& v) const;
+
+  // Scratch: a finder is used by one thread at a time.
   mutable std::vector<int32_t> segment_scratch_;
   mutable std::vector<Point2> vertex_scratch_;
+  mutable std::vector<TestDisk> removed_tests_;
+  mutable std::vector<TestDisk> remaining_tests_;
+  mutable std::vector<int> crossing_counts_;
+  mutable LocalVoid rest_scratch_;  // CoversVoid
 };
 
 }  // namespace disktune
