@@ -37,6 +37,10 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
         "target density ", options.target_density, " is outside the maximal-packing range [",
         kSparsestDensity, ", ", kDensestDensity, "] (the sparse and dense triangular lattices)"));
   }
+  if (!(options.handover_yield >= 0) || !(options.handover_window_per_disk >= 0)) {
+    return absl::InvalidArgumentError(
+        "handover_yield and handover_window_per_disk must be >= 0 (0 turns the handover off)");
+  }
   if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
   }
@@ -97,6 +101,8 @@ bool DensityTuner::SelectPhase(const Packing& packing) {
   progress_.phase = list[stage_].first;
   window_attempts_ = 0;
   window_start_disks_ = packing.size();
+  yield_attempts_ = 0;
+  yield_start_disks_ = packing.size();
   return true;
 }
 
@@ -117,6 +123,8 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
   const int64_t n = packing.size();
   const int64_t window = std::max<int64_t>(
       options_.stall_window_min, static_cast<int64_t>(options_.stall_window_per_disk * n));
+  const int64_t yield_window = std::max<int64_t>(
+      options_.stall_window_min, static_cast<int64_t>(options_.handover_window_per_disk * n));
   for (int64_t k = 0;; ++k) {
     const double gap = options_.target_density - packing.density();
     if (std::abs(gap) <= tolerance_) return finish(TuningStop::kTargetReached);
@@ -153,11 +161,30 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     const PhaseAttempt a = list[stage_].second->Attempt(packing, rng_);
     ++progress_.attempts;
     ++window_attempts_;
+    ++yield_attempts_;
     if (a.applied) {
       ++progress_.applied;
       progress_.injected += a.injected;
       progress_.ejected += a.ejected;
       progress_.moved += a.moved;
+    }
+    if (yield_attempts_ >= yield_window) {
+      // The handover: phase I still progresses but phase II progresses faster from here.
+      const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
+                           static_cast<double>(yield_attempts_);
+      // Only to neighbour-repeller, which keeps randomness; never straight to crystal growth
+      // (variable radii have no phase II).
+      if (direction_ > 0 && stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
+          list[0].first == TuningPhase::kInjectVoidDiameter &&
+          list[1].first == TuningPhase::kInjectNeighborRepeller &&
+          yield < options_.handover_yield) {
+        ++stage_;
+        progress_.phase = list[stage_].first;
+        window_attempts_ = 0;
+        window_start_disks_ = packing.size();
+      }
+      yield_attempts_ = 0;
+      yield_start_disks_ = packing.size();
     }
     if (window_attempts_ >= window) {
       const int64_t moved_towards = direction_ * (packing.size() - window_start_disks_);

@@ -37,6 +37,14 @@ struct TuningOptions {
   int64_t stall_window_min = 2000;
   double stall_window_per_disk = 1.0;
   double stall_progress_per_disk = 0.0005;
+  // Automatic policy: the first injection phase (void-diameter) hands over to the next one as
+  // soon as it adds fewer than `handover_yield` disks per attempt over a window of
+  // max(stall_window_min, handover_window_per_disk * N) attempts. Phase I needs ~20 attempts a
+  // disk near its saturation (0.75) while phase II, ten times dearer per attempt, still adds
+  // about one disk in two attempts there: handing over at 0.1 (near density 0.64) reaches 0.75
+  // three times sooner than phase I alone. 0 turns the rule off.
+  double handover_yield = 0.1;
+  double handover_window_per_disk = 0.125;
 };
 
 enum class TuningStop {
@@ -105,6 +113,8 @@ class DensityTuner {
   int flips_ = 0;      // direction changes after overshooting
   int64_t window_attempts_ = 0;
   int64_t window_start_disks_ = 0;
+  int64_t yield_attempts_ = 0;  // the handover window (see TuningOptions::handover_yield)
+  int64_t yield_start_disks_ = 0;
 };
 
 }  // namespace disktune

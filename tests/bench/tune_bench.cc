@@ -54,6 +54,9 @@ void BM_TuneUniformTorus(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(attempts), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TuneUniformTorus)
+    ->Args({10'000, 750})
+    ->Args({100'000, 750})
+    ->Args({1'000'000, 750})
     ->Args({10'000, 700})
     ->Args({100'000, 700})
     ->Args({1'000'000, 700})
