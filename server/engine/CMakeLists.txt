@@ -1,6 +1,7 @@
 # The geometry library: plain C++20, no gRPC or protobuf. CGAL is confined to the .cc files
 # listed under CGAL_SOURCES so that only they pay for its headers.
 set(CGAL_SOURCES
+  delaunay_mesh.cc
   packing_verifier.cc
 )
 add_library(disktune_engine STATIC
@@ -14,7 +15,9 @@ add_library(disktune_engine STATIC
   inject_neighbor_repeller.cc
   inject_void_diameter.cc
   maximal_poisson_disk_sampling.cc
+  mesh_quality.cc
   packing.cc
+  point_set_distance.cc
   sizing_function.cc
   spectral_analysis.cc
   tuning_phase.cc

@@ -1,0 +1,355 @@
+#include "server/engine/delaunay_mesh.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "server/engine/domain.h"
+#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/mesh_quality.h"
+#include "server/engine/packing.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+namespace {
+
+Packing EmptyPacking(const Domain& domain, double r) {
+  return Packing(domain, *SizingFunction::Uniform(r)->BindTo(domain));
+}
+
+Packing TorusMps(double side, double r, uint64_t seed) {
+  const Domain domain = *Domain::PeriodicSquare(side);
+  absl::StatusOr<Packing> p =
+      SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(r)->BindTo(domain), seed);
+  EXPECT_TRUE(p.ok()) << p.status();
+  return p.ok() ? *std::move(p) : EmptyPacking(domain, r);
+}
+
+Domain FromWktFile(const std::string& name) {
+  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  absl::StatusOr<Domain> d = Domain::FromWkt(text.str());
+  EXPECT_TRUE(d.ok()) << name << ": " << d.status();
+  return *std::move(d);
+}
+
+double SignedArea(const TriangleMesh& m, int64_t t) {
+  return Cross(m.corner(t, 1) - m.corner(t, 0), m.corner(t, 2) - m.corner(t, 0)) / 2;
+}
+
+// A half-edge as (from, to, offset of `to` relative to `from`).
+using HalfEdge = std::tuple<int32_t, int32_t, int, int>;
+
+HalfEdge HalfEdgeOf(const TriangleMesh& m, int64_t t, int k) {
+  const int j = (k + 1) % 3;
+  int dx = 0, dy = 0;
+  if (!m.offsets.empty()) {
+    dx = m.offsets[t][j].x - m.offsets[t][k].x;
+    dy = m.offsets[t][j].y - m.offsets[t][k].y;
+  }
+  return {m.triangles[t][k], m.triangles[t][j], dx, dy};
+}
+
+// Checks that the periodic mesh is a closed 2-manifold: every half-edge occurs once and has its
+// twin; returns the edge count.
+int64_t CheckClosedPeriodic(const TriangleMesh& m) {
+  std::set<HalfEdge> halves;
+  for (int64_t t = 0; t < m.triangle_count(); ++t) {
+    EXPECT_EQ(m.offsets[t][0], PeriodOffset{}) << "triangle " << t;
+    EXPECT_GT(SignedArea(m, t), 0) << "triangle " << t << " is not counter-clockwise";
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(halves.insert(HalfEdgeOf(m, t, k)).second)
+          << "duplicate half-edge, triangle " << t;
+    }
+  }
+  for (const auto& [a, b, dx, dy] : halves) {
+    EXPECT_TRUE(halves.count({b, a, -dx, -dy})) << "half-edge " << a << "->" << b << " has no twin";
+  }
+  return static_cast<int64_t>(halves.size() / 2);
+}
+
+// Every triangle's circumcircle holds no centre strictly inside (the Delaunay property).
+void CheckEmptyCircles(const Packing& packing, const TriangleMesh& m) {
+  int64_t bad = 0;
+  for (int64_t t = 0; t < m.triangle_count(); ++t) {
+    const Point2 a = m.corner(t, 0), b = m.corner(t, 1), c = m.corner(t, 2);
+    const Vector2 u = b - a, v = c - a;
+    const double d = 2 * Cross(u, v);
+    const Vector2 o{(v.y * SquaredLength(u) - u.y * SquaredLength(v)) / d,
+                    (u.x * SquaredLength(v) - v.x * SquaredLength(u)) / d};
+    const double radius = Length(o);
+    const Point2 center = packing.domain().Wrap(a + o);
+    packing.ForEachWithin(center, radius * (1 - 1e-9), [&](int32_t j, Vector2) {
+      if (j != m.triangles[t][0] && j != m.triangles[t][1] && j != m.triangles[t][2]) ++bad;
+    });
+  }
+  EXPECT_EQ(bad, 0);
+}
+
+// Every triangle lies in D by its centroid, is counter-clockwise and occurs once; no half-edge
+// occurs twice (each edge in at most two triangles, consistently oriented).
+void CheckPolygonMesh(const Packing& packing, const TriangleMesh& m) {
+  std::set<std::array<int32_t, 3>> seen;
+  std::set<HalfEdge> halves;
+  for (int64_t t = 0; t < m.triangle_count(); ++t) {
+    const Point2 a = m.corner(t, 0), b = m.corner(t, 1), c = m.corner(t, 2);
+    EXPECT_TRUE(packing.domain().Contains({(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3}));
+    EXPECT_GT(SignedArea(m, t), 0);
+    std::array<int32_t, 3> key = m.triangles[t];
+    std::sort(key.begin(), key.end());
+    EXPECT_TRUE(seen.insert(key).second) << "duplicate triangle " << t;
+    for (int k = 0; k < 3; ++k) EXPECT_TRUE(halves.insert(HalfEdgeOf(m, t, k)).second);
+  }
+}
+
+TEST(DelaunayMeshTest, TorusMpsIsAClosedPeriodicDelaunayMeshWithAnglesIn30To120) {
+  constexpr double kR = 0.02;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    SCOPED_TRACE(seed);
+    const Packing packing = TorusMps(1.0, kR, seed);
+    const int64_t n = packing.size();
+    ASSERT_GT(n, 1000);
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    EXPECT_EQ(mesh->period, 1.0);
+    EXPECT_EQ(mesh->vertices, packing.centers());
+    ASSERT_EQ(mesh->triangle_count(), 2 * n);
+    ASSERT_EQ(mesh->offsets.size(), mesh->triangles.size());
+    const int64_t edges = CheckClosedPeriodic(*mesh);
+    EXPECT_EQ(n - edges + mesh->triangle_count(), 0);  // Euler characteristic of the torus
+    CheckEmptyCircles(packing, *mesh);
+
+    absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh, {.edge_length_unit = kR});
+    ASSERT_TRUE(q.ok()) << q.status();
+    EXPECT_EQ(q->edge_count, edges);
+    EXPECT_EQ(q->boundary_edge_count, 0);
+    EXPECT_GE(q->min_angle_deg, 29.9);
+    EXPECT_LE(q->max_angle_deg, 120.1);
+    EXPECT_GE(q->l_min, 0.49);
+    EXPECT_GE(q->min_edge_length, kR * (1 - 1e-9));
+    EXPECT_LE(q->max_edge_length, 2 * kR * (1 + 1e-9));
+    EXPECT_EQ(q->voronoi_cell_count, n);
+    EXPECT_LE(q->max_voronoi_aspect, 2 * (1 + 1e-6));
+    EXPECT_GT(q->obtuse_count, 0);  // plain MPS meshes have obtuse triangles (Table 3)
+  }
+}
+
+TEST(DelaunayMeshTest, TorusOfOtherSideAndSmallCount) {
+  // Side 3 with r = 0.5: about 20 disks, so the first ghost band spans a large part of the torus.
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE(seed);
+    const Packing packing = TorusMps(3.0, 0.5, seed);
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    ASSERT_EQ(mesh->triangle_count(), 2 * packing.size());
+    const int64_t edges = CheckClosedPeriodic(*mesh);
+    EXPECT_EQ(packing.size() - edges + mesh->triangle_count(), 0);
+    CheckEmptyCircles(packing, *mesh);
+  }
+}
+
+TEST(DelaunayMeshTest, NearTriangularLatticeOnTorusHasAnglesNear60AndNoObtuse) {
+  // 26 columns by 30 rows: the row spacing 1/30 is within 0.1 % of sqrt(3)/2 / 26.
+  constexpr int kCols = 26, kRows = 30;
+  Packing packing = EmptyPacking(*Domain::PeriodicSquare(1.0), 0.03);
+  for (int j = 0; j < kRows; ++j) {
+    for (int i = 0; i < kCols; ++i)
+      packing.Add({(i + 0.5 * (j % 2) + 0.25) / kCols, (j + 0.3) / kRows});
+  }
+  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_EQ(mesh->triangle_count(), 2 * kCols * kRows);
+  CheckClosedPeriodic(*mesh);
+  absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh);
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->obtuse_count, 0);
+  EXPECT_NEAR(q->min_angle_deg, 60, 0.1);
+  EXPECT_NEAR(q->max_angle_deg, 60, 0.1);
+  EXPECT_NEAR(q->mean_voronoi_aspect, 2 / std::sqrt(3.0), 1e-2);
+}
+
+TEST(DelaunayMeshTest, SquareLatticeOnTorusIsCocircularButStillClosed) {
+  // Every square's four corners are cocircular: ghost copies could pick different diagonals, so
+  // this exercises the periodic triangulation's consistent tie-breaking.
+  constexpr int kN = 10;
+  Packing packing = EmptyPacking(*Domain::PeriodicSquare(1.0), 0.1);
+  for (int j = 0; j < kN; ++j) {
+    for (int i = 0; i < kN; ++i) packing.Add({(i + 0.5) / kN, (j + 0.5) / kN});
+  }
+  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_EQ(mesh->triangle_count(), 2 * kN * kN);
+  const int64_t edges = CheckClosedPeriodic(*mesh);
+  EXPECT_EQ(edges, 3 * kN * kN);
+  absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh);
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_NEAR(q->min_angle_deg, 45, 1e-9);
+  EXPECT_NEAR(q->max_angle_deg, 90, 1e-9);
+  EXPECT_EQ(q->obtuse_count, 0);
+}
+
+TEST(DelaunayMeshTest, TriangularLatticePatchIsAllEquilateral) {
+  // kRows rows of kCols points, odd rows shifted by half a spacing, in the polygon that runs
+  // through the patch's outer points (its sides zig-zag, so the 120-degree triangles of the
+  // convex hull fall outside D). Collinear boundary points have equal coordinates, so round-off
+  // makes no slivers.
+  constexpr int kCols = 12, kRows = 9;
+  const double h = std::sqrt(3.0) / 2;
+  const auto at = [&](int i, int j) { return Point2{i + 0.5 * (j % 2), j * h}; };
+  Ring ring;
+  for (int i = 0; i < kCols; ++i) ring.push_back(at(i, 0));
+  for (int j = 1; j < kRows; ++j) ring.push_back(at(kCols - 1, j));
+  for (int i = kCols - 2; i >= 0; --i) ring.push_back(at(i, kRows - 1));
+  for (int j = kRows - 2; j >= 1; --j) ring.push_back(at(0, j));
+  const absl::StatusOr<Domain> domain = Domain::Polygonal({Polygon{{ring}}});
+  ASSERT_TRUE(domain.ok()) << domain.status();
+  Packing packing = EmptyPacking(*domain, 1.0);
+  for (int j = 0; j < kRows; ++j) {
+    for (int i = 0; i < kCols; ++i) packing.Add(at(i, j));
+  }
+  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->period, 0);
+  EXPECT_TRUE(mesh->offsets.empty());
+  ASSERT_EQ(mesh->triangle_count(), 2 * (kCols - 1) * (kRows - 1));
+  CheckPolygonMesh(packing, *mesh);
+  absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh);
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_NEAR(q->min_angle_deg, 60, 1e-9);
+  EXPECT_NEAR(q->max_angle_deg, 60, 1e-9);
+  EXPECT_EQ(q->obtuse_count, 0);
+  EXPECT_NEAR(q->l_min, 1, 1e-12);
+  EXPECT_EQ(q->angles.counts[59] + q->angles.counts[60], 3 * mesh->triangle_count());
+  EXPECT_EQ(q->voronoi_cell_count, (kCols - 2) * (kRows - 2));  // the interior vertices
+  EXPECT_NEAR(q->max_voronoi_aspect, 2 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(q->mean_voronoi_aspect, 2 / std::sqrt(3.0), 1e-9);
+  // A disc: V - E + F = 1.
+  EXPECT_EQ(kCols * kRows - q->edge_count + q->triangle_count, 1);
+}
+
+TEST(DelaunayMeshTest, PolygonMpsTrianglesLieInsideAndOccurOnce) {
+  for (const char* file :
+       {"l_shape_holes.wkt", "comb.wkt", "annulus_notch.wkt", "multipolygon.wkt"}) {
+    const Domain domain = FromWktFile(file);
+    const Box2 box = domain.bounding_box();
+    const double r = std::max(box.width(), box.height()) / 60;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      SCOPED_TRACE(std::string(file) + " seed " + std::to_string(seed));
+      absl::StatusOr<Packing> packing =
+          SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(r)->BindTo(domain), seed);
+      ASSERT_TRUE(packing.ok()) << packing.status();
+      absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(*packing);
+      ASSERT_TRUE(mesh.ok()) << mesh.status();
+      EXPECT_GT(mesh->triangle_count(), packing->size());
+      CheckPolygonMesh(*packing, *mesh);
+      CheckEmptyCircles(*packing, *mesh);
+    }
+  }
+}
+
+TEST(DelaunayMeshTest, ConvexPolygonKeepsTheWholeTriangulation) {
+  // In a convex D every centroid lies in D, so the mesh is the full Delaunay triangulation of a
+  // disc: V - E + F = 1 and F = 2V - 2 - h (h hull vertices = boundary edges).
+  const Domain domain = *Domain::FromWkt("POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))");
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    absl::StatusOr<Packing> packing =
+        SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(0.03)->BindTo(domain), seed);
+    ASSERT_TRUE(packing.ok()) << packing.status();
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(*packing);
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    CheckPolygonMesh(*packing, *mesh);
+    absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh);
+    ASSERT_TRUE(q.ok()) << q.status();
+    const int64_t v = packing->size();
+    EXPECT_EQ(v - q->edge_count + q->triangle_count, 1);
+    EXPECT_EQ(q->triangle_count, 2 * v - 2 - q->boundary_edge_count);
+  }
+}
+
+TEST(DelaunayMeshTest, DegenerateInputs) {
+  const Domain torus = *Domain::PeriodicSquare(1.0);
+  const Domain square = *Domain::FromWkt("POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))");
+  {
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(EmptyPacking(torus, 0.1));
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    EXPECT_EQ(mesh->triangle_count(), 0);
+  }
+  {
+    Packing collinear = EmptyPacking(square, 0.1);
+    for (int i = 0; i < 5; ++i) collinear.Add({0.1 + 0.2 * i, 0.5});
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(collinear);
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    EXPECT_EQ(mesh->triangle_count(), 0);
+    EXPECT_EQ(mesh->vertices.size(), 5u);
+  }
+  for (const Domain* d : {&torus, &square}) {
+    Packing twins = EmptyPacking(*d, 0.1);
+    twins.Add({0.2, 0.2});
+    twins.Add({0.7, 0.3});
+    twins.Add({0.4, 0.8});
+    twins.Add({0.7, 0.3});
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(twins);
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << mesh.status();
+    EXPECT_NE(mesh.status().message().find("disks 1 and 3"), std::string::npos) << mesh.status();
+  }
+  {
+    // Three disks on a torus: too few for a valid ghost band, so the result comes from the
+    // fallbacks: a closed periodic mesh of 6 triangles or a clear refusal.
+    Packing few = EmptyPacking(torus, 0.2);
+    few.Add({0.1, 0.2});
+    few.Add({0.6, 0.35});
+    few.Add({0.3, 0.75});
+    absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(few);
+    if (mesh.ok()) {
+      EXPECT_EQ(mesh->triangle_count(), 6);
+      CheckClosedPeriodic(*mesh);
+    } else {
+      EXPECT_EQ(mesh.status().code(), absl::StatusCode::kFailedPrecondition) << mesh.status();
+    }
+  }
+}
+
+TEST(DelaunayMeshTest, HonoursCancellationAndDeadline) {
+  const Packing packing = TorusMps(1.0, 0.02, 7);
+  std::atomic<bool> cancelled{true};
+  absl::StatusOr<TriangleMesh> mesh =
+      DelaunayMesh(packing, RunControl(RunControl::Clock::time_point::max(), &cancelled));
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kCancelled);
+  mesh = DelaunayMesh(packing, RunControl(RunControl::Clock::now(), nullptr));
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kDeadlineExceeded);
+}
+
+// A timing, not a test of speed (guide section 6): run with --gtest_also_run_disabled_tests.
+TEST(DelaunayMeshTest, DISABLED_TimeOneMillionDisks) {
+  // r for about 10^6 disks at MPS density 0.547: N pi r^2 / 4 = 0.547.
+  const double r = std::sqrt(4 * 0.547 / (std::acos(-1.0) * 1e6));
+  const Packing packing = TorusMps(1.0, r, 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+  const auto t1 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->triangle_count(), 2 * packing.size());
+  absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh, {.edge_length_unit = r});
+  const auto t2 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(q.ok()) << q.status();
+  std::printf(
+      "DelaunayMesh: %lld disks, %lld triangles in %.3f s; ComputeMeshQuality %.3f s; "
+      "angles [%.2f, %.2f]\n",
+      static_cast<long long>(packing.size()), static_cast<long long>(mesh->triangle_count()),
+      std::chrono::duration<double>(t1 - t0).count(),
+      std::chrono::duration<double>(t2 - t1).count(), q->min_angle_deg, q->max_angle_deg);
+}
+
+}  // namespace
+}  // namespace disktune
