@@ -1,7 +1,11 @@
 // disktune: the command-line client of disktuned. Every call carries a deadline (--timeout); a
 // failed call prints "error: <CODE_NAME>: <message>" to stderr and exits 1; usage errors exit 2.
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -48,6 +52,10 @@ constexpr char kSizingHelp[] =
 
 constexpr int kExitRpcFailure = 1;
 constexpr int kExitUsage = 2;
+// The shell's code for a command stopped by SIGINT.
+constexpr int kExitInterrupted = 130;
+// `disktune tune` runs long: its deadline unless --timeout is given.
+constexpr double kDefaultTuneTimeoutSeconds = 600;
 
 // A usage mistake found after parsing (bad number, unreadable file, ...).
 struct UsageError {
@@ -402,6 +410,182 @@ class Client {
   std::unique_ptr<v1::PackingService::Stub> stub_;
 };
 
+const char* StopReasonText(v1::StopReason reason) {
+  switch (reason) {
+    case v1::TARGET_REACHED:
+      return "target reached (within one disk's density)";
+    case v1::SATURATED:
+      return "saturated (no phase makes progress towards the target any more)";
+    case v1::BUDGET_EXHAUSTED:
+      return "budget used up (--max-ops, --max-changes or --max-seconds)";
+    case v1::CANCELLED:
+      return "cancelled";
+    case v1::DEADLINE_EXCEEDED:
+      return "deadline exceeded";
+    default:
+      return "unknown";
+  }
+}
+
+// Waits for SIGINT on its own thread (the signal is blocked everywhere else) and cancels the call
+// with ClientContext::TryCancel, which is not async-signal-safe and so cannot run in a handler.
+// A second SIGINT exits at once.
+class InterruptWatcher {
+ public:
+  // SIGINT must already be blocked in every thread (BlockInterrupts, before any thread exists).
+  explicit InterruptWatcher(grpc::ClientContext* context)
+      : context_(context), thread_([this] { Run(); }) {}
+  InterruptWatcher(const InterruptWatcher&) = delete;
+  InterruptWatcher& operator=(const InterruptWatcher&) = delete;
+  ~InterruptWatcher() {
+    done_.store(true);
+    thread_.join();
+  }
+  bool interrupted() const { return interrupted_.load(); }
+
+  static void BlockInterrupts() {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  }
+
+ private:
+  void Run() {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    const timespec poll{0, 50'000'000};
+    while (!done_.load()) {
+      if (sigtimedwait(&set, nullptr, &poll) != SIGINT) continue;
+      if (interrupted_.exchange(true)) std::_Exit(kExitInterrupted);
+      if (isatty(STDERR_FILENO)) std::fputs("\r\033[K", stderr);
+      std::fputs("interrupt: cancelling the tune (Ctrl-C again to quit at once)\n", stderr);
+      context_->TryCancel();
+    }
+  }
+
+  grpc::ClientContext* const context_;
+  std::atomic<bool> done_{false};
+  std::atomic<bool> interrupted_{false};
+  std::thread thread_;  // last: starts after everything it uses
+};
+
+// The live one-line progress bar of `disktune tune` (stderr on a terminal only).
+void DrawTuneProgress(const v1::TuneProgress& p, double start_density, double target) {
+  constexpr int kWidth = 20;
+  const double span = target - start_density;
+  const double fraction =
+      std::abs(span) > 0 ? std::clamp((p.density() - start_density) / span, 0.0, 1.0) : 1.0;
+  const int filled = static_cast<int>(std::lround(fraction * kWidth));
+  const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '-');
+  const double rate = p.elapsed_seconds() > 0 ? p.applied() / p.elapsed_seconds() : 0;
+  std::fprintf(stderr,
+               "\r\033[K[%s] %s  density %.4f -> %.4f  %lld disks  %lld attempts  %.0f applied/s"
+               "  %.1f s",
+               bar.c_str(), p.phase().c_str(), p.density(), target,
+               static_cast<long long>(p.disk_count()), static_cast<long long>(p.attempts()), rate,
+               p.elapsed_seconds());
+  std::fflush(stderr);
+}
+
+void PrintTuneSummary(const v1::TuneProgress& p, double target) {
+  PrintField("stopped", StopReasonText(p.stop_reason()));
+  PrintField("target", Format("%.6f", target));
+  PrintField("last phase", p.phase());
+  PrintField("attempts",
+             Format("%lld (%lld applied: %lld injected, %lld ejected, %lld moved)",
+                    static_cast<long long>(p.attempts()), static_cast<long long>(p.applied()),
+                    static_cast<long long>(p.injected()), static_cast<long long>(p.ejected()),
+                    static_cast<long long>(p.moved())));
+  const double rate = p.elapsed_seconds() > 0 ? p.applied() / p.elapsed_seconds() : 0;
+  PrintField("tuned in", Format("%.3f s (%.0f applied/s)", p.elapsed_seconds(), rate));
+  PrintStats(p.stats());
+}
+
+// `disktune tune`: streams the Tune call, draws progress, prints the result; the exit code.
+int RunTune(Client& client, const std::string& name, const v1::TuneRequest& request, bool json) {
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  double start_density = request.target_density();
+  if (tty) {
+    // Only for the bar's left end; cached by the server, so cheap.
+    grpc::ClientContext context;
+    client.Prepare(&context);
+    v1::GetStatsRequest stats_request;
+    stats_request.set_name(name);
+    v1::PackingStats stats;
+    if (client.stub().GetStats(&context, stats_request, &stats).ok()) {
+      start_density = stats.density();
+    }
+  }
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::TuneProgress last;
+  bool done = false;
+  grpc::Status status;
+  bool interrupted = false;
+  {
+    const InterruptWatcher watcher(&context);
+    std::unique_ptr<grpc::ClientReader<v1::TuneProgress>> reader =
+        client.stub().Tune(&context, request);
+    v1::TuneProgress message;
+    while (reader->Read(&message)) {
+      done = message.done();
+      if (tty && !done) DrawTuneProgress(message, start_density, request.target_density());
+      last = message;
+    }
+    status = reader->Finish();
+    interrupted = watcher.interrupted();
+    if (tty) {
+      std::fputs("\r\033[K", stderr);
+      std::fflush(stderr);
+    }
+  }
+  if (interrupted) {
+    // The server stops at its next check, a few ms after the cancel reaches it, and may finish
+    // the 50 ms slice it was in; wait that long so the figures below are those it stopped at.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    grpc::ClientContext stats_context;
+    stats_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    v1::GetStatsRequest stats_request;
+    stats_request.set_name(name);
+    v1::PackingStats stats;
+    const grpc::Status stats_status = client.stub().GetStats(&stats_context, stats_request, &stats);
+    if (!stats_status.ok()) {
+      std::cerr << "interrupted: the tune was cancelled; reading the session's state failed: ";
+      Fail(stats_status, client.server());
+      return kExitInterrupted;
+    }
+    std::cerr << Format(
+        "interrupted: the tune was cancelled; %s was left %s at revision %lld (%lld disks, "
+        "density %.6f, %s, %s)\n",
+        name.c_str(), stats.conflict_free() && stats.maximal() ? "valid" : "INVALID",
+        static_cast<long long>(stats.revision()), static_cast<long long>(stats.disk_count()),
+        stats.density(), stats.conflict_free() ? "conflict-free" : "NOT conflict-free",
+        stats.maximal() ? "maximal" : "NOT maximal");
+    return kExitInterrupted;
+  }
+  if (!status.ok()) {
+    if (status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+      std::cerr << "error: DEADLINE_EXCEEDED: " << status.error_message()
+                << " (the session stays valid; tune's default deadline is 600 s, give a larger "
+                   "--timeout SECONDS)\n";
+      return kExitRpcFailure;
+    }
+    return Fail(status, client.server());
+  }
+  if (!done) {
+    return Fail(grpc::Status(grpc::StatusCode::DATA_LOSS,
+                             "the tune stream ended without its final message"));
+  }
+  if (json) {
+    std::cout << ToJson(last);
+  } else {
+    PrintTuneSummary(last, request.target_density());
+  }
+  return 0;
+}
+
 // Writes the points as CSV with 17 significant digits; returns the disks written.
 int StreamPointsCsv(Client& client, const std::string& name, std::FILE* out, int64_t* written) {
   grpc::ClientContext context;
@@ -507,6 +691,34 @@ int main(int argc, char** argv) {
   points->add_option("NAME", name, "sessions/ID or ID")->required();
   points->add_option("--out", out_path, "CSV file, or - for stdout")->required();
   CLI::App* health = app.add_subcommand("health", "grpc.health.v1 Check of the server");
+  CLI::App* tune =
+      app.add_subcommand("tune", "tune a session's density to a target, one disk at a time");
+  std::string target_text, phase = "auto";
+  int64_t max_ops = 0, max_changes = 0;
+  double max_seconds = 0;
+  tune->add_option("NAME", name, "sessions/ID or ID")->required();
+  tune->add_option("--target", target_text,
+                   "target density (area fraction) in [0.30229989403903630, "
+                   "0.90689968211710892]; MPS gives about 0.547")
+      ->required();
+  tune->add_option("--phase", phase,
+                   "auto (default: the least aggressive phase that progresses), or one of "
+                   "inject_void_diameter, inject_neighbor_repeller, inject_crystal_growth, "
+                   "eject_void_diameter, eject_neighbor_attractor, eject_crystal_growth");
+  tune->add_option("--max-ops", max_ops, "stop after N phase attempts (0: no budget)");
+  tune->add_option("--max-changes", max_changes,
+                   "stop after N changes: disks injected, ejected or moved (0: no budget)");
+  tune->add_option("--max-seconds", max_seconds, "stop after S seconds of tuning (0: no budget)");
+  tune->footer(
+      "The deadline of a tune is 600 s unless --timeout is given; a passed deadline stops the\n"
+      "tuning (exit 1, DEADLINE_EXCEEDED) with the session valid. On a terminal a progress bar\n"
+      "is drawn on stderr. At the end prints the stop reason and the final verified stats\n"
+      "(--json: the final TuneProgress message). Exit 0 when the target was reached, the\n"
+      "phases saturated or a budget ran out; 1 when the call failed. Ctrl-C cancels the\n"
+      "tune, prints the revision the session was left at (valid) and exits 130.\n"
+      "Examples:\n"
+      "  disktune tune my-session --target 0.75\n"
+      "  disktune tune my-session --target 0.35 --max-seconds 30 --json\n");
 
   try {
     app.parse(argc, argv);
@@ -514,13 +726,19 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
     std::string what = e.what();
     if (what == "A subcommand is required") {
-      what = "give one command: create, get, list, delete, stats, points or health";
+      what = "give one command: create, get, list, delete, stats, points, tune or health";
     }
     std::cerr << "error: usage: " << what << " (see disktune --help)\n";
     return kExitUsage;
   }
 
   try {
+    if (*tune) {
+      if (app.get_option("--timeout")->count() == 0) timeout = kDefaultTuneTimeoutSeconds;
+      // Before the channel starts gRPC's threads, so that they all inherit the mask and only
+      // the tune's watcher thread takes SIGINT.
+      InterruptWatcher::BlockInterrupts();
+    }
     Client client(server, timeout);
     if (*create) {
       v1::CreateSessionRequest request;
@@ -667,6 +885,16 @@ int main(int argc, char** argv) {
       if (!closed) throw UsageError{"writing \"" + out_path + "\" failed"};
       if (out_path != "-") std::cerr << "wrote " << written << " disks to " << out_path << "\n";
       return 0;
+    }
+    if (*tune) {
+      v1::TuneRequest request;
+      request.set_name(SessionName(name));
+      request.set_target_density(ParseDouble(target_text, "--target"));
+      request.set_phase(phase);
+      request.set_max_attempts(max_ops);
+      request.set_max_changes(max_changes);
+      request.set_max_seconds(max_seconds);
+      return RunTune(client, request.name(), request, json);
     }
     if (*health) {
       auto stub = grpc::health::v1::Health::NewStub(client.channel());

@@ -1,12 +1,16 @@
 #include "server/service/convert.h"
 
+#include <chrono>
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/engine/tuning_phase.h"
 
 namespace disktune {
 namespace {
@@ -182,6 +186,48 @@ absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Do
   }
   return absl::InvalidArgumentError(
       absl::StrCat(path, " is required: set uniform, linear, radial or grid"));
+}
+
+absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request) {
+  TuningOptions options;
+  const double target = request.target_density();
+  // Negated so that NaN fails too.
+  if (!(target >= kSparsestDensity && target <= kDensestDensity)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "target_density must be a density in [%.17g, %.17g] (the sparsest and densest maximal "
+        "packings, triangular lattices of side sqrt(3) r and r), got %.17g",
+        kSparsestDensity, kDensestDensity, target));
+  }
+  options.target_density = target;
+  if (!request.phase().empty() && request.phase() != "auto") {
+    // Cut to 64 bytes (longer than any name) so a huge name is not echoed back whole.
+    absl::StatusOr<TuningPhase> phase = ParsePhase(std::string_view(request.phase()).substr(0, 64));
+    if (!phase.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("phase must be \"\" or \"auto\" (automatic) or a phase name: ",
+                       phase.status().message()));
+    }
+    options.phase = *phase;
+  }
+  if (request.max_attempts() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_attempts must be >= 0 (0 means no budget), got ", request.max_attempts()));
+  }
+  if (request.max_changes() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_changes must be >= 0 (0 means no budget), got ", request.max_changes()));
+  }
+  const double seconds = request.max_seconds();
+  if (!(seconds >= 0 && seconds <= kMaxTuneSeconds)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("max_seconds must be in [0, %.0f] seconds (0 means no budget), got %.17g",
+                        kMaxTuneSeconds, seconds));
+  }
+  options.max_attempts = request.max_attempts();
+  options.max_changes = request.max_changes();
+  options.max_duration =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds));
+  return options;
 }
 
 void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,

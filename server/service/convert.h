@@ -10,6 +10,8 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing.pb.h"
+#include "disktune/v1/packing_service.pb.h"
+#include "server/engine/density_tuner.h"
 #include "server/engine/domain.h"
 #include "server/engine/packing_stats.h"
 #include "server/engine/sizing_function.h"
@@ -29,6 +31,15 @@ absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_vie
 // ignored), so `domain` is needed. Binding (and the 1-Lipschitz check over D) is the caller's.
 absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Domain& domain,
                                                absl::string_view path);
+
+// Longest max_seconds a Tune accepts: a year.
+inline constexpr double kMaxTuneSeconds = 365.0 * 24 * 3600;
+
+// The tuner's options for a Tune request (all but the seed, which the service derives from the
+// session). INVALID_ARGUMENT for a target that is not finite or outside
+// [kSparsestDensity, kDensestDensity], an unknown phase (the message lists the names), negative
+// budgets, or max_seconds not finite or over kMaxTuneSeconds.
+absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request);
 
 void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
                   v1::PackingStats* out);

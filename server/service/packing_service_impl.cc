@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <shared_mutex>
 #include <thread>
@@ -19,10 +20,12 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
+#include "server/engine/density_tuner.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/packing_verifier.h"
 #include "server/engine/run_control.h"
 #include "server/engine/status_macros.h"
+#include "server/engine/tuning_phase.h"
 #include "server/service/convert.h"
 #include "server/service/status_util.h"
 
@@ -122,6 +125,42 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
   CachedStats result{entry.revision(), *stats, SecondsSince(start)};
   entry.CacheStats(result);
   return result;
+}
+
+// Releases a session's tuning claim when the Tune call ends, however it ends.
+class TuningClaim {
+ public:
+  explicit TuningClaim(SessionEntry* entry) : entry_(entry) {}
+  TuningClaim(const TuningClaim&) = delete;
+  TuningClaim& operator=(const TuningClaim&) = delete;
+  ~TuningClaim() { entry_->EndTuning(); }
+
+ private:
+  SessionEntry* const entry_;
+};
+
+// Steele, Lea and Flood's SplitMix64 finaliser: nearby inputs give unrelated seeds.
+uint64_t SplitMix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111eb;
+  return x ^ (x >> 31);
+}
+
+v1::StopReason StopReasonToProto(TuningStop stop) {
+  switch (stop) {
+    case TuningStop::kTargetReached:
+      return v1::TARGET_REACHED;
+    case TuningStop::kSaturated:
+      return v1::SATURATED;
+    case TuningStop::kBudgetExhausted:
+      return v1::BUDGET_EXHAUSTED;
+    case TuningStop::kCancelled:
+      return v1::CANCELLED;
+    case TuningStop::kDeadlineExceeded:
+      return v1::DEADLINE_EXCEEDED;
+  }
+  return v1::STOP_REASON_UNSPECIFIED;
 }
 
 uint64_t RandomSeed() {
@@ -371,10 +410,143 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               const v1::StreamPointsRequest* request,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
-  const absl::Status status = DoStreamPoints(context, *request, writer);
-  // The snapshot (24 bytes a disk) is freed; keep RSS at the sessions' own size.
+  // No malloc_trim here: measured, trimming after every stream tripled its cost while the
+  // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
+  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+}
+
+absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
+                                        const v1::TuneRequest& request,
+                                        grpc::ServerWriter<v1::TuneProgress>* writer) {
+  ASSIGN_OR_RETURN(TuningOptions options, TuningOptionsFromProto(request));
+  std::string id;
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name(), &id));
+  if (!entry->TryStartTuning()) {
+    return absl::AbortedError(absl::StrCat("session ", request.name(),
+                                           " is being tuned by another call; wait for it or "
+                                           "cancel it"));
+  }
+  const TuningClaim claim(entry.get());
+  // A DeleteSession between Lookup and the claim has won: do not tune a session nobody can see.
+  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(id);
+  if (!stored.ok() || *stored != entry) {
+    return absl::NotFoundError(absl::StrCat("session \"", request.name(), "\" was deleted"));
+  }
+  v1::Session spec;
+  if (!spec.ParseFromString(entry->spec())) {
+    return absl::InternalError("a stored session could not be decoded");
+  }
+
+  const CallControl call(context, &aborting_);
+  const auto start = SteadyClock::now();
+  std::optional<DensityTuner> tuner;
+  int64_t revision = 0;
+  {
+    // Only this call writes the packing (the claim), so a shared lock suffices to set up.
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    revision = entry->revision();
+    // The same session seed and sequence of Tune requests give the same packings, and each Tune
+    // on a session draws anew. Not the revision: how far it advances depends on time slices.
+    options.seed =
+        SplitMix64(SplitMix64(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
+    absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
+    if (!created.ok()) return created.status();
+    tuner.emplace(*std::move(created));
+    entry->count_tune_started();
+  }
+
+  auto fill = [&](const TuningProgress& p, v1::TuneProgress* out) {
+    out->set_phase(std::string(PhaseName(p.phase)));
+    out->set_attempts(p.attempts);
+    out->set_applied(p.applied);
+    out->set_injected(p.injected);
+    out->set_ejected(p.ejected);
+    out->set_moved(p.moved);
+    out->set_disk_count(p.disk_count);
+    out->set_density(p.density);
+    out->set_elapsed_seconds(p.elapsed_seconds);
+    out->set_revision(revision);
+  };
+  std::optional<TuningResult> result;
+  bool client_gone = false;
+  auto last_sent = SteadyClock::now() - kTuneProgressInterval;
+  while (!result.has_value()) {
+    {
+      // Each slice ends with a valid packing; readers in between see it whole.
+      const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+      const int64_t applied_before = tuner->progress().applied;
+      // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
+      // in: the work is cut at the same attempts whatever the timing, which keeps it
+      // deterministic (the tuner re-reads N for its stall windows at each Run call, so slices
+      // cut by the clock would change its phase switches).
+      const auto slice_end = SteadyClock::now() + kTuneSlice;
+      do {
+        result =
+            tuner->Run(entry->mutable_packing(), call.control(), SteadyClock::time_point::min());
+      } while (!result.has_value() && SteadyClock::now() < slice_end);
+      if (tuner->progress().applied != applied_before) entry->set_revision(++revision);
+    }
+    if (result.has_value()) break;
+    const auto now = SteadyClock::now();
+    if (now - last_sent >= kTuneProgressInterval) {
+      last_sent = now;
+      v1::TuneProgress message;
+      fill(tuner->progress(), &message);
+      if (!writer->Write(message)) {
+        client_gone = true;
+        break;
+      }
+    }
+  }
+  // The tuner's work (void and corner buffers) is freed here, not at the next create.
+  tuner.reset();
   malloc_trim(0);
-  return ToGrpcStatus(status);
+  const auto stopped_at = [&] {
+    return absl::StrFormat("the session was left valid at revision %d", revision);
+  };
+  const bool stopped = client_gone || result->stop == TuningStop::kCancelled ||
+                       result->stop == TuningStop::kDeadlineExceeded;
+  if (stopped) {
+    if (aborting_.load(std::memory_order_relaxed)) {
+      return absl::UnavailableError(
+          absl::StrCat("the server is shutting down and stopped this Tune; ", stopped_at()));
+    }
+    // gRPC reports a passed deadline as a cancelled context too; tell the two apart by the clock.
+    if (!client_gone && (result->stop == TuningStop::kDeadlineExceeded ||
+                         context->deadline() <= std::chrono::system_clock::now())) {
+      return absl::DeadlineExceededError(
+          absl::StrCat("the deadline passed after ", absl::StrFormat("%.3f", SecondsSince(start)),
+                       " s of tuning; ", stopped_at(),
+                       "; give a longer deadline (disktune --timeout) or a max_seconds budget"));
+    }
+    return absl::CancelledError(absl::StrCat("the call was cancelled; ", stopped_at()));
+  }
+
+  v1::TuneProgress last;
+  fill(result->progress, &last);
+  last.set_done(true);
+  last.set_stop_reason(StopReasonToProto(result->stop));
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    if (!stats.stats.conflict_free || !stats.stats.maximal) {
+      return absl::InternalError(absl::StrFormat(
+          "tuning left a packing that failed verification at revision %d (conflict_free = %s, "
+          "maximal = %s, min_distance_ratio = %.17g, max_gap_ratio = %.17g); please report this "
+          "with the session's create request and this Tune request",
+          stats.revision, stats.stats.conflict_free ? "true" : "false",
+          stats.stats.maximal ? "true" : "false", stats.stats.min_distance_ratio,
+          stats.stats.max_gap_ratio));
+    }
+    StatsToProto(stats.stats, stats.revision, stats.verify_seconds, last.mutable_stats());
+  }
+  if (!writer->Write(last)) return absl::CancelledError("the client stopped reading the stream");
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
+                                      grpc::ServerWriter<v1::TuneProgress>* writer) {
+  return ToGrpcStatus(DoTune(context, *request, writer));
 }
 
 }  // namespace disktune

@@ -3,6 +3,7 @@
 #define DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -14,6 +15,11 @@
 #include "server/service/session_store.h"
 
 namespace disktune {
+
+// A Tune holds the session's write lock for one slice of this long at a time, so reads
+// interleave; progress messages go out at most every kTuneProgressInterval.
+inline constexpr std::chrono::milliseconds kTuneSlice{50};
+inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
 
 // Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
 inline constexpr int kDisksPerChunk = 32768;
@@ -35,6 +41,8 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                         v1::PackingStats* response) override;
   grpc::Status StreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest* request,
                             grpc::ServerWriter<v1::PointsChunk>* writer) override;
+  grpc::Status Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
+                    grpc::ServerWriter<v1::TuneProgress>* writer) override;
 
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
@@ -53,6 +61,8 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                               v1::ListSessionsResponse* response) const;
   absl::Status DoStreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest& request,
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
+  absl::Status DoTune(grpc::ServerContext* context, const v1::TuneRequest& request,
+                      grpc::ServerWriter<v1::TuneProgress>* writer);
   // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(absl::string_view name,
                                                        std::string* id = nullptr) const;

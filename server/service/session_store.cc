@@ -96,6 +96,11 @@ absl::Status SessionStore::Erase(absl::string_view id) {
   if (it == sessions_.end()) {
     return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
   }
+  if (it->second->tuning()) {
+    return absl::AbortedError(absl::StrCat("session \"sessions/", id,
+                                           "\" is being tuned; wait for the Tune call to end or "
+                                           "cancel it, then delete"));
+  }
   // In-flight readers keep their shared_ptr; the packing is freed when the last one is done.
   sessions_.erase(it);
   return absl::OkStatus();

@@ -5,6 +5,7 @@
 #ifndef DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
 #define DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -45,6 +46,20 @@ class SessionEntry {
   int64_t revision() const { return revision_; }
   void set_revision(int64_t revision) { revision_ = revision; }
 
+  // At most one Tune per session: TryStartTuning() claims the session (false when another call
+  // holds it), EndTuning() releases it. SessionStore::Erase refuses a claimed session.
+  bool TryStartTuning() {
+    bool expected = false;
+    return tuning_.compare_exchange_strong(expected, true);
+  }
+  void EndTuning() { tuning_.store(false); }
+  bool tuning() const { return tuning_.load(); }
+  // Tunes started on this session so far; read and advanced only by the call holding the claim.
+  // It seeds each Tune, so the same sequence of Tune requests on the same session gives the same
+  // packings (the revision cannot: it counts time slices).
+  int64_t tunes_started() const { return tunes_started_; }
+  void count_tune_started() { ++tunes_started_; }
+
   // The cached figures if they describe `revision`.
   std::optional<CachedStats> StatsFor(int64_t revision) const;
   // Readers holding the shared lock fill the cache, hence const.
@@ -57,6 +72,8 @@ class SessionEntry {
   int64_t revision_ = 1;
   mutable std::mutex stats_mu_;
   mutable std::optional<CachedStats> stats_;  // guarded by stats_mu_
+  std::atomic<bool> tuning_{false};
+  int64_t tunes_started_ = 0;  // guarded by the tuning claim
 };
 
 class SessionStore {
@@ -77,6 +94,8 @@ class SessionStore {
                                      std::shared_ptr<SessionEntry> entry);
   // NOT_FOUND when unknown.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view id) const;
+  // NOT_FOUND when unknown; ABORTED while a Tune holds the session (checked under the store's
+  // lock, so a Tune that claims the session and then finds it still stored cannot lose it).
   absl::Status Erase(absl::string_view id);
 
   struct Page {

@@ -647,4 +647,100 @@ TEST(DisktuneCliTest, HumanOutputIsReadable) {
   EXPECT_EQ(server.Terminate(), 0);
 }
 
+TEST_F(DisktuneTest, TuneToATargetThenStatsAreVerified) {
+  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.01", "--seed", "4",
+                 "--id", "tune-up"})
+                .exit_code,
+            0);
+  const RunResult tune = Run({"tune", "tune-up", "--target", "0.7"});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("stopped:             target reached"));
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
+  // Not a terminal: no progress bar escapes in the logs.
+  EXPECT_EQ(tune.err.find('\r'), std::string::npos);
+  const RunResult stats = Run({"stats", "tune-up", "--json"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  ExpectVerifiedStatsJson(stats.out);
+  EXPECT_NEAR(JsonNumber(stats.out, "density"), 0.7, M_PI * 0.01 * 0.01 / 4);
+  EXPECT_GT(JsonNumber(stats.out, "revision"), 1);
+
+  // --json: the final TuneProgress with every field by its proto name, then down again.
+  const RunResult json = Run({"tune", "sessions/tune-up", "--target", "0.45", "--json"});
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  EXPECT_THAT(json.out, HasSubstr("\"done\": true"));
+  EXPECT_THAT(json.out, HasSubstr("\"stop_reason\": \"TARGET_REACHED\""));
+  for (const char* field : {"phase", "attempts", "applied", "injected", "ejected", "moved",
+                            "disk_count", "density", "elapsed_seconds", "revision", "stats"}) {
+    EXPECT_THAT(json.out, HasSubstr(std::string("\"") + field + "\": ")) << field;
+  }
+  ExpectVerifiedStatsJson(json.out);
+  EXPECT_NEAR(JsonNumber(json.out, "density"), 0.45, M_PI * 0.01 * 0.01 / 4);
+  EXPECT_THAT(json.out, HasSubstr("\"phase\": \"eject_"));
+  ASSERT_EQ(Run({"delete", "tune-up"}).exit_code, 0);
+}
+
+TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {
+  ASSERT_EQ(
+      Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.05", "--id", "tune-bad"})
+          .exit_code,
+      0);
+  const RunResult high = Run({"tune", "tune-bad", "--target", "2"});
+  EXPECT_EQ(high.exit_code, 1);
+  EXPECT_THAT(high.err, HasSubstr("error: INVALID_ARGUMENT: target_density must be a density in "
+                                  "[0.30229989403903629, 0.90689968211710892]"));
+  const RunResult phase = Run({"tune", "tune-bad", "--target", "0.6", "--phase", "fastest"});
+  EXPECT_EQ(phase.exit_code, 1);
+  EXPECT_THAT(phase.err, HasSubstr("error: INVALID_ARGUMENT: "));
+  EXPECT_THAT(phase.err, HasSubstr("inject_neighbor_repeller"));
+  const RunResult budget = Run({"tune", "tune-bad", "--target", "0.6", "--max-ops", "-3"});
+  EXPECT_EQ(budget.exit_code, 1);
+  EXPECT_THAT(budget.err, HasSubstr("error: INVALID_ARGUMENT: max_attempts must be >= 0"));
+  const RunResult missing = Run({"tune", "tune-bad"});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("--target is required"));
+  const RunResult stats = Run({"stats", "tune-bad", "--json"});
+  EXPECT_EQ(JsonNumber(stats.out, "revision"), 1);
+  ASSERT_EQ(Run({"delete", "tune-bad"}).exit_code, 0);
+}
+
+TEST_F(DisktuneTest, SigintCancelsATuneAndLeavesTheSessionValid) {
+  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.005", "--seed", "8",
+                 "--id", "tune-int"})
+                .exit_code,
+            0);
+  // A tune to 0.89 on ~28,000 disks runs for minutes; SIGINT it after half a second.
+  const fs::path out = Dir() / "tune-int.out", err = Dir() / "tune-int.err";
+  const pid_t pid =
+      Spawn({DISKTUNE_PATH, "--server", server_->address(), "tune", "tune-int", "--target", "0.89"},
+            out, err);
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto interrupted_at = std::chrono::steady_clock::now();
+  kill(pid, SIGINT);
+  EXPECT_EQ(WaitExitCode(pid), 130);
+  EXPECT_LT(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - interrupted_at).count(),
+      5.0);
+  const std::string text = ReadText(err);
+  EXPECT_THAT(text, HasSubstr("interrupted: the tune was cancelled; sessions/tune-int was left "
+                              "valid at revision "));
+  EXPECT_EQ(ReadText(out), "");
+  const RunResult stats = Run({"stats", "tune-int", "--json"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  ExpectVerifiedStatsJson(stats.out);
+  EXPECT_GT(JsonNumber(stats.out, "revision"), 1);
+  EXPECT_GT(JsonNumber(stats.out, "density"), 0.56);
+  // The server released the session: it can be tuned (a short budget) and deleted.
+  RunResult again;
+  for (int i = 0; i < 50; ++i) {
+    again = Run({"tune", "tune-int", "--target", "0.89", "--max-ops", "100", "--json"});
+    if (again.err.find("ABORTED") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"BUDGET_EXHAUSTED\""));
+  ASSERT_EQ(Run({"delete", "tune-int"}).exit_code, 0);
+}
+
 }  // namespace

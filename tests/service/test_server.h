@@ -88,6 +88,16 @@ class TestServer {
     request.set_page_token(token);
     return stub_->ListSessions(&context, request, out);
   }
+  // Runs a Tune to its end, collecting every message.
+  grpc::Status Tune(const v1::TuneRequest& request, std::vector<v1::TuneProgress>* messages,
+                    std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + timeout);
+    auto reader = stub_->Tune(&context, request);
+    v1::TuneProgress message;
+    while (reader->Read(&message)) messages->push_back(message);
+    return reader->Finish();
+  }
   grpc::Status Points(const std::string& name, std::vector<v1::PointsChunk>* chunks) {
     grpc::ClientContext context;
     v1::StreamPointsRequest request;
@@ -111,6 +121,15 @@ inline v1::CreateSessionRequest TorusRequest(double side, double radius, const s
   request.mutable_session()->mutable_domain()->mutable_periodic_square()->set_side(side);
   request.mutable_session()->mutable_sizing()->mutable_uniform()->set_radius(radius);
   request.mutable_session()->set_seed(seed);
+  return request;
+}
+
+inline v1::TuneRequest TuneRequestFor(const std::string& name, double target,
+                                      const std::string& phase = "") {
+  v1::TuneRequest request;
+  request.set_name(name);
+  request.set_target_density(target);
+  request.set_phase(phase);
   return request;
 }
 
