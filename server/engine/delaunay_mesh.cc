@@ -4,7 +4,10 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Periodic_2_Delaunay_triangulation_2.h>
 #include <CGAL/Periodic_2_Delaunay_triangulation_traits_2.h>
+#include <CGAL/Spatial_sort_traits_adapter_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/property_map.h>
+#include <CGAL/spatial_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -52,6 +55,22 @@ constexpr int64_t kPollMask = (1 << 14) - 1;
 constexpr double kBandWidthInRadii = 2.5;
 // Wider bands than this many periods are not tried: such packings have a handful of disks.
 constexpr double kMaxBandInPeriods = 2;
+
+using SitePoint = std::pair<Kernel::Point_2, Site>;
+
+// Inserts the sites in a spatially sorted order, each from the face of the last one. Sorting
+// the pairs themselves (CGAL's insert_with_info sorts indices) keeps the walk cache-friendly.
+void InsertSorted(std::vector<SitePoint>* sites, Delaunay* t) {
+  using SortTraits =
+      CGAL::Spatial_sort_traits_adapter_2<Kernel, CGAL::First_of_pair_property_map<SitePoint>>;
+  CGAL::spatial_sort(sites->begin(), sites->end(), SortTraits());
+  Delaunay::Face_handle hint;
+  for (const SitePoint& s : *sites) {
+    const Delaunay::Vertex_handle v = t->insert(s.first, hint);
+    v->info() = s.second;
+    hint = v->face();
+  }
+}
 
 absl::Status CoincidentCentresError(const Packing& packing) {
   std::vector<int32_t> order(packing.size());
@@ -111,7 +130,7 @@ absl::StatusOr<BandResult> TorusByGhostBand(const Packing& packing, double band,
   const int64_t n = packing.size();
   const double side = packing.domain().side();
   const int k = static_cast<int>(std::ceil(band / side));
-  std::vector<std::pair<Kernel::Point_2, Site>> sites;
+  std::vector<SitePoint> sites;
   sites.reserve(band < side ? n + n / 4 + 64 : (2 * k + 1) * (2 * k + 1) * n);
   for (int32_t i = 0; i < n; ++i) {
     const Point2 p = packing.center(i);
@@ -128,7 +147,7 @@ absl::StatusOr<BandResult> TorusByGhostBand(const Packing& packing, double band,
   }
   if (control.ShouldStop()) return control.StopStatus();
   Delaunay t;
-  t.insert(sites.begin(), sites.end());  // spatially sorted range insertion
+  InsertSorted(&sites, &t);
   if (t.number_of_vertices() != sites.size()) return CoincidentCentresError(packing);
   sites = {};
   if (control.ShouldStop()) return control.StopStatus();
@@ -237,14 +256,14 @@ absl::Status TorusMesh(const Packing& packing, const RunControl& control, Triang
 
 absl::Status PolygonMesh(const Packing& packing, const RunControl& control, TriangleMesh* mesh) {
   const int64_t n = packing.size();
-  std::vector<std::pair<Kernel::Point_2, Site>> sites;
+  std::vector<SitePoint> sites;
   sites.reserve(n);
   for (int32_t i = 0; i < n; ++i) {
     const Point2 p = packing.center(i);
     sites.push_back({Kernel::Point_2(p.x, p.y), Site{i, {}}});
   }
   Delaunay t;
-  t.insert(sites.begin(), sites.end());
+  InsertSorted(&sites, &t);
   if (t.number_of_vertices() != sites.size()) return CoincidentCentresError(packing);
   if (control.ShouldStop()) return control.StopStatus();
   control.Report({"meshing", n, 0.6});

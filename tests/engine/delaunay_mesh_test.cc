@@ -18,6 +18,8 @@
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/mesh_quality.h"
 #include "server/engine/packing.h"
+#include "server/engine/packing_verifier.h"
+#include "server/engine/point_set_distance.h"
 #include "server/engine/sizing_function.h"
 
 namespace disktune {
@@ -336,13 +338,33 @@ TEST(DelaunayMeshTest, DISABLED_TimeOneMillionDisks) {
   const double r = std::sqrt(4 * 0.547 / (std::acos(-1.0) * 1e6));
   const Packing packing = TorusMps(1.0, r, 1);
   const auto t0 = std::chrono::steady_clock::now();
-  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing);
+  // Prints the time of each progress report (after triangulating, after extracting).
+  const RunControl control(RunControl::Clock::time_point::max(), nullptr, [&](const Progress& p) {
+    std::printf("  %s %.2f at %.3f s\n", std::string(p.stage).c_str(), p.fraction_done,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  });
+  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing, control);
   const auto t1 = std::chrono::steady_clock::now();
   ASSERT_TRUE(mesh.ok()) << mesh.status();
   EXPECT_EQ(mesh->triangle_count(), 2 * packing.size());
   absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh, {.edge_length_unit = r});
   const auto t2 = std::chrono::steady_clock::now();
   ASSERT_TRUE(q.ok()) << q.status();
+  // For scale under the same machine load: the verifier triangulates the same centres and band.
+  ASSERT_TRUE(VerifyPacking(packing).ok());
+  const auto t3 = std::chrono::steady_clock::now();
+  std::printf("VerifyPacking %.3f s\n", std::chrono::duration<double>(t3 - t2).count());
+  ASSERT_TRUE(DelaunayMesh(packing).ok());
+  const auto t4 = std::chrono::steady_clock::now();
+  std::printf("DelaunayMesh again %.3f s\n", std::chrono::duration<double>(t4 - t3).count());
+  std::vector<Point2> moved = packing.centers();
+  for (Point2& p : moved) p.x += 0.1 * r;  // every nearest point is its own copy
+  absl::StatusOr<PointSetDistance> d =
+      ComputePointSetDistance(packing.domain(), packing.centers(), moved);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_NEAR(d->hausdorff, 0.1 * r, 1e-12);
+  std::printf("ComputePointSetDistance %.3f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t4).count());
   std::printf(
       "DelaunayMesh: %lld disks, %lld triangles in %.3f s; ComputeMeshQuality %.3f s; "
       "angles [%.2f, %.2f]\n",
