@@ -120,11 +120,12 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     progress_.elapsed_seconds = std::chrono::duration<double>(now() - start_).count();
     return TuningResult{stop, progress_};
   };
-  const int64_t n = packing.size();
-  const int64_t window = std::max<int64_t>(
-      options_.stall_window_min, static_cast<int64_t>(options_.stall_window_per_disk * n));
-  const int64_t yield_window = std::max<int64_t>(
-      options_.stall_window_min, static_cast<int64_t>(options_.handover_window_per_disk * n));
+  // Window sizes follow the disk count at each window's start, never this call's: where a slice
+  // ends must not change where the phases switch (the service slices by the clock).
+  auto window_for = [&](int64_t disks, double per_disk) {
+    return std::max<int64_t>(options_.stall_window_min,
+                             static_cast<int64_t>(per_disk * static_cast<double>(disks)));
+  };
   for (int64_t k = 0;; ++k) {
     const double gap = options_.target_density - packing.density();
     if (std::abs(gap) <= tolerance_) return finish(TuningStop::kTargetReached);
@@ -168,7 +169,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       progress_.ejected += a.ejected;
       progress_.moved += a.moved;
     }
-    if (yield_attempts_ >= yield_window) {
+    if (yield_attempts_ >= window_for(yield_start_disks_, options_.handover_window_per_disk)) {
       // The handover: phase I still progresses but phase II progresses faster from here.
       const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
                            static_cast<double>(yield_attempts_);
@@ -186,10 +187,10 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       yield_attempts_ = 0;
       yield_start_disks_ = packing.size();
     }
-    if (window_attempts_ >= window) {
+    if (window_attempts_ >= window_for(window_start_disks_, options_.stall_window_per_disk)) {
       const int64_t moved_towards = direction_ * (packing.size() - window_start_disks_);
-      const double needed =
-          std::max(1.0, options_.stall_progress_per_disk * static_cast<double>(n));
+      const double needed = std::max(
+          1.0, options_.stall_progress_per_disk * static_cast<double>(window_start_disks_));
       if (static_cast<double>(moved_towards) < needed) {
         // Stalled: the next, more aggressive phase (or saturation when there is none).
         ++stage_;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <optional>
 
 #include "server/engine/domain.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
@@ -123,6 +124,31 @@ TEST(DensityTunerTest, SlicesResumeWhereTheyEnded) {
   }
   EXPECT_GT(slices, 1);
   EXPECT_EQ(result->stop, TuningStop::kTargetReached);
+}
+
+TEST(DensityTunerTest, SlicedRunsEqualOneRun) {
+  // The service cuts tuning into slices by the clock; the result must not depend on where.
+  for (const double target : {0.8, 0.4}) {
+    Packing whole = TorusMps(0.03, 8), sliced = TorusMps(0.03, 8);
+    TuningOptions options;
+    options.target_density = target;
+    options.seed = 11;
+    auto a = DensityTuner::Create(whole, options);
+    auto b = DensityTuner::Create(sliced, options);
+    ASSERT_TRUE(a.ok() && b.ok());
+    const TuningResult ra = a->RunToStop(whole, RunControl());
+    std::optional<TuningResult> rb;
+    int slices = 0;
+    while (!rb) {
+      ++slices;
+      rb = b->Run(sliced, RunControl(), RunControl::Clock::now() + std::chrono::microseconds(300));
+    }
+    EXPECT_GT(slices, 3);
+    EXPECT_EQ(ra.stop, rb->stop);
+    EXPECT_EQ(ra.progress.attempts, rb->progress.attempts);
+    EXPECT_EQ(ra.progress.phase, rb->progress.phase);
+    EXPECT_EQ(whole.centers(), sliced.centers());
+  }
 }
 
 TEST(DensityTunerTest, ANamedPhaseSaturatesAlone) {

@@ -14,27 +14,17 @@
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/packing.h"
 #include "server/engine/sizing_function.h"
+#include "tests/engine/packing_test_util.h"
 
 namespace disktune {
 namespace {
 
 constexpr double kTight = 1e-12;
 
-Domain Torus() { return *Domain::PeriodicSquare(1.0); }
-
 Packing MakePacking(const Domain& domain, double r, const std::vector<Point2>& centers) {
   Packing packing(domain, *SizingFunction::Uniform(r)->BindTo(domain));
   for (const Point2& c : centers) packing.Add(c);
   return packing;
-}
-
-Domain FromWktFile(const std::string& name) {
-  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  auto domain = Domain::FromWkt(text.str());
-  EXPECT_TRUE(domain.ok()) << name << ": " << domain.status();
-  return *domain;
 }
 
 // Every expected point matches exactly one corner within `tol`, and there are no others.

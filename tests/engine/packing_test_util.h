@@ -1,0 +1,52 @@
+// Helpers shared by the engine tests: test domains, MPS starts, and the invariant check of guide
+// section 4 that the tuning tests run after every attempt.
+#ifndef DISKTUNE_TESTS_ENGINE_PACKING_TEST_UTIL_H_
+#define DISKTUNE_TESTS_ENGINE_PACKING_TEST_UTIL_H_
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "server/engine/domain.h"
+#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/packing.h"
+#include "server/engine/packing_verifier.h"
+#include "server/engine/sizing_function.h"
+
+namespace disktune {
+
+inline Domain Torus() { return *Domain::PeriodicSquare(1.0); }
+
+// A shape of tests/data.
+inline Domain FromWktFile(const std::string& name) {
+  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  auto domain = Domain::FromWkt(text.str());
+  EXPECT_TRUE(domain.ok()) << name << ": " << domain.status();
+  return *domain;
+}
+
+// An MPS of `domain` with uniform radius r.
+inline Packing Mps(const Domain& domain, double r, uint64_t seed) {
+  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
+  auto packing = SampleMaximalPoissonDisks(domain, sizing, seed);
+  EXPECT_TRUE(packing.ok()) << packing.status();
+  return *std::move(packing);
+}
+
+// Conflict-free and maximal by the verifier; `where` names the state in a failure.
+inline void ExpectValid(const Packing& packing, const std::string& where) {
+  const auto stats = VerifyPacking(packing);
+  ASSERT_TRUE(stats.ok()) << stats.status();
+  ASSERT_TRUE(stats->conflict_free) << where << ": min ratio " << stats->min_distance_ratio;
+  ASSERT_TRUE(stats->maximal) << where << ": gap " << stats->max_gap_ratio << " at ("
+                              << stats->max_gap_point.x << ", " << stats->max_gap_point.y << ")";
+}
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_TESTS_ENGINE_PACKING_TEST_UTIL_H_
