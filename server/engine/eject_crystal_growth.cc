@@ -1,22 +1,66 @@
 #include "server/engine/eject_crystal_growth.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <functional>
+#include <limits>
+#include <numbers>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "server/engine/inject_void_diameter.h"
 #include "server/engine/status_macros.h"
 
 namespace disktune {
 namespace {
 
-// Lattice distances are kept within this relative slack (round-off of crossings).
+// Lattice distances are kept within this relative slack (round-off of positions built from
+// positions).
 constexpr double kLatticeSlack = 1e-6;
+// A new or moved centre keeps this much more than r (1 - eps) from every other centre, and a
+// covering disk holds corners this much inside r, so that the verifier's eps predicates pass
+// after wrapping and round-off.
+constexpr double kClearShrink = 1 - kEps / 2;
+constexpr double kCoverShrink = 1 - 4 * kEps;
 
-int64_t AttractorCells(const Domain& domain, double side) {
+// A corner that lies on the circles of remaining disks (within r kNearCover) whose centres surround
+// it (no half-plane of directions free) is a point of the void only, not an area: each disk holds
+// the open half-plane of directions towards its centre. The lattice needs this: the centre of
+// each lattice triangle lies exactly r from its three corners, so the strict corner test would
+// keep it open forever. kNearCover is far below the verifier's eps and far above the round-off of
+// lattice positions built from positions.
+constexpr double kNearCover = 1e-10;
+
+bool SurroundedPoint(Point2 c, const std::vector<LocalDisk>& remaining) {
+  double angles[16];
+  int n = 0;
+  for (const LocalDisk& d : remaining) {
+    const double reach = d.radius * (1 + kNearCover);
+    const Vector2 v = d.center - c;
+    if (SquaredLength(v) > reach * reach) continue;
+    if (n == 16) break;
+    angles[n++] = std::atan2(v.y, v.x);
+  }
+  if (n < 3) return false;
+  std::sort(angles, angles + n);
+  double gap = angles[0] + 2 * std::numbers::pi - angles[n - 1];
+  for (int k = 1; k < n; ++k) gap = std::max(gap, angles[k] - angles[k - 1]);
+  return gap < std::numbers::pi - 1e-6;
+}
+
+// Drops the corners that are surrounded points (see SurroundedPoint).
+void DropNearlyCovered(LocalVoid* v) {
+  std::erase_if(v->corners, [&](Point2 c) { return SurroundedPoint(c, v->remaining); });
+}
+
+int64_t SiteCells(const Domain& domain, double side) {
   const Box2& box = domain.bounding_box();
   return static_cast<int64_t>(std::min(box.width() * box.height() / (side * side) + 1, 4.0e6));
+}
+
+Vector2 LatticeStep(double side, double angle, int k) {
+  const double t = angle + k * (std::numbers::pi / 3);
+  return {side * std::cos(t), side * std::sin(t)};
 }
 
 }  // namespace
@@ -27,13 +71,13 @@ absl::StatusOr<CrystalGrowthEjection> CrystalGrowthEjection::Create(
     return absl::FailedPreconditionError(
         "crystal-growth ejection needs uniform radii (its lattice has one side, sqrt(3) r)");
   }
-  if (!(options.attractor_pick_fraction >= 0 && options.attractor_pick_fraction <= 1) ||
-      options.max_new_disks < 1 || options.max_net_injected < 0) {
+  if (!(options.attractor_share >= 0 && options.attractor_share < 1) || options.max_enlisted < 0 ||
+      options.max_site_failures < 1 || options.site_draws < 1 || options.max_new_disks < 1) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "attractor_pick_fraction must be in [0, 1], max_new_disks >= 1 and max_net_injected >= 0; "
-        "got ",
-        options.attractor_pick_fraction, ", ", options.max_new_disks, ", ",
-        options.max_net_injected));
+        "attractor_share must be in [0, 1), max_enlisted >= 0, max_site_failures >= 1, "
+        "site_draws >= 1 and max_new_disks >= 1; got ",
+        options.attractor_share, ", ", options.max_enlisted, ", ", options.max_site_failures, ", ",
+        options.site_draws, ", ", options.max_new_disks));
   }
   ASSIGN_OR_RETURN(VoidCornerFinder finder,
                    VoidCornerFinder::Create(packing.domain(), packing.max_radius()));
@@ -49,228 +93,411 @@ CrystalGrowthEjection::CrystalGrowthEjection(VoidCornerFinder finder,
       attractor_(std::move(attractor)),
       options_(options),
       r_(packing.max_radius()),
-      dilated_(std::sqrt(3.0) * packing.max_radius()),
-      attractor_grid_(packing.domain().bounding_box(), std::sqrt(3.0) * packing.max_radius(),
-                      packing.domain().periodic(),
-                      AttractorCells(packing.domain(), std::sqrt(3.0) * packing.max_radius())) {}
-
-int64_t CrystalGrowthEjection::frozen_count() const { return frozen_count_; }
+      lattice_(std::sqrt(3.0) * packing.max_radius()),
+      site_grid_(packing.domain().bounding_box(), std::sqrt(3.0) * packing.max_radius(),
+                 packing.domain().periodic(),
+                 SiteCells(packing.domain(), std::sqrt(3.0) * packing.max_radius())) {}
 
 void CrystalGrowthEjection::Sync(const Packing& packing) {
   if (static_cast<int64_t>(frozen_.size()) == packing.size()) return;
-  frozen_.assign(static_cast<size_t>(packing.size()), 0);
+  const auto n = static_cast<size_t>(packing.size());
+  frozen_.assign(n, 0);
+  frozen_at_.assign(n, Point2{});
+  angle_.assign(n, 0);
   frozen_count_ = 0;
-  while (!attractors_.empty()) RemoveAttractor(static_cast<int32_t>(attractors_.size()) - 1);
+  while (!sites_.empty()) EraseSite(static_cast<int32_t>(sites_.size()) - 1);
+  resting_.clear();
+  grown_since_retry_ = 0;
+}
+
+bool CrystalGrowthEjection::IsFrozen(const Packing& packing, int32_t i) const {
+  // Another phase may have moved the disk without changing the count: then it is mobile.
+  return frozen_[i] != 0 && frozen_at_[i] == packing.center(i);
+}
+
+void CrystalGrowthEjection::Freeze(const Packing& packing, int32_t i, double angle) {
+  frozen_count_ += frozen_[i] ? 0 : 1;
+  frozen_[i] = 1;
+  frozen_at_[i] = packing.center(i);
+  angle_[i] = angle;
 }
 
 void CrystalGrowthEjection::RemoveDisk(Packing& packing, int32_t i) {
   frozen_count_ -= frozen_[i];
   frozen_[i] = frozen_.back();
+  frozen_at_[i] = frozen_at_.back();
+  angle_[i] = angle_.back();
   frozen_.pop_back();
+  frozen_at_.pop_back();
+  angle_.pop_back();
   packing.Remove(i);
 }
 
-void CrystalGrowthEjection::AddAttractor(Point2 a) {
-  // One attractor per lattice site.
-  bool known = false;
-  const double merge = r_ * kLatticeSlack;
-  attractor_grid_.ForEachCandidate(a, merge, [&](int32_t k) {
-    if (!known) known = finder_.domain().SquaredDistance(a, attractors_[k]) <= merge * merge;
+bool CrystalGrowthEjection::SiteFree(const Packing& packing, Point2 x) const {
+  bool free = true;
+  const double reach = lattice_ * (1 - kLatticeSlack);
+  packing.ForEachWithin(x, reach, [&](int32_t j, Vector2 d) {
+    if (free && SquaredLength(d) < reach * reach && IsFrozen(packing, j)) free = false;
   });
-  if (known) return;
-  attractors_.push_back(a);
-  attractor_grid_.Insert(static_cast<int32_t>(attractors_.size()) - 1, a);
+  return free;
 }
 
-void CrystalGrowthEjection::RemoveAttractor(int32_t k) {
-  const auto last = static_cast<int32_t>(attractors_.size()) - 1;
-  attractor_grid_.Erase(k, attractors_[k]);
+int CrystalGrowthEjection::FrozenNeighbours(const Packing& packing, Point2 x) const {
+  int n = 0;
+  packing.ForEachWithin(x, lattice_ * (1 + kLatticeSlack),
+                        [&](int32_t j, Vector2) { n += IsFrozen(packing, j) ? 1 : 0; });
+  return n;
+}
+
+void CrystalGrowthEjection::EraseSite(int32_t k) {
+  const auto last = static_cast<int32_t>(sites_.size()) - 1;
+  site_grid_.Erase(k, sites_[k].position);
   if (k != last) {
-    attractor_grid_.Erase(last, attractors_[last]);
-    attractors_[k] = attractors_[last];
-    attractor_grid_.Insert(k, attractors_[k]);
+    site_grid_.Erase(last, sites_[last].position);
+    sites_[k] = sites_[last];
+    site_grid_.Insert(k, sites_[k].position);
   }
-  attractors_.pop_back();
+  sites_.pop_back();
 }
 
-bool CrystalGrowthEjection::FarFromCrystal(const Packing& packing, Point2 x, int32_t self) const {
-  bool far = true;
-  const double reach = dilated_ * (1 - kLatticeSlack);
-  packing.ForEachWithin(x, reach, [&](int32_t j, Vector2) {
-    if (j != self && frozen_[j]) far = false;
-  });
-  return far;
-}
-
-void CrystalGrowthEjection::AddAttractorsAround(const Packing& packing, int32_t q) {
+void CrystalGrowthEjection::AddSitesAround(const Packing& packing, int32_t i) {
   const Domain& domain = packing.domain();
-  const Point2 c = packing.center(q);
-  packing.ForEachWithin(c, 2 * dilated_ * (1 + kLatticeSlack), [&](int32_t j, Vector2 d) {
-    if (j == q || !frozen_[j]) return;
-    const double d2 = SquaredLength(d);
-    if (d2 == 0) return;
-    const double dist = std::sqrt(d2);
-    const double h2 = dilated_ * dilated_ - d2 / 4;
-    const Vector2 u = (1 / dist) * d;
-    const Vector2 perp{-u.y, u.x};
-    const double h = std::sqrt(std::max(h2, 0.0));
-    for (const double s : {h, -h}) {
-      const Point2 x = domain.Wrap(c + 0.5 * d + s * perp);
-      if (!domain.periodic() && !domain.Contains(x)) continue;
-      if (FarFromCrystal(packing, x, -1)) AddAttractor(x);
-      if (h == 0) break;
-    }
-  });
+  const double merge = r_ * kLatticeSlack;
+  for (int k = 0; k < 6; ++k) {
+    const Point2 x = domain.Wrap(packing.center(i) + LatticeStep(lattice_, angle_[i], k));
+    if (!domain.periodic() && !domain.Contains(x)) continue;
+    if (!SiteFree(packing, x)) continue;
+    bool known = false;
+    site_grid_.ForEachCandidate(x, merge, [&](int32_t m) {
+      if (!known) known = domain.SquaredDistance(x, sites_[m].position) <= merge * merge;
+    });
+    if (known) continue;
+    sites_.push_back({x, angle_[i], 0});
+    site_grid_.Insert(static_cast<int32_t>(sites_.size()) - 1, x);
+  }
 }
 
-bool CrystalGrowthEjection::Attach(Packing& packing, int32_t q, Point2 a, TuningRng& rng,
+bool CrystalGrowthEjection::BestCandidate(const Packing& packing, Point2 a_local, double angle,
+                                          Point2* out, bool* on_lattice) {
+  const std::vector<Point2>& corners = void_.corners;
+  candidates_.clear();
+  candidate_lattice_.clear();
+  // The lattice neighbours of a: a disk there may freeze with it.
+  for (int k = 0; k < 6; ++k) {
+    candidates_.push_back(a_local + LatticeStep(lattice_, angle, k));
+    candidate_lattice_.push_back(1);
+  }
+  // The old positions of the disks in T (an enlisted neighbour may stay).
+  for (const LocalDisk& s : void_.removed) {
+    candidates_.push_back(s.center);
+    candidate_lattice_.push_back(0);
+  }
+  // Centres with two corners on their circle: the farthest reach of a disk covering both.
+  const double rho = r_ * kCoverShrink;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    for (size_t j = i + 1; j < corners.size(); ++j) {
+      const Vector2 d = corners[j] - corners[i];
+      const double d2 = SquaredLength(d);
+      if (d2 >= 4 * rho * rho || d2 == 0) continue;
+      const double h = std::sqrt(rho * rho - d2 / 4) / std::sqrt(d2);
+      const Point2 mid = corners[i] + 0.5 * d;
+      const Vector2 perp{-d.y * h, d.x * h};
+      candidates_.push_back(mid + perp);
+      candidates_.push_back(mid - perp);
+      candidate_lattice_.push_back(0);
+      candidate_lattice_.push_back(0);
+    }
+  }
+  // Around each corner, so that a lone corner has candidates too.
+  for (const Point2& c : corners) {
+    for (int k = 0; k < 6; ++k) {
+      const double t = k * (std::numbers::pi / 3);
+      candidates_.push_back(c + Vector2{rho * std::cos(t), rho * std::sin(t)});
+      candidate_lattice_.push_back(0);
+    }
+  }
+  const Circle mec = MinimumEnclosingCircle(corners);
+  if (mec.radius < rho) {
+    candidates_.push_back(mec.center);
+    candidate_lattice_.push_back(0);
+  }
+  // Each candidate's clearance (its distance to the nearest other centre, capped at 2 r), or -1
+  // when it is not an acceptable centre, and the corners it covers.
+  const Domain& domain = packing.domain();
+  const double clear = r_ * kClearShrink;
+  const double reach = 2 * r_;
+  const size_t m = std::min<size_t>(corners.size(), 64);
+  clearance_.assign(candidates_.size(), -1);
+  cover_.assign(candidates_.size(), 0);
+  std::vector<int> options(m, 0);
+  for (size_t k = 0; k < candidates_.size(); ++k) {
+    const Point2 x = candidates_[k];
+    const LocalDisk disk{-1, x, r_};
+    uint64_t mask = 0;
+    for (size_t c = 0; c < m; ++c) {
+      if (StrictlyInside(corners[c], disk)) mask |= uint64_t{1} << c;
+    }
+    if (mask == 0) continue;
+    const Point2 stored = domain.Wrap(x);
+    if (!domain.periodic() && !domain.Contains(stored)) continue;
+    double clearance = std::min(reach, Distance(x, a_local));
+    bool ok = clearance >= clear;
+    for (const Point2& y : placed_) {
+      const double d = Distance(x, y);
+      ok = ok && d >= clear;
+      clearance = std::min(clearance, d);
+    }
+    if (!ok) continue;
+    packing.ForEachWithin(stored, reach, [&](int32_t j, Vector2 d) {
+      if (!ok || std::find(set_.begin(), set_.end(), j) != set_.end()) return;
+      const double dist = Length(d);
+      ok = dist >= clear;
+      clearance = std::min(clearance, dist);
+    });
+    if (!ok) continue;
+    clearance_[k] = clearance;
+    cover_[k] = mask;
+    for (size_t c = 0; c < m; ++c) options[c] += (mask >> c) & 1;
+  }
+  // The most constrained corner first (a corner nothing covers dooms the cover), then the
+  // candidate covering it that covers the most corners (a lattice position wins ties), then the
+  // one with the most clearance.
+  int hardest = -1;
+  for (size_t c = 0; c < m; ++c) {
+    if (options[c] == 0) return false;
+    if (hardest < 0 || options[c] < options[hardest]) hardest = static_cast<int>(c);
+  }
+  if (hardest < 0) return false;
+  int best = -1;
+  int best_score = -1;
+  for (size_t k = 0; k < candidates_.size(); ++k) {
+    if (((cover_[k] >> hardest) & 1) == 0) continue;
+    const int score = 2 * std::popcount(cover_[k]) + candidate_lattice_[k];
+    if (score > best_score || (score == best_score && clearance_[k] > clearance_[best])) {
+      best_score = score;
+      best = static_cast<int>(k);
+    }
+  }
+  if (best < 0) return false;
+  *out = candidates_[best];
+  *on_lattice = candidate_lattice_[best] != 0;
+  return true;
+}
+
+bool CrystalGrowthEjection::CoverVoid(const Packing& packing, Point2 a_local, double angle) {
+  placed_.clear();
+  placed_lattice_.clear();
+  const int budget = std::min(options_.max_new_disks, static_cast<int>(set_.size()) - 1);
+  while (!void_.corners.empty()) {
+    if (static_cast<int>(placed_.size()) >= budget) return false;
+    Point2 x;
+    bool on_lattice = false;
+    if (!BestCandidate(packing, a_local, angle, &x, &on_lattice)) return false;
+    placed_.push_back(x);
+    placed_lattice_.push_back(on_lattice ? 1 : 0);
+    finder_.AddRemaining(&void_, {-1, x, r_});
+    DropNearlyCovered(&void_);
+  }
+  return true;
+}
+
+bool CrystalGrowthEjection::Attach(Packing& packing, Point2 a, double angle,
                                    PhaseAttempt* outcome) {
   const Domain& domain = packing.domain();
   if (!domain.periodic() && !domain.Contains(a)) return false;
-  if (!FarFromCrystal(packing, a, q)) return false;
-  // q and the mobile disks that would hold a strictly inside.
+  // T: the mobile disks that would hold a strictly inside, and the nearest that covers it (first:
+  // the void's frame).
   set_.clear();
-  set_.push_back(q);
+  int32_t nearest = -1;
+  double best = std::numeric_limits<double>::infinity();
   bool blocked = false;
-  packing.ForEachWithin(a, r_, [&](int32_t j, Vector2 d) {
-    if (j == q) return;
-    const double rj = r_ * (1 - kEps);
-    if (SquaredLength(d) >= rj * rj) return;
-    if (frozen_[j]) blocked = true;
-    set_.push_back(j);
-  });
-  if (blocked) return false;
-  // The void they leave, with q at a, refilled at its corners (as void-diameter injection does),
-  // all in q's local frame before anything changes.
-  finder_.Find(packing, set_, &void_);
-  const Point2 a_local = finder_.ToLocal(void_.reference, a);
-  finder_.AddRemaining(&void_, {-1, a_local, r_});
-  injected_.clear();
-  const auto radius_at = [&](Point2) { return r_; };
-  const int budget = std::min<int>(options_.max_new_disks,
-                                   static_cast<int>(set_.size()) - 1 + options_.max_net_injected);
-  while (!void_.corners.empty()) {
-    if (static_cast<int>(injected_.size()) >= budget) return false;
-    const Point2 x = void_.corners[DiameterCorner(void_.corners, true, radius_at, rng)];
-    const Point2 stored = domain.Wrap(x);
-    // Against the disks that stay (the local corner test covers the new ones).
-    bool ok = true;
-    packing.ForEachWithin(stored, r_, [&](int32_t j, Vector2 d) {
-      if (!ok || std::find(set_.begin(), set_.end(), j) != set_.end()) return;
-      const double rj = r_ * (1 - kEps);
-      if (SquaredLength(d) < rj * rj) ok = false;
-    });
-    if (!ok) return false;
-    injected_.push_back(stored);
-    finder_.AddRemaining(&void_, {-1, x, r_});
-  }
-  // Apply: q to a, the displaced disks out (highest index first, following q's index), the new in.
-  packing.Move(q, a);
-  std::vector<int32_t> removed(set_.begin() + 1, set_.end());
-  std::sort(removed.rbegin(), removed.rend());
-  for (const int32_t i : removed) {
-    if (q == static_cast<int32_t>(packing.size()) - 1) q = i;
-    RemoveDisk(packing, i);
-  }
-  for (const Point2& x : injected_) {
-    packing.Add(x);
-    frozen_.push_back(0);
-  }
-  frozen_[q] = 1;
-  ++frozen_count_;
-  // a is occupied now; its neighbours on the lattice become attractors.
-  int32_t occupied = -1;
-  attractor_grid_.ForEachCandidate(a, r_ * kLatticeSlack, [&](int32_t m) {
-    if (domain.SquaredDistance(a, attractors_[m]) <= r_ * r_ * kLatticeSlack * kLatticeSlack) {
-      occupied = m;
+  const double strict = r_ * kClearShrink;
+  packing.ForEachWithin(a, r_ * (1 + kEps), [&](int32_t j, Vector2 d) {
+    const double d2 = SquaredLength(d);
+    if (IsFrozen(packing, j)) {
+      blocked = blocked || d2 < strict * strict;
+      return;
     }
+    if (d2 < strict * strict) set_.push_back(j);
+    if (d2 < best) best = d2, nearest = j;
   });
-  if (occupied >= 0) RemoveAttractor(occupied);
-  AddAttractorsAround(packing, q);
-  const auto net = static_cast<int32_t>(removed.size()) - static_cast<int32_t>(injected_.size());
+  if (blocked || nearest < 0) return false;
+  const auto it = std::find(set_.begin(), set_.end(), nearest);
+  if (it == set_.end()) {
+    set_.insert(set_.begin(), nearest);
+  } else {
+    std::iter_swap(set_.begin(), it);
+  }
+  for (int enlisted = 0;; ++enlisted) {
+    finder_.Find(packing, set_, &void_);
+    const Point2 a_local = finder_.ToLocal(void_.reference, a);
+    finder_.AddRemaining(&void_, {-1, a_local, r_});
+    DropNearlyCovered(&void_);
+    const bool ok_cover = CoverVoid(packing, a_local, angle);
+    if (ok_cover) break;
+    if (enlisted >= options_.max_enlisted || void_.corners.empty()) return false;
+    // Enlist the mobile neighbour nearest a corner still open.
+    const Point2 first = packing.center(set_[0]);
+    const double frame = domain.periodic() ? std::min(6 * r_, domain.side() / 2 - 3 * r_) : 6 * r_;
+    int32_t pick = -1;
+    double pick_d2 = 4 * r_ * r_;
+    for (const Point2& c : void_.corners) {
+      packing.ForEachWithin(domain.Wrap(c), 2 * r_, [&](int32_t j, Vector2 d) {
+        const double d2 = SquaredLength(d);
+        if (d2 >= pick_d2 || IsFrozen(packing, j) ||
+            std::find(set_.begin(), set_.end(), j) != set_.end()) {
+          return;
+        }
+        // T stays within the void's local frame around its first disk.
+        if (domain.SquaredDistance(first, packing.center(j)) > frame * frame) return;
+        pick_d2 = d2;
+        pick = j;
+      });
+    }
+    if (pick < 0) return false;
+    set_.push_back(pick);
+  }
+
+  // Apply: T out (highest index first, so the disk swapped into a freed index is never in T),
+  // then a and the covering disks in.
+  std::vector<Point2> stored;
+  stored.reserve(placed_.size());
+  for (const Point2& x : placed_) stored.push_back(domain.Wrap(x));
+  const auto removed = static_cast<int32_t>(set_.size());
+  std::sort(set_.begin(), set_.end(), std::greater<>());
+  for (const int32_t i : set_) RemoveDisk(packing, i);
+  std::vector<int32_t> fresh;
+  const auto add = [&](Point2 x) {
+    const int32_t id = packing.Add(x);
+    frozen_.push_back(0);
+    frozen_at_.push_back(Point2{});
+    angle_.push_back(0);
+    return id;
+  };
+  fresh.push_back(add(a));
+  Freeze(packing, fresh.back(), angle);
+  for (size_t k = 0; k < stored.size(); ++k) {
+    const int32_t id = add(stored[k]);
+    // A lattice neighbour of a joins the crystal unless another crystal is too close.
+    if (placed_lattice_[k] != 0 && SiteFree(packing, packing.center(id))) {
+      Freeze(packing, id, angle);
+      fresh.push_back(id);
+    }
+  }
+  // Sites now within the lattice side of a new frozen disk are taken or blocked.
+  std::vector<int32_t> stale;
+  for (const int32_t f : fresh) {
+    const Point2 c = packing.center(f);
+    const double reach = lattice_ * (1 - kLatticeSlack);
+    stale.clear();
+    site_grid_.ForEachCandidate(c, reach, [&](int32_t m) {
+      if (domain.SquaredDistance(c, sites_[m].position) < reach * reach) stale.push_back(m);
+    });
+    std::sort(stale.begin(), stale.end(), std::greater<>());
+    for (const int32_t m : stale) EraseSite(m);
+  }
+  for (const int32_t f : fresh) AddSitesAround(packing, f);
+  const auto added = static_cast<int32_t>(1 + stored.size());
   outcome->applied = true;
-  outcome->moved = 1;
-  outcome->ejected = std::max(net, 0);
-  outcome->injected = std::max(-net, 0);
+  outcome->moved = added;
+  outcome->ejected = removed - added;
+  outcome->injected = 0;
   return true;
 }
 
 PhaseAttempt CrystalGrowthEjection::Seed(Packing& packing, TuningRng& rng) {
-  const auto a = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
-  // The neighbour whose distance is nearest sqrt(3) r, within r of a's dilated circle.
-  int32_t b = -1;
-  Vector2 ab;
-  double best = r_;
-  packing.ForEachWithin(packing.center(a), dilated_ + r_, [&](int32_t j, Vector2 d) {
-    if (j == a || frozen_[j]) return;
-    const double miss = std::abs(Length(d) - dilated_);
-    if (miss < best) best = miss, b = j, ab = d;
-  });
-  if (b < 0) return {};
-  const Point2 target = packing.domain().Wrap(packing.center(a) + (dilated_ / Length(ab)) * ab);
-  frozen_[a] = 1;
-  ++frozen_count_;
+  // A mobile disk well away from every crystal freezes in place with a random orientation.
+  for (int tries = 0; tries < 32; ++tries) {
+    const auto s = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+    if (IsFrozen(packing, s)) continue;
+    bool far = true;
+    packing.ForEachWithin(packing.center(s), 2 * lattice_,
+                          [&](int32_t j, Vector2) { far = far && !IsFrozen(packing, j); });
+    if (!far) continue;
+    Freeze(packing, s, UniformReal(rng, 0, std::numbers::pi / 3));
+    AddSitesAround(packing, s);
+    grown_since_retry_ = 0;
+    return {};
+  }
+  return {};
+}
+
+PhaseAttempt CrystalGrowthEjection::ThinMobile(Packing& packing, TuningRng& rng) {
+  const auto p = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+  if (IsFrozen(packing, p)) return {};
+  const int64_t before = packing.size();
+  const AttractorConstraints constraints{frozen_, lattice_};
+  const PhaseAttempt outcome = attractor_.AttemptAt(packing, p, rng, &constraints);
+  if (packing.size() < before) {
+    // AttemptAt ejected p by swap-remove: mirror it.
+    frozen_count_ -= frozen_[p];
+    frozen_[p] = frozen_.back();
+    frozen_at_[p] = frozen_at_.back();
+    angle_[p] = angle_.back();
+    frozen_.pop_back();
+    frozen_at_.pop_back();
+    angle_.pop_back();
+  }
+  return outcome;
+}
+
+PhaseAttempt CrystalGrowthEjection::Grow(Packing& packing, TuningRng& rng) {
+  if (sites_.empty()) {
+    if (grown_since_retry_ == 0) return Seed(packing, rng);
+    // The front is used up: the rested sites get another round.
+    grown_since_retry_ = 0;
+    std::vector<Site> rested;
+    rested.swap(resting_);
+    const Domain& domain = packing.domain();
+    const double merge = r_ * kLatticeSlack;
+    for (Site& s : rested) {
+      if (!SiteFree(packing, s.position)) continue;
+      bool known = false;
+      site_grid_.ForEachCandidate(s.position, merge, [&](int32_t m) {
+        if (!known) {
+          known = domain.SquaredDistance(s.position, sites_[m].position) <= merge * merge;
+        }
+      });
+      if (known) continue;
+      s.failures = 0;
+      sites_.push_back(s);
+      site_grid_.Insert(static_cast<int32_t>(sites_.size()) - 1, s.position);
+    }
+    if (sites_.empty()) return Seed(packing, rng);
+  }
+  // The most surrounded of a few random sites: filling concave spots keeps the front compact.
+  auto k = static_cast<int32_t>(UniformIndex(rng, sites_.size()));
+  int most = FrozenNeighbours(packing, sites_[k].position);
+  for (int draw = 1; draw < options_.site_draws; ++draw) {
+    const auto m = static_cast<int32_t>(UniformIndex(rng, sites_.size()));
+    const int n = FrozenNeighbours(packing, sites_[m].position);
+    if (n > most) most = n, k = m;
+  }
+  if (!SiteFree(packing, sites_[k].position)) {
+    EraseSite(k);
+    return {};
+  }
   PhaseAttempt outcome;
-  if (Attach(packing, b, target, rng, &outcome)) return outcome;
-  // Attach changed nothing: a keeps its index.
-  frozen_[a] = 0;
-  --frozen_count_;
+  const Site site = sites_[k];
+  if (Attach(packing, site.position, site.angle, &outcome)) {
+    ++grown_since_retry_;
+    return outcome;
+  }
+  if (++sites_[k].failures >= options_.max_site_failures) {
+    resting_.push_back(sites_[k]);
+    EraseSite(k);
+  }
   return {};
 }
 
 PhaseAttempt CrystalGrowthEjection::Attempt(Packing& packing, TuningRng& rng) {
   if (packing.size() < 3) return {};
   Sync(packing);
-  if (attractors_.empty()) {
-    if (frozen_count_ > 0) {
-      // A crystal whose front is used up: start another one elsewhere.
-      std::fill(frozen_.begin(), frozen_.end(), 0);
-      frozen_count_ = 0;
-    }
-    return Seed(packing, rng);
+  if (frozen_count_ == 0) return Seed(packing, rng);
+  if (options_.attractor_share > 0 && UniformUnit(rng) < options_.attractor_share) {
+    return ThinMobile(packing, rng);
   }
-  PhaseAttempt outcome;
-  if (UniformUnit(rng) < options_.attractor_pick_fraction) {
-    // Aim at the front: a random attractor and the nearest mobile disk that covers it.
-    const auto k = static_cast<int32_t>(UniformIndex(rng, attractors_.size()));
-    const Point2 a = attractors_[k];
-    int32_t q = -1;
-    double best = r_ * r_;
-    packing.ForEachWithin(a, r_, [&](int32_t j, Vector2 d) {
-      const double d2 = SquaredLength(d);
-      if (!frozen_[j] && d2 <= best) best = d2, q = j;
-    });
-    if (q >= 0 && Attach(packing, q, a, rng, &outcome)) return outcome;
-    // Not attachable (held by the crystal, or the void too costly to refill): forget it unless
-    // only the refill failed and a later disk may do better.
-    if (!FarFromCrystal(packing, a, -1)) RemoveAttractor(k);
-    return outcome;
-  }
-  const auto q = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
-  if (frozen_[q]) return {};
-  // The closest attractor q covers.
-  int32_t k = -1;
-  double best = r_ * r_ * (1 + 2 * kEps);
-  attractor_grid_.ForEachCandidate(packing.center(q), r_, [&](int32_t m) {
-    const double d2 = packing.domain().SquaredDistance(packing.center(q), attractors_[m]);
-    if (d2 <= best) best = d2, k = m;
-  });
-  if (k >= 0) {
-    const Point2 a = attractors_[k];
-    if (Attach(packing, q, a, rng, &outcome)) return outcome;
-    if (!FarFromCrystal(packing, a, -1)) RemoveAttractor(k);
-  }
-  // Otherwise an attractor ejection around q that keeps neighbours off the crystal.
-  const int64_t before = packing.size();
-  const AttractorConstraints constraints{frozen_, dilated_};
-  outcome = attractor_.AttemptAt(packing, q, rng, &constraints);
-  if (packing.size() < before) {
-    // AttemptAt ejected q by swap-remove: mirror it.
-    frozen_count_ -= frozen_[q];
-    frozen_[q] = frozen_.back();
-    frozen_.pop_back();
-  }
-  return outcome;
+  return Grow(packing, rng);
 }
 
 }  // namespace disktune

@@ -1,18 +1,28 @@
 // Phase III of density-decreasing tuning: crystal-growth ejection (paper section 3). A crystal of
-// frozen disks grows as the sparsest maximal lattice, the triangular lattice of side sqrt(3) r:
-// frozen disks act with the dilated radius sqrt(3) r, and the crossings of their dilated circles
-// are the attractor points where the next lattice disks belong. A mobile disk q that covers an
-// attractor a (|q - a| <= r) moves there; the mobile disks that then hold a strictly inside are
-// removed, the void they and q's old disk leave is refilled at its corners as void-diameter
-// injection does, q is frozen and the crossings of its dilated circle with its frozen neighbours'
-// become new attractors. A mobile disk that covers no attractor takes a neighbour-attractor
-// ejection attempt in which neighbours keep outside the frozen disks' dilated circles. The first
-// two crystal disks are made from a random disk and the neighbour nearest to sqrt(3) r from it.
+// frozen disks grows as the sparsest maximal lattice, the triangular lattice of side sqrt(3) r,
+// in which every disk's Voronoi cell is a hexagon of circumradius r that it covers exactly.
 //
-// The crystal (frozen flags, attractors) lives in this object across attempts and follows
-// Packing::Remove's swap-remove. It is a hint only: every move is checked against the packing, so
-// the packing stays conflict-free and maximal whatever the crystal holds, and a packing whose size
-// changed behind the phase's back (another phase ran) starts a new crystal. Uniform radii only.
+// The crystal starts from one mobile disk frozen in place with a random lattice orientation; the
+// six lattice neighbours of every frozen disk that lie at least sqrt(3) r from every frozen disk
+// are its front sites (the attractors: crossings of the frozen disks' dilated sqrt(3) r circles).
+// An attach takes a front site a: the mobile disks holding a strictly inside and the nearest one
+// covering it leave (the set T), a disk takes a, and the void T leaves is covered again by as few
+// disks as possible, placed greedily where they cover the most void corners (pair centres of two
+// corners, a lattice neighbour of a, a disk's old position), preferring the position farthest
+// from other disks. While that needs as many disks as T held, the mobile neighbour nearest the
+// corners still open is enlisted into T (its old position is a candidate, so it may stay), up to
+// a bound. The attach is applied only when the disk count does not rise; otherwise nothing
+// changes and the site rests after a few failures. A share of the attempts runs a neighbour-
+// attractor ejection on a random mobile disk with the frozen disks dilated to sqrt(3) r, which
+// thins the mobile region ahead of the front. New disks that land on a lattice neighbour of a
+// freeze with it. When the front is used up, rested sites are retried; when a retry round grew
+// nothing, a new crystal starts among disks far from the crystal.
+//
+// The crystal (frozen flags and positions, sites) lives in this object across attempts and
+// follows Packing::Remove's swap-remove. It is a hint only: every change is checked against the
+// packing, so the packing stays conflict-free and maximal whatever the crystal holds, and a
+// packing whose size changed behind the phase's back (another phase ran) starts a new crystal.
+// Uniform radii only.
 #ifndef DISKTUNE_SERVER_ENGINE_EJECT_CRYSTAL_GROWTH_H_
 #define DISKTUNE_SERVER_ENGINE_EJECT_CRYSTAL_GROWTH_H_
 
@@ -29,15 +39,17 @@
 namespace disktune {
 
 struct CrystalGrowthEjectionOptions {
-  // Fraction of attempts that start from a random attractor (and the nearest mobile disk covering
-  // it) rather than from a random disk: the crystal's front is small, so growth is aimed at it.
-  double attractor_pick_fraction = 0.5;
-  // Attaching q to an attractor may inject at most this many disks more than it removes. Measured
-  // on an r = 0.025 torus after phase II: 0 keeps the density from rising but the crystal barely
-  // grows (4-8 frozen disks in 2000 attempts); 8 grows it (300+ frozen) but the corner refill
-  // floods the front and the density climbs to 0.84. A sparse refill is still to be written.
-  int max_net_injected = 0;
-  // A safeguard on the disks injected to refill one void.
+  // Share of the attempts that run a neighbour-attractor ejection on a random mobile disk (frozen
+  // disks dilated) instead of an attach at the front. In [0, 1).
+  double attractor_share = 0.25;
+  // Mobile neighbours one attach may enlist to cover its void without a net new disk.
+  int max_enlisted = 5;
+  // Failed attaches after which a front site rests until the front runs dry.
+  int max_site_failures = 3;
+  // Front sites drawn per attach; the one with the most frozen lattice neighbours is taken, which
+  // keeps the front compact.
+  int site_draws = 3;
+  // A safeguard on the disks placed to cover one void.
   int max_new_disks = 16;
 };
 
@@ -52,45 +64,70 @@ class CrystalGrowthEjection {
   PhaseAttempt Attempt(Packing& packing, TuningRng& rng);
 
   // The crystal, for tests and figures.
-  int64_t frozen_count() const;
+  int64_t frozen_count() const { return frozen_count_; }
   bool frozen(int32_t i) const {
     return i >= 0 && static_cast<size_t>(i) < frozen_.size() && frozen_[i];
   }
-  const std::vector<Point2>& attractors() const { return attractors_; }
+  // Front sites waiting for an attach (resting ones included).
+  size_t attractor_count() const { return sites_.size() + resting_.size(); }
 
  private:
+  struct Site {
+    Point2 position;   // stored
+    double angle = 0;  // lattice orientation of the crystal it belongs to
+    int32_t failures = 0;
+  };
+
   CrystalGrowthEjection(VoidCornerFinder finder, NeighborAttractorEjection attractor,
                         const Packing& packing, const CrystalGrowthEjectionOptions& options);
 
-  // Starts a new crystal when the packing's size changed behind the phase's back.
+  // Starts over when the packing's size changed behind the phase's back.
   void Sync(const Packing& packing);
-  // Moves mobile disk q to the stored point a, removing the mobile disks that hold a and refilling
-  // the void; freezes q. False (packing unchanged) when a is not acceptable.
-  bool Attach(Packing& packing, int32_t q, Point2 a, TuningRng& rng, PhaseAttempt* outcome);
-  // Makes the first two crystal disks.
-  PhaseAttempt Seed(Packing& packing, TuningRng& rng);
-  // Swap-removes disk i from the packing and the frozen flags alike.
+  bool IsFrozen(const Packing& packing, int32_t i) const;
+  void Freeze(const Packing& packing, int32_t i, double angle);
+  // Swap-removes disk i from the packing and the crystal records alike.
   void RemoveDisk(Packing& packing, int32_t i);
-  void AddAttractor(Point2 a);
-  void RemoveAttractor(int32_t k);
-  // Adds the crossings of q's dilated circle with its frozen neighbours' as attractors.
-  void AddAttractorsAround(const Packing& packing, int32_t q);
-  // False when a frozen disk other than `self` lies within the dilated radius of x.
-  bool FarFromCrystal(const Packing& packing, Point2 x, int32_t self) const;
+  // Adds frozen disk i's free lattice neighbours as front sites.
+  void AddSitesAround(const Packing& packing, int32_t i);
+  // True when no frozen disk lies closer than the lattice side to x.
+  bool SiteFree(const Packing& packing, Point2 x) const;
+  int FrozenNeighbours(const Packing& packing, Point2 x) const;
+  void EraseSite(int32_t k);
+
+  PhaseAttempt Grow(Packing& packing, TuningRng& rng);
+  PhaseAttempt Seed(Packing& packing, TuningRng& rng);
+  PhaseAttempt ThinMobile(Packing& packing, TuningRng& rng);
+  // Attaches a disk at front site a (see the file comment); false with the packing unchanged.
+  bool Attach(Packing& packing, Point2 a, double angle, PhaseAttempt* outcome);
+  // Covers the void of set_ (with a's disk remaining) by at most |set_| - 1 disks in placed_;
+  // false when that fails (void_.corners then holds what is still open).
+  bool CoverVoid(const Packing& packing, Point2 a_local, double angle);
+  // The best position for the next covering disk, by corners covered then clearance.
+  bool BestCandidate(const Packing& packing, Point2 a_local, double angle, Point2* out,
+                     bool* on_lattice);
 
   VoidCornerFinder finder_;
   NeighborAttractorEjection attractor_;
   CrystalGrowthEjectionOptions options_;
   double r_ = 0;
-  double dilated_ = 0;           // sqrt(3) r
-  std::vector<uint8_t> frozen_;  // by packing index
+  double lattice_ = 0;             // sqrt(3) r
+  std::vector<uint8_t> frozen_;    // by packing index
+  std::vector<Point2> frozen_at_;  // where each frozen disk froze
+  std::vector<double> angle_;      // lattice orientation of each frozen disk's crystal
   int64_t frozen_count_ = 0;
-  std::vector<Point2> attractors_;  // stored positions, dense ids
-  BackgroundGrid attractor_grid_;
-  LocalVoid void_;                // scratch
-  std::vector<int32_t> set_;      // scratch: q and the disks it displaces
-  std::vector<Point2> injected_;  // scratch: local centres to inject
-  std::vector<LocalDisk> injected_disks_;
+  std::vector<Site> sites_;  // the front, dense ids in site_grid_
+  std::vector<Site> resting_;
+  BackgroundGrid site_grid_;
+  int64_t grown_since_retry_ = 0;
+  // Scratch.
+  LocalVoid void_;
+  std::vector<int32_t> set_;
+  std::vector<Point2> placed_;  // local positions of the covering disks
+  std::vector<uint8_t> placed_lattice_;
+  std::vector<Point2> candidates_;
+  std::vector<uint8_t> candidate_lattice_;
+  std::vector<double> clearance_;
+  std::vector<uint64_t> cover_;
 };
 
 }  // namespace disktune

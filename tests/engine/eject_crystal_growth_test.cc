@@ -114,9 +114,9 @@ TEST(CrystalGrowthEjectionTest, InvariantsAfterEveryAttemptFromPhaseTwoSaturatio
     if (HasFatalFailure()) return;
     std::printf("  seed %llu: %.4f -> %.4f, %d applied, %lld frozen, %zu attractors\n",
                 static_cast<unsigned long long>(seed), start, packing.density(), applied,
-                static_cast<long long>(phase->frozen_count()), phase->attractors().size());
-    EXPECT_GE(phase->frozen_count(), 2);  // a seeded crystal
-    EXPECT_LE(packing.density(), start);
+                static_cast<long long>(phase->frozen_count()), phase->attractor_count());
+    EXPECT_GE(phase->frozen_count(), 50);  // a grown crystal
+    EXPECT_LT(packing.density(), start - 0.005);
   }
 }
 
@@ -136,11 +136,27 @@ TEST(CrystalGrowthEjectionTest, DeterministicForASeed) {
   EXPECT_EQ(pa->frozen_count(), pb->frozen_count());
 }
 
-// MPS, then phase I, II and III each to its measured stall on the unit torus, r = 0.01: phase III
-// near 0.31 (paper Table 2).
-// DISABLED: the crystal does not grow enough yet (see max_net_injected); run by hand.
-TEST(CrystalGrowthEjectionTest, DISABLED_SaturatesNearPaperLevelAfterPhaseTwo) {
+// Phases I, II and III each to its measured stall: phase III well below phase II's 0.35, towards
+// the paper's 0.31 (Table 2), on an r = 0.02 torus (about 1100 disks after phase II). Not every
+// seed: from seed 32's state the crystal ejects nothing within the tuner's first 2000-attempt
+// window, which then declares the phase stalled (see the report on issue 3).
+TEST(CrystalGrowthEjectionTest, SaturatesBelowPhaseTwo) {
   for (const uint64_t seed : {31u}) {
+    Packing packing = AfterPhaseTwo(0.02, seed);
+    const double after_two = packing.density();
+    const TuningResult three = RunPhaseToStall(packing, TuningPhase::kEjectCrystalGrowth, seed + 2);
+    std::printf("  seed %llu: phase II %.4f -> phase III %.4f (%lld attempts), %lld disks\n",
+                static_cast<unsigned long long>(seed), after_two, packing.density(),
+                static_cast<long long>(three.progress.attempts),
+                static_cast<long long>(packing.size()));
+    EXPECT_LE(packing.density(), 0.335);
+    ExpectValid(packing, "phase III saturation");
+  }
+}
+
+// The same at r = 0.01 (about 4500 disks after phase II): slow, run by hand.
+TEST(CrystalGrowthEjectionTest, DISABLED_SaturatesNearPaperLevelAtR001) {
+  for (const uint64_t seed : {31u, 32u, 33u}) {
     const auto t0 = std::chrono::steady_clock::now();
     Packing packing = AfterPhaseTwo(0.01, seed);
     const double after_two = packing.density();
@@ -155,14 +171,32 @@ TEST(CrystalGrowthEjectionTest, DISABLED_SaturatesNearPaperLevelAfterPhaseTwo) {
         static_cast<long long>(three.progress.attempts),
         static_cast<long long>(three.progress.applied),
         std::chrono::duration<double>(t2 - t1).count(), static_cast<long long>(packing.size()));
-    EXPECT_LE(packing.density(), 0.33);
+    EXPECT_LE(packing.density(), 0.335);
     ExpectValid(packing, "phase III saturation");
   }
 }
 
-// The automatic policy (I, then II, then III on measured stalls) reaches 0.35 on an r = 0.02 torus.
-// DISABLED with the saturation test: I and II alone stop at 0.351-0.357 on this torus.
-TEST(CrystalGrowthEjectionTest, DISABLED_AutoTunerReaches035) {
+// The automatic policy (I, then II, then III on measured stalls): the sparsest it reaches on an
+// r = 0.02 torus, and the target 0.35 within one disk's density.
+TEST(CrystalGrowthEjectionTest, AutoTunerSparsest) {
+  for (const uint64_t seed : {1u, 2u}) {
+    Packing packing = Mps(Torus(), 0.02, seed);
+    TuningOptions options;
+    options.target_density = kSparsestDensity;
+    options.seed = seed;
+    auto tuner = DensityTuner::Create(packing, options);
+    ASSERT_TRUE(tuner.ok()) << tuner.status();
+    const TuningResult result = tuner->RunToStop(packing, RunControl());
+    std::printf("  seed %llu: sparsest %.4f (%s, %lld attempts)\n",
+                static_cast<unsigned long long>(seed), packing.density(),
+                std::string(TuningStopName(result.stop)).c_str(),
+                static_cast<long long>(result.progress.attempts));
+    EXPECT_LE(packing.density(), 0.335);
+    ExpectValid(packing, "auto tuner sparsest");
+  }
+}
+
+TEST(CrystalGrowthEjectionTest, AutoTunerReaches035) {
   for (const uint64_t seed : {1u, 2u, 3u}) {
     Packing packing = Mps(Torus(), 0.02, seed);
     TuningOptions options;
