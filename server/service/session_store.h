@@ -19,6 +19,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "server/engine/geometry.h"
 #include "server/engine/packing.h"
 #include "server/engine/packing_stats.h"
 
@@ -33,8 +34,11 @@ struct CachedStats {
 
 class SessionEntry {
  public:
+  // The initial centres are copied as the session's reference state.
   SessionEntry(std::string spec, Packing packing)
-      : spec_(std::move(spec)), packing_(std::move(packing)) {}
+      : spec_(std::move(spec)),
+        packing_(std::move(packing)),
+        initial_centers_(packing_.centers()) {}
 
   // The create-time fields of the resource (serialized by the service layer); immutable.
   const std::string& spec() const { return spec_; }
@@ -44,6 +48,9 @@ class SessionEntry {
   const Packing& packing() const { return packing_; }
   Packing& mutable_packing() { return packing_; }
   int64_t revision() const { return revision_; }
+  // The reference state (issue 4, Table 3): the centres of the packing at creation, immutable.
+  // Costs 16 bytes a disk on top of the packing.
+  const std::vector<Point2>& initial_centers() const { return initial_centers_; }
   void set_revision(int64_t revision) { revision_ = revision; }
 
   // At most one Tune per session: TryStartTuning() claims the session (false when another call
@@ -69,6 +76,7 @@ class SessionEntry {
   const std::string spec_;
   mutable std::shared_mutex mu_;
   Packing packing_;
+  const std::vector<Point2> initial_centers_;
   int64_t revision_ = 1;
   mutable std::mutex stats_mu_;
   mutable std::optional<CachedStats> stats_;  // guarded by stats_mu_

@@ -131,3 +131,26 @@ TEST(ServerOptionsTest, DefaultsAreValidAndBadFieldsAreNamed) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+TEST(SessionEntryTest, KeepsTheInitialCentresWhileThePackingChanges) {
+  const Domain domain = Domain::PeriodicSquare(1).value();
+  SizingFunction sizing = SizingFunction::Uniform(0.1).value().BindTo(domain).value();
+  Packing packing(domain, std::move(sizing));
+  packing.Add({0.25, 0.5});
+  packing.Add({0.75, 0.5});
+  SessionEntry entry("spec", std::move(packing));
+  entry.mutable_packing().Move(0, {0.3, 0.4});
+  entry.mutable_packing().Remove(1);
+  ASSERT_EQ(entry.initial_centers().size(), 2u);
+  EXPECT_EQ(entry.initial_centers()[0].x, 0.25);
+  EXPECT_EQ(entry.initial_centers()[0].y, 0.5);
+  EXPECT_EQ(entry.initial_centers()[1].x, 0.75);
+  EXPECT_EQ(entry.packing().size(), 1);
+  EXPECT_EQ(entry.packing().center(0).x, 0.3);
+}
+
+}  // namespace
+}  // namespace disktune
