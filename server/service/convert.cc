@@ -245,4 +245,36 @@ void StatsToProto(const PackingStats& stats, int64_t revision, double verify_sec
   out->set_verify_seconds(verify_seconds);
 }
 
+namespace {
+
+void HistogramToProto(const Histogram& histogram, v1::Histogram* out) {
+  out->set_lo(histogram.lo);
+  out->set_hi(histogram.hi);
+  out->mutable_counts()->Add(histogram.counts.begin(), histogram.counts.end());
+}
+
+}  // namespace
+
+void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out) {
+  out->set_vertex_count(quality.vertex_count);
+  out->set_triangle_count(quality.triangle_count);
+  out->set_edge_count(quality.edge_count);
+  out->set_boundary_edge_count(quality.boundary_edge_count);
+  out->set_min_angle_deg(quality.min_angle_deg);
+  out->set_max_angle_deg(quality.max_angle_deg);
+  out->set_mean_min_angle_deg(quality.mean_min_angle_deg);
+  out->set_obtuse_count(quality.obtuse_count);
+  out->set_min_edge_length(quality.min_edge_length);
+  out->set_max_edge_length(quality.max_edge_length);
+  out->set_mean_edge_length(quality.mean_edge_length);
+  out->set_l_min(quality.l_min);
+  HistogramToProto(quality.angles, out->mutable_angle_histogram());
+  HistogramToProto(quality.edge_lengths, out->mutable_edge_length_histogram());
+  out->set_edge_length_unit(quality.edge_length_unit);
+  out->set_voronoi_cell_count(quality.voronoi_cell_count);
+  out->set_mean_voronoi_aspect(quality.mean_voronoi_aspect);
+  out->set_max_voronoi_aspect(quality.max_voronoi_aspect);
+  HistogramToProto(quality.voronoi_aspects, out->mutable_voronoi_aspect_histogram());
+}
+
 }  // namespace disktune

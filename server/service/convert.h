@@ -13,6 +13,7 @@
 #include "disktune/v1/packing_service.pb.h"
 #include "server/engine/density_tuner.h"
 #include "server/engine/domain.h"
+#include "server/engine/mesh_quality.h"
 #include "server/engine/packing_stats.h"
 #include "server/engine/sizing_function.h"
 
@@ -43,6 +44,8 @@ absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& requ
 
 void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
                   v1::PackingStats* out);
+
+void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out);
 
 }  // namespace disktune
 

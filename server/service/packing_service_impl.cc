@@ -20,10 +20,14 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
+#include "server/engine/delaunay_mesh.h"
 #include "server/engine/density_tuner.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/mesh_quality.h"
 #include "server/engine/packing_verifier.h"
+#include "server/engine/point_set_distance.h"
 #include "server/engine/run_control.h"
+#include "server/engine/spectral_analysis.h"
 #include "server/engine/status_macros.h"
 #include "server/engine/tuning_phase.h"
 #include "server/service/convert.h"
@@ -547,6 +551,161 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
   return ToGrpcStatus(DoTune(context, *request, writer));
+}
+
+absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
+                                           const v1::GetMeshRequest& request,
+                                           grpc::ServerWriter<v1::MeshChunk>* writer) const {
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  TriangleMesh mesh;
+  v1::MeshChunk first;
+  {
+    // Built under the shared lock (one revision; a Tune waits for at most this long), streamed
+    // after it is released so a slow client never holds the lock against writers.
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const Packing& packing = entry->packing();
+    const CallControl call(context, &aborting_);
+    absl::StatusOr<TriangleMesh> built = DelaunayMesh(packing, call.control());
+    if (!built.ok()) return call.Explain(built.status());
+    mesh = *std::move(built);
+    MeshQualityOptions options;
+    // Edge lengths in units of the largest radius: MPS edges then lie in [1, 2].
+    options.edge_length_unit = packing.max_radius();
+    ASSIGN_OR_RETURN(const MeshQuality quality, ComputeMeshQuality(mesh, options));
+    MeshQualityToProto(quality, first.mutable_quality());
+
+    const std::vector<Point2>& initial = entry->initial_centers();
+    v1::ReferenceComparison* reference = first.mutable_reference();
+    reference->set_initial_vertex_count(static_cast<int64_t>(initial.size()));
+    reference->set_vertex_count(packing.size());
+    if (!initial.empty()) {
+      reference->set_vertex_count_change_percent(
+          100.0 * static_cast<double>(packing.size() - static_cast<int64_t>(initial.size())) /
+          static_cast<double>(initial.size()));
+    }
+    if (!initial.empty() && !packing.empty()) {
+      absl::StatusOr<PointSetDistance> distance =
+          ComputePointSetDistance(packing.domain(), packing.centers(), initial, call.control());
+      if (!distance.ok()) return call.Explain(distance.status());
+      reference->set_hausdorff_percent(distance->percent(distance->hausdorff));
+      reference->set_rms_percent(distance->percent(distance->rms));
+      reference->set_directed_hausdorff_percent(distance->percent(distance->a_to_b.max));
+      reference->set_directed_rms_percent(distance->percent(distance->a_to_b.rms));
+    }
+    first.set_revision(entry->revision());
+  }
+  first.set_triangle_count(mesh.triangle_count());
+  first.set_vertex_count(static_cast<int64_t>(mesh.vertices.size()));
+  first.set_period(mesh.period);
+
+  const int64_t total = mesh.triangle_count();
+  const int64_t revision = first.revision();
+  const int64_t vertex_count = first.vertex_count();
+  int64_t offset = 0;
+  do {
+    if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+    if (aborting_.load(std::memory_order_relaxed)) {
+      return absl::UnavailableError("the server is shutting down and stopped this stream");
+    }
+    const int64_t count = std::min<int64_t>(kTrianglesPerChunk, total - offset);
+    v1::MeshChunk chunk;
+    if (offset == 0) {
+      chunk = std::move(first);
+    } else {
+      chunk.set_revision(revision);
+      chunk.set_triangle_count(total);
+      chunk.set_vertex_count(vertex_count);
+      chunk.set_period(mesh.period);
+    }
+    chunk.set_triangle_offset(offset);
+    chunk.mutable_triangles()->Reserve(static_cast<int>(3 * count));
+    for (int64_t t = offset; t < offset + count; ++t) {
+      for (const int32_t v : mesh.triangles[t]) chunk.add_triangles(v);
+      if (mesh.periodic()) {
+        for (const PeriodOffset& o : mesh.offsets[t]) {
+          chunk.add_offsets(o.x);
+          chunk.add_offsets(o.y);
+        }
+      }
+    }
+    if (!writer->Write(chunk)) return absl::CancelledError("the client stopped reading the stream");
+    offset += count;
+  } while (offset < total);
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
+                                         const v1::GetMeshRequest* request,
+                                         grpc::ServerWriter<v1::MeshChunk>* writer) {
+  return ToGrpcStatus(DoGetMesh(context, *request, writer));
+}
+
+absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
+                                           const v1::AnalyzeRequest& request,
+                                           v1::Analysis* response) const {
+  if (request.max_frequency() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_frequency must be >= 0 (0 means ceil(2.5 sqrt(N))), got ", request.max_frequency()));
+  }
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+  const Packing& packing = entry->packing();
+  const int64_t n = packing.size();
+  response->set_revision(entry->revision());
+  response->set_disk_count(n);
+  absl::StatusOr<OrientationalOrder> order = BondOrientationalOrder(packing);
+  if (!order.ok()) {
+    return absl::Status(order.status().code(),
+                        absl::StrCat("psi6: ", order.status().message(), " (the session has ", n,
+                                     "); use a smaller radius"));
+  }
+  response->set_psi6_global(order->global_psi6);
+  response->set_psi6_mean_local(order->mean_local_psi6);
+  if (!packing.domain().periodic()) {
+    response->set_spectrum_unavailable_reason(
+        "the periodogram is defined on the periodic square only; this session's domain is a "
+        "polygon");
+    return absl::OkStatus();
+  }
+  const auto work = [n](int m) { return static_cast<double>(n) * (m + 1.0) * (2.0 * m + 1.0); };
+  int m = request.max_frequency();
+  if (m == 0) {
+    m = std::clamp(static_cast<int>(std::ceil(2.5 * std::sqrt(static_cast<double>(n)))), 1,
+                   kMaxAnalyzeFrequency);
+    while (m > 1 && work(m) > kMaxPeriodogramWork) --m;
+  } else {
+    m = std::min(m, kMaxAnalyzeFrequency);
+    if (work(m) > kMaxPeriodogramWork) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "max_frequency %d over %d disks needs %.3g operations, over this server's budget of "
+          "%.3g; ask for max_frequency <= %d or 0 for the largest that fits",
+          m, n, work(m), kMaxPeriodogramWork,
+          static_cast<int>(std::sqrt(kMaxPeriodogramWork / (2.0 * static_cast<double>(n))))));
+    }
+  }
+  const CallControl call(context, &aborting_);
+  ASSIGN_OR_RETURN(const RadialSpectrum spectrum, RadialPeriodogram(packing, m));
+  // The periodogram cannot be interrupted; a call that ran out of time still ends as such.
+  if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+  response->set_max_frequency(m);
+  response->mutable_frequency()->Add(spectrum.frequency.begin(), spectrum.frequency.end());
+  response->mutable_power()->Add(spectrum.power.begin(), spectrum.power.end());
+  response->mutable_anisotropy_db()->Add(spectrum.anisotropy_db.begin(),
+                                         spectrum.anisotropy_db.end());
+  response->set_low_frequency_power(LowFrequencyPower(spectrum));
+  for (size_t k = 0; k < spectrum.power.size(); ++k) {
+    if (k == 0 || spectrum.power[k] > response->peak_power()) {
+      response->set_peak_power(spectrum.power[k]);
+      response->set_peak_frequency(spectrum.frequency[k]);
+    }
+  }
+  return absl::OkStatus();
+}
+
+grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
+                                         const v1::AnalyzeRequest* request,
+                                         v1::Analysis* response) {
+  return ToGrpcStatus(DoAnalyze(context, *request, response));
 }
 
 }  // namespace disktune

@@ -23,6 +23,14 @@ inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
 
 // Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
 inline constexpr int kDisksPerChunk = 32768;
+// Triangles per MeshChunk: at worst 15 bytes of indices and 30 of offsets a triangle (varints of
+// 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
+inline constexpr int kTrianglesPerChunk = 20000;
+// Analyze: the largest max_frequency, and the periodogram's work budget N (m + 1) (2 m + 1)
+// (complex multiply-adds, about 1 ns each): the default frequency shrinks to fit it, an explicit
+// one over it is RESOURCE_EXHAUSTED (the engine's periodogram cannot be interrupted).
+inline constexpr int kMaxAnalyzeFrequency = 1024;
+inline constexpr double kMaxPeriodogramWork = 2e10;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:
@@ -43,6 +51,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                             grpc::ServerWriter<v1::PointsChunk>* writer) override;
   grpc::Status Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                     grpc::ServerWriter<v1::TuneProgress>* writer) override;
+  grpc::Status GetMesh(grpc::ServerContext* context, const v1::GetMeshRequest* request,
+                       grpc::ServerWriter<v1::MeshChunk>* writer) override;
+  grpc::Status Analyze(grpc::ServerContext* context, const v1::AnalyzeRequest* request,
+                       v1::Analysis* response) override;
 
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
@@ -63,6 +75,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
   absl::Status DoTune(grpc::ServerContext* context, const v1::TuneRequest& request,
                       grpc::ServerWriter<v1::TuneProgress>* writer);
+  absl::Status DoGetMesh(grpc::ServerContext* context, const v1::GetMeshRequest& request,
+                         grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  absl::Status DoAnalyze(grpc::ServerContext* context, const v1::AnalyzeRequest& request,
+                         v1::Analysis* response) const;
   // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(absl::string_view name,
                                                        std::string* id = nullptr) const;
