@@ -37,6 +37,9 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
         "target density ", options.target_density, " is outside the maximal-packing range [",
         kSparsestDensity, ", ", kDensestDensity, "] (the sparse and dense triangular lattices)"));
   }
+  if (!(options.crystal_window_factor >= 1)) {
+    return absl::InvalidArgumentError("crystal_window_factor must be >= 1");
+  }
   if (!(options.handover_yield >= 0) || !(options.handover_window_per_disk >= 0)) {
     return absl::InvalidArgumentError(
         "handover_yield and handover_window_per_disk must be >= 0 (0 turns the handover off)");
@@ -187,7 +190,12 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       yield_attempts_ = 0;
       yield_start_disks_ = packing.size();
     }
-    if (window_attempts_ >= window_for(window_start_disks_, options_.stall_window_per_disk)) {
+    const bool crystal = progress_.phase == TuningPhase::kInjectCrystalGrowth ||
+                         progress_.phase == TuningPhase::kEjectCrystalGrowth;
+    const double stretch = crystal ? options_.crystal_window_factor : 1.0;
+    if (static_cast<double>(window_attempts_) >=
+        stretch *
+            static_cast<double>(window_for(window_start_disks_, options_.stall_window_per_disk))) {
       const int64_t moved_towards = direction_ * (packing.size() - window_start_disks_);
       const double needed = std::max(
           1.0, options_.stall_progress_per_disk * static_cast<double>(window_start_disks_));

@@ -30,14 +30,18 @@ struct Args {
   std::string convergence = "tuning_convergence.csv";
 };
 
-// Runs one phase alone until a window of N attempts moves fewer than 0.05% of the disks (the
-// tuner's stall rule), writing (phase, seed, attempts, density) rows every N/10 attempts.
+// Runs one phase alone until a window of N attempts (4 N for crystal growth) moves fewer than
+// 0.05% of the disks (the tuner's stall rule), writing (phase, seed, attempts, density) rows every
+// N/10 attempts.
 int64_t Saturate(TuningPhase phase, Packing& packing, uint64_t seed, std::ofstream* csv) {
   auto op = MakePhaseOperation(phase, packing);
   if (!op.ok()) return -1;
   TuningRng rng(seed);
   const int64_t n = packing.size();
-  const int64_t window = std::max<int64_t>(2000, n);
+  // Crystal growth gets a longer window, as DensityTuner gives it (crystal_window_factor).
+  const bool crystal =
+      phase == TuningPhase::kInjectCrystalGrowth || phase == TuningPhase::kEjectCrystalGrowth;
+  const int64_t window = std::max<int64_t>(2000, n) * (crystal ? 4 : 1);
   const int64_t row_every = std::max<int64_t>(1, n / 10);
   int64_t attempts = 0, window_start = n;
   const int direction = Injects(phase) ? 1 : -1;
