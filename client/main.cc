@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "CLI/CLI.hpp"
+#include "client/mesh_export.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/time_util.h"
@@ -630,6 +631,237 @@ int StreamPointsCsv(Client& client, const std::string& name, std::FILE* out, int
   return 0;
 }
 
+// The session's centres (x, y) and their revision, from StreamPoints.
+grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<double>* xy,
+                          int64_t* revision) {
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::StreamPointsRequest request;
+  request.set_name(name);
+  std::unique_ptr<grpc::ClientReader<v1::PointsChunk>> reader =
+      client.stub().StreamPoints(&context, request);
+  xy->clear();
+  *revision = -1;
+  v1::PointsChunk chunk;
+  bool consistent = true;
+  while (reader->Read(&chunk)) {
+    if (chunk.offset() != static_cast<int64_t>(xy->size() / 2) || chunk.xyr_size() % 3 != 0 ||
+        (*revision >= 0 && chunk.revision() != *revision)) {
+      consistent = false;
+      context.TryCancel();
+      break;
+    }
+    *revision = chunk.revision();
+    for (int k = 0; k < chunk.xyr_size(); k += 3) {
+      xy->push_back(chunk.xyr(k));
+      xy->push_back(chunk.xyr(k + 1));
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!consistent) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS,
+                        "the server sent an inconsistent points stream");
+  }
+  return status;
+}
+
+// The mesh's chunks: the first one's figures in `header` (triangles cleared), the triangles and
+// offsets gathered.
+grpc::Status FetchMesh(Client& client, const std::string& name, v1::MeshChunk* header,
+                       std::vector<int32_t>* triangles, std::vector<int32_t>* offsets) {
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::GetMeshRequest request;
+  request.set_name(name);
+  std::unique_ptr<grpc::ClientReader<v1::MeshChunk>> reader =
+      client.stub().GetMesh(&context, request);
+  triangles->clear();
+  offsets->clear();
+  v1::MeshChunk chunk;
+  bool first = true, consistent = true;
+  while (reader->Read(&chunk)) {
+    if (chunk.triangle_offset() != static_cast<int64_t>(triangles->size() / 3) ||
+        (!first && chunk.revision() != header->revision())) {
+      consistent = false;
+      context.TryCancel();
+      break;
+    }
+    triangles->insert(triangles->end(), chunk.triangles().begin(), chunk.triangles().end());
+    offsets->insert(offsets->end(), chunk.offsets().begin(), chunk.offsets().end());
+    if (first) {
+      *header = chunk;
+      header->clear_triangles();
+      header->clear_offsets();
+      first = false;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!consistent || (status.ok() && (first || static_cast<int64_t>(triangles->size() / 3) !=
+                                                   header->triangle_count()))) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS, "the server sent an inconsistent mesh stream");
+  }
+  return status;
+}
+
+void PrintHistogramLine(const char* label, const v1::Histogram& h, double scale) {
+  // The occupied range, so a reader sees where the values lie.
+  int lo = -1, hi = -1;
+  for (int i = 0; i < h.counts_size(); ++i) {
+    if (h.counts(i) == 0) continue;
+    if (lo < 0) lo = i;
+    hi = i;
+  }
+  if (lo < 0) {
+    PrintField(label, "empty");
+    return;
+  }
+  const double width = (h.hi() - h.lo()) / h.counts_size();
+  PrintField(label, Format("occupied bins [%.4g, %.4g) of %d over [%.4g, %.4g)",
+                           (h.lo() + lo * width) * scale, (h.lo() + (hi + 1) * width) * scale,
+                           h.counts_size(), h.lo() * scale, h.hi() * scale));
+}
+
+int RunMesh(Client& client, const std::string& name, const std::string& out_path, bool json) {
+  disktune::MeshFormat format = disktune::MeshFormat::kObj;
+  if (!out_path.empty() && !disktune::MeshFormatForPath(out_path, &format)) {
+    throw UsageError{"--out must name a .obj, .off or .vtk file, got \"" + out_path + "\""};
+  }
+  v1::MeshChunk header;
+  std::vector<int32_t> triangles, offsets;
+  std::vector<double> xy;
+  int64_t points_revision = -1;
+  // The vertices come from StreamPoints; a Tune between the two calls changes the revision, so
+  // both are fetched again (a few times) until they agree.
+  constexpr int kAttempts = 3;
+  for (int attempt = 0;; ++attempt) {
+    grpc::Status status = FetchMesh(client, name, &header, &triangles, &offsets);
+    if (!status.ok()) return Fail(status, client.server());
+    if (out_path.empty()) break;
+    status = FetchCenters(client, name, &xy, &points_revision);
+    if (!status.ok()) return Fail(status, client.server());
+    if (points_revision == header.revision()) break;
+    if (attempt + 1 == kAttempts) {
+      return Fail(grpc::Status(grpc::StatusCode::ABORTED,
+                               "the session kept changing (is a tune running?); its mesh and "
+                               "points came from different revisions; retry when it is idle"));
+    }
+  }
+  if (!out_path.empty()) {
+    disktune::PlanarMesh mesh;
+    if (static_cast<int64_t>(xy.size() / 2) != header.vertex_count() ||
+        !disktune::UnwrapMesh(xy, triangles, offsets, header.period(), &mesh)) {
+      return Fail(grpc::Status(grpc::StatusCode::DATA_LOSS,
+                               "the mesh's indices or offsets do not match the session's points"));
+    }
+    std::ofstream file(out_path, std::ios::binary);
+    if (!file) throw UsageError{"cannot write the file \"" + out_path + "\""};
+    disktune::WriteMesh(mesh, format, file);
+    file.close();
+    if (!file) throw UsageError{"writing \"" + out_path + "\" failed"};
+    std::cerr << "wrote " << mesh.vertex_count() << " vertices and " << mesh.triangle_count()
+              << " triangles to " << out_path
+              << (header.period() > 0 ? " (torus unwrapped: shifted copies of the vertices of "
+                                        "triangles across the square)\n"
+                                      : "\n");
+  }
+  if (json) {
+    std::cout << ToJson(header);
+    return 0;
+  }
+  const v1::MeshQuality& q = header.quality();
+  PrintField("revision", std::to_string(header.revision()));
+  PrintField("mesh", Format("%lld vertices, %lld triangles, %lld edges (%lld on the boundary)%s",
+                            static_cast<long long>(q.vertex_count()),
+                            static_cast<long long>(q.triangle_count()),
+                            static_cast<long long>(q.edge_count()),
+                            static_cast<long long>(q.boundary_edge_count()),
+                            header.period() > 0 ? ", periodic" : ""));
+  PrintField("angles", Format("min %.4f deg, max %.4f deg, mean smallest %.4f deg",
+                              q.min_angle_deg(), q.max_angle_deg(), q.mean_min_angle_deg()));
+  PrintField("obtuse triangles",
+             Format("%lld (%.3f %%)", static_cast<long long>(q.obtuse_count()),
+                    q.triangle_count() > 0 ? 100.0 * q.obtuse_count() / q.triangle_count() : 0));
+  PrintField("edge lengths",
+             Format("min %.6g, max %.6g, mean %.6g; L_min %.4f", q.min_edge_length(),
+                    q.max_edge_length(), q.mean_edge_length(), q.l_min()));
+  PrintHistogramLine("angle histogram", q.angle_histogram(), 1);
+  PrintHistogramLine("edge histogram", q.edge_length_histogram(), q.edge_length_unit());
+  PrintField("Voronoi aspect",
+             Format("mean %.4f, max %.4f over %lld cells", q.mean_voronoi_aspect(),
+                    q.max_voronoi_aspect(), static_cast<long long>(q.voronoi_cell_count())));
+  const v1::ReferenceComparison& r = header.reference();
+  PrintField("vs initial",
+             Format("vertices %lld -> %lld (%+.3f %%); Hausdorff %.4f %%, RMS "
+                    "%.4f %% of the diagonal",
+                    static_cast<long long>(r.initial_vertex_count()),
+                    static_cast<long long>(r.vertex_count()), r.vertex_count_change_percent(),
+                    r.hausdorff_percent(), r.rms_percent()));
+  return 0;
+}
+
+int RunAnalyze(Client& client, const std::string& name, int max_frequency,
+               const std::string& csv_path, bool json) {
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::AnalyzeRequest request;
+  request.set_name(name);
+  request.set_max_frequency(max_frequency);
+  v1::Analysis analysis;
+  grpc::Status status;
+  {
+    const Spinner spinner("analysing");
+    status = client.stub().Analyze(&context, request, &analysis);
+  }
+  if (!status.ok()) return Fail(status, client.server());
+  if (!csv_path.empty()) {
+    if (!analysis.spectrum_unavailable_reason().empty()) {
+      std::cerr << "no spectrum to write: " << analysis.spectrum_unavailable_reason() << "\n";
+      return kExitRpcFailure;
+    }
+    std::ofstream file(csv_path, std::ios::binary);
+    if (!file) throw UsageError{"cannot write the file \"" + csv_path + "\""};
+    file << "frequency,power,anisotropy_db\n";
+    for (int k = 0; k < analysis.frequency_size(); ++k) {
+      file << Format("%.17g,%.17g,%.17g\n", analysis.frequency(k), analysis.power(k),
+                     analysis.anisotropy_db(k));
+    }
+    file.close();
+    if (!file) throw UsageError{"writing \"" + csv_path + "\" failed"};
+    std::cerr << "wrote " << analysis.frequency_size() << " annuli to " << csv_path << "\n";
+  }
+  if (json) {
+    std::cout << ToJson(analysis);
+    return 0;
+  }
+  PrintField("revision", std::to_string(analysis.revision()));
+  PrintField("disks", std::to_string(analysis.disk_count()));
+  PrintField("psi6", Format("global %.4f, mean local %.4f", analysis.psi6_global(),
+                            analysis.psi6_mean_local()));
+  if (!analysis.spectrum_unavailable_reason().empty()) {
+    PrintField("spectrum", analysis.spectrum_unavailable_reason());
+    return 0;
+  }
+  PrintField("spectrum", Format("%d annuli (max frequency %d / side)", analysis.frequency_size(),
+                                analysis.max_frequency()));
+  PrintField("peak", Format("power %.4f at frequency %.4f sqrt(N)", analysis.peak_power(),
+                            analysis.peak_frequency()));
+  PrintField("low-frequency power",
+             Format("%.5f (mean over (0, 0.5] sqrt(N))", analysis.low_frequency_power()));
+  double mean_anisotropy = 0;
+  int counted = 0;
+  for (int k = 0; k < analysis.frequency_size(); ++k) {
+    if (analysis.frequency(k) >= 0.5 && std::isfinite(analysis.anisotropy_db(k))) {
+      mean_anisotropy += analysis.anisotropy_db(k);
+      ++counted;
+    }
+  }
+  if (counted > 0) {
+    PrintField("anisotropy",
+               Format("mean %.3f dB over frequencies >= 0.5 sqrt(N)", mean_anisotropy / counted));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -690,6 +922,37 @@ int main(int argc, char** argv) {
   std::string out_path;
   points->add_option("NAME", name, "sessions/ID or ID")->required();
   points->add_option("--out", out_path, "CSV file, or - for stdout")->required();
+  CLI::App* mesh = app.add_subcommand(
+      "mesh", "show a session's Delaunay mesh quality figures and optionally write the mesh");
+  mesh->add_option("NAME", name, "sessions/ID or ID")->required();
+  std::string mesh_out;
+  mesh->add_option("--out", mesh_out, "mesh file: .obj, .off or .vtk (legacy VTK POLYDATA)");
+  mesh->footer(
+      "Prints the mesh's angles, obtuse triangles, edge lengths (L_min = shortest / longest),\n"
+      "histogram ranges, Voronoi aspect ratios and the comparison with the session's initial\n"
+      "packing (vertex-count change, Hausdorff and RMS distance as % of the bounding-box\n"
+      "diagonal); --json prints the first MeshChunk (figures, no triangles). On the torus the\n"
+      "written file is planar: triangles across the square use shifted copies of their\n"
+      "vertices, appended after the session's disks.\n"
+      "Examples:\n"
+      "  disktune mesh my-session\n"
+      "  disktune mesh my-session --out mesh.vtk\n");
+  CLI::App* analyze =
+      app.add_subcommand("analyze", "show a session's periodogram figures and |psi6|");
+  analyze->add_option("NAME", name, "sessions/ID or ID")->required();
+  std::string csv_out;
+  int max_frequency = 0;
+  analyze->add_option("--csv", csv_out,
+                      "write the radial power as CSV frequency,power,anisotropy_db");
+  analyze
+      ->add_option("--max-frequency", max_frequency,
+                   "largest integer frequency (0: ceil(2.5 sqrt(N)), shrunk to the server's "
+                   "work budget)")
+      ->check(CLI::NonNegativeNumber);
+  analyze->footer(
+      "Frequencies are normalised by sqrt(N) (PSA's convention): MPS peaks near 1.1 with a\n"
+      "low-frequency power under 0.1. Polygon sessions report |psi6| only (the periodogram\n"
+      "needs the torus). --json prints the Analysis message.\n");
   CLI::App* health = app.add_subcommand("health", "grpc.health.v1 Check of the server");
   CLI::App* tune =
       app.add_subcommand("tune", "tune a session's density to a target, one disk at a time");
@@ -726,7 +989,9 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
     std::string what = e.what();
     if (what == "A subcommand is required") {
-      what = "give one command: create, get, list, delete, stats, points, tune or health";
+      what =
+          "give one command: create, get, list, delete, stats, points, tune, mesh, analyze or "
+          "health";
     }
     std::cerr << "error: usage: " << what << " (see disktune --help)\n";
     return kExitUsage;
@@ -896,6 +1161,8 @@ int main(int argc, char** argv) {
       request.set_max_seconds(max_seconds);
       return RunTune(client, request.name(), request, json);
     }
+    if (*mesh) return RunMesh(client, SessionName(name), mesh_out, json);
+    if (*analyze) return RunAnalyze(client, SessionName(name), max_frequency, csv_out, json);
     if (*health) {
       auto stub = grpc::health::v1::Health::NewStub(client.channel());
       grpc::ClientContext context;
