@@ -1,8 +1,9 @@
 # End-to-end: the real disktuned on 127.0.0.1 port 0, driven by the real disktune binary.
 add_executable(integration_tests disktune_integration_test.cc)
 # grpc++ only for the raw reflection call; everything else goes through the real binaries.
+# disktune_proto only to parse the client's --json output back into messages.
 target_link_libraries(integration_tests PRIVATE GTest::gtest GTest::gmock GTest::gtest_main
-                      gRPC::grpc++ Threads::Threads)
+                      disktune_proto gRPC::grpc++ Threads::Threads)
 target_compile_definitions(integration_tests PRIVATE
   DISKTUNED_PATH="$<TARGET_FILE:disktuned>" DISKTUNE_PATH="$<TARGET_FILE:disktune>")
 add_dependencies(integration_tests disktuned disktune)

@@ -19,7 +19,9 @@
 #include <thread>
 #include <vector>
 
+#include "disktune/v1/packing_service.pb.h"
 #include "gmock/gmock.h"
+#include "google/protobuf/util/json_util.h"
 #include "grpcpp/generic/generic_stub.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
@@ -741,6 +743,134 @@ TEST_F(DisktuneTest, SigintCancelsATuneAndLeavesTheSessionValid) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"BUDGET_EXHAUSTED\""));
   ASSERT_EQ(Run({"delete", "tune-int"}).exit_code, 0);
+}
+
+// The vertices and faces of an OBJ file with "v x y z" and 1-based "f a b c" lines.
+struct ObjMesh {
+  std::vector<double> xy;
+  std::vector<int64_t> faces;  // 0-based, 3 a face
+  int64_t bad_lines = 0;
+};
+
+ObjMesh ReadObj(const fs::path& path) {
+  ObjMesh mesh;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream fields(line);
+    std::string tag;
+    fields >> tag;
+    if (tag == "v") {
+      double x = 0, y = 0, z = 1;
+      if (!(fields >> x >> y >> z) || z != 0) ++mesh.bad_lines;
+      mesh.xy.push_back(x);
+      mesh.xy.push_back(y);
+    } else if (tag == "f") {
+      int64_t a = 0, b = 0, c = 0;
+      if (!(fields >> a >> b >> c)) ++mesh.bad_lines;
+      for (const int64_t v : {a, b, c}) mesh.faces.push_back(v - 1);
+    } else {
+      ++mesh.bad_lines;
+    }
+  }
+  return mesh;
+}
+
+TEST_F(DisktuneTest, MeshExportsReadBackAndAnalyzeJsonParses) {
+  const double r = 0.02;
+  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.02", "--seed", "5",
+                 "--id", "meshed"})
+                .exit_code,
+            0);
+  const RunResult mesh_json = Run({"mesh", "meshed", "--json"});
+  ASSERT_EQ(mesh_json.exit_code, 0) << mesh_json.err;
+  disktune::v1::MeshChunk header;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(mesh_json.out, &header).ok())
+      << mesh_json.out;
+  const int64_t n = header.vertex_count();
+  EXPECT_GT(n, 1500);
+  EXPECT_EQ(header.triangle_count(), 2 * n);
+  EXPECT_EQ(header.quality().triangle_count(), 2 * n);
+  EXPECT_GE(header.quality().min_angle_deg(), 29.9);
+  EXPECT_LE(header.quality().max_angle_deg(), 120.1);
+  EXPECT_EQ(header.reference().hausdorff_percent(), 0);
+  EXPECT_EQ(header.triangles_size(), 0);
+
+  const fs::path obj = Dir() / "meshed.obj";
+  const RunResult written = Run({"mesh", "meshed", "--out", obj.string()});
+  ASSERT_EQ(written.exit_code, 0) << written.err;
+  EXPECT_THAT(written.out, HasSubstr("min"));
+  const ObjMesh mesh = ReadObj(obj);
+  EXPECT_EQ(mesh.bad_lines, 0);
+  const int64_t vertices = static_cast<int64_t>(mesh.xy.size() / 2);
+  ASSERT_EQ(static_cast<int64_t>(mesh.faces.size()), 3 * 2 * n);
+  // The session's disks, then shifted copies for the triangles across the square.
+  EXPECT_GT(vertices, n);
+  EXPECT_THAT(written.err, HasSubstr("wrote " + std::to_string(vertices) + " vertices and " +
+                                     std::to_string(2 * n) + " triangles"));
+  // Unwrapped: every face is a small counter-clockwise triangle (edges in [r, 2r]).
+  int64_t bad_faces = 0;
+  for (size_t f = 0; f < mesh.faces.size(); f += 3) {
+    const int64_t a = mesh.faces[f], b = mesh.faces[f + 1], c = mesh.faces[f + 2];
+    if (std::min({a, b, c}) < 0 || std::max({a, b, c}) >= vertices) {
+      ++bad_faces;
+      continue;
+    }
+    const auto x = [&](int64_t v) { return mesh.xy[2 * v]; };
+    const auto y = [&](int64_t v) { return mesh.xy[2 * v + 1]; };
+    const double cross = (x(b) - x(a)) * (y(c) - y(a)) - (y(b) - y(a)) * (x(c) - x(a));
+    const double longest =
+        std::max({std::hypot(x(b) - x(a), y(b) - y(a)), std::hypot(x(c) - x(b), y(c) - y(b)),
+                  std::hypot(x(a) - x(c), y(a) - y(c))});
+    if (!(cross > 0) || longest > 2 * r * (1 + 1e-9)) ++bad_faces;
+  }
+  EXPECT_EQ(bad_faces, 0);
+
+  // OFF and VTK carry the same counts in their headers.
+  const fs::path off = Dir() / "meshed.off";
+  ASSERT_EQ(Run({"mesh", "meshed", "--out", off.string()}).exit_code, 0);
+  std::ifstream off_in(off);
+  std::string magic;
+  int64_t off_vertices = 0, off_faces = 0, off_edges = -1;
+  off_in >> magic >> off_vertices >> off_faces >> off_edges;
+  EXPECT_EQ(magic, "OFF");
+  EXPECT_EQ(off_vertices, vertices);
+  EXPECT_EQ(off_faces, 2 * n);
+  const fs::path vtk = Dir() / "meshed.vtk";
+  ASSERT_EQ(Run({"mesh", "meshed", "--out", vtk.string()}).exit_code, 0);
+  const std::string vtk_text = ReadText(vtk);
+  EXPECT_THAT(vtk_text,
+              HasSubstr("DATASET POLYDATA\nPOINTS " + std::to_string(vertices) + " double\n"));
+  EXPECT_THAT(vtk_text, HasSubstr("\nPOLYGONS " + std::to_string(2 * n) + " " +
+                                  std::to_string(8 * n) + "\n"));
+  const RunResult bad_ext = Run({"mesh", "meshed", "--out", (Dir() / "x.stl").string()});
+  EXPECT_EQ(bad_ext.exit_code, 2);
+  EXPECT_THAT(bad_ext.err, HasSubstr(".obj, .off or .vtk"));
+
+  const fs::path csv = Dir() / "power.csv";
+  const RunResult analyze = Run({"analyze", "meshed", "--json", "--csv", csv.string()});
+  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
+  disktune::v1::Analysis analysis;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(analyze.out, &analysis).ok())
+      << analyze.out;
+  EXPECT_EQ(analysis.disk_count(), n);
+  EXPECT_LT(analysis.low_frequency_power(), 0.1);
+  EXPECT_GE(analysis.peak_frequency(), 0.9);
+  EXPECT_LE(analysis.peak_frequency(), 1.4);
+  EXPECT_LT(analysis.psi6_global(), 0.05);
+  std::ifstream csv_in(csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(csv_in, line));
+  EXPECT_EQ(line, "frequency,power,anisotropy_db");
+  int rows = 0;
+  while (std::getline(csv_in, line)) ++rows;
+  EXPECT_EQ(rows, analysis.frequency_size());
+  EXPECT_GT(rows, 50);
+
+  const RunResult missing = Run({"mesh", "absent"});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("error: NOT_FOUND"));
 }
 
 }  // namespace
