@@ -557,13 +557,20 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
+  // for the call's duration), so a Tune is not held up while the mesh is built.
+  std::optional<Packing> snapshot;
+  int64_t snapshot_revision = 0;
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    snapshot.emplace(entry->packing());
+    snapshot_revision = entry->revision();
+  }
+  const Packing& packing = *snapshot;
+  const std::vector<Point2>& initial = entry->initial_centers();  // immutable: no lock needed
   TriangleMesh mesh;
   v1::MeshChunk first;
   {
-    // Built under the shared lock (one revision; a Tune waits for at most this long), streamed
-    // after it is released so a slow client never holds the lock against writers.
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
-    const Packing& packing = entry->packing();
     const CallControl call(context, &aborting_);
     absl::StatusOr<TriangleMesh> built = DelaunayMesh(packing, call.control());
     if (!built.ok()) return call.Explain(built.status());
@@ -573,8 +580,6 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
     options.edge_length_unit = packing.max_radius();
     ASSIGN_OR_RETURN(const MeshQuality quality, ComputeMeshQuality(mesh, options));
     MeshQualityToProto(quality, first.mutable_quality());
-
-    const std::vector<Point2>& initial = entry->initial_centers();
     v1::ReferenceComparison* reference = first.mutable_reference();
     reference->set_initial_vertex_count(static_cast<int64_t>(initial.size()));
     reference->set_vertex_count(packing.size());
@@ -592,8 +597,9 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
       reference->set_directed_hausdorff_percent(distance->percent(distance->a_to_b.max));
       reference->set_directed_rms_percent(distance->percent(distance->a_to_b.rms));
     }
-    first.set_revision(entry->revision());
+    first.set_revision(snapshot_revision);
   }
+  snapshot.reset();
   first.set_triangle_count(mesh.triangle_count());
   first.set_vertex_count(static_cast<int64_t>(mesh.vertices.size()));
   first.set_period(mesh.period);
@@ -648,10 +654,17 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
         "max_frequency must be >= 0 (0 means ceil(2.5 sqrt(N))), got ", request.max_frequency()));
   }
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
-  const std::shared_lock<std::shared_mutex> lock(entry->mutex());
-  const Packing& packing = entry->packing();
+  // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
+  std::optional<Packing> snapshot;
+  int64_t revision = 0;
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    snapshot.emplace(entry->packing());
+    revision = entry->revision();
+  }
+  const Packing& packing = *snapshot;
   const int64_t n = packing.size();
-  response->set_revision(entry->revision());
+  response->set_revision(revision);
   response->set_disk_count(n);
   absl::StatusOr<OrientationalOrder> order = BondOrientationalOrder(packing);
   if (!order.ok()) {

@@ -27,10 +27,11 @@ inline constexpr int kDisksPerChunk = 32768;
 // 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
 inline constexpr int kTrianglesPerChunk = 20000;
 // Analyze: the largest max_frequency, and the periodogram's work budget N (m + 1) (2 m + 1)
-// (complex multiply-adds, about 1 ns each): the default frequency shrinks to fit it, an explicit
-// one over it is RESOURCE_EXHAUSTED (the engine's periodogram cannot be interrupted).
+// (complex multiply-adds, measured 1.7 ns each: at most about 17 s): the default frequency
+// shrinks to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The engine's periodogram
+// cannot be interrupted, so a deadline is only honoured once it returns.
 inline constexpr int kMaxAnalyzeFrequency = 1024;
-inline constexpr double kMaxPeriodogramWork = 2e10;
+inline constexpr double kMaxPeriodogramWork = 1e10;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <set>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <vector>
 
@@ -241,6 +242,62 @@ TEST(AnalyzeTest, BadRequests) {
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.004, "big"), &session).ok());
   EXPECT_STATUS(Analyze(server, "sessions/big", &analysis, 5000),
                 grpc::StatusCode::RESOURCE_EXHAUSTED, "max_frequency <=");
+}
+
+TEST(MeshAnalysisDeadlineTest, PassedDeadlinesStopTheCalls) {
+  TestServer server;
+  v1::Session session;
+  ASSERT_TRUE(server.Create(TorusRequest(1, 0.004, "big"), &session).ok());
+  {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(1));
+    v1::GetMeshRequest request;
+    request.set_name("sessions/big");
+    auto reader = server.stub().GetMesh(&context, request);
+    v1::MeshChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  }
+  {
+    // About 1e9 operations, over a second: the deadline passes during the periodogram.
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+    v1::AnalyzeRequest request;
+    request.set_name("sessions/big");
+    request.set_max_frequency(100);
+    v1::Analysis analysis;
+    EXPECT_EQ(server.stub().Analyze(&context, request, &analysis).error_code(),
+              grpc::StatusCode::DEADLINE_EXCEEDED);
+  }
+  // The session is untouched and still answers.
+  std::vector<v1::MeshChunk> chunks;
+  ASSERT_TRUE(Mesh(server, "sessions/big", &chunks).ok());
+  EXPECT_EQ(chunks[0].quality().triangle_count(), 2 * session.stats().disk_count());
+}
+
+TEST(MeshAnalysisConcurrencyTest, MeshesDuringATuneAreWholeRevisions) {
+  TestServer server;
+  v1::Session session;
+  ASSERT_TRUE(server.Create(TorusRequest(1, 0.01, "busy"), &session).ok());
+  std::vector<v1::TuneProgress> messages;
+  grpc::Status tuned;
+  std::thread tune([&] { tuned = server.Tune(TuneRequestFor("sessions/busy", 0.75), &messages); });
+  int meshes = 0;
+  for (int i = 0; i < 5; ++i) {
+    std::vector<v1::MeshChunk> chunks;
+    const grpc::Status status = Mesh(server, "sessions/busy", &chunks);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    const v1::MeshQuality& q = chunks[0].quality();
+    // Every revision a Tune leaves is maximal and conflict-free: a whole periodic mesh.
+    EXPECT_EQ(q.triangle_count(), 2 * q.vertex_count());
+    EXPECT_EQ(chunks[0].reference().vertex_count(), q.vertex_count());
+    EXPECT_GE(q.min_angle_deg(), 0);
+    ++meshes;
+  }
+  tune.join();
+  EXPECT_TRUE(tuned.ok()) << tuned.error_message();
+  EXPECT_EQ(meshes, 5);
 }
 
 }  // namespace
