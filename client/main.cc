@@ -57,6 +57,8 @@ constexpr int kExitUsage = 2;
 constexpr int kExitInterrupted = 130;
 // `disktune tune` runs long: its deadline unless --timeout is given.
 constexpr double kDefaultTuneTimeoutSeconds = 600;
+// `disktune analyze` may run a minute or so on 10^5 disks (the server's periodogram budget).
+constexpr double kDefaultAnalyzeTimeoutSeconds = 300;
 
 // A usage mistake found after parsing (bad number, unreadable file, ...).
 struct UsageError {
@@ -952,7 +954,8 @@ int main(int argc, char** argv) {
   analyze->footer(
       "Frequencies are normalised by sqrt(N) (PSA's convention): MPS peaks near 1.1 with a\n"
       "low-frequency power under 0.1. Polygon sessions report |psi6| only (the periodogram\n"
-      "needs the torus). --json prints the Analysis message.\n");
+      "needs the torus). --json prints the Analysis message. The deadline is 300 s unless\n"
+      "--timeout is given (10^5 disks take about a minute at the default frequency).\n");
   CLI::App* health = app.add_subcommand("health", "grpc.health.v1 Check of the server");
   CLI::App* tune =
       app.add_subcommand("tune", "tune a session's density to a target, one disk at a time");
@@ -998,6 +1001,9 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (*analyze && app.get_option("--timeout")->count() == 0) {
+      timeout = kDefaultAnalyzeTimeoutSeconds;
+    }
     if (*tune) {
       if (app.get_option("--timeout")->count() == 0) timeout = kDefaultTuneTimeoutSeconds;
       // Before the channel starts gRPC's threads, so that they all inherit the mask and only

@@ -184,6 +184,33 @@ absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::strin
       absl::CHexEscape(name.substr(0, 100)), "\""));
 }
 
+absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested) {
+  if (requested < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_frequency must be >= 0 (0 means ceil(2.5 sqrt(N))), got ", requested));
+  }
+  const auto work = [disk_count](int m) {
+    return static_cast<double>(disk_count) * (m + 1.0) * (2.0 * m + 1.0);
+  };
+  if (requested == 0) {
+    int m =
+        std::clamp(static_cast<int>(std::ceil(2.5 * std::sqrt(static_cast<double>(disk_count)))), 1,
+                   kMaxAnalyzeFrequency);
+    while (m > 1 && work(m) > kMaxPeriodogramWork) --m;
+    return m;
+  }
+  const int m = std::min(requested, kMaxAnalyzeFrequency);
+  if (work(m) > kMaxPeriodogramWork) {
+    int fit = m;
+    while (fit > 1 && work(fit) > kMaxPeriodogramWork) --fit;
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "max_frequency %d over %d disks needs %.3g operations, over this server's budget of "
+        "%.3g; ask for max_frequency <= %d or 0 for the largest that fits",
+        m, disk_count, work(m), kMaxPeriodogramWork, fit));
+  }
+  return m;
+}
+
 PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
     : options_(options), store_(options.max_sessions) {}
 
@@ -680,22 +707,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
         "polygon");
     return absl::OkStatus();
   }
-  const auto work = [n](int m) { return static_cast<double>(n) * (m + 1.0) * (2.0 * m + 1.0); };
-  int m = request.max_frequency();
-  if (m == 0) {
-    m = std::clamp(static_cast<int>(std::ceil(2.5 * std::sqrt(static_cast<double>(n)))), 1,
-                   kMaxAnalyzeFrequency);
-    while (m > 1 && work(m) > kMaxPeriodogramWork) --m;
-  } else {
-    m = std::min(m, kMaxAnalyzeFrequency);
-    if (work(m) > kMaxPeriodogramWork) {
-      return absl::ResourceExhaustedError(absl::StrFormat(
-          "max_frequency %d over %d disks needs %.3g operations, over this server's budget of "
-          "%.3g; ask for max_frequency <= %d or 0 for the largest that fits",
-          m, n, work(m), kMaxPeriodogramWork,
-          static_cast<int>(std::sqrt(kMaxPeriodogramWork / (2.0 * static_cast<double>(n))))));
-    }
-  }
+  ASSIGN_OR_RETURN(const int m, PeriodogramMaxFrequency(n, request.max_frequency()));
   const CallControl call(context, &aborting_);
   ASSIGN_OR_RETURN(const RadialSpectrum spectrum, RadialPeriodogram(packing, m));
   // The periodogram cannot be interrupted; a call that ran out of time still ends as such.

@@ -27,11 +27,12 @@ inline constexpr int kDisksPerChunk = 32768;
 // 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
 inline constexpr int kTrianglesPerChunk = 20000;
 // Analyze: the largest max_frequency, and the periodogram's work budget N (m + 1) (2 m + 1)
-// (complex multiply-adds, measured 1.7 ns each: at most about 17 s): the default frequency
-// shrinks to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The engine's periodogram
-// cannot be interrupted, so a deadline is only honoured once it returns.
+// (complex multiply-adds, measured 1.2 to 1.7 ns each: at most about 60 to 85 s). It lets 10^5
+// disks reach m = 499 (1.58 sqrt(N), past the MPS peak at 1.1); the default frequency shrinks
+// to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The engine's periodogram cannot be
+// interrupted, so a deadline is only honoured once it returns.
 inline constexpr int kMaxAnalyzeFrequency = 1024;
-inline constexpr double kMaxPeriodogramWork = 1e10;
+inline constexpr double kMaxPeriodogramWork = 5e10;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:
@@ -88,6 +89,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   SessionStore store_;
   std::atomic<bool> aborting_{false};
 };
+
+// Analyze's periodogram frequency for `requested` (0: the default) over `disk_count` disks, per
+// the limits above: INVALID_ARGUMENT when negative, RESOURCE_EXHAUSTED when over the budget.
+absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested);
 
 // "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.
 absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field);

@@ -300,5 +300,21 @@ TEST(MeshAnalysisConcurrencyTest, MeshesDuringATuneAreWholeRevisions) {
   EXPECT_EQ(meshes, 5);
 }
 
+TEST(PeriodogramMaxFrequencyTest, DefaultFitsTheBudgetAndExplicitOverItIsRefused) {
+  // ceil(2.5 sqrt(N)) while N (m + 1) (2 m + 1) <= 5e10.
+  EXPECT_EQ(PeriodogramMaxFrequency(1741, 0).value(), 105);
+  EXPECT_EQ(PeriodogramMaxFrequency(10'000, 0).value(), 250);
+  EXPECT_EQ(PeriodogramMaxFrequency(100'000, 0).value(), 499);    // 791 would be 1.25e11
+  EXPECT_EQ(PeriodogramMaxFrequency(1'000'000, 0).value(), 157);  // 2500 is capped, then fitted
+  EXPECT_EQ(PeriodogramMaxFrequency(1, 0).value(), 3);
+  EXPECT_EQ(PeriodogramMaxFrequency(1741, 10).value(), 10);
+  EXPECT_EQ(PeriodogramMaxFrequency(1741, 5000).value(), kMaxAnalyzeFrequency);
+  EXPECT_EQ(PeriodogramMaxFrequency(100'000, 499).value(), 499);
+  const absl::StatusOr<int> over = PeriodogramMaxFrequency(100'000, 500);
+  EXPECT_EQ(over.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(over.status().message(), ::testing::HasSubstr("max_frequency <= 499 or 0"));
+  EXPECT_EQ(PeriodogramMaxFrequency(10, -1).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace disktune
