@@ -416,8 +416,12 @@ TEST(DomainShapesTest, ClipVerticesHullCoversBoxIntersection) {
         any_inside = true;
         ASSERT_TRUE(InHull(hull, p, 1e-12)) << name << " box " << box.lo.x << " " << box.lo.y;
       }
-      if (d.Classify(box) == BoxRelation::kOutside) EXPECT_TRUE(out.empty());
-      if (d.Classify(box) == BoxRelation::kInside) EXPECT_EQ(out.size(), 4u);
+      if (d.Classify(box) == BoxRelation::kOutside) {
+        EXPECT_TRUE(out.empty());
+      }
+      if (d.Classify(box) == BoxRelation::kInside) {
+        EXPECT_EQ(out.size(), 4u);
+      }
       (void)any_inside;
     }
   }

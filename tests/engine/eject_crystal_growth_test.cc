@@ -14,35 +14,10 @@
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/packing_verifier.h"
 #include "server/engine/sizing_function.h"
+#include "tests/engine/packing_test_util.h"
 
 namespace disktune {
 namespace {
-
-Domain Torus() { return *Domain::PeriodicSquare(1.0); }
-
-Domain FromWktFile(const std::string& name) {
-  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  auto domain = Domain::FromWkt(text.str());
-  EXPECT_TRUE(domain.ok()) << name << ": " << domain.status();
-  return *domain;
-}
-
-Packing Mps(const Domain& domain, double r, uint64_t seed) {
-  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
-  auto packing = SampleMaximalPoissonDisks(domain, sizing, seed);
-  EXPECT_TRUE(packing.ok()) << packing.status();
-  return *std::move(packing);
-}
-
-void ExpectValid(const Packing& packing, const std::string& where) {
-  const auto stats = VerifyPacking(packing);
-  ASSERT_TRUE(stats.ok()) << stats.status();
-  ASSERT_TRUE(stats->conflict_free) << where << ": min ratio " << stats->min_distance_ratio;
-  ASSERT_TRUE(stats->maximal) << where << ": gap " << stats->max_gap_ratio << " at ("
-                              << stats->max_gap_point.x << ", " << stats->max_gap_point.y << ")";
-}
 
 // Runs a named phase through the tuner until it stalls (the tuner's measured stall).
 TuningResult RunPhaseToStall(Packing& packing, TuningPhase phase, uint64_t seed) {
