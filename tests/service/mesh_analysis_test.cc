@@ -316,5 +316,24 @@ TEST(PeriodogramMaxFrequencyTest, DefaultFitsTheBudgetAndExplicitOverItIsRefused
   EXPECT_EQ(PeriodogramMaxFrequency(10, -1).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(MeshAnalysisTest, SessionsOfFewerThanSevenDisksHaveNoPsi6) {
+  TestServer server;
+  v1::Session session;
+  // The torus allows r <= side / 4 (at least about 11 disks); a small polygon holds fewer.
+  v1::CreateSessionRequest request = WktRequest("POLYGON ((0 0, 0.4 0, 0 0.4))", 0.3);
+  request.set_session_id("tiny");
+  const grpc::Status created = server.Create(request, &session);
+  ASSERT_TRUE(created.ok()) << created.error_message();
+  ASSERT_LT(session.stats().disk_count(), 7);
+  v1::Analysis analysis;
+  EXPECT_STATUS(Analyze(server, "sessions/tiny", &analysis), grpc::StatusCode::FAILED_PRECONDITION,
+                "psi6 needs at least 7 disks");
+  std::vector<v1::MeshChunk> chunks;
+  ASSERT_TRUE(Mesh(server, "sessions/tiny", &chunks).ok());
+  ASSERT_EQ(chunks.size(), 1u);
+  EXPECT_EQ(chunks[0].quality().vertex_count(), session.stats().disk_count());
+  EXPECT_EQ(chunks[0].triangles_size(), 3 * chunks[0].triangle_count());
+}
+
 }  // namespace
 }  // namespace disktune
