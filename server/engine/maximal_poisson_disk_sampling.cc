@@ -37,22 +37,33 @@ struct HugePageAllocator {
   template <typename U>
   HugePageAllocator(const HugePageAllocator<U>&) {}
   static constexpr size_t kHuge = size_t{2} << 20;
+  // Large arrays are mapped directly, 2 MiB aligned: through malloc they would come from a heap
+  // fragmented by earlier work (glibc raises its mmap threshold after large frees), and a
+  // long-lived server would sample slower than a fresh process.
   T* allocate(size_t n) {
     const size_t bytes = n * sizeof(T);
     if (bytes < 2 * kHuge) return static_cast<T*>(::operator new(bytes));
-    const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-    void* p = std::aligned_alloc(kHuge, rounded);
-    if (p == nullptr) throw std::bad_alloc();
-    madvise(p, rounded, MADV_HUGEPAGE);  // advice only: failure just means small pages
-    return static_cast<T*>(p);
+    const size_t mapped = Rounded(bytes) + kHuge;
+    void* p = mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    // Keep the aligned part, return the slack on both sides.
+    const auto base = reinterpret_cast<uintptr_t>(p);
+    const uintptr_t aligned = (base + kHuge - 1) / kHuge * kHuge;
+    if (aligned > base) munmap(p, aligned - base);
+    const uintptr_t end = base + mapped, aligned_end = aligned + Rounded(bytes);
+    if (end > aligned_end) munmap(reinterpret_cast<void*>(aligned_end), end - aligned_end);
+    madvise(reinterpret_cast<void*>(aligned), Rounded(bytes), MADV_HUGEPAGE);  // advice only
+    return reinterpret_cast<T*>(aligned);
   }
   void deallocate(T* p, size_t n) {
-    if (n * sizeof(T) < 2 * kHuge) {
+    const size_t bytes = n * sizeof(T);
+    if (bytes < 2 * kHuge) {
       ::operator delete(p);
     } else {
-      std::free(p);
+      munmap(p, Rounded(bytes));
     }
   }
+  static size_t Rounded(size_t bytes) { return (bytes + kHuge - 1) / kHuge * kHuge; }
   friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
 };
 template <typename T>
