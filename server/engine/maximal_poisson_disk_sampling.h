@@ -16,7 +16,7 @@ namespace disktune {
 
 struct MpsOptions {
   // Misses allowed per active cell at a level before the cells are split.
-  double miss_budget_per_cell = 0.4;  // measured at 10^6 disks: 0.4 beat 0.8 and 1.5
+  double miss_budget_per_cell = 0.8;
   // Deepest split below the base level (cells then span r_min / sqrt(2) / 2^depth).
   int max_depth = 30;
 };
