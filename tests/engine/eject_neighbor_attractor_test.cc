@@ -233,25 +233,5 @@ TEST(NeighborAttractorEjectionTest, AutoTunerReaches036) {
   }
 }
 
-// Speed on a 10^5-disk torus packing after phase I (run by hand: --gtest_also_run_disabled_tests).
-TEST(NeighborAttractorEjectionTest, DISABLED_SpeedOn100kDisks) {
-  Packing packing = Mps(Torus(), 0.00264, 51);
-  RunPhaseToStall(packing, TuningPhase::kEjectVoidDiameter, 51);
-  auto phase = NeighborAttractorEjection::Create(packing);
-  ASSERT_TRUE(phase.ok());
-  TuningRng rng(51);
-  const int64_t n0 = packing.size();
-  for (int round = 0; round < 4; ++round) {
-    const double d0 = packing.density();
-    int64_t changes = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int64_t k = 0; k < n0; ++k) changes += phase->Attempt(packing, rng).changes();
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("  %lld disks, density %.4f -> %.4f: %.0f attempts/s, %.0f changes/s\n",
-                static_cast<long long>(packing.size()), d0, packing.density(), n0 / s, changes / s);
-  }
-  ExpectValid(packing, "speed run");
-}
-
 }  // namespace
 }  // namespace disktune

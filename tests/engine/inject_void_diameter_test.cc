@@ -40,7 +40,9 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, int verify_every
     ASSERT_EQ(a.ejected, 0);
     ASSERT_GE(a.injected, 0);
     ASSERT_GE(packing.density(), density);
-    if (!a.applied) ASSERT_EQ(a.changes(), 0);
+    if (!a.applied) {
+      ASSERT_EQ(a.changes(), 0);
+    }
     applied += a.applied ? 1 : 0;
     injected += a.injected;
     if ((k + 1) % verify_every == 0) {
@@ -50,7 +52,9 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, int verify_every
     }
   }
   // Uniform radii: most attempts at least move a disk; variable radii keep only injections.
-  if (packing.sizing().uniform()) EXPECT_GT(applied, attempts / 2) << name;
+  if (packing.sizing().uniform()) {
+    EXPECT_GT(applied, attempts / 2) << name;
+  }
   EXPECT_GT(injected, attempts / 20) << name;
 }
 
@@ -190,25 +194,6 @@ TEST(VoidDiameterInjectionTest, InvariantsWithVariableRadii) {
   auto packing = SampleMaximalPoissonDisks(domain, *bound, 41);
   ASSERT_TRUE(packing.ok());
   RunAndCheck(*packing, 41, 800, 1, "radial sizing");
-}
-
-// Speed on a 10^5-disk torus packing (run by hand: --gtest_also_run_disabled_tests).
-TEST(VoidDiameterInjectionTest, DISABLED_SpeedOn100kDisks) {
-  Packing packing = Mps(Torus(), 0.00264, 51);
-  auto phase = VoidDiameterInjection::Create(packing);
-  ASSERT_TRUE(phase.ok());
-  TuningRng rng(51);
-  const int64_t n0 = packing.size();
-  for (int round = 0; round < 4; ++round) {
-    const double d0 = packing.density();
-    int64_t changes = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int64_t k = 0; k < n0; ++k) changes += phase->Attempt(packing, rng).changes();
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("  %lld disks, density %.4f -> %.4f: %.0f attempts/s, %.0f changes/s\n",
-                static_cast<long long>(n0), d0, packing.density(), n0 / s, changes / s);
-  }
-  ExpectValid(packing, "speed run");
 }
 
 }  // namespace
