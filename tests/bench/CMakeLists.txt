@@ -19,3 +19,6 @@ target_link_libraries(tune_bench PRIVATE disktune_engine benchmark::benchmark)
 # Not a Google Benchmark: prints the issue-3 figure tables and writes the convergence CSV.
 add_executable(tuning_figures tuning_figures.cc)
 target_link_libraries(tuning_figures PRIVATE disktune_engine)
+
+add_executable(mesh_bench mesh_bench.cc)
+target_link_libraries(mesh_bench PRIVATE disktune_engine benchmark::benchmark)

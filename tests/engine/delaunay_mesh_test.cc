@@ -332,46 +332,5 @@ TEST(DelaunayMeshTest, HonoursCancellationAndDeadline) {
   EXPECT_EQ(mesh.status().code(), absl::StatusCode::kDeadlineExceeded);
 }
 
-// A timing, not a test of speed (guide section 6): run with --gtest_also_run_disabled_tests.
-TEST(DelaunayMeshTest, DISABLED_TimeOneMillionDisks) {
-  // r for about 10^6 disks at MPS density 0.547: N pi r^2 / 4 = 0.547.
-  const double r = std::sqrt(4 * 0.547 / (std::acos(-1.0) * 1e6));
-  const Packing packing = TorusMps(1.0, r, 1);
-  const auto t0 = std::chrono::steady_clock::now();
-  // Prints the time of each progress report (after triangulating, after extracting).
-  const RunControl control(RunControl::Clock::time_point::max(), nullptr, [&](const Progress& p) {
-    std::printf("  %s %.2f at %.3f s\n", std::string(p.stage).c_str(), p.fraction_done,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  });
-  absl::StatusOr<TriangleMesh> mesh = DelaunayMesh(packing, control);
-  const auto t1 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
-  EXPECT_EQ(mesh->triangle_count(), 2 * packing.size());
-  absl::StatusOr<MeshQuality> q = ComputeMeshQuality(*mesh, {.edge_length_unit = r});
-  const auto t2 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(q.ok()) << q.status();
-  // For scale under the same machine load: the verifier triangulates the same centres and band.
-  ASSERT_TRUE(VerifyPacking(packing).ok());
-  const auto t3 = std::chrono::steady_clock::now();
-  std::printf("VerifyPacking %.3f s\n", std::chrono::duration<double>(t3 - t2).count());
-  ASSERT_TRUE(DelaunayMesh(packing).ok());
-  const auto t4 = std::chrono::steady_clock::now();
-  std::printf("DelaunayMesh again %.3f s\n", std::chrono::duration<double>(t4 - t3).count());
-  std::vector<Point2> moved = packing.centers();
-  for (Point2& p : moved) p.x += 0.1 * r;  // every nearest point is its own copy
-  absl::StatusOr<PointSetDistance> d =
-      ComputePointSetDistance(packing.domain(), packing.centers(), moved);
-  ASSERT_TRUE(d.ok()) << d.status();
-  EXPECT_NEAR(d->hausdorff, 0.1 * r, 1e-12);
-  std::printf("ComputePointSetDistance %.3f s\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t4).count());
-  std::printf(
-      "DelaunayMesh: %lld disks, %lld triangles in %.3f s; ComputeMeshQuality %.3f s; "
-      "angles [%.2f, %.2f]\n",
-      static_cast<long long>(packing.size()), static_cast<long long>(mesh->triangle_count()),
-      std::chrono::duration<double>(t1 - t0).count(),
-      std::chrono::duration<double>(t2 - t1).count(), q->min_angle_deg, q->max_angle_deg);
-}
-
 }  // namespace
 }  // namespace disktune

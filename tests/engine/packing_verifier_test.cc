@@ -516,34 +516,5 @@ TEST(PackingVerifierTest, VariableRadiusInPolygonMatchesBruteForce) {
   }
 }
 
-// Not a timing assertion: prints how long 10^6 disks take (guide section 6 goal: < 2 s).
-// Run with --gtest_also_run_disabled_tests.
-TEST(PackingVerifierTest, DISABLED_MillionDisksTiming) {
-  const Lattice lattice{930, 1074};
-  {
-    auto packing = TorusPacking(1, lattice.nn());
-    lattice.Fill(packing.get(), {0, 0});
-    const auto t0 = std::chrono::steady_clock::now();
-    const PackingStats stats = VerifyOrDie(*packing);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("triangular lattice, %lld disks, r = %.6f: %.3f s\n",
-                static_cast<long long>(stats.disk_count), lattice.nn(), s);
-    EXPECT_TRUE(stats.maximal);
-    EXPECT_TRUE(stats.conflict_free);
-  }
-  {
-    const double r = 0.001;
-    auto packing = TorusPacking(1, r);
-    packing->Reserve(1000000);
-    AddJitteredGrid(packing.get(), {{0, 0}, {1, 1}}, 1000, 0.25, 1);
-    const auto t0 = std::chrono::steady_clock::now();
-    const PackingStats stats = VerifyOrDie(*packing);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("jittered grid, %lld disks, r = %.3f: %.3f s (max gap %.4f, %lld conflicts)\n",
-                static_cast<long long>(stats.disk_count), r, s, stats.max_gap_ratio,
-                static_cast<long long>(stats.conflict_count));
-  }
-}
-
 }  // namespace
 }  // namespace disktune
