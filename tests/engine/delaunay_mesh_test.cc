@@ -21,6 +21,7 @@
 #include "server/engine/packing_verifier.h"
 #include "server/engine/point_set_distance.h"
 #include "server/engine/sizing_function.h"
+#include "tests/engine/packing_test_util.h"
 
 namespace disktune {
 namespace {
@@ -35,15 +36,6 @@ Packing TorusMps(double side, double r, uint64_t seed) {
       SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(r)->BindTo(domain), seed);
   EXPECT_TRUE(p.ok()) << p.status();
   return p.ok() ? *std::move(p) : EmptyPacking(domain, r);
-}
-
-Domain FromWktFile(const std::string& name) {
-  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  absl::StatusOr<Domain> d = Domain::FromWkt(text.str());
-  EXPECT_TRUE(d.ok()) << name << ": " << d.status();
-  return *std::move(d);
 }
 
 double SignedArea(const TriangleMesh& m, int64_t t) {
