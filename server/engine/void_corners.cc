@@ -15,7 +15,7 @@ constexpr double kSegmentSlack = 1e-12;
 
 // The crossings of two circles. Circles that touch within eps (their centres (r1 + r2)(1 + eps)
 // apart or closer) give their touching point, so that a sliver the tolerance hides is not lost.
-int CircleCrossings(Point2 c1, double r1, Point2 c2, double r2, Point2 out[2]) {
+inline int CircleCrossings(Point2 c1, double r1, Point2 c2, double r2, Point2 out[2]) {
   const Vector2 d = c2 - c1;
   const double d2 = SquaredLength(d);
   if (d2 == 0) return 0;
@@ -209,8 +209,34 @@ void VoidCornerFinder::PrepareTests(const LocalVoid& v) const {
   };
   removed_tests_.resize(v.removed.size());
   for (size_t k = 0; k < v.removed.size(); ++k) removed_tests_[k] = test_disk(v.removed[k]);
-  remaining_tests_.resize(v.remaining.size());
-  for (size_t k = 0; k < v.remaining.size(); ++k) remaining_tests_[k] = test_disk(v.remaining[k]);
+  const size_t n = v.remaining.size();
+  const size_t padded = (n + kLanes - 1) / kLanes * kLanes;
+  // Padding: a disk of squared radius -1 contains no point.
+  remaining_x_.assign(padded, 0.0);
+  remaining_y_.assign(padded, 0.0);
+  remaining_strict2_.assign(padded, -1.0);
+  for (size_t k = 0; k < n; ++k) {
+    const TestDisk t = test_disk(v.remaining[k]);
+    remaining_x_[k] = t.x;
+    remaining_y_[k] = t.y;
+    remaining_strict2_[k] = t.strict2;
+  }
+}
+
+bool VoidCornerFinder::StrictlyInsideRemaining(Point2 x) const {
+  const double* px = remaining_x_.data();
+  const double* py = remaining_y_.data();
+  const double* ps = remaining_strict2_.data();
+  const size_t n = remaining_x_.size();
+  for (size_t k = 0; k < n; k += kLanes) {
+    bool inside = false;
+    for (size_t l = 0; l < kLanes; ++l) {
+      const double dx = x.x - px[k + l], dy = x.y - py[k + l];
+      inside |= dx * dx + dy * dy < ps[k + l];
+    }
+    if (inside) return true;
+  }
+  return false;
 }
 
 // x is a corner when it lies in the closure of S's union, strictly inside no remaining disk,
@@ -234,10 +260,7 @@ void VoidCornerFinder::Consider(const LocalVoid& v, Point2 x, int s1, int s2, bo
       if (k != s1 && k != s2 && dx * dx + dy * dy < s.strict2) return;
     }
   }
-  for (const TestDisk& q : remaining_tests_) {
-    const double dx = x.x - q.x, dy = x.y - q.y;
-    if (dx * dx + dy * dy < q.strict2) return;
-  }
+  if (StrictlyInsideRemaining(x)) return;
   if (check_domain && !domain_.periodic() && !domain_.Contains(x)) return;
   const double merge = v.removed[0].radius * kEps;
   for (const Point2& c : *corners) {
@@ -287,19 +310,50 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
   PrepareTests(*v);
 
   Point2 xs[2];
-  // (a) crossings of two remaining circles.
-  for (size_t i = 0; i < remaining.size(); ++i) {
-    for (size_t j = i + 1; j < remaining.size(); ++j) {
-      const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
-                                    remaining[j].radius, xs);
-      for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, corners);
+  std::vector<int>& s_crossings = crossing_counts_;
+  s_crossings.assign(removed.size(), 0);
+  if (removed.size() == 1) {
+    // The common case (every phase's single-disk void), written out: a candidate must lie in S's
+    // one disk, and no other disk of S can hide it. Same corners as the general loops below.
+    const LocalDisk& s = removed[0];
+    const double cover2 = s.radius * (1 + kEps) * (s.radius * (1 + kEps));
+    const double merge2 = s.radius * kEps * (s.radius * kEps);
+    const bool check_domain = !domain_.periodic();
+    const auto accept = [&](Point2 x) {
+      if (StrictlyInsideRemaining(x)) return;
+      if (check_domain && !domain_.Contains(x)) return;
+      for (const Point2& c : *corners) {
+        if (SquaredDistance(c, x) <= merge2) return;
+      }
+      corners->push_back(x);
+    };
+    for (size_t i = 0; i < remaining.size(); ++i) {
+      for (size_t j = i + 1; j < remaining.size(); ++j) {
+        const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
+                                      remaining[j].radius, xs);
+        for (int k = 0; k < n; ++k) {
+          if (SquaredDistance(xs[k], s.center) <= cover2) accept(xs[k]);
+        }
+      }
+    }
+    for (const LocalDisk& q : remaining) {
+      const int n = CircleCrossings(s.center, s.radius, q.center, q.radius, xs);
+      s_crossings[0] += n;
+      for (int k = 0; k < n; ++k) accept(xs[k]);
+    }
+  } else {
+    // (a) crossings of two remaining circles.
+    for (size_t i = 0; i < remaining.size(); ++i) {
+      for (size_t j = i + 1; j < remaining.size(); ++j) {
+        const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
+                                      remaining[j].radius, xs);
+        for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, corners);
+      }
     }
   }
   // (d) crossings on S's own circles; a circle without any crossing is wholly void or wholly
   // covered, and four points of it stand for it (the corner-free void of an isolated disk).
-  std::vector<int>& s_crossings = crossing_counts_;
-  s_crossings.assign(removed.size(), 0);
-  for (size_t s = 0; s < removed.size(); ++s) {
+  for (size_t s = 0; s < removed.size() && removed.size() > 1; ++s) {
     for (const LocalDisk& q : remaining) {
       const int n = CircleCrossings(removed[s].center, removed[s].radius, q.center, q.radius, xs);
       s_crossings[s] += n;

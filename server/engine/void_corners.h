@@ -118,7 +118,13 @@ class VoidCornerFinder {
   mutable std::vector<int32_t> segment_scratch_;
   mutable std::vector<Point2> vertex_scratch_;
   mutable std::vector<TestDisk> removed_tests_;
-  mutable std::vector<TestDisk> remaining_tests_;
+  // The remaining disks' tests as separate arrays padded to a multiple of kLanes with disks that
+  // contain nothing: the covering test then runs branch-free over them (vectorised), which beats
+  // an early-exit loop whose exit the branch predictor cannot guess.
+  static constexpr size_t kLanes = 4;
+  mutable std::vector<double> remaining_x_, remaining_y_, remaining_strict2_;
+  // True when x is strictly inside some remaining disk (StrictlyInside).
+  bool StrictlyInsideRemaining(Point2 x) const;
   mutable std::vector<int> crossing_counts_;
   mutable LocalVoid rest_scratch_;  // CoversVoid
 };
