@@ -39,7 +39,7 @@ struct TuningOptions {
   double stall_progress_per_disk = 0.0005;
   // Crystal growth first builds a lattice front before it ejects (or injects) net disks: its
   // windows are this many times longer, so that it is not judged stalled while it starts.
-  double crystal_window_factor = 4.0;
+  double crystal_window_factor = 8.0;
   // Automatic policy: the first injection phase (void-diameter) hands over to the next one as
   // soon as it adds fewer than `handover_yield` disks per attempt over a window of
   // max(stall_window_min, handover_window_per_disk * N) attempts. Phase I needs ~20 attempts a

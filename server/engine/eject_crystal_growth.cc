@@ -63,6 +63,36 @@ Vector2 LatticeStep(double side, double angle, int k) {
   return {side * std::cos(t), side * std::sin(t)};
 }
 
+// The sparsest maximal lattice of rows that a torus of side `side` holds a whole number of times:
+// n_x disks a row (spacing b = side / n_x), n_y rows (height h = side / n_y, n_y even so that the
+// half-shifted rows close), every triangle's circumradius (b^2 / 4 + h^2) / (2 h) at most r (with
+// a margin far below the verifier's eps). Basis a1 = (b, 0), a2 = (b / 2, h). False when none
+// fits (a torus under a few r).
+bool CommensurateLattice(double side, double r, Vector2* a1, Vector2* a2) {
+  const double limit = r * (1 - 64 * kEps);
+  int64_t best = std::numeric_limits<int64_t>::max();
+  const int nx_lo = static_cast<int>(std::floor(side / (2 * r))) + 1;
+  const int nx_hi = static_cast<int>(std::ceil(side / (std::sqrt(3.0) * r))) + 8;
+  for (int nx = std::max(nx_lo, 3); nx <= nx_hi; ++nx) {
+    const double b = side / nx;
+    const double q = limit * limit - b * b / 4;
+    if (q <= 0) continue;
+    // (b^2 / 4 + h^2) / (2 h) <= limit  <=>  h <= limit + sqrt(limit^2 - b^2 / 4).
+    const double h_max = limit + std::sqrt(q);
+    auto ny = static_cast<int>(std::ceil(side / h_max));
+    ny += ny % 2;
+    for (; ny <= 4 * nx + 4; ny += 2) {
+      const double h = side / ny;
+      if ((b * b / 4 + h * h) / (2 * h) <= limit) break;
+    }
+    if (ny < 4 || static_cast<int64_t>(nx) * ny >= best) continue;
+    best = static_cast<int64_t>(nx) * ny;
+    *a1 = {b, 0};
+    *a2 = {b / 2, side / ny};
+  }
+  return best != std::numeric_limits<int64_t>::max();
+}
+
 }  // namespace
 
 absl::StatusOr<CrystalGrowthEjection> CrystalGrowthEjection::Create(
@@ -96,7 +126,21 @@ CrystalGrowthEjection::CrystalGrowthEjection(VoidCornerFinder finder,
       lattice_(std::sqrt(3.0) * packing.max_radius()),
       site_grid_(packing.domain().bounding_box(), std::sqrt(3.0) * packing.max_radius(),
                  packing.domain().periodic(),
-                 SiteCells(packing.domain(), std::sqrt(3.0) * packing.max_radius())) {}
+                 SiteCells(packing.domain(), std::sqrt(3.0) * packing.max_radius())) {
+  Vector2 a1, a2;
+  if (options_.commensurate_lattice && packing.domain().periodic() &&
+      CommensurateLattice(packing.domain().side(), r_, &a1, &a2)) {
+    commensurate_ = true;
+    const Vector2 steps[6] = {a1, a2, a2 - a1, -1.0 * a1, -1.0 * a2, a1 - a2};
+    std::copy(std::begin(steps), std::end(steps), steps_);
+    // Sites are kept apart by the shortest lattice distance.
+    lattice_ = std::min(std::sqrt(SquaredLength(a1)), std::sqrt(SquaredLength(a2)));
+  }
+}
+
+Vector2 CrystalGrowthEjection::Step(double angle, int k) const {
+  return commensurate_ ? steps_[k] : LatticeStep(std::sqrt(3.0) * r_, angle, k);
+}
 
 void CrystalGrowthEjection::Sync(const Packing& packing) {
   if (static_cast<int64_t>(frozen_.size()) == packing.size()) return;
@@ -108,6 +152,7 @@ void CrystalGrowthEjection::Sync(const Packing& packing) {
   while (!sites_.empty()) EraseSite(static_cast<int32_t>(sites_.size()) - 1);
   resting_.clear();
   grown_since_retry_ = 0;
+  has_lattice_ = false;
 }
 
 bool CrystalGrowthEjection::IsFrozen(const Packing& packing, int32_t i) const {
@@ -164,7 +209,7 @@ void CrystalGrowthEjection::AddSitesAround(const Packing& packing, int32_t i) {
   const Domain& domain = packing.domain();
   const double merge = r_ * kLatticeSlack;
   for (int k = 0; k < 6; ++k) {
-    const Point2 x = domain.Wrap(packing.center(i) + LatticeStep(lattice_, angle_[i], k));
+    const Point2 x = domain.Wrap(packing.center(i) + Step(angle_[i], k));
     if (!domain.periodic() && !domain.Contains(x)) continue;
     if (!SiteFree(packing, x)) continue;
     bool known = false;
@@ -184,7 +229,7 @@ bool CrystalGrowthEjection::BestCandidate(const Packing& packing, Point2 a_local
   candidate_lattice_.clear();
   // The lattice neighbours of a: a disk there may freeze with it.
   for (int k = 0; k < 6; ++k) {
-    candidates_.push_back(a_local + LatticeStep(lattice_, angle, k));
+    candidates_.push_back(a_local + Step(angle, k));
     candidate_lattice_.push_back(1);
   }
   // The old positions of the disks in T (an enlisted neighbour may stay).
@@ -405,8 +450,30 @@ bool CrystalGrowthEjection::Attach(Packing& packing, Point2 a, double angle,
   return true;
 }
 
+Point2 CrystalGrowthEjection::NearestLatticeSite(const Packing& packing, Point2 x) const {
+  const Vector2 a1 = Step(lattice_angle_, 0);
+  const Vector2 a2 = Step(lattice_angle_, 1);
+  const Vector2 d = packing.domain().Displacement(lattice_origin_, x);
+  // d = u a1 + v a2; the nearest site is among the four around (u, v).
+  const double det = a1.x * a2.y - a1.y * a2.x;
+  const double u = (d.x * a2.y - d.y * a2.x) / det;
+  const double v = (a1.x * d.y - a1.y * d.x) / det;
+  Vector2 best{};
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (const double i : {std::floor(u), std::floor(u) + 1}) {
+    for (const double j : {std::floor(v), std::floor(v) + 1}) {
+      const Vector2 site = i * a1 + j * a2;
+      const double d2 = SquaredLength(site - d);
+      if (d2 < best_d2) best_d2 = d2, best = site;
+    }
+  }
+  return packing.domain().Wrap(lattice_origin_ + best);
+}
+
 PhaseAttempt CrystalGrowthEjection::Seed(Packing& packing, TuningRng& rng) {
-  // A mobile disk well away from every crystal freezes in place with a random orientation.
+  // A mobile disk well away from every crystal starts a crystal: the first one freezes in place
+  // with a random orientation; later ones (one_lattice) attach at the first lattice's site
+  // nearest them, so that all grains are one lattice.
   for (int tries = 0; tries < 32; ++tries) {
     const auto s = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
     if (IsFrozen(packing, s)) continue;
@@ -414,7 +481,21 @@ PhaseAttempt CrystalGrowthEjection::Seed(Packing& packing, TuningRng& rng) {
     packing.ForEachWithin(packing.center(s), 2 * lattice_,
                           [&](int32_t j, Vector2) { far = far && !IsFrozen(packing, j); });
     if (!far) continue;
-    Freeze(packing, s, UniformReal(rng, 0, std::numbers::pi / 3));
+    if (options_.one_lattice && has_lattice_) {
+      const Point2 site = NearestLatticeSite(packing, packing.center(s));
+      if (!SiteFree(packing, site)) continue;
+      PhaseAttempt outcome;
+      if (!Attach(packing, site, lattice_angle_, &outcome)) continue;
+      grown_since_retry_ = 0;
+      return outcome;
+    }
+    const double angle = UniformReal(rng, 0, std::numbers::pi / 3);
+    if (!has_lattice_) {
+      has_lattice_ = true;
+      lattice_origin_ = packing.center(s);
+      lattice_angle_ = angle;
+    }
+    Freeze(packing, s, angle);
     AddSitesAround(packing, s);
     grown_since_retry_ = 0;
     return {};

@@ -51,6 +51,16 @@ struct CrystalGrowthEjectionOptions {
   int site_draws = 3;
   // A safeguard on the disks placed to cover one void.
   int max_new_disks = 16;
+  // Later crystals continue the first one's lattice (its orientation and phase, extended over
+  // the domain) instead of taking a random orientation: where two grains meet they are then the
+  // same lattice and merge without the disordered strip a grain boundary leaves.
+  bool one_lattice = true;
+  // On the torus, grow the lattice the torus holds a whole number of times that is sparsest yet
+  // maximal (rows of n_x disks, an even number n_y of rows, each lattice triangle within r of its
+  // corners) instead of the side-sqrt(3) r lattice, which does not close around a torus and
+  // leaves a seam of disorder where the crystal meets itself. At r = 0.01 on the unit torus
+  // that lattice (57 x 68) has density 0.3044 against the limit 0.3023.
+  bool commensurate_lattice = true;
 };
 
 class CrystalGrowthEjection {
@@ -68,6 +78,9 @@ class CrystalGrowthEjection {
   bool frozen(int32_t i) const {
     return i >= 0 && static_cast<size_t>(i) < frozen_.size() && frozen_[i];
   }
+  // The shortest distance between two sites of the crystal's lattice: sqrt(3) r, or a little
+  // less for the commensurate lattice.
+  double lattice_spacing() const { return lattice_; }
   // Front sites waiting for an attach (resting ones included).
   size_t attractor_count() const { return sites_.size() + resting_.size(); }
 
@@ -119,6 +132,17 @@ class CrystalGrowthEjection {
   std::vector<Site> resting_;
   BackgroundGrid site_grid_;
   int64_t grown_since_retry_ = 0;
+  // Step k (0..5, counter-clockwise) from a lattice site to its neighbour, for a crystal of the
+  // given orientation (ignored for the commensurate lattice, which has one).
+  Vector2 Step(double angle, int k) const;
+  bool commensurate_ = false;
+  Vector2 steps_[6];
+  // The first crystal's lattice (one_lattice): a site and the orientation.
+  bool has_lattice_ = false;
+  Point2 lattice_origin_;
+  double lattice_angle_ = 0;
+  // The site of that lattice nearest x (minimum image on the torus).
+  Point2 NearestLatticeSite(const Packing& packing, Point2 x) const;
   // Scratch.
   LocalVoid void_;
   std::vector<int32_t> set_;

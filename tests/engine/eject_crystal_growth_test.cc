@@ -38,9 +38,12 @@ Packing AfterPhaseTwo(double r, uint64_t seed) {
   return packing;
 }
 
-// Frozen disks form a lattice of side sqrt(3) r: no two closer.
+// Frozen disks form a lattice: no two closer than its spacing, which is sqrt(3) r or, for the
+// lattice the torus holds a whole number of times, a little less.
 void ExpectCrystal(const Packing& packing, const CrystalGrowthEjection& phase) {
-  const double s = std::sqrt(3.0) * packing.max_radius() * (1 - 1e-5);
+  EXPECT_LE(phase.lattice_spacing(), std::sqrt(3.0) * packing.max_radius() * (1 + 1e-12));
+  EXPECT_GE(phase.lattice_spacing(), 1.6 * packing.max_radius());
+  const double s = phase.lattice_spacing() * (1 - 1e-5);
   std::vector<int32_t> frozen;
   for (int32_t i = 0; i < packing.size(); ++i) {
     if (phase.frozen(i)) frozen.push_back(i);
@@ -91,7 +94,10 @@ TEST(CrystalGrowthEjectionTest, InvariantsAfterEveryAttemptFromPhaseTwoSaturatio
                 static_cast<unsigned long long>(seed), start, packing.density(), applied,
                 static_cast<long long>(phase->frozen_count()), phase->attractor_count());
     EXPECT_GE(phase->frozen_count(), 50);  // a grown crystal
-    EXPECT_LT(packing.density(), start - 0.005);
+    // Never denser; how soon it gets sparser depends on where the first crystal starts (within
+    // 2000 attempts here for seeds 1 and 3, later for seed 2: SaturatesAtTheCommensurateLattice
+    // shows where it ends).
+    EXPECT_LE(packing.density(), start);
   }
 }
 
@@ -111,12 +117,11 @@ TEST(CrystalGrowthEjectionTest, DeterministicForASeed) {
   EXPECT_EQ(pa->frozen_count(), pb->frozen_count());
 }
 
-// Phases I, II and III each to its measured stall: phase III well below phase II's 0.35, towards
-// the paper's 0.31 (Table 2), on an r = 0.02 torus (about 1100 disks after phase II). Not every
-// seed: from seed 32's state the crystal ejects nothing within the tuner's first 2000-attempt
-// window, which then declares the phase stalled (see the report on issue 3).
-TEST(CrystalGrowthEjectionTest, SaturatesBelowPhaseTwo) {
-  for (const uint64_t seed : {31u}) {
+// Phases I, II and III each to its measured stall, on an r = 0.02 torus (about 1100 disks after
+// phase II): phase III grows the lattice the unit torus holds 29 x 34 times (density 0.3098),
+// below the paper's 0.31 (Table 2), and reaches it whole.
+TEST(CrystalGrowthEjectionTest, SaturatesAtTheCommensurateLattice) {
+  for (const uint64_t seed : {31u, 32u}) {
     Packing packing = AfterPhaseTwo(0.02, seed);
     const double after_two = packing.density();
     const TuningResult three = RunPhaseToStall(packing, TuningPhase::kEjectCrystalGrowth, seed + 2);
@@ -124,9 +129,25 @@ TEST(CrystalGrowthEjectionTest, SaturatesBelowPhaseTwo) {
                 static_cast<unsigned long long>(seed), after_two, packing.density(),
                 static_cast<long long>(three.progress.attempts),
                 static_cast<long long>(packing.size()));
-    EXPECT_LE(packing.density(), 0.335);
+    EXPECT_LE(packing.density(), 0.31);
+    EXPECT_EQ(packing.size(), 29 * 34);
     ExpectValid(packing, "phase III saturation");
   }
+}
+
+// Without the commensurate lattice the crystal of side sqrt(3) r cannot close around the torus:
+// it meets itself along a disordered seam and stays above the lattice the torus holds.
+TEST(CrystalGrowthEjectionTest, SideSqrt3LatticeLeavesASeam) {
+  Packing packing = AfterPhaseTwo(0.02, 32);
+  CrystalGrowthEjectionOptions options;
+  options.commensurate_lattice = false;
+  auto phase = CrystalGrowthEjection::Create(packing, options);
+  ASSERT_TRUE(phase.ok());
+  EXPECT_NEAR(phase->lattice_spacing(), std::sqrt(3.0) * 0.02, 1e-15);
+  TuningRng rng(7);
+  for (int k = 0; k < 40000; ++k) phase->Attempt(packing, rng);
+  ExpectValid(packing, "side sqrt(3) r crystal");
+  EXPECT_GT(packing.density(), 0.3098 + 0.003);
 }
 
 // The same at r = 0.01 (about 4500 disks after phase II): slow, run by hand.
