@@ -18,6 +18,7 @@ add_library(disktune_engine STATIC
   mesh_quality.cc
   packing.cc
   point_set_distance.cc
+  radial_distribution.cc
   sizing_function.cc
   spectral_analysis.cc
   tuning_phase.cc
