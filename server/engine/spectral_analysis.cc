@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/status_macros.h"
 
 namespace disktune {
 
@@ -42,7 +43,8 @@ absl::StatusOr<OrientationalOrder> BondOrientationalOrder(const Packing& packing
                             local_sum / static_cast<double>(n)};
 }
 
-absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max_frequency) {
+absl::StatusOr<Periodogram> ComputePeriodogram(const Packing& packing, int max_frequency,
+                                               const RunControl& control) {
   if (!packing.domain().periodic()) {
     return absl::FailedPreconditionError("the periodogram is defined on the periodic square only");
   }
@@ -53,29 +55,69 @@ absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max
   const int64_t n = packing.size();
   if (n == 0) return absl::FailedPreconditionError("the packing is empty");
   const int m = max_frequency;
-  const double side = packing.domain().side();
-  // Sum over disks of exp(-2 pi i (a x + b y) / side) for a in [-m, m], b in [0, m]; the half plane
-  // suffices since P(-f) = P(f). Powers by recurrence: one exp per coordinate per disk.
   const int width = 2 * m + 1;
-  std::vector<std::complex<double>> sums(static_cast<size_t>(width) * (m + 1), 0.0);
-  std::vector<std::complex<double>> ex(width), ey(m + 1);
-  for (int32_t j = 0; j < n; ++j) {
-    const Point2 p = packing.center(j);
-    const std::complex<double> wx = std::polar(1.0, -2 * std::numbers::pi * p.x / side);
-    const std::complex<double> wy = std::polar(1.0, -2 * std::numbers::pi * p.y / side);
-    ex[m] = 1;
-    for (int a = 1; a <= m; ++a) {
-      ex[m + a] = ex[m + a - 1] * wx;
-      ex[m - a] = std::conj(ex[m + a]);
+  const double side = packing.domain().side();
+  Periodogram out;
+  out.max_frequency = m;
+  out.disk_count = n;
+  out.power.assign(static_cast<size_t>(width) * width, 0.0);
+  // Rows b >= 0 in blocks of kRows: one pass over the disks a block accumulates
+  // sum_j exp(-2 pi i (a x_j + b y_j) / side) into kRows * width sums that stay in cache (the
+  // whole half plane at once would stream megabytes per disk). Real and imaginary parts apart so
+  // the inner loop vectorises. Powers of exp(-2 pi i x / side) by recurrence: one exp per disk.
+  constexpr int kRows = 8;
+  constexpr int32_t kPollDisks = 256;
+  std::vector<double> cr(width), ci(width);
+  std::vector<double> sr(static_cast<size_t>(kRows) * width), si(sr.size());
+  const double inv_n = 1.0 / static_cast<double>(n);
+  for (int b0 = 0; b0 <= m; b0 += kRows) {
+    const int rows = std::min(kRows, m + 1 - b0);
+    std::fill(sr.begin(), sr.end(), 0.0);
+    std::fill(si.begin(), si.end(), 0.0);
+    for (int32_t j = 0; j < n; ++j) {
+      if (j % kPollDisks == 0 && control.ShouldStop()) return control.StopStatus();
+      const Point2 p = packing.center(j);
+      const std::complex<double> wx = std::polar(1.0, -2 * std::numbers::pi * p.x / side);
+      std::complex<double> e = 1;
+      cr[m] = 1;
+      ci[m] = 0;
+      for (int a = 1; a <= m; ++a) {
+        e *= wx;
+        cr[m + a] = cr[m - a] = e.real();
+        ci[m + a] = e.imag();
+        ci[m - a] = -e.imag();
+      }
+      const double ty = -2 * std::numbers::pi * p.y / side;
+      const std::complex<double> wy = std::polar(1.0, ty);
+      std::complex<double> y = std::polar(1.0, ty * b0);
+      for (int r = 0; r < rows; ++r, y *= wy) {
+        const double yr = y.real(), yi = y.imag();
+        double* __restrict__ row_r = &sr[static_cast<size_t>(r) * width];
+        double* __restrict__ row_i = &si[static_cast<size_t>(r) * width];
+        const double* __restrict__ xr = cr.data();
+        const double* __restrict__ xi = ci.data();
+        for (int a = 0; a < width; ++a) {
+          row_r[a] += xr[a] * yr - xi[a] * yi;
+          row_i[a] += xr[a] * yi + xi[a] * yr;
+        }
+      }
     }
-    ey[0] = 1;
-    for (int b = 1; b <= m; ++b) ey[b] = ey[b - 1] * wy;
-    for (int b = 0; b <= m; ++b) {
-      std::complex<double>* row = &sums[static_cast<size_t>(b) * width];
-      const std::complex<double> y = ey[b];
-      for (int a = 0; a < width; ++a) row[a] += ex[a] * y;
+    for (int r = 0; r < rows; ++r) {
+      const int b = b0 + r;
+      for (int a = -m; a <= m; ++a) {
+        const size_t k = static_cast<size_t>(r) * width + (a + m);
+        const double power = (sr[k] * sr[k] + si[k] * si[k]) * inv_n;
+        out.power[static_cast<size_t>(b + m) * width + (a + m)] = power;
+        out.power[static_cast<size_t>(m - b) * width + (m - a)] = power;  // P(-f) = P(f)
+      }
     }
+    control.Report({"periodogram", n, std::min(1.0, (b0 + rows) / (m + 1.0))});
   }
+  return out;
+}
+
+RadialSpectrum RadialAverage(const Periodogram& periodogram) {
+  const int m = periodogram.max_frequency;
   std::vector<double> sum(m + 1, 0), sum2(m + 1, 0);
   std::vector<int> count(m + 1, 0);
   for (int b = 0; b <= m; ++b) {
@@ -83,15 +125,14 @@ absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max
       if (b == 0 && a <= 0) continue;  // f = 0 and the mirrored half of the b = 0 row
       const int k = static_cast<int>(std::lround(std::hypot(a, b)));
       if (k > m) continue;
-      const double power =
-          std::norm(sums[static_cast<size_t>(b) * width + (a + m)]) / static_cast<double>(n);
+      const double power = periodogram.at(a, b);
       sum[k] += power;
       sum2[k] += power * power;
       ++count[k];
     }
   }
   RadialSpectrum out;
-  const double root_n = std::sqrt(static_cast<double>(n));
+  const double root_n = std::sqrt(static_cast<double>(periodogram.disk_count));
   for (int k = 1; k <= m; ++k) {
     if (count[k] == 0) continue;
     const double mean = sum[k] / count[k];
@@ -102,6 +143,13 @@ absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max
                                                          : -100.0);
   }
   return out;
+}
+
+absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max_frequency,
+                                                 const RunControl& control) {
+  ASSIGN_OR_RETURN(const Periodogram periodogram,
+                   ComputePeriodogram(packing, max_frequency, control));
+  return RadialAverage(periodogram);
 }
 
 double LowFrequencyPower(const RadialSpectrum& spectrum, double below) {

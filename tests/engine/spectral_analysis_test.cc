@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 
 #include "server/engine/domain.h"
@@ -90,6 +92,63 @@ TEST(SpectralAnalysisTest, RejectsPolygonsAndBadFrequencies) {
   torus.Add({0.5, 0.5});
   EXPECT_EQ(RadialPeriodogram(torus, 0).status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(BondOrientationalOrder(torus).status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST(SpectralAnalysisTest, CommensurateLatticeHasPowerNExactlyAtItsReciprocalLattice) {
+  // Basis (1/n, 0), (1/(2n), 1/m) with n = 7, m = 8 (m even, so it closes on the unit torus):
+  // P(a, b) = N when f.v is an integer for every lattice vector v, i.e. a = n k and
+  // k / 2 + b / m is an integer; 0 elsewhere (the sum runs over a group's characters).
+  constexpr int kCols = 7, kRows = 8;
+  Packing packing = EmptyTorusPacking(0.01);
+  for (int v = 0; v < kRows; ++v) {
+    for (int u = 0; u < kCols; ++u) {
+      packing.Add(packing.domain().Wrap({0.03 + (u + 0.5 * v) / kCols, 0.01 + v / double(kRows)}));
+    }
+  }
+  const double n = kCols * kRows;
+  constexpr int kM = 20;
+  auto periodogram = ComputePeriodogram(packing, kM);
+  ASSERT_TRUE(periodogram.ok()) << periodogram.status();
+  ASSERT_EQ(periodogram->width(), 2 * kM + 1);
+  ASSERT_EQ(periodogram->power.size(), static_cast<size_t>((2 * kM + 1) * (2 * kM + 1)));
+  int peaks = 0;
+  for (int b = -kM; b <= kM; ++b) {
+    for (int a = -kM; a <= kM; ++a) {
+      const bool reciprocal = a % kCols == 0 && ((a / kCols) * kRows + 2 * b) % (2 * kRows) == 0;
+      if (reciprocal) {
+        EXPECT_NEAR(periodogram->at(a, b), n, 1e-9 * n) << a << ", " << b;
+        ++peaks;
+      } else {
+        EXPECT_NEAR(periodogram->at(a, b), 0.0, 1e-9) << a << ", " << b;
+      }
+      EXPECT_EQ(periodogram->at(-a, -b), periodogram->at(a, b)) << a << ", " << b;
+    }
+  }
+  // a in {0, +-7, +-14} (k even: b = 0, +-8, +-16; k odd: b = +-4, +-12, +-20).
+  EXPECT_EQ(peaks, 3 * 5 + 2 * 6);
+  // The radial average is built from the same image.
+  const RadialSpectrum from_image = RadialAverage(*periodogram);
+  auto direct = RadialPeriodogram(packing, kM);
+  ASSERT_TRUE(direct.ok());
+  EXPECT_EQ(from_image.power, direct->power);
+  EXPECT_EQ(from_image.anisotropy_db, direct->anisotropy_db);
+}
+
+TEST(SpectralAnalysisTest, PeriodogramStopsAtCancelAndDeadline) {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  auto packing =
+      SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(0.01)->BindTo(domain), 2);
+  ASSERT_TRUE(packing.ok());
+  const std::atomic<bool> cancelled{true};
+  const RunControl cancel(RunControl::Clock::time_point::max(), &cancelled);
+  EXPECT_EQ(ComputePeriodogram(*packing, 64, cancel).status().code(), absl::StatusCode::kCancelled);
+  // About 7000 * 1025 * 2049 = 1.5e10 multiply-adds (several seconds); a 50 ms deadline stops
+  // it within one poll.
+  const auto start = RunControl::Clock::now();
+  const RunControl deadline(start + std::chrono::milliseconds(50), nullptr);
+  EXPECT_EQ(RadialPeriodogram(*packing, 1024, deadline).status().code(),
+            absl::StatusCode::kDeadlineExceeded);
+  EXPECT_LT(RunControl::Clock::now() - start, std::chrono::seconds(2));
 }
 
 }  // namespace
