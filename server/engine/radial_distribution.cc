@@ -1,5 +1,6 @@
 #include "server/engine/radial_distribution.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -31,8 +32,13 @@ absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
   const Domain& domain = packing.domain();
   const double area = domain.area();
   const double d_hex = HexagonalSpacing(area, n);
-  const double reach = options.max_distance * d_hex;
-  if (domain.periodic() && reach > domain.side() / 2) {
+  double max_distance = options.max_distance;
+  if (domain.periodic() && options.shrink_to_fit) {
+    max_distance = std::min(max_distance, domain.side() / 2 / d_hex);
+  }
+  const double reach = max_distance * d_hex;
+  // (A hair of slack so that a shrunk reach passes despite rounding.)
+  if (domain.periodic() && reach > domain.side() / 2 * (1 + 1e-12)) {
     return absl::FailedPreconditionError(absl::StrCat(
         "the radial distribution up to ", options.max_distance, " d_hex = ", reach,
         " exceeds half the torus side (", domain.side() / 2, ") with ", n,
@@ -61,7 +67,7 @@ absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
   }
   if (references == 0) {
     return absl::FailedPreconditionError(absl::StrCat(
-        "no disk lies ", options.max_distance, " d_hex (= ", reach,
+        "no disk lies ", max_distance, " d_hex (= ", reach,
         ") inside the domain, so the border estimator of the radial distribution has no "
         "reference disk; ask for a smaller max distance"));
   }
@@ -74,7 +80,7 @@ absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
   const double pair_density = static_cast<double>(references) * static_cast<double>(n - 1) / area;
   for (int k = 0; k < bins; ++k) {
     const double lo = k * bin_width, hi = (k + 1) * bin_width;
-    out.distance[k] = (k + 0.5) * options.max_distance / bins;
+    out.distance[k] = (k + 0.5) * max_distance / bins;
     out.value[k] =
         static_cast<double>(counts[k]) / (pair_density * std::numbers::pi * (hi * hi - lo * lo));
   }

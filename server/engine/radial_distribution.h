@@ -19,6 +19,8 @@ namespace disktune {
 struct RadialDistributionOptions {
   int bins = 100;             // in [1, 100000]
   double max_distance = 4.0;  // in units of d_hex; finite, > 0
+  // Torus: lower max_distance to side / 2 when it does not fit, instead of failing.
+  bool shrink_to_fit = false;
 };
 
 struct RadialDistribution {
@@ -38,7 +40,7 @@ double HexagonalSpacing(double area, int64_t n);
 // An ideal gas of N points gives 1 in expectation.
 // - Torus: every centre is a reference, distances are minimum-image; max_distance * d_hex must
 //   not exceed side / 2 (so each annulus lies whole in one period): FAILED_PRECONDITION
-//   otherwise, naming the largest max_distance that fits.
+//   otherwise, naming the largest max_distance that fits (or, with shrink_to_fit, that one).
 // - Polygon: the reduced-sample (border) estimator: only centres whose square of half-side
 //   max_distance * d_hex lies inside D are references, so every annulus counted lies in D and no
 //   edge correction is needed; FAILED_PRECONDITION when no centre qualifies (lower

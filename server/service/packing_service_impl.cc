@@ -26,6 +26,7 @@
 #include "server/engine/mesh_quality.h"
 #include "server/engine/packing_verifier.h"
 #include "server/engine/point_set_distance.h"
+#include "server/engine/radial_distribution.h"
 #include "server/engine/run_control.h"
 #include "server/engine/spectral_analysis.h"
 #include "server/engine/status_macros.h"
@@ -209,6 +210,18 @@ absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested) {
         m, disk_count, work(m), kMaxPeriodogramWork, fit));
   }
   return m;
+}
+
+absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
+  // 4 bytes a float, room for the rest of the Analysis (a few 10 kB) and framing.
+  const auto bytes = [](int m) { return 4.0 * (2.0 * m + 1) * (2.0 * m + 1) + (1 << 20); };
+  if (bytes(max_frequency) <= max_message_bytes) return absl::OkStatus();
+  int fit = max_frequency;
+  while (fit > 1 && bytes(fit) > max_message_bytes) --fit;
+  return absl::ResourceExhaustedError(absl::StrFormat(
+      "the spectrum image at max_frequency %d is %.3g bytes, over this server's message limit of "
+      "%d bytes; ask for max_frequency <= %d with include_spectrum_image, or leave the image out",
+      max_frequency, bytes(max_frequency), max_message_bytes, fit));
 }
 
 PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
@@ -680,6 +693,17 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
     return absl::InvalidArgumentError(absl::StrCat(
         "max_frequency must be >= 0 (0 means ceil(2.5 sqrt(N))), got ", request.max_frequency()));
   }
+  if (request.rdf_bins() < 0 || request.rdf_bins() > kMaxRdfBins) {
+    return absl::InvalidArgumentError(absl::StrCat("rdf_bins must be in [1, ", kMaxRdfBins,
+                                                   "] (0 means 100), got ", request.rdf_bins()));
+  }
+  const double rdf_max = request.rdf_max_distance();
+  if (!std::isfinite(rdf_max) || rdf_max < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "rdf_max_distance must be finite and > 0, in units of the hexagonal spacing (0 means 4), "
+        "got ",
+        rdf_max));
+  }
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
@@ -701,17 +725,47 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   }
   response->set_psi6_global(order->global_psi6);
   response->set_psi6_mean_local(order->mean_local_psi6);
-  if (!packing.domain().periodic()) {
+
+  // Checked before any long work: the spectrum's size and the image's bytes.
+  const bool periodic = packing.domain().periodic();
+  int m = 0;
+  if (periodic) {
+    ASSIGN_OR_RETURN(m, PeriodogramMaxFrequency(n, request.max_frequency()));
+    if (request.include_spectrum_image()) {
+      RETURN_IF_ERROR(SpectrumImageFits(m, options_.max_message_bytes));
+    }
+  }
+
+  const CallControl call(context, &aborting_);
+  RadialDistributionOptions rdf_options;
+  if (request.rdf_bins() > 0) rdf_options.bins = request.rdf_bins();
+  if (rdf_max > 0) rdf_options.max_distance = rdf_max;
+  rdf_options.shrink_to_fit = rdf_max == 0;
+  absl::StatusOr<RadialDistribution> rdf =
+      ComputeRadialDistribution(packing, rdf_options, call.control());
+  if (!rdf.ok()) {
+    const absl::StatusCode code = rdf.status().code();
+    if (code != absl::StatusCode::kFailedPrecondition || rdf_max > 0) {
+      return call.Explain(rdf.status());
+    }
+    response->set_rdf_unavailable_reason(
+        absl::StrCat("g(r): ", rdf.status().message(), " (rdf_max_distance)"));
+  } else {
+    response->mutable_rdf_distance()->Add(rdf->distance.begin(), rdf->distance.end());
+    response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
+    response->set_rdf_hex_spacing(rdf->hex_spacing);
+    response->set_rdf_reference_count(rdf->reference_count);
+  }
+
+  if (!periodic) {
     response->set_spectrum_unavailable_reason(
         "the periodogram is defined on the periodic square only; this session's domain is a "
         "polygon");
     return absl::OkStatus();
   }
-  ASSIGN_OR_RETURN(const int m, PeriodogramMaxFrequency(n, request.max_frequency()));
-  const CallControl call(context, &aborting_);
-  ASSIGN_OR_RETURN(const RadialSpectrum spectrum, RadialPeriodogram(packing, m));
-  // The periodogram cannot be interrupted; a call that ran out of time still ends as such.
-  if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+  absl::StatusOr<Periodogram> periodogram = ComputePeriodogram(packing, m, call.control());
+  if (!periodogram.ok()) return call.Explain(periodogram.status());
+  const RadialSpectrum spectrum = RadialAverage(*periodogram);
   response->set_max_frequency(m);
   response->mutable_frequency()->Add(spectrum.frequency.begin(), spectrum.frequency.end());
   response->mutable_power()->Add(spectrum.power.begin(), spectrum.power.end());
@@ -723,6 +777,12 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
       response->set_peak_power(spectrum.power[k]);
       response->set_peak_frequency(spectrum.frequency[k]);
     }
+  }
+  if (request.include_spectrum_image()) {
+    response->set_spectrum_image_side(periodogram->width());
+    google::protobuf::RepeatedField<float>* image = response->mutable_spectrum_image();
+    image->Reserve(static_cast<int>(periodogram->power.size()));
+    for (const double p : periodogram->power) image->AddAlreadyReserved(static_cast<float>(p));
   }
   return absl::OkStatus();
 }

@@ -29,10 +29,12 @@ inline constexpr int kTrianglesPerChunk = 20000;
 // Analyze: the largest max_frequency, and the periodogram's work budget N (m + 1) (2 m + 1)
 // (complex multiply-adds, measured 1.2 to 1.7 ns each: at most about 60 to 85 s). It lets 10^5
 // disks reach m = 499 (1.58 sqrt(N), past the MPS peak at 1.1); the default frequency shrinks
-// to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The engine's periodogram cannot be
-// interrupted, so a deadline is only honoured once it returns.
+// to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The periodogram polls the call, so
+// a deadline or a cancel stops it within milliseconds.
 inline constexpr int kMaxAnalyzeFrequency = 1024;
 inline constexpr double kMaxPeriodogramWork = 5e10;
+// Analyze: the most bins of g(r).
+inline constexpr int kMaxRdfBins = 100000;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:
@@ -93,6 +95,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 // Analyze's periodogram frequency for `requested` (0: the default) over `disk_count` disks, per
 // the limits above: INVALID_ARGUMENT when negative, RESOURCE_EXHAUSTED when over the budget.
 absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested);
+
+// OK when Analyze's spectrum image at `max_frequency` (floats, (2m + 1)^2) fits a message of
+// `max_message_bytes`; else RESOURCE_EXHAUSTED naming the largest max_frequency that does.
+absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes);
 
 // "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.
 absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field);
