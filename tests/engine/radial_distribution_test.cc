@@ -189,6 +189,10 @@ TEST(RadialDistributionTest, RefusesBadOptionsAndStops) {
   const auto too_far = ComputeRadialDistribution(packing, options);
   EXPECT_EQ(too_far.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(too_far.status().message().find("at most 4.65"), std::string::npos) << too_far.status();
+  options.shrink_to_fit = true;
+  const auto shrunk = ComputeRadialDistribution(packing, options);
+  ASSERT_TRUE(shrunk.ok()) << shrunk.status();
+  EXPECT_NEAR(shrunk->distance.back(), 0.5 / shrunk->hex_spacing * 0.995, 1e-12);
   Packing one = EmptyTorusPacking(0.1);
   one.Add({0.5, 0.5});
   EXPECT_EQ(ComputeRadialDistribution(one).status().code(), absl::StatusCode::kFailedPrecondition);
