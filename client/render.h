@@ -1,0 +1,82 @@
+// Pictures of a session for people (SVG or PNG through cairo): the packing, its mesh with the
+// obtuse triangles in red (the paper's Figures 8 and 9), the angle histogram, line plots of the
+// radial power, anisotropy and g(r), and the log-scaled spectrum image. No gRPC here: plain
+// arrays in, a file out, so the pictures are testable alone.
+#ifndef DISKTUNE_CLIENT_RENDER_H_
+#define DISKTUNE_CLIENT_RENDER_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace disktune {
+
+enum class ImageFormat { kSvg, kPng };
+
+// By the file name's extension (.svg, .png, any case); false for others.
+bool ImageFormatForPath(const std::string& path, ImageFormat* format);
+
+// Where a picture goes: the file, its format and its size in pixels (SVG: px units).
+struct Canvas {
+  std::string path;
+  ImageFormat format = ImageFormat::kPng;
+  int width = 800;
+  int height = 800;
+};
+
+// The domain outline: the torus square [0, side]^2 when side > 0, else polygon rings
+// (2 values a vertex, the closing edge implied).
+struct Outline {
+  double torus_side = 0;
+  std::vector<std::vector<double>> rings;
+};
+
+// The rings of a WKT POLYGON or MULTIPOLYGON (every innermost parenthesised list of "x y"
+// pairs); false when there is none or a number does not parse.
+bool ParseWktRings(const std::string& wkt, std::vector<std::vector<double>>* rings);
+
+// Each Render* writes one picture to canvas.path and returns true, or false with *error set
+// (a cairo failure, an unwritable file, inconsistent input).
+
+// Disks drawn at half their radius (the non-overlapping disks of the density, as the paper's
+// figures show them), with the domain outline; on the torus copies across the edges, clipped.
+// `xy`: 2 a disk; `radius`: 1 a disk.
+bool RenderPacking(const Outline& outline, const std::vector<double>& xy,
+                   const std::vector<double>& radius, const Canvas& canvas, std::string* error);
+
+// The triangles of a mesh (3 vertex indices each into `xy`), obtuse ones filled red, others
+// light grey, edges dark. Torus meshes (`offsets`: 6 a triangle, `period` > 0): corner k at
+// vertex + period * offset, and each triangle also drawn shifted by the period where it sticks
+// out of the square, clipped to it.
+bool RenderMesh(const Outline& outline, const std::vector<double>& xy,
+                const std::vector<int32_t>& triangles, const std::vector<int32_t>& offsets,
+                double period, const Canvas& canvas, std::string* error);
+
+// True when the triangle's largest angle exceeds 90 degrees (by more than round-off).
+bool IsObtuse(double ax, double ay, double bx, double by, double cx, double cy);
+
+struct PlotText {
+  std::string title;
+  std::string x_label;
+  std::string y_label;
+};
+
+// Bars of `counts` over equal bins of [lo, hi), with axes.
+bool RenderHistogram(const PlotText& text, double lo, double hi, const std::vector<int64_t>& counts,
+                     const Canvas& canvas, std::string* error);
+
+// y against x as a polyline with axes; a dashed horizontal line at `reference_y` when it is
+// finite (g = 1, for instance). Non-finite points are skipped.
+bool RenderLinePlot(const PlotText& text, const std::vector<double>& x,
+                    const std::vector<double>& y, double reference_y, const Canvas& canvas,
+                    std::string* error);
+
+// A side x side row-major image (row 0 at the bottom: frequency b = -m), log10-scaled to grey
+// between its smallest positive value (black, floored 6 decades under the top) and its largest
+// value off the centre (white); the centre (f = 0, P = N) is drawn white.
+bool RenderSpectrumImage(const PlotText& text, int side, const std::vector<float>& image,
+                         const Canvas& canvas, std::string* error);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_CLIENT_RENDER_H_

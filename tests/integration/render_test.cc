@@ -1,0 +1,216 @@
+// The client's pictures read back: PNG size and content (red obtuse triangles present or not),
+// SVG headers, the spectrum image's grey levels, WKT rings, and refused input.
+#include "client/render.h"
+
+#include <cairo.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gtest/gtest.h"
+
+namespace disktune {
+namespace {
+
+std::string TempPath(const std::string& name) {
+  return testing::TempDir() + "/render_test_" + std::to_string(getpid()) + "_" + name;
+}
+
+// A PNG read back with cairo.
+class Png {
+ public:
+  explicit Png(const std::string& path)
+      : surface_(cairo_image_surface_create_from_png(path.c_str())) {}
+  ~Png() { cairo_surface_destroy(surface_); }
+  bool ok() const { return cairo_surface_status(surface_) == CAIRO_STATUS_SUCCESS; }
+  int width() const { return cairo_image_surface_get_width(surface_); }
+  int height() const { return cairo_image_surface_get_height(surface_); }
+  // 0xRRGGBB of pixel (x, y), y downwards.
+  uint32_t at(int x, int y) const {
+    cairo_surface_flush(surface_);
+    const unsigned char* row =
+        cairo_image_surface_get_data(surface_) + y * cairo_image_surface_get_stride(surface_);
+    return reinterpret_cast<const uint32_t*>(row)[x] & 0xFFFFFF;
+  }
+  int64_t Count(bool (*test)(uint32_t)) const {
+    int64_t n = 0;
+    for (int y = 0; y < height(); ++y) {
+      for (int x = 0; x < width(); ++x) n += test(at(x, y)) ? 1 : 0;
+    }
+    return n;
+  }
+
+ private:
+  cairo_surface_t* surface_;
+};
+
+bool NotWhite(uint32_t c) { return c != 0xFFFFFF; }
+bool Red(uint32_t c) { return (c >> 16) > 200 && ((c >> 8) & 0xFF) < 60 && (c & 0xFF) < 60; }
+
+Canvas PngCanvas(const std::string& name, int width, int height) {
+  return Canvas{TempPath(name), ImageFormat::kPng, width, height};
+}
+
+TEST(RenderTest, PackingPngHasTheRequestedSizeAndDisks) {
+  const Canvas canvas = PngCanvas("packing.png", 320, 200);
+  const Outline torus{1.0, {}};
+  std::string error;
+  ASSERT_TRUE(RenderPacking(torus, {0.5, 0.5, 0.02, 0.98}, {0.2, 0.2}, canvas, &error)) << error;
+  const Png png(canvas.path);
+  ASSERT_TRUE(png.ok());
+  EXPECT_EQ(png.width(), 320);
+  EXPECT_EQ(png.height(), 200);
+  // The square is 176 px on a side; the first disk (radius 0.1 drawn) covers about
+  // pi 17.6^2 = 970 px, the second's four wrapped quarters as much again.
+  const int64_t drawn = png.Count(NotWhite);
+  EXPECT_GT(drawn, 1500);
+  EXPECT_LT(drawn, 320 * 200 / 2);
+  EXPECT_NE(png.at(160, 100), 0xFFFFFFu);  // the centre of the first disk
+}
+
+TEST(RenderTest, ObtuseTrianglesAreRedAndAcuteOnesAreNot) {
+  const Outline none;
+  std::string error;
+  const Canvas obtuse = PngCanvas("obtuse.png", 200, 200);
+  ASSERT_TRUE(RenderMesh(none, {0, 0, 1, 0, 0.5, 0.15}, {0, 1, 2}, {}, 0, obtuse, &error)) << error;
+  const Png with(obtuse.path);
+  ASSERT_TRUE(with.ok());
+  EXPECT_GT(with.Count(Red), 100);
+  const Canvas acute = PngCanvas("acute.png", 200, 200);
+  ASSERT_TRUE(RenderMesh(none, {0, 0, 1, 0, 0.5, 0.8}, {0, 1, 2}, {}, 0, acute, &error)) << error;
+  const Png without(acute.path);
+  ASSERT_TRUE(without.ok());
+  EXPECT_EQ(without.Count(Red), 0);
+  EXPECT_GT(without.Count(NotWhite), 1000);
+}
+
+TEST(RenderTest, TorusTrianglesAreDrawnAcrossTheSquare) {
+  // Vertex 1 at x = 0.2 used with offset (1, 0): the obtuse triangle (0.8, 0.4), (1.2, 0.4),
+  // (0.95, 0.5) sticks out past x = 1, and that part shows at the left edge.
+  const Outline torus{1.0, {}};
+  const Canvas canvas = PngCanvas("torus_mesh.png", 220, 220);
+  std::string error;
+  ASSERT_TRUE(RenderMesh(torus, {0.8, 0.4, 0.2, 0.4, 0.95, 0.5}, {0, 1, 2}, {0, 0, 1, 0, 0, 0}, 1.0,
+                         canvas, &error))
+      << error;
+  const Png png(canvas.path);
+  ASSERT_TRUE(png.ok());
+  // The square spans pixels 12..208 (196 px); y = 0.43 is pixel row 124, where the triangle
+  // covers x in [0.845, 1.125]: pixels 12..36 (wrapped) and 178..208.
+  const auto pixel = [&](double x) { return png.at(static_cast<int>(12 + x * 196), 124); };
+  EXPECT_TRUE(Red(pixel(0.06))) << std::hex << pixel(0.06);
+  EXPECT_TRUE(Red(pixel(0.9))) << std::hex << pixel(0.9);
+  EXPECT_FALSE(Red(pixel(0.5)));
+  EXPECT_FALSE(Red(pixel(0.3)));
+}
+
+TEST(RenderTest, SvgHasTheXmlHeaderAndTheRequestedSize) {
+  const Canvas canvas{TempPath("plot.svg"), ImageFormat::kSvg, 640, 480};
+  std::string error;
+  ASSERT_TRUE(
+      RenderLinePlot({"g(r)", "r / d_hex", "g"}, {0, 1, 2, 3}, {0, 2, 1.1, 1}, 1.0, canvas, &error))
+      << error;
+  std::ifstream in(canvas.path);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string svg = text.str();
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u) << svg.substr(0, 80);
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("width=\"640"), std::string::npos) << svg.substr(0, 300);
+  EXPECT_NE(svg.find("height=\"480"), std::string::npos);
+  EXPECT_NE(svg.find("<path"), std::string::npos);
+}
+
+TEST(RenderTest, HistogramAndLinePlotsDrawInTheirFrames) {
+  std::string error;
+  const Canvas bars = PngCanvas("hist.png", 400, 300);
+  ASSERT_TRUE(RenderHistogram({"angles", "angle (deg)", "count"}, 0, 180, {0, 5, 10, 5, 0, 0}, bars,
+                              &error))
+      << error;
+  const Png hist(bars.path);
+  ASSERT_TRUE(hist.ok());
+  EXPECT_EQ(hist.width(), 400);
+  EXPECT_EQ(hist.height(), 300);
+  // The tallest bar (bin 2 of 6, 60 to 90 degrees) reaches near the frame's top.
+  const int x = static_cast<int>(70 + (75.0 / 180) * (400 - 90));
+  EXPECT_NE(hist.at(x, 300 - 52 - 100), 0xFFFFFFu);
+  EXPECT_EQ(hist.at(70 + (165.0 / 180) * 310, 300 - 52 - 100), 0xFFFFFFu);  // empty bin
+
+  const Canvas line = PngCanvas("line.png", 300, 240);
+  ASSERT_TRUE(RenderLinePlot({"power", "f", "P"}, {0.1, 0.5, 1.0}, {0.0, 0.2, 1.5}, std::nan(""),
+                             line, &error))
+      << error;
+  const Png plot(line.path);
+  ASSERT_TRUE(plot.ok());
+  EXPECT_EQ(plot.width(), 300);
+  EXPECT_GT(plot.Count(NotWhite), 500);
+}
+
+TEST(RenderTest, SpectrumImageIsLogGrey) {
+  // 5 x 5 (m = 2): P = 1000 at (1, 0) and (-1, 0), 1 at (2, 2) and (-2, -2), 0 elsewhere.
+  std::vector<float> image(25, 0);
+  const auto at = [&](int a, int b) -> float& { return image[(b + 2) * 5 + (a + 2)]; };
+  at(0, 0) = 50;
+  at(1, 0) = at(-1, 0) = 1000;
+  at(2, 2) = at(-2, -2) = 1;
+  const Canvas canvas = PngCanvas("spectrum.png", 300, 300);
+  std::string error;
+  ASSERT_TRUE(RenderSpectrumImage({"spectrum", "a", "b"}, 5, image, canvas, &error)) << error;
+  const Png png(canvas.path);
+  ASSERT_TRUE(png.ok());
+  EXPECT_EQ(png.width(), 300);
+  // The square frame: 300 - 36 - 52 = 212 px, from x = (300 - 302) / 2 + 70 = 69, y = 36; a cell
+  // is 42.4 px. Cell (a, b) centre: x = 69 + (a + 2.5) 42.4, y = 36 + (2 - b + 0.5) 42.4.
+  const auto pixel = [&](int a, int b) {
+    return png.at(static_cast<int>(69 + (a + 2.5) * 42.4), static_cast<int>(36 + (2.5 - b) * 42.4));
+  };
+  EXPECT_EQ(pixel(1, 0), 0xFFFFFFu);  // the top value: white
+  EXPECT_EQ(pixel(0, 0), 0xFFFFFFu);  // the centre: white
+  EXPECT_EQ(pixel(2, 2), 0x000000u);  // the smallest positive value: black
+  EXPECT_EQ(pixel(0, 1), 0x000000u);  // zero: black
+  EXPECT_EQ(pixel(-2, -2), pixel(2, 2));
+}
+
+TEST(RenderTest, RefusesBadInput) {
+  std::string error;
+  const Outline none;
+  Canvas canvas = PngCanvas("bad.png", 8, 100);
+  EXPECT_FALSE(RenderPacking(none, {0, 0}, {1}, canvas, &error));
+  EXPECT_NE(error.find("16 to 8192"), std::string::npos);
+  canvas.width = 100;
+  EXPECT_FALSE(RenderPacking(none, {0, 0, 1, 1}, {1}, canvas, &error));
+  EXPECT_FALSE(RenderMesh(none, {0, 0, 1, 0, 0, 1}, {0, 1, 3}, {}, 0, canvas, &error));
+  EXPECT_FALSE(RenderMesh(none, {0, 0, 1, 0, 0, 1}, {0, 1, 2}, {0, 0}, 1, canvas, &error));
+  EXPECT_FALSE(RenderSpectrumImage({}, 4, std::vector<float>(16, 1), canvas, &error));
+  EXPECT_FALSE(RenderHistogram({}, 0, 1, {}, canvas, &error));
+  canvas.path = "/nonexistent-dir/x.png";
+  EXPECT_FALSE(RenderLinePlot({}, {0, 1}, {0, 1}, 1, canvas, &error));
+  EXPECT_NE(error.find("cannot write"), std::string::npos) << error;
+}
+
+TEST(RenderTest, FormatsByExtensionAndWktRings) {
+  ImageFormat format;
+  ASSERT_TRUE(ImageFormatForPath("a/b.SVG", &format));
+  EXPECT_EQ(format, ImageFormat::kSvg);
+  ASSERT_TRUE(ImageFormatForPath("b.png", &format));
+  EXPECT_EQ(format, ImageFormat::kPng);
+  EXPECT_FALSE(ImageFormatForPath("b.jpg", &format));
+  EXPECT_FALSE(ImageFormatForPath("a.png/b", &format));
+  std::vector<std::vector<double>> rings;
+  ASSERT_TRUE(ParseWktRings("POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 1 2, 2 2))", &rings));
+  ASSERT_EQ(rings.size(), 2u);
+  EXPECT_EQ(rings[0], (std::vector<double>{0, 0, 4, 0, 4, 4, 0, 4}));
+  EXPECT_EQ(rings[1], (std::vector<double>{1, 1, 1, 2, 2, 2}));
+  ASSERT_TRUE(ParseWktRings("MULTIPOLYGON (((0 0, 1 0, 0 1)), ((5 5, 6 5, 5 6)))", &rings));
+  EXPECT_EQ(rings.size(), 2u);
+  EXPECT_FALSE(ParseWktRings("POLYGON ((0 0, 1 x, 0 1))", &rings));
+  EXPECT_FALSE(ParseWktRings("POLYGON EMPTY", &rings));
+}
+
+}  // namespace
+}  // namespace disktune
