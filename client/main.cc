@@ -26,6 +26,7 @@
 
 #include "CLI/CLI.hpp"
 #include "client/mesh_export.h"
+#include "client/render.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/time_util.h"
@@ -633,9 +634,9 @@ int StreamPointsCsv(Client& client, const std::string& name, std::FILE* out, int
   return 0;
 }
 
-// The session's centres (x, y) and their revision, from StreamPoints.
+// The session's centres (x, y), optionally their radii, and their revision, from StreamPoints.
 grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<double>* xy,
-                          int64_t* revision) {
+                          int64_t* revision, std::vector<double>* radii = nullptr) {
   grpc::ClientContext context;
   client.Prepare(&context);
   v1::StreamPointsRequest request;
@@ -643,6 +644,7 @@ grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<d
   std::unique_ptr<grpc::ClientReader<v1::PointsChunk>> reader =
       client.stub().StreamPoints(&context, request);
   xy->clear();
+  if (radii != nullptr) radii->clear();
   *revision = -1;
   v1::PointsChunk chunk;
   bool consistent = true;
@@ -657,6 +659,7 @@ grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<d
     for (int k = 0; k < chunk.xyr_size(); k += 3) {
       xy->push_back(chunk.xyr(k));
       xy->push_back(chunk.xyr(k + 1));
+      if (radii != nullptr) radii->push_back(chunk.xyr(k + 2));
     }
   }
   const grpc::Status status = reader->Finish();
@@ -801,20 +804,48 @@ int RunMesh(Client& client, const std::string& name, const std::string& out_path
   return 0;
 }
 
-int RunAnalyze(Client& client, const std::string& name, int max_frequency,
-               const std::string& csv_path, bool json) {
+// What Analyze is asked for by `analyze` and `render`.
+struct AnalyzeOptions {
+  int max_frequency = 0;
+  int rdf_bins = 0;
+  double rdf_max_distance = 0;
+  bool include_spectrum_image = false;
+};
+
+grpc::Status CallAnalyze(Client& client, const std::string& name, const AnalyzeOptions& options,
+                         v1::Analysis* analysis) {
   grpc::ClientContext context;
   client.Prepare(&context);
   v1::AnalyzeRequest request;
   request.set_name(name);
-  request.set_max_frequency(max_frequency);
+  request.set_max_frequency(options.max_frequency);
+  request.set_rdf_bins(options.rdf_bins);
+  request.set_rdf_max_distance(options.rdf_max_distance);
+  request.set_include_spectrum_image(options.include_spectrum_image);
+  const Spinner spinner("analysing");
+  return client.stub().Analyze(&context, request, analysis);
+}
+
+int RunAnalyze(Client& client, const std::string& name, const AnalyzeOptions& options,
+               const std::string& csv_path, const std::string& rdf_csv_path, bool json) {
   v1::Analysis analysis;
-  grpc::Status status;
-  {
-    const Spinner spinner("analysing");
-    status = client.stub().Analyze(&context, request, &analysis);
-  }
+  const grpc::Status status = CallAnalyze(client, name, options, &analysis);
   if (!status.ok()) return Fail(status, client.server());
+  if (!rdf_csv_path.empty()) {
+    if (!analysis.rdf_unavailable_reason().empty()) {
+      std::cerr << "no g(r) to write: " << analysis.rdf_unavailable_reason() << "\n";
+      return kExitRpcFailure;
+    }
+    std::ofstream file(rdf_csv_path, std::ios::binary);
+    if (!file) throw UsageError{"cannot write the file \"" + rdf_csv_path + "\""};
+    file << "distance,g\n";
+    for (int k = 0; k < analysis.rdf_value_size(); ++k) {
+      file << Format("%.17g,%.17g\n", analysis.rdf_distance(k), analysis.rdf_value(k));
+    }
+    file.close();
+    if (!file) throw UsageError{"writing \"" + rdf_csv_path + "\" failed"};
+    std::cerr << "wrote " << analysis.rdf_value_size() << " g(r) bins to " << rdf_csv_path << "\n";
+  }
   if (!csv_path.empty()) {
     if (!analysis.spectrum_unavailable_reason().empty()) {
       std::cerr << "no spectrum to write: " << analysis.spectrum_unavailable_reason() << "\n";
@@ -839,6 +870,26 @@ int RunAnalyze(Client& client, const std::string& name, int max_frequency,
   PrintField("disks", std::to_string(analysis.disk_count()));
   PrintField("psi6", Format("global %.4f, mean local %.4f", analysis.psi6_global(),
                             analysis.psi6_mean_local()));
+  if (!analysis.rdf_unavailable_reason().empty()) {
+    PrintField("g(r)", analysis.rdf_unavailable_reason());
+  } else if (analysis.rdf_value_size() > 0) {
+    int peak = 0, first = -1;
+    for (int k = 0; k < analysis.rdf_value_size(); ++k) {
+      if (analysis.rdf_value(k) > analysis.rdf_value(peak)) peak = k;
+      if (first < 0 && analysis.rdf_value(k) > 0) first = k;
+    }
+    const double width = analysis.rdf_value_size() > 1
+                             ? analysis.rdf_distance(1) - analysis.rdf_distance(0)
+                             : 2 * analysis.rdf_distance(0);
+    PrintField(
+        "g(r)",
+        Format("zero below %.3f d_hex, peak %.3f at %.3f d_hex (%d bins to %.3g "
+               "d_hex = %.6g; %lld reference disks)",
+               first < 0 ? 0 : analysis.rdf_distance(first) - width / 2, analysis.rdf_value(peak),
+               analysis.rdf_distance(peak), analysis.rdf_value_size(),
+               analysis.rdf_distance(analysis.rdf_value_size() - 1) + width / 2,
+               analysis.rdf_hex_spacing(), static_cast<long long>(analysis.rdf_reference_count())));
+  }
   if (!analysis.spectrum_unavailable_reason().empty()) {
     PrintField("spectrum", analysis.spectrum_unavailable_reason());
     return 0;
@@ -864,6 +915,146 @@ int RunAnalyze(Client& client, const std::string& name, int max_frequency,
   return 0;
 }
 
+// `disktune render`: a picture of one figure of a session.
+struct RenderRequest {
+  std::string what;
+  std::string out;
+  int width = 0;
+  int height = 0;
+  AnalyzeOptions analyze;
+};
+
+// The domain outline of the session (torus square or the WKT's rings).
+grpc::Status FetchOutline(Client& client, const std::string& name, disktune::Outline* outline) {
+  grpc::ClientContext context;
+  client.Prepare(&context);
+  v1::GetSessionRequest request;
+  request.set_name(name);
+  v1::Session session;
+  const grpc::Status status = client.stub().GetSession(&context, request, &session);
+  if (!status.ok()) return status;
+  *outline = disktune::Outline();
+  if (session.domain().has_periodic_square()) {
+    outline->torus_side = session.domain().periodic_square().side();
+  } else if (!disktune::ParseWktRings(session.domain().polygon().wkt(), &outline->rings)) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS,
+                        "the session's domain WKT has no ring the client can read");
+  }
+  return grpc::Status::OK;
+}
+
+int RunRender(Client& client, const std::string& name, RenderRequest r) {
+  disktune::ImageFormat format;
+  if (!disktune::ImageFormatForPath(r.out, &format)) {
+    throw UsageError{"--out must name a .svg or .png file, got \"" + r.out + "\""};
+  }
+  const bool square = r.what == "packing" || r.what == "mesh" || r.what == "spectrum";
+  disktune::Canvas canvas;
+  canvas.path = r.out;
+  canvas.format = format;
+  canvas.width = r.width > 0 ? r.width : 800;
+  canvas.height = r.height > 0 ? r.height : (square ? canvas.width : canvas.width * 5 / 8);
+  if (canvas.height < 16) canvas.height = 16;
+  std::string error;
+  bool ok = false;
+  if (r.what == "packing" || r.what == "mesh") {
+    disktune::Outline outline;
+    grpc::Status status = FetchOutline(client, name, &outline);
+    if (!status.ok()) return Fail(status, client.server());
+    std::vector<double> xy, radii;
+    int64_t revision = -1;
+    if (r.what == "packing") {
+      status = FetchCenters(client, name, &xy, &revision, &radii);
+      if (!status.ok()) return Fail(status, client.server());
+      ok = disktune::RenderPacking(outline, xy, radii, canvas, &error);
+    } else {
+      v1::MeshChunk header;
+      std::vector<int32_t> triangles, offsets;
+      // As `mesh --out`: the triangles and the points must come from one revision.
+      for (int attempt = 0;; ++attempt) {
+        status = FetchMesh(client, name, &header, &triangles, &offsets);
+        if (!status.ok()) return Fail(status, client.server());
+        status = FetchCenters(client, name, &xy, &revision);
+        if (!status.ok()) return Fail(status, client.server());
+        if (revision == header.revision()) break;
+        if (attempt + 1 == 3) {
+          return Fail(grpc::Status(grpc::StatusCode::ABORTED,
+                                   "the session kept changing (is a tune running?); retry when "
+                                   "it is idle"));
+        }
+      }
+      ok = disktune::RenderMesh(outline, xy, triangles, offsets, header.period(), canvas, &error);
+    }
+  } else if (r.what == "angles") {
+    v1::MeshChunk header;
+    std::vector<int32_t> triangles, offsets;
+    const grpc::Status status = FetchMesh(client, name, &header, &triangles, &offsets);
+    if (!status.ok()) return Fail(status, client.server());
+    const v1::Histogram& h = header.quality().angle_histogram();
+    const std::vector<int64_t> counts(h.counts().begin(), h.counts().end());
+    const std::string title =
+        Format("triangle angles: min %.2f, max %.2f deg; %lld obtuse of %lld triangles",
+               header.quality().min_angle_deg(), header.quality().max_angle_deg(),
+               static_cast<long long>(header.quality().obtuse_count()),
+               static_cast<long long>(header.quality().triangle_count()));
+    ok = disktune::RenderHistogram({title, "angle (degrees)", "angles"}, h.lo(), h.hi(), counts,
+                                   canvas, &error);
+  } else {
+    r.analyze.include_spectrum_image = r.what == "spectrum";
+    v1::Analysis analysis;
+    const grpc::Status status = CallAnalyze(client, name, r.analyze, &analysis);
+    if (!status.ok()) return Fail(status, client.server());
+    const double nan = std::nan("");
+    if (r.what == "rdf") {
+      if (!analysis.rdf_unavailable_reason().empty()) {
+        return Fail(grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                                 "no g(r) for this session: " + analysis.rdf_unavailable_reason()));
+      }
+      const std::vector<double> x(analysis.rdf_distance().begin(), analysis.rdf_distance().end());
+      const std::vector<double> y(analysis.rdf_value().begin(), analysis.rdf_value().end());
+      ok = disktune::RenderLinePlot({Format("radial distribution g(r), %lld disks",
+                                            static_cast<long long>(analysis.disk_count())),
+                                     "r / d_hex", "g(r)"},
+                                    x, y, 1.0, canvas, &error);
+    } else {
+      if (!analysis.spectrum_unavailable_reason().empty()) {
+        return Fail(grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                                 "no " + r.what + " picture for this session: " +
+                                     analysis.spectrum_unavailable_reason()));
+      }
+      const std::vector<double> x(analysis.frequency().begin(), analysis.frequency().end());
+      if (r.what == "power") {
+        const std::vector<double> y(analysis.power().begin(), analysis.power().end());
+        ok = disktune::RenderLinePlot({Format("radial power, %lld disks (peak %.3f at %.3f)",
+                                              static_cast<long long>(analysis.disk_count()),
+                                              analysis.peak_power(), analysis.peak_frequency()),
+                                       "frequency / sqrt(N)", "power"},
+                                      x, y, 1.0, canvas, &error);
+      } else if (r.what == "anisotropy") {
+        std::vector<double> y(analysis.anisotropy_db().begin(), analysis.anisotropy_db().end());
+        for (double& v : y) {
+          if (v <= -99) v = nan;  // the engine's mark of an annulus without variance
+        }
+        ok = disktune::RenderLinePlot(
+            {Format("anisotropy, %lld disks", static_cast<long long>(analysis.disk_count())),
+             "frequency / sqrt(N)", "anisotropy (dB)"},
+            x, y, nan, canvas, &error);
+      } else {
+        const std::vector<float> image(analysis.spectrum_image().begin(),
+                                       analysis.spectrum_image().end());
+        ok = disktune::RenderSpectrumImage(
+            {Format("periodogram log10 P(f), |a|, |b| <= %d, %lld disks", analysis.max_frequency(),
+                    static_cast<long long>(analysis.disk_count())),
+             "frequency a (1 / side)", "frequency b"},
+            analysis.spectrum_image_side(), image, canvas, &error);
+      }
+    }
+  }
+  if (!ok) throw UsageError{error};
+  std::cerr << "wrote the " << r.what << " picture (" << canvas.width << " x " << canvas.height
+            << ") to " << r.out << "\n";
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -942,20 +1133,73 @@ int main(int argc, char** argv) {
   CLI::App* analyze =
       app.add_subcommand("analyze", "show a session's periodogram figures and |psi6|");
   analyze->add_option("NAME", name, "sessions/ID or ID")->required();
-  std::string csv_out;
-  int max_frequency = 0;
+  std::string csv_out, rdf_csv_out;
+  AnalyzeOptions analyze_options;
+  const auto add_analyze_options = [&analyze_options](CLI::App* command) {
+    command
+        ->add_option("--max-frequency", analyze_options.max_frequency,
+                     "largest integer frequency of the periodogram (0: ceil(2.5 sqrt(N)), shrunk "
+                     "to the server's work budget)")
+        ->check(CLI::NonNegativeNumber);
+    command
+        ->add_option("--rdf-bins", analyze_options.rdf_bins,
+                     "bins of g(r) (0: 100; at most 100000)")
+        ->check(CLI::Range(0, 100000));
+    command
+        ->add_option("--rdf-max", analyze_options.rdf_max_distance,
+                     "largest distance of g(r) in units of d_hex = sqrt(2 A / (sqrt(3) N)) "
+                     "(0: 4, lowered to half a small torus)")
+        ->check(CLI::NonNegativeNumber);
+  };
   analyze->add_option("--csv", csv_out,
                       "write the radial power as CSV frequency,power,anisotropy_db");
-  analyze
-      ->add_option("--max-frequency", max_frequency,
-                   "largest integer frequency (0: ceil(2.5 sqrt(N)), shrunk to the server's "
-                   "work budget)")
-      ->check(CLI::NonNegativeNumber);
+  analyze->add_option("--rdf-csv", rdf_csv_out, "write g(r) as CSV distance,g (distance / d_hex)");
+  add_analyze_options(analyze);
   analyze->footer(
       "Frequencies are normalised by sqrt(N) (PSA's convention): MPS peaks near 1.1 with a\n"
-      "low-frequency power under 0.1. Polygon sessions report |psi6| only (the periodogram\n"
-      "needs the torus). --json prints the Analysis message. The deadline is 300 s unless\n"
-      "--timeout is given (10^5 disks take about a minute at the default frequency).\n");
+      "low-frequency power under 0.1. g(r), the radial distribution function (1 for\n"
+      "uncorrelated points, 0 below the conflict distance r / d_hex), is computed on the torus\n"
+      "over all disks and in polygons over the disks at least --rdf-max d_hex inside (the\n"
+      "border estimator). Polygon sessions report |psi6| and g(r) only (the periodogram needs\n"
+      "the torus). --json prints the Analysis message. The deadline is 300 s unless\n"
+      "--timeout is given (10^5 disks take several seconds at the default frequency).\n");
+  CLI::App* render = app.add_subcommand("render", "draw a session's packing, mesh or figures");
+  RenderRequest render_request;
+  render->add_option("NAME", name, "sessions/ID or ID")->required();
+  render
+      ->add_option("--what", render_request.what,
+                   "packing | mesh | angles | power | anisotropy | spectrum | rdf")
+      ->required()
+      ->check(
+          CLI::IsMember({"packing", "mesh", "angles", "power", "anisotropy", "spectrum", "rdf"}));
+  render->add_option("--out", render_request.out, "picture file: .svg or .png")->required();
+  render->add_option("--width", render_request.width, "width in pixels (default 800)")
+      ->check(CLI::Range(16, 8192));
+  render
+      ->add_option("--height", render_request.height,
+                   "height in pixels (default: the width for packing, mesh and spectrum, 5/8 "
+                   "of it for the plots)")
+      ->check(CLI::Range(16, 8192));
+  add_analyze_options(render);
+  render->footer(
+      "What is drawn (--what):\n"
+      "  packing     the disks at half their radius (the non-overlapping disks of the density,\n"
+      "              as the paper's figures show them) in the domain outline; on the torus the\n"
+      "              disks across an edge show on both sides\n"
+      "  mesh        the Delaunay triangles, obtuse ones filled red (the paper's Figures 8 and\n"
+      "              9); torus triangles drawn with their periodic offsets, clipped to the square\n"
+      "  angles      the histogram of triangle angles (degrees)\n"
+      "  power       the radial power against frequency / sqrt(N) (torus only)\n"
+      "  anisotropy  the anisotropy in dB against frequency / sqrt(N) (torus only)\n"
+      "  spectrum    the periodogram P(f) on [-m, m]^2, log-scaled grey (torus only;\n"
+      "              --max-frequency sets m)\n"
+      "  rdf         g(r) against r / d_hex, with g = 1 dashed (--rdf-bins, --rdf-max)\n"
+      "The format follows --out's extension (.svg or .png). Polygon sessions have no power,\n"
+      "anisotropy or spectrum: those exit 1 with the reason. The deadline is 300 s unless\n"
+      "--timeout is given.\n"
+      "Examples:\n"
+      "  disktune render my-session --what mesh --out mesh.svg\n"
+      "  disktune render my-session --what spectrum --out spectrum.png --max-frequency 200\n");
   CLI::App* health = app.add_subcommand("health", "grpc.health.v1 Check of the server");
   CLI::App* tune =
       app.add_subcommand("tune", "tune a session's density to a target, one disk at a time");
@@ -993,15 +1237,15 @@ int main(int argc, char** argv) {
     std::string what = e.what();
     if (what == "A subcommand is required") {
       what =
-          "give one command: create, get, list, delete, stats, points, tune, mesh, analyze or "
-          "health";
+          "give one command: create, get, list, delete, stats, points, tune, mesh, analyze, "
+          "render or health";
     }
     std::cerr << "error: usage: " << what << " (see disktune --help)\n";
     return kExitUsage;
   }
 
   try {
-    if (*analyze && app.get_option("--timeout")->count() == 0) {
+    if ((*analyze || *render) && app.get_option("--timeout")->count() == 0) {
       timeout = kDefaultAnalyzeTimeoutSeconds;
     }
     if (*tune) {
@@ -1168,7 +1412,13 @@ int main(int argc, char** argv) {
       return RunTune(client, request.name(), request, json);
     }
     if (*mesh) return RunMesh(client, SessionName(name), mesh_out, json);
-    if (*analyze) return RunAnalyze(client, SessionName(name), max_frequency, csv_out, json);
+    if (*analyze) {
+      return RunAnalyze(client, SessionName(name), analyze_options, csv_out, rdf_csv_out, json);
+    }
+    if (*render) {
+      render_request.analyze = analyze_options;
+      return RunRender(client, SessionName(name), render_request);
+    }
     if (*health) {
       auto stub = grpc::health::v1::Health::NewStub(client.channel());
       grpc::ClientContext context;
