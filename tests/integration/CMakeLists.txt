@@ -2,8 +2,9 @@
 add_executable(integration_tests disktune_integration_test.cc)
 # grpc++ only for the raw reflection call; everything else goes through the real binaries.
 # disktune_proto only to parse the client's --json output back into messages.
+# disktune_render for cairo, to read the rendered PNGs back.
 target_link_libraries(integration_tests PRIVATE GTest::gtest GTest::gmock GTest::gtest_main
-                      disktune_proto gRPC::grpc++ Threads::Threads)
+                      disktune_proto disktune_render gRPC::grpc++ Threads::Threads)
 target_compile_definitions(integration_tests PRIVATE
   DISKTUNED_PATH="$<TARGET_FILE:disktuned>" DISKTUNE_PATH="$<TARGET_FILE:disktune>")
 add_dependencies(integration_tests disktuned disktune)

@@ -1,5 +1,6 @@
 // Starts the real disktuned on 127.0.0.1 port 0 and drives it with the real disktune client,
 // checking exit codes, stdout and stderr.
+#include <cairo.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -871,6 +872,127 @@ TEST_F(DisktuneTest, MeshExportsReadBackAndAnalyzeJsonParses) {
   const RunResult missing = Run({"mesh", "absent"});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, HasSubstr("error: NOT_FOUND"));
+}
+
+// A PNG read back with cairo: its size, and how many pixels pass a colour test.
+struct PngPixels {
+  int width = 0, height = 0;
+  int64_t not_white = 0, red = 0;
+};
+
+bool ReadPng(const fs::path& path, PngPixels* out) {
+  cairo_surface_t* surface = cairo_image_surface_create_from_png(path.c_str());
+  const bool ok = cairo_surface_status(surface) == CAIRO_STATUS_SUCCESS;
+  if (ok) {
+    cairo_surface_flush(surface);
+    out->width = cairo_image_surface_get_width(surface);
+    out->height = cairo_image_surface_get_height(surface);
+    const unsigned char* data = cairo_image_surface_get_data(surface);
+    const int stride = cairo_image_surface_get_stride(surface);
+    for (int y = 0; y < out->height; ++y) {
+      const uint32_t* row = reinterpret_cast<const uint32_t*>(data + y * stride);
+      for (int x = 0; x < out->width; ++x) {
+        const uint32_t c = row[x] & 0xFFFFFF;
+        out->not_white += c != 0xFFFFFF;
+        out->red += (c >> 16) > 200 && ((c >> 8) & 0xFF) < 60 && (c & 0xFF) < 60;
+      }
+    }
+  }
+  cairo_surface_destroy(surface);
+  return ok;
+}
+
+TEST_F(DisktuneTest, RenderDrawsEveryFigureOfATorusAndAPolygonSession) {
+  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.02", "--seed", "9",
+                 "--id", "drawn-torus"})
+                .exit_code,
+            0);
+  const fs::path wkt = Dir() / "render_shape.wkt";
+  WriteText(wkt, kWkt);
+  const RunResult polygon = Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05",
+                                 "--seed", "2", "--id", "drawn-polygon"});
+  ASSERT_EQ(polygon.exit_code, 0) << polygon.err;
+  const std::vector<std::string> everything = {"packing",    "mesh",     "angles", "power",
+                                               "anisotropy", "spectrum", "rdf"};
+  for (const std::string& what : everything) {
+    SCOPED_TRACE(what);
+    const fs::path png = Dir() / ("torus_" + what + ".png");
+    const RunResult torus = Run({"render", "drawn-torus", "--what", what, "--out", png.string(),
+                                 "--width", "400", "--height", "300"});
+    ASSERT_EQ(torus.exit_code, 0) << torus.err;
+    EXPECT_THAT(torus.err, HasSubstr("wrote the " + what + " picture (400 x 300)"));
+    PngPixels pixels;
+    ASSERT_TRUE(ReadPng(png, &pixels));
+    EXPECT_EQ(pixels.width, 400);
+    EXPECT_EQ(pixels.height, 300);
+    EXPECT_GT(pixels.not_white, 2000);
+    // MPS meshes have obtuse triangles (angles up to 120 degrees), drawn red; nothing else is.
+    if (what == "mesh") {
+      EXPECT_GT(pixels.red, 200);
+    } else {
+      EXPECT_EQ(pixels.red, 0);
+    }
+
+    const fs::path poly_png = Dir() / ("polygon_" + what + ".png");
+    const RunResult poly =
+        Run({"render", "drawn-polygon", "--what", what, "--out", poly_png.string()});
+    if (what == "power" || what == "anisotropy" || what == "spectrum") {
+      EXPECT_EQ(poly.exit_code, 1);
+      EXPECT_THAT(poly.err, HasSubstr("error: FAILED_PRECONDITION: no " + what));
+      EXPECT_THAT(poly.err, HasSubstr("periodic square"));
+      EXPECT_FALSE(fs::exists(poly_png));
+      continue;
+    }
+    ASSERT_EQ(poly.exit_code, 0) << poly.err;
+    ASSERT_TRUE(ReadPng(poly_png, &pixels));
+    EXPECT_EQ(pixels.width, 800);
+    EXPECT_EQ(pixels.height, what == "packing" || what == "mesh" ? 800 : 500);
+    EXPECT_GT(pixels.not_white, 2000);
+  }
+
+  const fs::path svg = Dir() / "torus_mesh.svg";
+  ASSERT_EQ(
+      Run({"render", "drawn-torus", "--what", "mesh", "--out", svg.string(), "--width", "640"})
+          .exit_code,
+      0);
+  const std::string svg_text = ReadText(svg);
+  EXPECT_EQ(svg_text.rfind("<?xml", 0), 0u);
+  EXPECT_THAT(svg_text, HasSubstr("<svg"));
+  EXPECT_THAT(svg_text, HasSubstr("width=\"640px\" height=\"640px\""));
+  EXPECT_THAT(svg_text, HasSubstr("rgb(100%,0%,0%)"));  // the obtuse triangles' red
+
+  const RunResult bad_ext =
+      Run({"render", "drawn-torus", "--what", "mesh", "--out", (Dir() / "x.jpg").string()});
+  EXPECT_EQ(bad_ext.exit_code, 2);
+  EXPECT_THAT(bad_ext.err, HasSubstr("--out must name a .svg or .png file"));
+  const RunResult bad_what =
+      Run({"render", "drawn-torus", "--what", "voronoi", "--out", (Dir() / "x.png").string()});
+  EXPECT_EQ(bad_what.exit_code, 2);
+  const RunResult missing =
+      Run({"render", "nope", "--what", "packing", "--out", (Dir() / "x.png").string()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("error: NOT_FOUND"));
+
+  // analyze --rdf-csv: g = 0 below the conflict distance r / d_hex.
+  const fs::path rdf_csv = Dir() / "rdf.csv";
+  const RunResult analyze = Run({"analyze", "drawn-torus", "--rdf-csv", rdf_csv.string(),
+                                 "--rdf-bins", "40", "--max-frequency", "10"});
+  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
+  EXPECT_THAT(analyze.out, HasSubstr("g(r):"));
+  std::ifstream rdf_in(rdf_csv);
+  std::string line;
+  std::getline(rdf_in, line);
+  EXPECT_EQ(line, "distance,g");
+  int rows = 0;
+  while (std::getline(rdf_in, line)) {
+    double distance = 0, g = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf", &distance, &g), 2) << line;
+    if (distance < 0.5) {
+      EXPECT_EQ(g, 0) << line;  // r / d_hex is about 0.78 for MPS
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 40);
 }
 
 }  // namespace
