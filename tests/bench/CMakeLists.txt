@@ -22,3 +22,7 @@ target_link_libraries(tuning_figures PRIVATE disktune_engine)
 
 add_executable(mesh_bench mesh_bench.cc)
 target_link_libraries(mesh_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Analysis of 10^5 disks: periodogram at Analyze's default frequency, psi6, g(r).
+add_executable(analysis_bench analysis_bench.cc)
+target_link_libraries(analysis_bench PRIVATE disktune_service benchmark::benchmark)
