@@ -43,6 +43,82 @@ absl::StatusOr<OrientationalOrder> BondOrientationalOrder(const Packing& packing
                             local_sum / static_cast<double>(n)};
 }
 
+namespace {
+
+constexpr int kRows = 16;   // frequency rows b a pass over the disks
+constexpr int kDisks = 4;   // disks a pass over the sums
+constexpr int kChunk = 64;  // frequencies a a tile: the tile's sums and factors stay in L1
+
+// sums[r][a] += sum over the block's disks d of x_d[a] y_d[r], complex, for r < kRows and
+// a < width. x: kDisks rows of `width` (real and imaginary parts apart, so it vectorises);
+// y: kDisks x kRows. Four disks a pass load and store each sum once per four terms; the tiles
+// keep everything in L1. Cloned for AVX2 + FMA, picked at load time where the CPU has them.
+__attribute__((target_clones("arch=haswell", "default"))) void AccumulateBlock(
+    int width, const double* __restrict__ xr, const double* __restrict__ xi,
+    const double* __restrict__ yr, const double* __restrict__ yi, double* __restrict__ sr,
+    double* __restrict__ si) {
+  const double* __restrict__ x0r = xr;
+  const double* __restrict__ x0i = xi;
+  const double* __restrict__ x1r = xr + width;
+  const double* __restrict__ x1i = xi + width;
+  const double* __restrict__ x2r = xr + 2 * width;
+  const double* __restrict__ x2i = xi + 2 * width;
+  const double* __restrict__ x3r = xr + 3 * width;
+  const double* __restrict__ x3i = xi + 3 * width;
+  for (int a0 = 0; a0 < width; a0 += kChunk) {
+    const int a1 = std::min(width, a0 + kChunk);
+    for (int r = 0; r < kRows; ++r) {
+      double* __restrict__ out_r = sr + static_cast<size_t>(r) * width;
+      double* __restrict__ out_i = si + static_cast<size_t>(r) * width;
+      const double y0r = yr[r], y0i = yi[r];
+      const double y1r = yr[kRows + r], y1i = yi[kRows + r];
+      const double y2r = yr[2 * kRows + r], y2i = yi[2 * kRows + r];
+      const double y3r = yr[3 * kRows + r], y3i = yi[3 * kRows + r];
+      for (int a = a0; a < a1; ++a) {
+        double re = out_r[a], im = out_i[a];
+        re += x0r[a] * y0r - x0i[a] * y0i;
+        im += x0r[a] * y0i + x0i[a] * y0r;
+        re += x1r[a] * y1r - x1i[a] * y1i;
+        im += x1r[a] * y1i + x1i[a] * y1r;
+        re += x2r[a] * y2r - x2i[a] * y2i;
+        im += x2r[a] * y2i + x2i[a] * y2r;
+        re += x3r[a] * y3r - x3i[a] * y3i;
+        im += x3r[a] * y3i + x3i[a] * y3r;
+        out_r[a] = re;
+        out_i[a] = im;
+      }
+    }
+  }
+}
+
+// x[a + m] = exp(-2 pi i a t) for a in [-m, m], t = x / side: w^a by 16 interleaved chains
+// (w^a = w^(a - 16) w^16), so the recurrence has independent steps and errors grow over m / 16
+// steps only; the negative half is the conjugate.
+void FillPowers(double t, int m, double* xr, double* xi) {
+  constexpr int kChains = 16;
+  const std::complex<double> w = std::polar(1.0, -2 * std::numbers::pi * t);
+  std::complex<double> p = 1;
+  const int head = std::min(m, kChains - 1);
+  for (int a = 0; a <= head; ++a) {
+    xr[m + a] = p.real();
+    xi[m + a] = p.imag();
+    p *= w;
+  }
+  // p = w^(head + 1) = w^16 when m >= 15.
+  const double sr = p.real(), si = p.imag();
+  for (int a = kChains; a <= m; ++a) {
+    const double ur = xr[m + a - kChains], ui = xi[m + a - kChains];
+    xr[m + a] = ur * sr - ui * si;
+    xi[m + a] = ur * si + ui * sr;
+  }
+  for (int a = 1; a <= m; ++a) {
+    xr[m - a] = xr[m + a];
+    xi[m - a] = -xi[m + a];
+  }
+}
+
+}  // namespace
+
 absl::StatusOr<Periodogram> ComputePeriodogram(const Packing& packing, int max_frequency,
                                                const RunControl& control) {
   if (!packing.domain().periodic()) {
@@ -63,45 +139,38 @@ absl::StatusOr<Periodogram> ComputePeriodogram(const Packing& packing, int max_f
   out.power.assign(static_cast<size_t>(width) * width, 0.0);
   // Rows b >= 0 in blocks of kRows: one pass over the disks a block accumulates
   // sum_j exp(-2 pi i (a x_j + b y_j) / side) into kRows * width sums that stay in cache (the
-  // whole half plane at once would stream megabytes per disk). Real and imaginary parts apart so
-  // the inner loop vectorises. Powers of exp(-2 pi i x / side) by recurrence: one exp per disk.
-  constexpr int kRows = 8;
-  constexpr int32_t kPollDisks = 256;
-  std::vector<double> cr(width), ci(width);
+  // whole half plane at once would stream megabytes per disk). The last block's rows past m and
+  // the last disk block's missing disks (y = 0) are computed and dropped.
+  constexpr int32_t kPollBlocks = 64;
+  std::vector<double> xr(static_cast<size_t>(kDisks) * width, 0.0), xi(xr.size(), 0.0);
   std::vector<double> sr(static_cast<size_t>(kRows) * width), si(sr.size());
+  double yr[kDisks * kRows], yi[kDisks * kRows];
   const double inv_n = 1.0 / static_cast<double>(n);
   for (int b0 = 0; b0 <= m; b0 += kRows) {
-    const int rows = std::min(kRows, m + 1 - b0);
     std::fill(sr.begin(), sr.end(), 0.0);
     std::fill(si.begin(), si.end(), 0.0);
-    for (int32_t j = 0; j < n; ++j) {
-      if (j % kPollDisks == 0 && control.ShouldStop()) return control.StopStatus();
-      const Point2 p = packing.center(j);
-      const std::complex<double> wx = std::polar(1.0, -2 * std::numbers::pi * p.x / side);
-      std::complex<double> e = 1;
-      cr[m] = 1;
-      ci[m] = 0;
-      for (int a = 1; a <= m; ++a) {
-        e *= wx;
-        cr[m + a] = cr[m - a] = e.real();
-        ci[m + a] = e.imag();
-        ci[m - a] = -e.imag();
-      }
-      const double ty = -2 * std::numbers::pi * p.y / side;
-      const std::complex<double> wy = std::polar(1.0, ty);
-      std::complex<double> y = std::polar(1.0, ty * b0);
-      for (int r = 0; r < rows; ++r, y *= wy) {
-        const double yr = y.real(), yi = y.imag();
-        double* __restrict__ row_r = &sr[static_cast<size_t>(r) * width];
-        double* __restrict__ row_i = &si[static_cast<size_t>(r) * width];
-        const double* __restrict__ xr = cr.data();
-        const double* __restrict__ xi = ci.data();
-        for (int a = 0; a < width; ++a) {
-          row_r[a] += xr[a] * yr - xi[a] * yi;
-          row_i[a] += xr[a] * yi + xi[a] * yr;
+    for (int64_t j0 = 0, block = 0; j0 < n; j0 += kDisks, ++block) {
+      if (block % kPollBlocks == 0 && control.ShouldStop()) return control.StopStatus();
+      for (int d = 0; d < kDisks; ++d) {
+        if (j0 + d >= n) {
+          std::fill(yr + d * kRows, yr + (d + 1) * kRows, 0.0);
+          std::fill(yi + d * kRows, yi + (d + 1) * kRows, 0.0);
+          continue;
+        }
+        const Point2 p = packing.center(static_cast<int32_t>(j0 + d));
+        FillPowers(p.x / side, m, &xr[static_cast<size_t>(d) * width],
+                   &xi[static_cast<size_t>(d) * width]);
+        const double ty = -2 * std::numbers::pi * p.y / side;
+        const std::complex<double> wy = std::polar(1.0, ty);
+        std::complex<double> y = std::polar(1.0, ty * b0);
+        for (int r = 0; r < kRows; ++r, y *= wy) {
+          yr[d * kRows + r] = y.real();
+          yi[d * kRows + r] = y.imag();
         }
       }
+      AccumulateBlock(width, xr.data(), xi.data(), yr, yi, sr.data(), si.data());
     }
+    const int rows = std::min(kRows, m + 1 - b0);
     for (int r = 0; r < rows; ++r) {
       const int b = b0 + r;
       for (int a = -m; a <= m; ++a) {
