@@ -58,7 +58,8 @@ constexpr int kExitUsage = 2;
 constexpr int kExitInterrupted = 130;
 // `disktune tune` runs long: its deadline unless --timeout is given.
 constexpr double kDefaultTuneTimeoutSeconds = 600;
-// `disktune analyze` may run a minute or so on 10^5 disks (the server's periodogram budget).
+// `disktune analyze` and `render` may run half a minute on 10^5 disks (the server's periodogram
+// budget), longer on a loaded machine.
 constexpr double kDefaultAnalyzeTimeoutSeconds = 300;
 
 // A usage mistake found after parsing (bad number, unreadable file, ...).

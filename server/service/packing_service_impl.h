@@ -27,7 +27,7 @@ inline constexpr int kDisksPerChunk = 32768;
 // 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
 inline constexpr int kTrianglesPerChunk = 20000;
 // Analyze: the largest max_frequency, and the periodogram's work budget N (m + 1) (2 m + 1)
-// (complex multiply-adds, measured 1.2 to 1.7 ns each: at most about 60 to 85 s). It lets 10^5
+// (complex multiply-adds, measured about 0.5 ns each with AVX2: at most about 30 s). It lets 10^5
 // disks reach m = 499 (1.58 sqrt(N), past the MPS peak at 1.1); the default frequency shrinks
 // to fit it, an explicit one over it is RESOURCE_EXHAUSTED. The periodogram polls the call, so
 // a deadline or a cancel stops it within milliseconds.
