@@ -2,15 +2,17 @@
 add_executable(integration_tests disktune_integration_test.cc)
 # grpc++ only for the raw reflection call; everything else goes through the real binaries.
 # disktune_proto only to parse the client's --json output back into messages.
+# disktune_render for cairo, to read the rendered PNGs back.
 target_link_libraries(integration_tests PRIVATE GTest::gtest GTest::gmock GTest::gtest_main
-                      disktune_proto gRPC::grpc++ Threads::Threads)
+                      disktune_proto disktune_render gRPC::grpc++ Threads::Threads)
 target_compile_definitions(integration_tests PRIVATE
   DISKTUNED_PATH="$<TARGET_FILE:disktuned>" DISKTUNE_PATH="$<TARGET_FILE:disktune>")
 add_dependencies(integration_tests disktuned disktune)
 gtest_discover_tests(integration_tests DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS integration TIMEOUT 300)
 
-# The client's plain-C++ mesh writers.
-add_executable(client_tests mesh_export_test.cc)
-target_link_libraries(client_tests PRIVATE disktune_mesh_export GTest::gtest GTest::gtest_main)
+# The client's plain-C++ mesh writers and pictures.
+add_executable(client_tests mesh_export_test.cc render_test.cc)
+target_link_libraries(client_tests PRIVATE disktune_mesh_export disktune_render GTest::gtest
+                      GTest::gtest_main)
 gtest_discover_tests(client_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
