@@ -327,14 +327,32 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
       }
       corners->push_back(x);
     };
-    for (size_t i = 0; i < remaining.size(); ++i) {
-      for (size_t j = i + 1; j < remaining.size(); ++j) {
-        const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
-                                      remaining[j].radius, xs);
+    // Whether two circles cross is a coin toss for the branch predictor: the pairs that do, and
+    // then their crossings inside S, are gathered without branches first.
+    const size_t n_remaining = remaining.size();
+    pair_scratch_.resize(n_remaining);
+    point_scratch_.resize(2 * n_remaining);
+    for (size_t i = 0; i < n_remaining; ++i) {
+      const double xi = remaining[i].center.x, yi = remaining[i].center.y;
+      const double ri = remaining[i].radius;
+      size_t crossing = 0;
+      for (size_t j = i + 1; j < n_remaining; ++j) {
+        const double dx = remaining[j].center.x - xi, dy = remaining[j].center.y - yi;
+        const double d2 = dx * dx + dy * dy;
+        const double sum = (ri + remaining[j].radius) * (1 + kEps);
+        pair_scratch_[crossing] = static_cast<int32_t>(j);
+        crossing += d2 <= sum * sum;
+      }
+      size_t inside = 0;
+      for (size_t c = 0; c < crossing; ++c) {
+        const LocalDisk& q = remaining[pair_scratch_[c]];
+        const int n = CircleCrossings(remaining[i].center, ri, q.center, q.radius, xs);
         for (int k = 0; k < n; ++k) {
-          if (SquaredDistance(xs[k], s.center) <= cover2) accept(xs[k]);
+          point_scratch_[inside] = xs[k];
+          inside += SquaredDistance(xs[k], s.center) <= cover2;
         }
       }
+      for (size_t k = 0; k < inside; ++k) accept(point_scratch_[k]);
     }
     for (const LocalDisk& q : remaining) {
       const int n = CircleCrossings(s.center, s.radius, q.center, q.radius, xs);
@@ -413,8 +431,18 @@ void VoidCornerFinder::AddRemaining(LocalVoid* v, const LocalDisk& disk) const {
                 corners.end());
   Point2 xs[2];
   const size_t last = v->remaining.size() - 1;
+  // The remaining circles the new one crosses, gathered without a branch (as in ComputeCorners).
+  pair_scratch_.resize(last + 1);
+  size_t crossing = 0;
   for (size_t i = 0; i < last; ++i) {
     const LocalDisk& q = v->remaining[i];
+    const double dx = q.center.x - disk.center.x, dy = q.center.y - disk.center.y;
+    const double sum = (q.radius + disk.radius) * (1 + kEps);
+    pair_scratch_[crossing] = static_cast<int32_t>(i);
+    crossing += dx * dx + dy * dy <= sum * sum;
+  }
+  for (size_t c = 0; c < crossing; ++c) {
+    const LocalDisk& q = v->remaining[pair_scratch_[c]];
     const int n = CircleCrossings(q.center, q.radius, disk.center, disk.radius, xs);
     for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, &corners);
   }

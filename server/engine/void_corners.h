@@ -126,6 +126,8 @@ class VoidCornerFinder {
   // True when x is strictly inside some remaining disk (StrictlyInside).
   bool StrictlyInsideRemaining(Point2 x) const;
   mutable std::vector<int> crossing_counts_;
+  mutable std::vector<int32_t> pair_scratch_;
+  mutable std::vector<Point2> point_scratch_;
   mutable LocalVoid rest_scratch_;  // CoversVoid
 };
 
