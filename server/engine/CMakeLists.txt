@@ -6,6 +6,7 @@ set(CGAL_SOURCES
 )
 add_library(disktune_engine STATIC
   background_grid.cc
+  boundary_sampling.cc
   density_tuner.cc
   domain.cc
   eject_crystal_growth.cc

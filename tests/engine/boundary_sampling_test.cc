@@ -1,0 +1,205 @@
+#include "server/engine/boundary_sampling.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tests/engine/packing_test_util.h"
+
+namespace disktune {
+namespace {
+
+const char* const kShapes[] = {"annulus_notch.wkt", "comb.wkt", "l_shape_holes.wkt",
+                               "multipolygon.wkt"};
+
+SizingFunction Uniform(const Domain& domain, double r) {
+  return *SizingFunction::Uniform(r)->BindTo(domain);
+}
+// r from 0.012 at (0.5, 0.5) growing with slope 0.1 up to 0.04.
+SizingFunction Radial(const Domain& domain) {
+  return *SizingFunction::Radial({0.5, 0.5}, 0.012, 0.1, 0.012, 0.04)->BindTo(domain);
+}
+
+double DistanceToBoundary(const Domain& domain, Point2 p) {
+  double best = INFINITY;
+  for (const Segment2& e : domain.boundary()) {
+    const Vector2 ab = e.b - e.a;
+    const double t = std::clamp(Dot(p - e.a, ab) / SquaredLength(ab), 0.0, 1.0);
+    best = std::min(best, Distance(p, e.a + t * ab));
+  }
+  return best;
+}
+
+// The invariants of SampleBoundary: on the boundary, vertices first, no conflict, and the disks
+// (with the tolerance of guide section 2) cover every edge, checked exactly as a union of chords.
+void ExpectPinnedInvariants(const Domain& domain, const SizingFunction& sizing,
+                            const BoundarySampling& s, const std::string& where) {
+  const std::vector<Point2> vertices = domain.vertices();
+  ASSERT_EQ(s.vertex_count + s.skipped_vertex_count, static_cast<int64_t>(vertices.size()))
+      << where;
+  ASSERT_GE(static_cast<int64_t>(s.centers.size()), s.vertex_count) << where;
+  for (int64_t i = 0; i < s.vertex_count; ++i) {
+    EXPECT_NE(std::find(vertices.begin(), vertices.end(), s.centers[i]), vertices.end()) << where;
+  }
+  const double size = std::max(domain.bounding_box().width(), domain.bounding_box().height());
+  for (const Point2& p : s.centers) {
+    ASSERT_LE(DistanceToBoundary(domain, p), 1e-14 * size) << where;
+    ASSERT_TRUE(domain.Contains(p)) << where;
+  }
+  for (size_t i = 0; i < s.centers.size(); ++i) {
+    for (size_t j = i + 1; j < s.centers.size(); ++j) {
+      const double r = std::min(sizing.Radius(s.centers[i]), sizing.Radius(s.centers[j]));
+      ASSERT_GE(Distance(s.centers[i], s.centers[j]), r)
+          << where << ": pinned " << i << " and " << j << " conflict";
+    }
+  }
+  for (const Segment2& e : domain.boundary()) {
+    const double length = Distance(e.a, e.b);
+    const Vector2 u = (1 / length) * (e.b - e.a);
+    std::vector<std::pair<double, double>> chords;
+    for (const Point2& p : s.centers) {
+      const double r = sizing.Radius(p) * (1 + kEps);
+      const double across = Cross(u, p - e.a);
+      if (across * across >= r * r) continue;
+      const double half = std::sqrt(r * r - across * across);
+      const double along = Dot(p - e.a, u);
+      chords.emplace_back(along - half, along + half);
+    }
+    std::sort(chords.begin(), chords.end());
+    double reached = 0;
+    for (const auto& [lo, hi] : chords) {
+      if (reached >= length) break;
+      ASSERT_LE(lo, reached) << where << ": edge point at " << reached << " of " << length
+                             << " is uncovered";
+      reached = std::max(reached, hi);
+    }
+    ASSERT_GE(reached, length) << where;
+  }
+}
+
+TEST(SampleBoundaryTest, PinsConflictFreeCoveringDisksOnEveryShape) {
+  for (const char* shape : kShapes) {
+    const Domain domain = FromWktFile(shape);
+    for (const double r : {0.01, 0.03, 0.08}) {
+      for (uint64_t seed = 1; seed <= 4; ++seed) {
+        const SizingFunction sizing = Uniform(domain, r);
+        const auto s = SampleBoundary(domain, sizing, seed);
+        ASSERT_TRUE(s.ok()) << s.status();
+        ExpectPinnedInvariants(
+            domain, sizing, *s,
+            std::string(shape) + " r " + std::to_string(r) + " seed " + std::to_string(seed));
+        if (r == 0.01) {
+          EXPECT_EQ(s->skipped_vertex_count, 0) << shape;
+        }
+      }
+    }
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+      const SizingFunction sizing = Radial(domain);
+      const auto s = SampleBoundary(domain, sizing, seed);
+      ASSERT_TRUE(s.ok()) << s.status();
+      ExpectPinnedInvariants(domain, sizing, *s,
+                             std::string(shape) + " radial seed " + std::to_string(seed));
+    }
+  }
+}
+
+TEST(SampleBoundaryTest, CloseVerticesKeepTheFirstAndStayCovered) {
+  // The comb's spikes are 0.1 wide at the base: with r = 0.08 the base vertices of a spike lie
+  // inside each other's disks, so later ones are skipped, and its tips (8 degrees) are sharp.
+  const Domain domain = FromWktFile("comb.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.08);
+  const auto s = SampleBoundary(domain, sizing, 3);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_GT(s->skipped_vertex_count, 0);
+  EXPECT_EQ(s->centers[0], (Point2{0, 0}));  // the first vertex is always kept
+  ExpectPinnedInvariants(domain, sizing, *s, "comb r 0.08");
+}
+
+TEST(SampleBoundaryTest, DeterministicPerSeed) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.02);
+  const auto a = SampleBoundary(domain, sizing, 5);
+  const auto b = SampleBoundary(domain, sizing, 5);
+  const auto c = SampleBoundary(domain, sizing, 6);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  EXPECT_EQ(a->centers, b->centers);
+  EXPECT_NE(a->centers, c->centers);
+}
+
+TEST(SampleBoundaryTest, FirstEdgeSampleIsUniformOverTheUncoveredBoundary) {
+  // Unit square, r = 0.3: the corners cover 0.3 at each end of every edge, leaving [0.3, 0.7] on
+  // each of the 4 edges. The first edge sample must be uniform over those 1.6 units.
+  const Domain domain = *Domain::FromWkt("POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))");
+  const SizingFunction sizing = Uniform(domain, 0.3);
+  constexpr int kRuns = 4000;
+  int per_edge[4] = {0, 0, 0, 0};
+  double offset_sum = 0;
+  for (int seed = 0; seed < kRuns; ++seed) {
+    const auto s = SampleBoundary(domain, sizing, static_cast<uint64_t>(seed));
+    ASSERT_TRUE(s.ok());
+    ASSERT_EQ(s->vertex_count, 4);
+    ASSERT_GT(s->centers.size(), 4u);
+    const Point2 p = s->centers[4];
+    int edge;
+    double offset;
+    if (p.y == 0) {
+      edge = 0;
+      offset = p.x;
+    } else if (p.x == 1) {
+      edge = 1;
+      offset = p.y;
+    } else if (p.y == 1) {
+      edge = 2;
+      offset = 1 - p.x;
+    } else {
+      ASSERT_EQ(p.x, 0);
+      edge = 3;
+      offset = 1 - p.y;
+    }
+    ASSERT_GE(offset, 0.3 - 1e-12);
+    ASSERT_LE(offset, 0.7 + 1e-12);
+    ++per_edge[edge];
+    offset_sum += (offset - 0.3) / 0.4;
+  }
+  // Binomial(4000, 1/4): sd 27; uniform mean 0.5 with sd 0.0046.
+  for (const int n : per_edge) EXPECT_NEAR(n, kRuns / 4, 5 * 27);
+  EXPECT_NEAR(offset_sum / kRuns, 0.5, 5 * 0.0046);
+}
+
+TEST(SampleBoundaryTest, TorusIsRefused) {
+  const Domain torus = Torus();
+  const auto s = SampleBoundary(torus, Uniform(torus, 0.05), 1);
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(BoundarySubsegmentsTest, ChainsThePinnedPointsOfEveryRing) {
+  for (const char* shape : kShapes) {
+    const Domain domain = FromWktFile(shape);
+    // r = 0.01 pins every vertex (the annulus's inner edges are 0.0196 long), so the chain
+    // follows the edges exactly.
+    const SizingFunction sizing = Uniform(domain, 0.01);
+    const auto s = SampleBoundary(domain, sizing, 2);
+    ASSERT_TRUE(s.ok());
+    ASSERT_EQ(s->skipped_vertex_count, 0);
+    const std::vector<Segment2> segments = BoundarySubsegments(domain, s->centers);
+    // Every ring is a closed chain of its pinned points: one segment a pinned point.
+    EXPECT_EQ(segments.size(), s->centers.size()) << shape;
+    double length = 0, perimeter = 0;
+    for (const Segment2& seg : segments) {
+      length += Distance(seg.a, seg.b);
+      // Its middle is on the boundary: the segment follows an edge.
+      EXPECT_LE(DistanceToBoundary(domain, {(seg.a.x + seg.b.x) / 2, (seg.a.y + seg.b.y) / 2}),
+                1e-12)
+          << shape;
+    }
+    for (const Segment2& e : domain.boundary()) perimeter += Distance(e.a, e.b);
+    EXPECT_NEAR(length, perimeter, 1e-9 * perimeter) << shape;
+  }
+}
+
+}  // namespace
+}  // namespace disktune
