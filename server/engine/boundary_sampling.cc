@@ -278,6 +278,16 @@ absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
   return sampler.Run();
 }
 
+absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
+                                                        const SizingFunction& bound_sizing,
+                                                        uint64_t seed, const RunControl& control,
+                                                        const MpsOptions& options) {
+  absl::StatusOr<BoundarySampling> boundary = SampleBoundary(domain, bound_sizing, seed);
+  if (!boundary.ok()) return boundary.status();
+  if (control.ShouldStop()) return control.StopStatus();
+  return SampleMaximalPoissonDisks(domain, bound_sizing, boundary->centers, seed, control, options);
+}
+
 std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const Point2> pinned) {
   std::vector<Segment2> segments;
   if (domain.periodic() || pinned.empty()) return segments;

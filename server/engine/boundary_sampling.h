@@ -12,6 +12,9 @@
 #include "absl/status/statusor.h"
 #include "server/engine/domain.h"
 #include "server/engine/geometry.h"
+#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/packing.h"
+#include "server/engine/run_control.h"
 #include "server/engine/sizing_function.h"
 
 namespace disktune {
@@ -41,6 +44,15 @@ struct BoundarySampling {
 // RESOURCE_EXHAUSTED when the boundary is too long for the smallest radius.
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
                                                 const SizingFunction& bound_sizing, uint64_t seed);
+
+// A boundary-conforming packing of a polygon domain: SampleBoundary's disks as pinned disks, then
+// an unbiased MPS of the rest of D around them (SampleMaximalPoissonDisks with pinned disks).
+// Conflict-free and maximal as any MPS. Errors as the two calls.
+absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
+                                                        const SizingFunction& bound_sizing,
+                                                        uint64_t seed,
+                                                        const RunControl& control = {},
+                                                        const MpsOptions& options = {});
 
 // The boundary sub-segments between consecutive pinned points along every ring of D, in ring
 // order: the edges a boundary-conforming mesh must have. A pinned point belongs to an edge when it

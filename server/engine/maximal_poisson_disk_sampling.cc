@@ -9,6 +9,7 @@
 #include <limits>
 #include <new>
 #include <numbers>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -133,8 +134,9 @@ class Sampler {
         r_min_(sizing.min_radius()),
         r_max_(sizing.max_radius()) {}
 
-  absl::StatusOr<Packing> Run() {
+  absl::StatusOr<Packing> Run(std::span<const Point2> pinned) {
     if (absl::Status s = InitGrid(); !s.ok()) return s;
+    if (absl::Status s = AddPinned(pinned); !s.ok()) return s;
     estimate_ = std::max(1.0, EstimateMpsDiskCount(domain_, sizing_));
     for (level_ = 0;; ++level_) {
       side_ = std::ldexp(base_side_, -level_);
@@ -151,7 +153,17 @@ class Sampler {
     for (int y = 0; y < ny_; ++y) {
       const uint64_t* row = &cell_code_[BaseOf(0, y).index];
       for (int x = 0; x < nx_; ++x) {
-        if (row[x] != kEmpty) packing.Add(Center(row[x], x, y));
+        if (row[x] == kEmpty) continue;
+        if (pinned_cells_.empty()) {
+          packing.Add(Center(row[x], x, y));
+          continue;
+        }
+        const auto it = pinned_cells_.find(BaseOf(x, y).index);
+        if (it == pinned_cells_.end()) {
+          packing.Add(Center(row[x], x, y));
+        } else {
+          packing.AddPinned(it->second);  // the exact position, not the grid's code
+        }
       }
     }
     control_.Report({"sampling", packing.size(), 1.0});
@@ -233,6 +245,37 @@ class Sampler {
       }
     }
     live_ = active_.size();
+    return absl::OkStatus();
+  }
+
+  // Stores the pinned disks in the grid before any dart. A code rounds the centre to 2^-32 of a
+  // cell; the packing gets the exact centre back from pinned_cells_.
+  absl::Status AddPinned(std::span<const Point2> pinned) {
+    for (size_t i = 0; i < pinned.size(); ++i) {
+      const Point2 p = domain_.Wrap(pinned[i]);
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !domain_.Contains(p)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("pinned disk ", i, " at (", p.x, ", ", p.y, ") lies outside the domain"));
+      }
+      const BaseCell b = BaseOf(p);
+      const double r = sizing_.Radius(p);
+      const bool conflict = AnyNeighbour(b, [&](const Neighbour& nb) {
+        const double rr = std::min(r, CellRadius(nb.index)) * (1 - kEps);
+        return SquaredDistance(p, nb.center) < rr * rr;
+      });
+      if (conflict || cell_code_[b.index] != kEmpty) {
+        return absl::InvalidArgumentError(absl::StrCat("pinned disk ", i, " at (", p.x, ", ", p.y,
+                                                       ") conflicts with an earlier one"));
+      }
+      const auto lattice = [](double t) {
+        return static_cast<uint64_t>(std::clamp(std::nearbyint(t * 0x1.0p32), 0.0, 4294967295.0));
+      };
+      const uint64_t ox = lattice((p.x - origin_.x) / base_side_ - b.x);
+      uint64_t oy = lattice((p.y - origin_.y) / base_side_ - b.y);
+      if (((ox << 32) | oy) == kEmpty) --oy;  // the one lattice point reserved for empty cells
+      AddDisk(b, (ox << 32) | oy, p);
+      pinned_cells_.emplace(b.index, p);
+    }
     return absl::OkStatus();
   }
 
@@ -502,6 +545,8 @@ class Sampler {
   std::vector<Offset> offsets_;     // neighbour cells, nearest first
   HugeVector<Cell> active_;
   size_t live_ = 0;
+  // Padded-grid cell -> exact centre of its pinned disk (empty without pinned disks).
+  std::unordered_map<size_t, Point2> pinned_cells_;
 };
 
 }  // namespace
@@ -522,12 +567,21 @@ absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
                                                   const SizingFunction& bound_sizing, uint64_t seed,
                                                   const RunControl& control,
                                                   const MpsOptions& options) {
+  return SampleMaximalPoissonDisks(domain, bound_sizing, std::span<const Point2>(), seed, control,
+                                   options);
+}
+
+absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
+                                                  const SizingFunction& bound_sizing,
+                                                  std::span<const Point2> pinned, uint64_t seed,
+                                                  const RunControl& control,
+                                                  const MpsOptions& options) {
   if (!(bound_sizing.min_radius() > 0) ||
       !(bound_sizing.max_radius() >= bound_sizing.min_radius())) {
     return absl::FailedPreconditionError("the sizing function is not bound to the domain");
   }
   Sampler sampler(domain, bound_sizing, seed, control, options);
-  return sampler.Run();
+  return sampler.Run(pinned);
 }
 
 }  // namespace disktune

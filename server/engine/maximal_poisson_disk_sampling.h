@@ -5,9 +5,11 @@
 #define DISKTUNE_SERVER_ENGINE_MAXIMAL_POISSON_DISK_SAMPLING_H_
 
 #include <cstdint>
+#include <span>
 
 #include "absl/status/statusor.h"
 #include "server/engine/domain.h"
+#include "server/engine/geometry.h"
 #include "server/engine/packing.h"
 #include "server/engine/run_control.h"
 #include "server/engine/sizing_function.h"
@@ -34,6 +36,17 @@ double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_si
 // stops it, RESOURCE_EXHAUSTED when the background grid would be too large.
 absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
                                                   const SizingFunction& bound_sizing, uint64_t seed,
+                                                  const RunControl& control = {},
+                                                  const MpsOptions& options = {});
+
+// As above, around `pinned` disks placed first (the boundary disks of SampleBoundary): they come
+// out as pinned disks of the packing, at exactly these positions, and the rest of D is sampled
+// unbiased around them until maximal. They must lie in D and be conflict-free
+// (|p_i - p_j| >= min(r_i, r_j)); INVALID_ARGUMENT says which are not. The sampler's grid stores
+// them to 2^-32 of a cell (about 1e-10 r), well within the tolerance kEps of its predicates.
+absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
+                                                  const SizingFunction& bound_sizing,
+                                                  std::span<const Point2> pinned, uint64_t seed,
                                                   const RunControl& control = {},
                                                   const MpsOptions& options = {});
 

@@ -33,6 +33,16 @@ int32_t Packing::Add(Point2 p) {
   }
   radius_square_sum_ += r * r;
   grid_.Insert(id, p);
+  if (!pinned_.empty()) pinned_.push_back(0);
+  return id;
+}
+
+int32_t Packing::AddPinned(Point2 p) {
+  const int32_t id = Add(p);
+  // The first pinned disk brings the flags of every disk before it.
+  if (pinned_.empty()) pinned_.assign(centers_.size(), 0);
+  pinned_[id] = 1;
+  ++pinned_count_;
   return id;
 }
 
@@ -41,14 +51,17 @@ void Packing::Remove(int32_t i) {
   const double r = radius(i);
   radius_square_sum_ -= r * r;
   grid_.Erase(i, centers_[i]);
+  if (!pinned_.empty()) pinned_count_ -= pinned_[i];
   if (i != last) {
     grid_.Erase(last, centers_[last]);
     centers_[i] = centers_[last];
     if (!radii_.empty()) radii_[i] = radii_[last];
+    if (!pinned_.empty()) pinned_[i] = pinned_[last];
     grid_.Insert(i, centers_[i]);
   }
   centers_.pop_back();
   if (!radii_.empty()) radii_.pop_back();
+  if (!pinned_.empty()) pinned_.pop_back();
   if (centers_.empty()) radius_square_sum_ = 0;  // no drift carried into a new packing
 }
 
@@ -67,6 +80,7 @@ void Packing::Move(int32_t i, Point2 p) {
 void Packing::Reserve(size_t n) {
   centers_.reserve(n);
   if (!sizing_.uniform()) radii_.reserve(n);
+  if (!pinned_.empty()) pinned_.reserve(n);
   grid_.Reserve(n);
 }
 
@@ -101,7 +115,7 @@ double Packing::density() const {
 
 size_t Packing::MemoryBytes() const {
   return centers_.capacity() * sizeof(Point2) + radii_.capacity() * sizeof(double) +
-         grid_.MemoryBytes();
+         pinned_.capacity() * sizeof(uint8_t) + grid_.MemoryBytes();
 }
 
 }  // namespace disktune

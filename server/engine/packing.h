@@ -29,12 +29,17 @@ class Packing {
   // Empty when the sizing is uniform.
   const std::vector<double>& radii() const { return radii_; }
   double max_radius() const { return sizing_.max_radius(); }
+  // Pinned disks (boundary-conforming packings) are never moved nor removed by tuning.
+  bool pinned(int32_t i) const { return !pinned_.empty() && pinned_[i] != 0; }
+  int64_t pinned_count() const { return pinned_count_; }
 
   // Adds a disk centred at p (wrapped into the torus) with radius r(p); returns its index.
   int32_t Add(Point2 p);
-  // Removes disk i; the last disk takes index i.
+  // As Add, and marks the disk pinned.
+  int32_t AddPinned(Point2 p);
+  // Removes disk i; the last disk takes index i (and its pinned flag).
   void Remove(int32_t i);
-  // Moves disk i to p (wrapped), with radius r(p).
+  // Moves disk i to p (wrapped), with radius r(p); its pinned flag stays.
   void Move(int32_t i, Point2 p);
   void Reserve(size_t n);
 
@@ -65,6 +70,9 @@ class Packing {
   std::vector<Point2> centers_;
   std::vector<double> radii_;
   double radius_square_sum_ = 0;  // for density(); exact for uniform sizing
+  // One flag a disk once a disk is pinned; empty (no cost) in packings without pinned disks.
+  std::vector<uint8_t> pinned_;
+  int64_t pinned_count_ = 0;
   BackgroundGrid grid_;
 };
 

@@ -201,5 +201,62 @@ TEST(BoundarySubsegmentsTest, ChainsThePinnedPointsOfEveryRing) {
   }
 }
 
+// The pinned disks of a conforming packing, in packing order.
+std::vector<Point2> PinnedCenters(const Packing& packing) {
+  std::vector<Point2> out;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (packing.pinned(i)) out.push_back(packing.center(i));
+  }
+  return out;
+}
+
+TEST(SampleBoundaryConformingPackingTest, MaximalAroundExactlyTheBoundaryDisks) {
+  for (const char* shape : kShapes) {
+    const Domain domain = FromWktFile(shape);
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      for (const bool radial : {false, true}) {
+        const SizingFunction sizing = radial ? Radial(domain) : Uniform(domain, 0.015);
+        const std::string where = std::string(shape) + (radial ? " radial" : " uniform") +
+                                  " seed " + std::to_string(seed);
+        const auto boundary = SampleBoundary(domain, sizing, seed);
+        ASSERT_TRUE(boundary.ok());
+        const auto packing = SampleBoundaryConformingPacking(domain, sizing, seed);
+        ASSERT_TRUE(packing.ok()) << packing.status();
+        ExpectValid(*packing, where);
+        ASSERT_EQ(packing->pinned_count(), static_cast<int64_t>(boundary->centers.size())) << where;
+        // Every boundary disk is there at exactly its position, and no other disk is pinned.
+        std::vector<Point2> pinned = PinnedCenters(*packing);
+        std::vector<Point2> expected = boundary->centers;
+        const auto less = [](Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); };
+        std::sort(pinned.begin(), pinned.end(), less);
+        std::sort(expected.begin(), expected.end(), less);
+        EXPECT_EQ(pinned, expected) << where;
+        EXPECT_GT(packing->size(), packing->pinned_count()) << where;
+      }
+    }
+  }
+}
+
+TEST(SampleBoundaryConformingPackingTest, RefusesConflictingOrOutsidePinnedDisks) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.02);
+  const std::vector<Point2> close = {{0, 0}, {0.01, 0}};
+  EXPECT_EQ(SampleMaximalPoissonDisks(domain, sizing, close, 1).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  const std::vector<Point2> outside = {{0.8, 0.8}};
+  EXPECT_EQ(SampleMaximalPoissonDisks(domain, sizing, outside, 1).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(SampleBoundaryConformingPackingTest, WithoutPinnedDisksIsThePlainSampler) {
+  const Domain domain = FromWktFile("comb.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.02);
+  const auto plain = SampleMaximalPoissonDisks(domain, sizing, 9);
+  const auto none = SampleMaximalPoissonDisks(domain, sizing, std::span<const Point2>(), 9);
+  ASSERT_TRUE(plain.ok() && none.ok());
+  EXPECT_EQ(plain->centers(), none->centers());
+  EXPECT_EQ(plain->pinned_count(), 0);
+}
+
 }  // namespace
 }  // namespace disktune
