@@ -359,7 +359,7 @@ bool CrystalGrowthEjection::Attach(Packing& packing, Point2 a, double angle,
   const double strict = r_ * kClearShrink;
   packing.ForEachWithin(a, r_ * (1 + kEps), [&](int32_t j, Vector2 d) {
     const double d2 = SquaredLength(d);
-    if (IsFrozen(packing, j)) {
+    if (IsFrozen(packing, j) || packing.pinned(j)) {  // neither is removed
       blocked = blocked || d2 < strict * strict;
       return;
     }
@@ -389,7 +389,7 @@ bool CrystalGrowthEjection::Attach(Packing& packing, Point2 a, double angle,
     for (const Point2& c : void_.corners) {
       packing.ForEachWithin(domain.Wrap(c), 2 * r_, [&](int32_t j, Vector2 d) {
         const double d2 = SquaredLength(d);
-        if (d2 >= pick_d2 || IsFrozen(packing, j) ||
+        if (d2 >= pick_d2 || IsFrozen(packing, j) || packing.pinned(j) ||
             std::find(set_.begin(), set_.end(), j) != set_.end()) {
           return;
         }
@@ -476,7 +476,7 @@ PhaseAttempt CrystalGrowthEjection::Seed(Packing& packing, TuningRng& rng) {
   // nearest them, so that all grains are one lattice.
   for (int tries = 0; tries < 32; ++tries) {
     const auto s = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
-    if (IsFrozen(packing, s)) continue;
+    if (IsFrozen(packing, s) || packing.pinned(s)) continue;
     bool far = true;
     packing.ForEachWithin(packing.center(s), 2 * lattice_,
                           [&](int32_t j, Vector2) { far = far && !IsFrozen(packing, j); });
@@ -505,7 +505,7 @@ PhaseAttempt CrystalGrowthEjection::Seed(Packing& packing, TuningRng& rng) {
 
 PhaseAttempt CrystalGrowthEjection::ThinMobile(Packing& packing, TuningRng& rng) {
   const auto p = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
-  if (IsFrozen(packing, p)) return {};
+  if (IsFrozen(packing, p) || packing.pinned(p)) return {};
   const int64_t before = packing.size();
   const AttractorConstraints constraints{frozen_, lattice_};
   const PhaseAttempt outcome = attractor_.AttemptAt(packing, p, rng, &constraints);

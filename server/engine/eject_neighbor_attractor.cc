@@ -227,7 +227,7 @@ bool NeighborAttractorEjection::RelocateTarget(const Packing& packing, int32_t p
 
 PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, TuningRng& rng,
                                                   const AttractorConstraints* constraints) {
-  if (p < 0 || p >= packing.size() || Frozen(constraints, p)) return {};
+  if (p < 0 || p >= packing.size() || Frozen(constraints, p) || packing.pinned(p)) return {};
   const int32_t single[1] = {p};
   finder_.Find(packing, single, &void_);
   if (void_.corners.empty() && !void_.circle_points) {
@@ -242,7 +242,9 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
   neighbours_.clear();
   packing.ForEachWithin(packing.center(p), rp + packing.max_radius(), [&](int32_t j, Vector2 d) {
     const double reach = rp + packing.radius(j);
-    if (j != p && SquaredLength(d) < reach * reach && !Frozen(constraints, j)) {
+    // Pinned disks are not attracted; they stay as obstacles.
+    if (j != p && SquaredLength(d) < reach * reach && !Frozen(constraints, j) &&
+        !packing.pinned(j)) {
       neighbours_.push_back(j);
     }
   });

@@ -80,6 +80,7 @@ PhaseAttempt VoidDiameterEjection::Attempt(Packing& packing, TuningRng& rng) {
 PhaseAttempt VoidDiameterEjection::AttemptOn(Packing& packing, int32_t a, int32_t b,
                                              TuningRng& rng) {
   if (a == b || a < 0 || b < 0 || a >= packing.size() || b >= packing.size()) return {};
+  if (packing.pinned(a) || packing.pinned(b)) return {};  // pinned disks stay
   const int32_t removed[2] = {a, b};
   finder_.Find(packing, removed, &void_);
   // No corner: a and b are covered by the others without the new disk; that is an ejection of two,

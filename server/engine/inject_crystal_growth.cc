@@ -110,7 +110,7 @@ bool CrystalGrowthInjection::MoveTo(Packing& packing, int32_t* m, Point2 a,
   bool blocked = false;
   packing.ForEachWithin(a, r, [&](int32_t j, Vector2 d) {
     if (j == *m || SquaredLength(d) >= strict2) return;
-    if (IsFrozen(packing, j)) blocked = true;
+    if (IsFrozen(packing, j) || packing.pinned(j)) blocked = true;  // neither may be deleted
     set_.push_back(j);
   });
   if (blocked) return false;
@@ -188,7 +188,7 @@ PhaseAttempt CrystalGrowthInjection::Grow(Packing& packing, TuningRng& rng) {
       const double d2 = SquaredLength(d);
       if (IsFrozen(packing, j)) {
         if (d2 < strict2) stale = true;
-      } else if (d2 < best) {
+      } else if (d2 < best && !packing.pinned(j)) {  // a pinned disk never moves
         best = d2;
         m = j;
       }
@@ -208,14 +208,16 @@ PhaseAttempt CrystalGrowthInjection::Nucleate(Packing& packing, TuningRng& rng) 
   const double r = packing.max_radius();
   for (int tries = 0; tries < options_.max_stale_attractors; ++tries) {
     auto s = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
-    if (IsFrozen(packing, s)) continue;
+    if (IsFrozen(packing, s) || packing.pinned(s)) continue;  // no crystal from the boundary
     // The nearest mobile neighbour moves onto s's circle: the nucleus is a pair r apart.
     int32_t t = -1;
     Vector2 dt{0, 0};
     double best = std::numeric_limits<double>::infinity();
     packing.ForEachWithin(packing.center(s), 2 * r, [&](int32_t j, Vector2 d) {
       const double d2 = SquaredLength(d);
-      if (j != s && d2 > 0 && d2 < best && !IsFrozen(packing, j)) best = d2, t = j, dt = d;
+      if (j != s && d2 > 0 && d2 < best && !IsFrozen(packing, j) && !packing.pinned(j)) {
+        best = d2, t = j, dt = d;
+      }
     });
     if (t < 0) continue;
     const Point2 a = domain.Wrap(packing.center(s) + (r / std::sqrt(best)) * dt);

@@ -47,7 +47,10 @@ PhaseAttempt NeighborRepellerInjection::AttemptAt(Packing& packing, int32_t p, T
   neighbours_.clear();
   const double reach = 2 * r * (1 + kEps);
   packing.ForEachWithin(pc, reach, [&](int32_t j, Vector2 d) {
-    if (j != p && SquaredLength(d) < reach * reach) neighbours_.push_back(j);
+    // Pinned disks are not pushed; they stay as obstacles.
+    if (j != p && !packing.pinned(j) && SquaredLength(d) < reach * reach) {
+      neighbours_.push_back(j);
+    }
   });
   std::sort(neighbours_.begin(), neighbours_.end());  // independent of the grid's order
   for (size_t k = neighbours_.size(); k > 1; --k) {

@@ -23,7 +23,8 @@ PhaseAttempt VoidDiameterInjection::Attempt(Packing& packing, TuningRng& rng) {
 }
 
 PhaseAttempt VoidDiameterInjection::AttemptAt(Packing& packing, int32_t p, TuningRng& rng) {
-  if (p < 0 || p >= packing.size()) return {};
+  // A pinned disk (boundary-conforming packings) is never replaced.
+  if (p < 0 || p >= packing.size() || packing.pinned(p)) return {};
   const int32_t removed[1] = {p};
   finder_.Find(packing, removed, &void_);
   // No corner: p's disk is covered by the others (or only touches them); nothing to inject.
