@@ -290,6 +290,15 @@ absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
 
 std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const Point2> pinned) {
   std::vector<Segment2> segments;
+  for (const auto& [i, j] : BoundarySubsegmentIndices(domain, pinned)) {
+    segments.push_back({pinned[i], pinned[j]});
+  }
+  return segments;
+}
+
+std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain& domain,
+                                                                   std::span<const Point2> pinned) {
+  std::vector<std::pair<int32_t, int32_t>> segments;
   if (domain.periodic() || pinned.empty()) return segments;
   const Box2& box = domain.bounding_box();
   const double size = std::max(box.width(), box.height());
@@ -332,9 +341,9 @@ std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const 
       while (chain.size() > 1 && pinned[chain.back()] == pinned[chain.front()]) chain.pop_back();
       if (chain.size() < 2) continue;
       for (size_t k = 0; k + 1 < chain.size(); ++k) {
-        segments.push_back({pinned[chain[k]], pinned[chain[k + 1]]});
+        segments.emplace_back(chain[k], chain[k + 1]);
       }
-      if (chain.size() > 2) segments.push_back({pinned[chain.back()], pinned[chain.front()]});
+      if (chain.size() > 2) segments.emplace_back(chain.back(), chain.front());
     }
   }
   return segments;

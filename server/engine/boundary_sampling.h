@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -59,6 +60,9 @@ absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
 // lies within 1e-11 of the bounding box's size from it. Rings with fewer than two pinned points
 // give no segment; a ring with exactly two gives one.
 std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const Point2> pinned);
+// The same sub-segments as pairs of indices into `pinned`.
+std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain& domain,
+                                                                   std::span<const Point2> pinned);
 
 }  // namespace disktune
 

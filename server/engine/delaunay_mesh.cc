@@ -1,10 +1,12 @@
 #include "server/engine/delaunay_mesh.h"
 
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Periodic_2_Delaunay_triangulation_2.h>
 #include <CGAL/Periodic_2_Delaunay_triangulation_traits_2.h>
 #include <CGAL/Spatial_sort_traits_adapter_2.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <CGAL/property_map.h>
 #include <CGAL/spatial_sort.h>
@@ -16,11 +18,13 @@
 #include <new>
 #include <numeric>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/boundary_sampling.h"
 #include "server/engine/status_macros.h"
 
 namespace disktune {
@@ -40,6 +44,16 @@ bool SiteLess(const Site& a, const Site& b) {
 using SiteVb = CGAL::Triangulation_vertex_base_with_info_2<Site, Kernel>;
 using SiteTds = CGAL::Triangulation_data_structure_2<SiteVb>;
 using Delaunay = CGAL::Delaunay_triangulation_2<Kernel, SiteTds>;
+// Boundary-conforming packings: the boundary sub-segments are constraints. Exact_predicates_tag
+// tolerates a centre on a constraint (it splits there); a crossing would add a vertex with the
+// default info (index -1), which is reported.
+// Face info: the nesting level in the constraints (-1 until marked); odd levels are inside D.
+using ConstrainedFb =
+    CGAL::Triangulation_face_base_with_info_2<int, Kernel,
+                                              CGAL::Constrained_triangulation_face_base_2<Kernel>>;
+using ConstrainedTds = CGAL::Triangulation_data_structure_2<SiteVb, ConstrainedFb>;
+using ConstrainedDelaunay =
+    CGAL::Constrained_Delaunay_triangulation_2<Kernel, ConstrainedTds, CGAL::Exact_predicates_tag>;
 
 using PeriodicTraits = CGAL::Periodic_2_Delaunay_triangulation_traits_2<Kernel>;
 using PeriodicVb = CGAL::Triangulation_vertex_base_with_info_2<
@@ -60,13 +74,14 @@ using SitePoint = std::pair<Kernel::Point_2, Site>;
 
 // Inserts the sites in a spatially sorted order, each from the face of the last one. Sorting
 // the pairs themselves (CGAL's insert_with_info sorts indices) keeps the walk cache-friendly.
-void InsertSorted(std::vector<SitePoint>* sites, Delaunay* t) {
+template <typename Triangulation>
+void InsertSorted(std::vector<SitePoint>* sites, Triangulation* t) {
   using SortTraits =
       CGAL::Spatial_sort_traits_adapter_2<Kernel, CGAL::First_of_pair_property_map<SitePoint>>;
   CGAL::spatial_sort(sites->begin(), sites->end(), SortTraits());
-  Delaunay::Face_handle hint;
+  typename Triangulation::Face_handle hint;
   for (const SitePoint& s : *sites) {
-    const Delaunay::Vertex_handle v = t->insert(s.first, hint);
+    const typename Triangulation::Vertex_handle v = t->insert(s.first, hint);
     v->info() = s.second;
     hint = v->face();
   }
@@ -254,7 +269,69 @@ absl::Status TorusMesh(const Packing& packing, const RunControl& control, Triang
   return TorusByPeriodicTriangulation(packing, control, mesh);
 }
 
-absl::Status PolygonMesh(const Packing& packing, const RunControl& control, TriangleMesh* mesh) {
+// The boundary sub-segments of a conforming packing as constraints, between the vertices of its
+// pinned disks.
+absl::Status InsertBoundaryConstraints(const Packing& packing, ConstrainedDelaunay* t) {
+  std::vector<Point2> pinned;
+  std::vector<int32_t> disk;  // pinned index -> disk index
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (!packing.pinned(i)) continue;
+    pinned.push_back(packing.center(i));
+    disk.push_back(i);
+  }
+  std::vector<ConstrainedDelaunay::Vertex_handle> vertex(packing.size());
+  for (const auto v : t->finite_vertex_handles()) vertex[v->info().index] = v;
+  for (const auto& [i, j] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
+    t->insert_constraint(vertex[disk[i]], vertex[disk[j]]);
+  }
+  if (t->number_of_vertices() != static_cast<size_t>(packing.size())) {
+    return absl::FailedPreconditionError(
+        "the boundary sub-segments between pinned disks cross each other (a radius too large "
+        "for the polygon's features); use a smaller radius");
+  }
+  return absl::OkStatus();
+}
+
+// Marks every face of `t` with its nesting level in the constraints: 0 for the faces reachable
+// from the infinite face without crossing a constraint, +1 for each constraint crossed. Exact,
+// unlike a centroid test, for slivers between nearly collinear boundary points.
+void MarkNestingLevels(ConstrainedDelaunay* t) {
+  for (const auto f : t->all_face_handles()) f->info() = -1;
+  std::vector<ConstrainedDelaunay::Edge> border;
+  std::vector<ConstrainedDelaunay::Face_handle> queue;
+  const auto flood = [&](ConstrainedDelaunay::Face_handle start, int level) {
+    if (start->info() != -1) return;
+    queue.assign(1, start);
+    while (!queue.empty()) {
+      const ConstrainedDelaunay::Face_handle f = queue.back();
+      queue.pop_back();
+      if (f->info() != -1) continue;
+      f->info() = level;
+      for (int i = 0; i < 3; ++i) {
+        const ConstrainedDelaunay::Face_handle n = f->neighbor(i);
+        if (n->info() != -1) continue;
+        if (t->is_constrained({f, i})) {
+          border.push_back({f, i});
+        } else {
+          queue.push_back(n);
+        }
+      }
+    }
+  };
+  flood(t->infinite_face(), 0);
+  for (size_t k = 0; k < border.size(); ++k) {  // border grows while flooding
+    const ConstrainedDelaunay::Edge e = border[k];
+    const ConstrainedDelaunay::Face_handle n = e.first->neighbor(e.second);
+    flood(n, e.first->info() + 1);
+  }
+}
+
+// Plain Delaunay, or constrained Delaunay with the boundary sub-segments for packings with pinned
+// disks (a plain Delaunay edge between consecutive pinned points can be missing where other
+// parts of D come close: thin gaps, across a hole, at sharp corners).
+template <typename Triangulation>
+absl::Status PolygonMeshWith(const Packing& packing, const RunControl& control,
+                             TriangleMesh* mesh) {
   const int64_t n = packing.size();
   std::vector<SitePoint> sites;
   sites.reserve(n);
@@ -262,9 +339,14 @@ absl::Status PolygonMesh(const Packing& packing, const RunControl& control, Tria
     const Point2 p = packing.center(i);
     sites.push_back({Kernel::Point_2(p.x, p.y), Site{i, {}}});
   }
-  Delaunay t;
+  Triangulation t;
   InsertSorted(&sites, &t);
   if (t.number_of_vertices() != sites.size()) return CoincidentCentresError(packing);
+  constexpr bool kConstrained = std::is_same_v<Triangulation, ConstrainedDelaunay>;
+  if constexpr (kConstrained) {
+    RETURN_IF_ERROR(InsertBoundaryConstraints(packing, &t));
+    MarkNestingLevels(&t);
+  }
   if (control.ShouldStop()) return control.StopStatus();
   control.Report({"meshing", n, 0.6});
   if (t.dimension() < 2) return absl::OkStatus();
@@ -273,15 +355,26 @@ absl::Status PolygonMesh(const Packing& packing, const RunControl& control, Tria
   int64_t count = 0;
   for (const auto f : t.finite_face_handles()) {
     if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
-    const auto& a = f->vertex(0)->point();
-    const auto& b = f->vertex(1)->point();
-    const auto& c = f->vertex(2)->point();
-    const Point2 centroid{(a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3};
-    if (!domain.Contains(centroid)) continue;
+    if constexpr (kConstrained) {
+      if (f->info() % 2 == 0) continue;  // outside the boundary chain
+    } else {
+      const auto& a = f->vertex(0)->point();
+      const auto& b = f->vertex(1)->point();
+      const auto& c = f->vertex(2)->point();
+      const Point2 centroid{(a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3};
+      if (!domain.Contains(centroid)) continue;
+    }
     mesh->triangles.push_back(
         {f->vertex(0)->info().index, f->vertex(1)->info().index, f->vertex(2)->info().index});
   }
   return absl::OkStatus();
+}
+
+absl::Status PolygonMesh(const Packing& packing, const RunControl& control, TriangleMesh* mesh) {
+  if (packing.pinned_count() > 0) {
+    return PolygonMeshWith<ConstrainedDelaunay>(packing, control, mesh);
+  }
+  return PolygonMeshWith<Delaunay>(packing, control, mesh);
 }
 
 absl::StatusOr<TriangleMesh> Mesh(const Packing& packing, const RunControl& control) {

@@ -52,9 +52,15 @@ struct TriangleMesh {
 // (0, 0). The band is widened until every kept triangle's empty circle lies inside it; when
 // cocircular centres make copies disagree, CGAL's Periodic_2_Delaunay_triangulation_2 (which
 // breaks such ties consistently) is used instead.
-// Polygon: the Delaunay triangles of the centres whose centroid lies in D. Boundary conformity
-// is not enforced here: it comes from boundary-conforming packings (issue 4), whose pinned
-// boundary disks make the Delaunay edges follow the boundary.
+// Polygon: the Delaunay triangles of the centres whose centroid lies in D. For a
+// boundary-conforming packing (one with pinned disks, SampleBoundaryConformingPacking) it is the
+// constrained Delaunay triangulation (CGAL Constrained_Delaunay_triangulation_2) with every
+// boundary sub-segment between consecutive pinned points (BoundarySubsegments) as a constraint,
+// keeping the triangles an odd number of constraints in from the outside: the sub-segments are
+// then edges of the mesh, no triangle crosses the boundary, and the triangles tile D
+// exactly when every polygon vertex is pinned (a skipped vertex is cut off by a chord). Plain
+// Delaunay alone can miss such an edge where other parts of D come close (thin gaps, across a
+// hole); away from those the constrained triangulation is the Delaunay one.
 // Errors: INVALID_ARGUMENT for non-finite or coincident centres, FAILED_PRECONDITION when a
 // torus packing is too sparse to triangulate periodically, CANCELLED / DEADLINE_EXCEEDED from
 // `control` (polled between stages), INTERNAL when CGAL throws, RESOURCE_EXHAUSTED when out of

@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "server/engine/boundary_sampling.h"
+#include "server/engine/density_tuner.h"
 #include "server/engine/domain.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/mesh_quality.h"
@@ -268,6 +270,124 @@ TEST(DelaunayMeshTest, ConvexPolygonKeepsTheWholeTriangulation) {
     const int64_t v = packing->size();
     EXPECT_EQ(v - q->edge_count + q->triangle_count, 1);
     EXPECT_EQ(q->triangle_count, 2 * v - 2 - q->boundary_edge_count);
+  }
+}
+
+// The boundary sub-segments of a packing's pinned disks, as disk index pairs.
+std::vector<std::pair<int32_t, int32_t>> SubsegmentDisks(const Packing& packing) {
+  std::vector<Point2> pinned;
+  std::vector<int32_t> disk;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (packing.pinned(i)) {
+      pinned.push_back(packing.center(i));
+      disk.push_back(i);
+    }
+  }
+  std::vector<std::pair<int32_t, int32_t>> out;
+  for (const auto& [i, j] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
+    out.emplace_back(disk[i], disk[j]);
+  }
+  return out;
+}
+
+std::set<std::pair<int32_t, int32_t>> UndirectedEdges(const TriangleMesh& m) {
+  std::set<std::pair<int32_t, int32_t>> edges;
+  for (const auto& t : m.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      edges.insert(std::minmax(t[k], t[(k + 1) % 3]));
+    }
+  }
+  return edges;
+}
+
+int MissingSubsegments(const Packing& packing, const TriangleMesh& m) {
+  const auto edges = UndirectedEdges(m);
+  int missing = 0;
+  for (const auto& [i, j] : SubsegmentDisks(packing))
+    missing += edges.count(std::minmax(i, j)) == 0;
+  return missing;
+}
+
+// Whether every polygon vertex is the centre of a pinned disk (then the mesh tiles D exactly).
+bool EveryVertexPinned(const Packing& packing) {
+  std::set<std::pair<double, double>> pinned;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (packing.pinned(i)) pinned.insert({packing.center(i).x, packing.center(i).y});
+  }
+  for (const Point2& v : packing.domain().vertices()) {
+    if (pinned.count({v.x, v.y}) == 0) return false;
+  }
+  return true;
+}
+
+void ExpectConforming(const Packing& packing, const std::string& where) {
+  const auto mesh = DelaunayMesh(packing);
+  ASSERT_TRUE(mesh.ok()) << where << ": " << mesh.status();
+  ASSERT_GT(SubsegmentDisks(packing).size(), 0u) << where;
+  EXPECT_EQ(MissingSubsegments(packing, *mesh), 0) << where;
+  double area = 0;
+  for (int64_t t = 0; t < mesh->triangle_count(); ++t) {
+    const double a = SignedArea(*mesh, t);
+    ASSERT_GT(a, 0) << where;
+    area += a;
+  }
+  ASSERT_TRUE(EveryVertexPinned(packing)) << where;
+  const double expected = packing.domain().area();
+  EXPECT_NEAR(area, expected, 1e-9 * expected) << where;
+}
+
+// A copy without the pinned flags: the plain Delaunay path on the same centres.
+Packing Unpinned(const Packing& packing) {
+  Packing out(packing.domain(), packing.sizing());
+  for (const Point2& p : packing.centers()) out.Add(p);
+  return out;
+}
+
+TEST(DelaunayMeshTest, ConformingPackingsHaveEveryBoundarySubsegmentAsAnEdge) {
+  int plain_missing = 0;
+  for (const char* shape :
+       {"annulus_notch.wkt", "comb.wkt", "l_shape_holes.wkt", "multipolygon.wkt"}) {
+    const Domain domain = FromWktFile(shape);
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      for (const bool radial : {false, true}) {
+        // Radii below the annulus's 0.0196 edges, so every vertex is pinned.
+        const SizingFunction sizing =
+            radial ? *SizingFunction::Radial({0.5, 0.5}, 0.006, 0.05, 0.006, 0.019)->BindTo(domain)
+                   : *SizingFunction::Uniform(0.012)->BindTo(domain);
+        const auto packing = SampleBoundaryConformingPacking(domain, sizing, seed);
+        ASSERT_TRUE(packing.ok()) << packing.status();
+        const std::string where = std::string(shape) + (radial ? " radial" : " uniform") +
+                                  " seed " + std::to_string(seed);
+        ExpectConforming(*packing, where);
+        const Packing plain = Unpinned(*packing);
+        const auto plain_mesh = DelaunayMesh(plain);
+        ASSERT_TRUE(plain_mesh.ok());
+        plain_missing += MissingSubsegments(*packing, *plain_mesh);
+      }
+    }
+  }
+  // Why the conforming path is constrained: plain Delaunay of the same centres misses some
+  // (51 when measured: 41 in the comb, whose 8-degree spikes bring edges close, 7 at the
+  // annulus's notch, 3 in the L-shape and the multipolygon).
+  std::printf("plain Delaunay misses %d boundary sub-segments over the 24 conforming packings\n",
+              plain_missing);
+  EXPECT_GT(plain_missing, 0);
+}
+
+TEST(DelaunayMeshTest, ConformingAfterTuning) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = *SizingFunction::Uniform(0.02)->BindTo(domain);
+  for (const double target : {0.7, 0.45}) {
+    auto packing = SampleBoundaryConformingPacking(domain, sizing, 4);
+    ASSERT_TRUE(packing.ok());
+    TuningOptions options;
+    options.target_density = target;
+    options.seed = 2;
+    auto tuner = DensityTuner::Create(*packing, options);
+    ASSERT_TRUE(tuner.ok());
+    tuner->RunToStop(*packing, RunControl());
+    EXPECT_NEAR(packing->density(), target, 0.001);
+    ExpectConforming(*packing, "L-shape tuned to " + std::to_string(target));
   }
 }
 
