@@ -370,6 +370,10 @@ void PrintSession(const v1::Session& s) {
   PrintField("domain", DomainSummary(s.domain()));
   PrintField("sizing", SizingSummary(s.sizing()));
   PrintField("seed", std::to_string(s.seed()));
+  if (s.boundary_conforming()) {
+    PrintField("boundary", Format("conforming, %lld pinned disks",
+                                  static_cast<long long>(s.pinned_disk_count())));
+  }
   PrintField("created", google::protobuf::util::TimeUtil::ToString(s.create_time()));
   PrintField("generated in", Format("%.3f s", s.generate_seconds()));
   PrintStats(s.stats());
@@ -378,10 +382,14 @@ void PrintSession(const v1::Session& s) {
 // The one-line verdict `create` writes to stderr (stdout keeps just the name, for scripts).
 std::string CreatedSummary(const v1::Session& s) {
   const v1::PackingStats& st = s.stats();
+  const std::string pinned =
+      s.boundary_conforming()
+          ? Format(" (%lld pinned on the boundary)", static_cast<long long>(s.pinned_disk_count()))
+          : "";
   return Format(
-      "created %s: %lld disks, density %.4f, %s, %s (seed %llu; sampled in %.2f s, "
+      "created %s: %lld disks%s, density %.4f, %s, %s (seed %llu; sampled in %.2f s, "
       "verified in %.2f s)",
-      s.name().c_str(), static_cast<long long>(st.disk_count()), st.density(),
+      s.name().c_str(), static_cast<long long>(st.disk_count()), pinned.c_str(), st.density(),
       st.conflict_free() ? "conflict-free" : "NOT conflict-free",
       st.maximal() ? "maximal" : "NOT maximal", static_cast<unsigned long long>(s.seed()),
       s.generate_seconds(), st.verify_seconds());
@@ -1078,6 +1086,7 @@ int main(int argc, char** argv) {
   CLI::App* create = app.add_subcommand("create", "sample a packing into a new session");
   std::string domain_kind, side_text, wkt_file, radius_text, sizing_spec, id;
   std::optional<uint64_t> seed;
+  bool conform_boundary = false;
   create->add_option("--domain", domain_kind, "domain kind: torus (with --side)")
       ->check(CLI::IsMember({"torus"}));
   create->add_option("--side", side_text, "torus side length");
@@ -1093,10 +1102,14 @@ int main(int argc, char** argv) {
                  "Examples:\n"
                  "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
                  "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
+                 "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
                  "  disktune create --domain torus --side 1 --sizing "
                  "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
   create->add_option("--seed", seed, "random seed (the server picks one when unset)");
   create->add_option("--id", id, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
+  create->add_flag("--conform-boundary", conform_boundary,
+                   "polygon domains: pin disks at every vertex and along every edge first, so "
+                   "that tuning keeps them and `mesh` conforms to the boundary");
 
   std::string name;
   CLI::App* get = app.add_subcommand("get", "show a session");
@@ -1287,6 +1300,7 @@ int main(int argc, char** argv) {
         *session->mutable_sizing() = ParseSizing(sizing_spec);
       }
       if (seed.has_value()) session->set_seed(*seed);
+      session->set_boundary_conforming(conform_boundary);
       grpc::ClientContext context;
       client.Prepare(&context);
       v1::Session response;

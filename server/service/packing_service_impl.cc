@@ -20,6 +20,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
+#include "server/engine/boundary_sampling.h"
 #include "server/engine/delaunay_mesh.h"
 #include "server/engine/density_tuner.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
@@ -244,6 +245,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   const std::shared_lock<std::shared_mutex> lock(entry.mutex());
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
+  out->set_pinned_disk_count(entry.packing().pinned_count());
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
   return absl::OkStatus();
 }
@@ -288,12 +290,21 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         bound->min_radius(), box.width(), box.height(), cells, max_cells));
   }
   const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
+  if (session.boundary_conforming() && domain.periodic()) {
+    return absl::InvalidArgumentError(
+        "session.boundary_conforming needs a polygon domain (session.domain.wkt): the torus has "
+        "no boundary to conform to; unset it for torus sessions");
+  }
 
   const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
-  absl::StatusOr<Packing> sampled = SampleMaximalPoissonDisks(domain, *bound, seed, call.control());
+  absl::StatusOr<Packing> sampled =
+      session.boundary_conforming()
+          ? SampleBoundaryConformingPacking(domain, *bound, seed, call.control())
+          : SampleMaximalPoissonDisks(domain, *bound, seed, call.control());
   if (!sampled.ok()) return call.Explain(sampled.status());
   Packing packing = *std::move(sampled);
+  const int64_t pinned_count = packing.pinned_count();
   const double generate_seconds = SecondsSince(start);
   const auto verify_start = SteadyClock::now();
   absl::StatusOr<PackingStats> verified = VerifyPacking(packing, call.control());
@@ -319,6 +330,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   *spec.mutable_domain() = session.domain();
   *spec.mutable_sizing() = session.sizing();
   spec.set_seed(seed);
+  spec.set_boundary_conforming(session.boundary_conforming());
   *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
   spec.set_generate_seconds(generate_seconds);
   // A caller that gave up during verification gets CANCELLED / DEADLINE_EXCEEDED and must not
@@ -331,6 +343,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
+  response->set_pinned_disk_count(pinned_count);
   response->set_revision(cached.revision);
   StatsToProto(cached.stats, cached.revision, cached.verify_seconds, response->mutable_stats());
   return absl::OkStatus();
