@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -15,9 +16,11 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "disktune/v1/packing_service.pb.h"
@@ -273,6 +276,99 @@ TEST_F(DisktuneTest, RadialTorusAndPolygonWithHole) {
   EXPECT_THAT(get.out, ::testing::ContainsRegex("name: +sessions/polygon\n"));
   EXPECT_THAT(get.out, ::testing::ContainsRegex("domain: +polygon \\(95 bytes of WKT\\)\n"));
   EXPECT_THAT(get.out, ::testing::ContainsRegex("maximal: +yes \\(max gap ratio"));
+}
+
+// The rings of kWkt, for the conformity check of the exported mesh.
+const std::vector<std::vector<std::pair<double, double>>> kRings = {
+    {{0, 0}, {3, 0}, {3, 1}, {1.2, 1}, {1, 3}, {0, 3}},
+    {{0.3, 0.3}, {0.8, 0.3}, {0.8, 0.8}, {0.3, 0.8}}};
+
+TEST_F(DisktuneTest, ConformingPolygonMeshFollowsTheBoundaryAfterTune) {
+  const fs::path wkt = Dir() / "l_conforming.wkt";
+  WriteText(wkt, kWkt);
+  const RunResult create = Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05",
+                                "--conform-boundary", "--seed", "3", "--id", "conforming"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  EXPECT_THAT(create.err, ::testing::ContainsRegex("pinned on the boundary"));
+  const RunResult got = Run({"get", "conforming", "--json"});
+  ASSERT_EQ(got.exit_code, 0) << got.err;
+  EXPECT_THAT(got.out, HasSubstr("\"boundary_conforming\": true"));
+  const double pinned = JsonNumber(got.out, "pinned_disk_count");
+  EXPECT_GT(pinned, 10);
+  const RunResult tune = Run({"tune", "conforming", "--target", "0.7", "--json"});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  const fs::path obj = Dir() / "conforming.obj";
+  const RunResult mesh = Run({"mesh", "conforming", "--out", obj.string()});
+  ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
+
+  // Read the OBJ back: vertices and 1-based faces.
+  std::vector<std::pair<double, double>> v;
+  std::set<std::pair<int, int>> edges;
+  double area = 0;
+  std::istringstream in(ReadText(obj));
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream fields(line);
+    std::string tag;
+    fields >> tag;
+    if (tag == "v") {
+      double x, y;
+      fields >> x >> y;
+      v.emplace_back(x, y);
+    } else if (tag == "f") {
+      int a, b, c;
+      fields >> a >> b >> c;
+      --a, --b, --c;
+      edges.insert(std::minmax(a, b));
+      edges.insert(std::minmax(b, c));
+      edges.insert(std::minmax(c, a));
+      area += ((v[b].first - v[a].first) * (v[c].second - v[a].second) -
+               (v[b].second - v[a].second) * (v[c].first - v[a].first)) /
+              2;
+    }
+  }
+  ASSERT_FALSE(edges.empty());
+  // Along every ring, the vertices on its edges in order: each consecutive pair is a mesh edge.
+  int on_boundary = 0, checked = 0, missing = 0;
+  double polygon_area = 0;
+  for (size_t ring = 0; ring < kRings.size(); ++ring) {
+    const auto& r = kRings[ring];
+    std::vector<int> chain;
+    for (size_t k = 0; k < r.size(); ++k) {
+      const auto [ax, ay] = r[k];
+      const auto [bx, by] = r[(k + 1) % r.size()];
+      polygon_area += (ring == 0 ? 1 : -1) * (ax * by - bx * ay) / 2;
+      const double len = std::hypot(bx - ax, by - ay);
+      std::vector<std::pair<double, int>> along;
+      for (size_t i = 0; i < v.size(); ++i) {
+        const double ux = v[i].first - ax, uy = v[i].second - ay;
+        const double t = (ux * (bx - ax) + uy * (by - ay)) / len;
+        const double off = (ux * (by - ay) - uy * (bx - ax)) / len;
+        if (std::abs(off) <= 1e-12 && t >= -1e-12 && t <= len + 1e-12) {
+          along.emplace_back(t, static_cast<int>(i));
+        }
+      }
+      std::sort(along.begin(), along.end());
+      for (const auto& [t, i] : along) {
+        if (chain.empty() || v[chain.back()] != v[i]) chain.push_back(i);
+      }
+    }
+    if (chain.size() > 1 && v[chain.back()] == v[chain.front()]) chain.pop_back();
+    on_boundary += static_cast<int>(chain.size());
+    for (size_t k = 0; k < chain.size(); ++k) {
+      ++checked;
+      missing += edges.count(std::minmax(chain[k], chain[(k + 1) % chain.size()])) == 0;
+    }
+  }
+  EXPECT_EQ(on_boundary, static_cast<int>(pinned));  // the pinned disks, all still there
+  EXPECT_GT(checked, 10);
+  EXPECT_EQ(missing, 0);
+  EXPECT_NEAR(area, polygon_area, 1e-9 * polygon_area);
+
+  const RunResult torus =
+      Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.05", "--conform-boundary"});
+  EXPECT_EQ(torus.exit_code, 1);
+  EXPECT_THAT(torus.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(torus.err, HasSubstr("boundary_conforming needs a polygon domain"));
 }
 
 TEST_F(DisktuneTest, ListDeleteAndNotFound) {
