@@ -21,7 +21,8 @@ constexpr double kPieceLength = 0.5;
 // samples the predicates cannot tell from covered.
 constexpr double kNegligible = 1e-10;
 // More pieces than this are refused: the boundary is far too long for the smallest radius.
-constexpr double kMaxPieces = 64.0 * 1024 * 1024;
+// (About 100 bytes a piece while sampling.)
+constexpr double kMaxPieces = 16.0 * 1024 * 1024;
 
 // SplitMix64: a small generator spelled out so that a seed gives the same boundary everywhere.
 class Random {
@@ -47,11 +48,26 @@ class LengthTree {
   explicit LengthTree(size_t n) : tree_(n + 1, 0.0), value_(n, 0.0) {}
   void Set(size_t i, double v) {
     const double delta = v - value_[i];
+    live_ += (v > 0 ? 1 : 0) - (value_[i] > 0 ? 1 : 0);
     value_[i] = v;
     total_ += delta;
     for (size_t k = i + 1; k < tree_.size(); k += k & (~k + 1)) tree_[k] += delta;
   }
+  // Recomputes the sums from the values, dropping the round-off that updates accumulate.
+  void Rebuild() {
+    std::fill(tree_.begin(), tree_.end(), 0.0);
+    total_ = 0;
+    for (size_t i = 0; i < value_.size(); ++i) {
+      total_ += value_[i];
+      tree_[i + 1] += value_[i];
+      const size_t parent = (i + 1) + ((i + 1) & (~(i + 1) + 1));
+      if (parent < tree_.size()) tree_[parent] += tree_[i + 1];
+    }
+  }
   double total() const { return total_; }
+  // Pieces with an uncovered part: the loop's exact stopping rule (the float total may not reach
+  // 0 exactly).
+  size_t live() const { return live_; }
   // The piece holding position u in [0, total), and u's offset in it.
   size_t Find(double* u) const {
     size_t pos = 0;
@@ -73,6 +89,7 @@ class LengthTree {
   std::vector<double> tree_;
   std::vector<double> value_;
   double total_ = 0;
+  size_t live_ = 0;
 };
 
 // Buckets of cell side `side` keyed by cell: local queries without a grid over the whole box.
@@ -170,14 +187,23 @@ class BoundarySampler {
       tree.Set(static_cast<size_t>(i), UncoveredLength(pieces_[i]));
     };
     int misses = 0;
-    while (tree.total() > kNegligible * r_min_) {
+    int stale = 0;
+    while (tree.live() > 0) {
       double u = random_.Uniform() * tree.total();
-      const size_t i = tree.Find(&u);
-      Piece& piece = pieces_[i];
-      if (piece.uncovered.empty()) {  // round-off left a stale total
-        tree.Set(i, 0);
-        continue;
+      size_t i = tree.Find(&u);
+      if (pieces_[i].uncovered.empty()) {
+        // Round-off in the running sums pointed at an empty piece: recompute them; should that
+        // not do, take the first piece left (a measure-zero event: no bias worth the name).
+        if (++stale == 1) {
+          tree.Rebuild();
+          continue;
+        }
+        i = 0;
+        while (pieces_[i].uncovered.empty()) ++i;
+        u = 0;
       }
+      stale = 0;
+      Piece& piece = pieces_[i];
       size_t k = 0;
       while (k + 1 < piece.uncovered.size() &&
              u >= piece.uncovered[k].second - piece.uncovered[k].first) {
@@ -263,6 +289,12 @@ class BoundarySampler {
 };
 
 }  // namespace
+
+double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bound_sizing) {
+  double perimeter = 0;
+  for (const Segment2& e : domain.boundary()) perimeter += Distance(e.a, e.b);
+  return perimeter / bound_sizing.min_radius() + static_cast<double>(domain.boundary().size());
+}
 
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
                                                 const SizingFunction& bound_sizing, uint64_t seed) {

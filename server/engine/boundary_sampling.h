@@ -33,6 +33,10 @@ struct BoundarySampling {
   int64_t skipped_vertex_count = 0;
 };
 
+// An upper bound on SampleBoundary's disk count, cheap enough to check a cap first: consecutive
+// pinned points along an edge are at least r_min apart, so at most perimeter / r_min + vertices.
+double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
+
 // Samples the pinned boundary disks of a polygon domain. Vertices first, in order, each kept
 // unless it lies inside an earlier vertex's disk. Then edge points are drawn uniformly from the
 // part of the whole boundary (every ring, holes too) that no pinned disk covers yet, one at a

@@ -150,11 +150,12 @@ class Sampler {
     // verifier and the tuning phases profit from.
     Packing packing(domain_, sizing_);
     packing.Reserve(static_cast<size_t>(disk_count_));
+    const bool any_pinned = !pinned_cells_.empty();
     for (int y = 0; y < ny_; ++y) {
       const uint64_t* row = &cell_code_[BaseOf(0, y).index];
       for (int x = 0; x < nx_; ++x) {
         if (row[x] == kEmpty) continue;
-        if (pinned_cells_.empty()) {
+        if (!any_pinned) {
           packing.Add(Center(row[x], x, y));
           continue;
         }

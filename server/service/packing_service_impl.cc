@@ -267,7 +267,12 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
     return absl::Status(bound.status().code(),
                         absl::StrCat("session.sizing: ", bound.status().message()));
   }
-  const double estimate = EstimateMpsDiskCount(domain, *bound);
+  // A conforming session adds its pinned boundary disks (an upper bound: thin, long boundaries
+  // can hold more of them than the area suggests).
+  const double estimate =
+      EstimateMpsDiskCount(domain, *bound) + (session.boundary_conforming() && !domain.periodic()
+                                                  ? EstimateBoundaryDiskCount(domain, *bound)
+                                                  : 0.0);
   if (!(estimate <= static_cast<double>(options_.max_disks_per_session))) {
     return absl::ResourceExhaustedError(absl::StrFormat(
         "the packing would hold about %.0f disks, over this server's cap of %d; use a larger "

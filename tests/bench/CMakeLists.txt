@@ -4,6 +4,7 @@ find_package(benchmark REQUIRED)
 
 add_executable(mps_bench mps_bench.cc)
 target_link_libraries(mps_bench PRIVATE disktune_engine benchmark::benchmark)
+target_compile_definitions(mps_bench PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 add_executable(verify_bench verify_bench.cc)
 target_link_libraries(verify_bench PRIVATE disktune_engine benchmark::benchmark)

@@ -2,8 +2,11 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
+#include <sstream>
 
+#include "server/engine/boundary_sampling.h"
 #include "server/engine/domain.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/sizing_function.h"
@@ -69,6 +72,39 @@ void BM_MpsRadialTorus(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(disks), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MpsRadialTorus)->Arg(100'000)->Unit(benchmark::kMillisecond);
+
+// The L-shape with two holes of tests/data at r = 0.001 (about 470k disks): plain MPS
+// (range(1) = 0) and boundary-conforming (range(1) = 1: boundary sampling, then MPS around the
+// pinned disks).
+void BM_MpsPolygon(benchmark::State& state) {
+  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/l_shape_holes.wkt");
+  std::stringstream text;
+  text << in.rdbuf();
+  auto domain = Domain::FromWkt(text.str());
+  if (!domain.ok()) {
+    state.SkipWithError(domain.status().ToString().c_str());
+    return;
+  }
+  const SizingFunction sizing = *SizingFunction::Uniform(0.001)->BindTo(*domain);
+  const bool conforming = state.range(0) != 0;
+  int64_t disks = 0, pinned = 0;
+  uint64_t seed = 1;
+  for (auto _ : state) {
+    auto packing = conforming ? SampleBoundaryConformingPacking(*domain, sizing, seed++)
+                              : SampleMaximalPoissonDisks(*domain, sizing, seed++);
+    if (!packing.ok()) {
+      state.SkipWithError(packing.status().ToString().c_str());
+      return;
+    }
+    disks += packing->size();
+    pinned += packing->pinned_count();
+  }
+  state.counters["disks"] = static_cast<double>(disks) / state.iterations();
+  state.counters["pinned"] = static_cast<double>(pinned) / state.iterations();
+  state.counters["disks_per_s"] =
+      benchmark::Counter(static_cast<double>(disks), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_MpsPolygon)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace disktune

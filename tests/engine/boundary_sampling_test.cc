@@ -119,6 +119,20 @@ TEST(SampleBoundaryTest, CloseVerticesKeepTheFirstAndStayCovered) {
   ExpectPinnedInvariants(domain, sizing, *s, "comb r 0.08");
 }
 
+// Regression: with thousands of pieces the running total of uncovered length kept a round-off
+// residue after the last piece was covered, and the loop drew empty pieces forever (L-shape,
+// r = 0.001, seed 1).
+TEST(SampleBoundaryTest, LongBoundariesTerminate) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.001);
+  for (uint64_t seed = 1; seed <= 2; ++seed) {
+    const auto s = SampleBoundary(domain, sizing, seed);
+    ASSERT_TRUE(s.ok()) << s.status();
+    EXPECT_GT(s->centers.size(), 4000u);
+    ExpectPinnedInvariants(domain, sizing, *s, "L-shape r 0.001 seed " + std::to_string(seed));
+  }
+}
+
 TEST(SampleBoundaryTest, DeterministicPerSeed) {
   const Domain domain = FromWktFile("l_shape_holes.wkt");
   const SizingFunction sizing = Uniform(domain, 0.02);

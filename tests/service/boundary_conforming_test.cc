@@ -158,6 +158,20 @@ TEST(BoundaryConformingTest, PinnedDisksAreReportedAndSurviveTune) {
   }
 }
 
+TEST(BoundaryConformingTest, TheDiskCapCountsThePinnedDisks) {
+  // Unit square, r = 0.03: MPS estimate 0.547 * 4 / (pi 0.03^2) = 774 disks, boundary bound
+  // 4 / 0.03 + 4 = 137. A cap of 800 admits the plain session, not the conforming one.
+  ServerOptions options = TestServer::DefaultOptions();
+  options.max_disks_per_session = 800;
+  TestServer server(options);
+  v1::CreateSessionRequest request = WktRequest("POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))", 0.03);
+  v1::Session session;
+  EXPECT_TRUE(server.Create(request, &session).ok());
+  request.mutable_session()->set_boundary_conforming(true);
+  EXPECT_STATUS(server.Create(request, &session), grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "over this server's cap of 800");
+}
+
 TEST(BoundaryConformingTest, PlainPolygonSessionsPinNothing) {
   TestServer server;
   v1::CreateSessionRequest request = WktRequest(kWkt, 0.03);
