@@ -130,8 +130,8 @@ TEST(DelaunayMeshTest, TorusMpsIsAClosedPeriodicDelaunayMeshWithAnglesIn30To120)
     ASSERT_TRUE(q.ok()) << q.status();
     EXPECT_EQ(q->edge_count, edges);
     EXPECT_EQ(q->boundary_edge_count, 0);
-    EXPECT_GE(q->min_angle_deg, 29.9);
-    EXPECT_LE(q->max_angle_deg, 120.1);
+    EXPECT_GE(q->min_angle_deg, 30 - 1e-6);  // sin(angle) >= r / (2 R), R <= r
+    EXPECT_LE(q->max_angle_deg, 120 + 1e-6);
     EXPECT_GE(q->l_min, 0.49);
     EXPECT_GE(q->min_edge_length, kR * (1 - 1e-9));
     EXPECT_LE(q->max_edge_length, 2 * kR * (1 + 1e-9));

@@ -153,3 +153,38 @@ TEST(SpectralAnalysisTest, PeriodogramStopsAtCancelAndDeadline) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+// PSA's anisotropy of one periodogram is 0 dB where the power in an annulus is isotropic noise
+// (exponentially distributed: variance = mean^2). MPS is flat there at every frequency past the
+// low-frequency hole, as the literature's plots show (issue 4).
+TEST(SpectralAnalysisTest, MpsAnisotropyIsFlat) {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  for (const uint64_t seed : {1u, 2u, 3u}) {
+    auto packing =
+        SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(0.02)->BindTo(domain), seed);
+    ASSERT_TRUE(packing.ok());
+    const int m = static_cast<int>(2.5 * std::sqrt(static_cast<double>(packing->size())));
+    auto spectrum = RadialPeriodogram(*packing, m);
+    ASSERT_TRUE(spectrum.ok());
+    double low = 0, high = 0;
+    int n_low = 0, n_high = 0;
+    for (size_t i = 0; i < spectrum->frequency.size(); ++i) {
+      const double f = spectrum->frequency[i], a = spectrum->anisotropy_db[i];
+      if (f < 0.5) continue;
+      EXPECT_GT(a, -4.0) << "annulus at " << f;
+      EXPECT_LT(a, 3.0) << "annulus at " << f;
+      (f < 1.5 ? low : high) += a;
+      ++(f < 1.5 ? n_low : n_high);
+    }
+    ASSERT_GT(n_low, 10);
+    ASSERT_GT(n_high, 10);
+    EXPECT_NEAR(low / n_low, 0.0, 1.0) << "seed " << seed;
+    EXPECT_NEAR(high / n_high, 0.0, 1.0) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace disktune

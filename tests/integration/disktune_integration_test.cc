@@ -889,8 +889,8 @@ TEST_F(DisktuneTest, MeshExportsReadBackAndAnalyzeJsonParses) {
   EXPECT_GT(n, 1500);
   EXPECT_EQ(header.triangle_count(), 2 * n);
   EXPECT_EQ(header.quality().triangle_count(), 2 * n);
-  EXPECT_GE(header.quality().min_angle_deg(), 29.9);
-  EXPECT_LE(header.quality().max_angle_deg(), 120.1);
+  EXPECT_GE(header.quality().min_angle_deg(), 30 - 1e-6);  // edges >= r, circumradii <= r
+  EXPECT_LE(header.quality().max_angle_deg(), 120 + 1e-6);
   EXPECT_EQ(header.reference().hausdorff_percent(), 0);
   EXPECT_EQ(header.triangles_size(), 0);
 

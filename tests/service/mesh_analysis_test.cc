@@ -54,8 +54,8 @@ TEST(GetMeshTest, PeriodicMpsMeshHasTwoNTrianglesAndAnglesWithinThirtyAndOneTwen
   EXPECT_EQ(q.triangle_count(), 2 * n);
   EXPECT_EQ(q.edge_count(), 3 * n);  // Euler characteristic 0: V - E + F = 0
   EXPECT_EQ(q.boundary_edge_count(), 0);
-  EXPECT_GE(q.min_angle_deg(), 29.9);
-  EXPECT_LE(q.max_angle_deg(), 120.1);
+  EXPECT_GE(q.min_angle_deg(), 30 - 1e-6);  // edges >= r, circumradii <= r
+  EXPECT_LE(q.max_angle_deg(), 120 + 1e-6);
   EXPECT_EQ(q.obtuse_count() > 0, q.max_angle_deg() > 90 + 1e-9);
   EXPECT_GT(q.l_min(), 0.5 - 1e-9);  // edges in [r, 2r]
   EXPECT_LE(q.l_min(), 1.0);
