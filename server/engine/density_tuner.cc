@@ -40,9 +40,11 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
   if (!(options.crystal_window_factor >= 1)) {
     return absl::InvalidArgumentError("crystal_window_factor must be >= 1");
   }
-  if (!(options.handover_yield >= 0) || !(options.handover_window_per_disk >= 0)) {
+  if (!(options.handover_yield >= 0) || !(options.handover_window_per_disk >= 0) ||
+      !(options.eject_handover_yield >= 0)) {
     return absl::InvalidArgumentError(
-        "handover_yield and handover_window_per_disk must be >= 0 (0 turns the handover off)");
+        "handover_yield, eject_handover_yield and handover_window_per_disk must be >= 0 (0 turns "
+        "the handover off)");
   }
   if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
@@ -176,12 +178,18 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       // The handover: phase I still progresses but phase II progresses faster from here.
       const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
                            static_cast<double>(yield_attempts_);
-      // Only to neighbour-repeller, which keeps randomness; never straight to crystal growth
-      // (variable radii have no phase II).
-      if (direction_ > 0 && stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
-          list[0].first == TuningPhase::kInjectVoidDiameter &&
-          list[1].first == TuningPhase::kInjectNeighborRepeller &&
-          yield < options_.handover_yield) {
+      // Only to neighbour-repeller (or -attractor), which keeps randomness; never straight to
+      // crystal growth (variable radii may have no phase II).
+      const bool inject_handover =
+          direction_ > 0 && list[0].first == TuningPhase::kInjectVoidDiameter &&
+          list[1 % list.size()].first == TuningPhase::kInjectNeighborRepeller &&
+          yield < options_.handover_yield;
+      const bool eject_handover =
+          direction_ < 0 && list[0].first == TuningPhase::kEjectVoidDiameter &&
+          list[1 % list.size()].first == TuningPhase::kEjectNeighborAttractor &&
+          -yield < options_.eject_handover_yield;
+      if (stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
+          (inject_handover || eject_handover)) {
         ++stage_;
         progress_.phase = list[stage_].first;
         window_attempts_ = 0;

@@ -48,6 +48,11 @@ struct TuningOptions {
   // three times sooner than phase I alone. 0 turns the rule off.
   double handover_yield = 0.1;
   double handover_window_per_disk = 0.125;
+  // The same for ejection: void-diameter ejection hands over to neighbour-attractor ejection when
+  // it removes fewer than `eject_handover_yield` disks per attempt (measured over the same
+  // window). Near its saturation (0.42) phase I needs over 40 attempts a disk while phase II,
+  // about four times dearer per attempt, needs about 12. 0 turns the rule off.
+  double eject_handover_yield = 0.05;
 };
 
 enum class TuningStop {
