@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "tests/engine/boundary_test_util.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {
@@ -22,16 +23,6 @@ SizingFunction Uniform(const Domain& domain, double r) {
 // r from 0.012 at (0.5, 0.5) growing with slope 0.1 up to 0.04.
 SizingFunction Radial(const Domain& domain) {
   return *SizingFunction::Radial({0.5, 0.5}, 0.012, 0.1, 0.012, 0.04)->BindTo(domain);
-}
-
-double DistanceToBoundary(const Domain& domain, Point2 p) {
-  double best = INFINITY;
-  for (const Segment2& e : domain.boundary()) {
-    const Vector2 ab = e.b - e.a;
-    const double t = std::clamp(Dot(p - e.a, ab) / SquaredLength(ab), 0.0, 1.0);
-    best = std::min(best, Distance(p, e.a + t * ab));
-  }
-  return best;
 }
 
 // The invariants of SampleBoundary: on the boundary, vertices first, no conflict, and the disks

@@ -15,6 +15,7 @@
 #include "gtest/gtest.h"
 #include "server/engine/boundary_sampling.h"
 #include "server/engine/domain.h"
+#include "tests/engine/boundary_test_util.h"
 #include "tests/service/test_server.h"
 
 namespace disktune {
@@ -40,16 +41,6 @@ std::vector<Point2> Points(TestServer& server, const std::string& name) {
     for (int k = 0; k + 2 < c.xyr_size(); k += 3) out.push_back({c.xyr(k), c.xyr(k + 1)});
   }
   return out;
-}
-
-double DistanceToBoundary(const Domain& domain, Point2 p) {
-  double best = INFINITY;
-  for (const Segment2& e : domain.boundary()) {
-    const Vector2 ab = e.b - e.a;
-    const double t = std::clamp(Dot(p - e.a, ab) / SquaredLength(ab), 0.0, 1.0);
-    best = std::min(best, Distance(p, e.a + t * ab));
-  }
-  return best;
 }
 
 std::vector<Point2> OnBoundary(const Domain& domain, const std::vector<Point2>& points) {
