@@ -284,8 +284,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   // huge grid (e.g. r from 1e-4 to 0.1 on the unit torus: 2e8 cells, 1.6 GB, for ~2000 disks).
   // The engine caps the grid at 2^28 cells; the server holds it to its own budget.
   const Box2& box = domain.bounding_box();
-  const double cell_side = bound->min_radius() / std::sqrt(2.0);
-  const double cells = std::ceil(box.width() / cell_side) * std::ceil(box.height() / cell_side);
+  const double cells = EstimateMpsGridCells(domain, *bound);
   const double max_cells = kGridCellsPerDisk * static_cast<double>(options_.max_disks_per_session);
   if (!(cells <= max_cells)) {
     return absl::ResourceExhaustedError(absl::StrFormat(
