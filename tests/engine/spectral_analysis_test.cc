@@ -79,8 +79,10 @@ TEST(SpectralAnalysisTest, TriangularLatticeHasPsi6NearOne) {
   }
   auto order = BondOrientationalOrder(packing);
   ASSERT_TRUE(order.ok());
-  EXPECT_GT(order->global_psi6, 0.99);
-  EXPECT_GT(order->mean_local_psi6, 0.99);
+  // |psi6| = 1 for the equilateral lattice; the 0.07% stretch of the rows leaves 1 - 1e-5.
+  EXPECT_GT(order->global_psi6, 0.9999);
+  EXPECT_GT(order->mean_local_psi6, 0.9999);
+  EXPECT_LE(order->mean_local_psi6, 1 + 1e-12);
 }
 
 TEST(SpectralAnalysisTest, RejectsPolygonsAndBadFrequencies) {
