@@ -178,18 +178,17 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       // The handover: phase I still progresses but phase II progresses faster from here.
       const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
                            static_cast<double>(yield_attempts_);
-      // Only to neighbour-repeller (or -attractor), which keeps randomness; never straight to
-      // crystal growth (variable radii may have no phase II).
-      const bool inject_handover =
-          direction_ > 0 && list[0].first == TuningPhase::kInjectVoidDiameter &&
-          list[1 % list.size()].first == TuningPhase::kInjectNeighborRepeller &&
-          yield < options_.handover_yield;
-      const bool eject_handover =
-          direction_ < 0 && list[0].first == TuningPhase::kEjectVoidDiameter &&
-          list[1 % list.size()].first == TuningPhase::kEjectNeighborAttractor &&
-          -yield < options_.eject_handover_yield;
-      if (stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
-          (inject_handover || eject_handover)) {
+      // Only from void-diameter to neighbour-repeller (or -attractor), which keep randomness;
+      // never straight to crystal growth (variable radii may have no phase II).
+      const bool to_phase_two =
+          stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
+          ((direction_ > 0 && list[0].first == TuningPhase::kInjectVoidDiameter &&
+            list[1].first == TuningPhase::kInjectNeighborRepeller &&
+            yield < options_.handover_yield) ||
+           (direction_ < 0 && list[0].first == TuningPhase::kEjectVoidDiameter &&
+            list[1].first == TuningPhase::kEjectNeighborAttractor &&
+            -yield < options_.eject_handover_yield));
+      if (to_phase_two) {
         ++stage_;
         progress_.phase = list[stage_].first;
         window_attempts_ = 0;

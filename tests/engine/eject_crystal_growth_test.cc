@@ -59,10 +59,7 @@ void ExpectCrystal(const Packing& packing, const CrystalGrowthEjection& phase) {
 }
 
 TEST(CrystalGrowthEjectionTest, RefusesVariableRadii) {
-  const Domain domain = Torus();
-  const auto sizing = SizingFunction::Radial({0.5, 0.5}, 0.015, 0.05, 0.015, 0.035);
-  ASSERT_TRUE(sizing.ok());
-  Packing packing(domain, *sizing->BindTo(domain));
+  Packing packing(Torus(), RadialTorusSizing());
   packing.Add({0.5, 0.5});
   EXPECT_EQ(CrystalGrowthEjection::Create(packing).status().code(),
             absl::StatusCode::kFailedPrecondition);

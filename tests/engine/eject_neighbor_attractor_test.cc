@@ -163,16 +163,10 @@ TEST(NeighborAttractorEjectionTest, InvariantsAfterEveryAttemptOnPolygonsWithHol
 }
 
 TEST(NeighborAttractorEjectionTest, InvariantsWithVariableRadii) {
-  const Domain domain = Torus();
-  const auto sizing = SizingFunction::Radial({0.5, 0.5}, 0.015, 0.05, 0.015, 0.035);
-  ASSERT_TRUE(sizing.ok()) << sizing.status();
-  const auto bound = sizing->BindTo(domain);
-  ASSERT_TRUE(bound.ok()) << bound.status();
-  auto packing = SampleMaximalPoissonDisks(domain, *bound, 41);
-  ASSERT_TRUE(packing.ok());
-  const double start = packing->density();
-  RunAndCheck(*packing, 41, 800, 1, "radial sizing");
-  EXPECT_LT(packing->density(), start);
+  Packing packing = RadialTorusMps(41);
+  const double start = packing.density();
+  RunAndCheck(packing, 41, 800, 1, "radial sizing");
+  EXPECT_LT(packing.density(), start);
 }
 
 TEST(NeighborAttractorEjectionTest, DeterministicForASeed) {

@@ -188,14 +188,8 @@ namespace {
 
 // Variable radii: the partial void left by the new disk is checked as well.
 TEST(VoidDiameterEjectionTest, InvariantsWithVariableRadii) {
-  const Domain domain = Torus();
-  const auto sizing = SizingFunction::Radial({0.5, 0.5}, 0.015, 0.05, 0.015, 0.035);
-  ASSERT_TRUE(sizing.ok()) << sizing.status();
-  const auto bound = sizing->BindTo(domain);
-  ASSERT_TRUE(bound.ok()) << bound.status();
-  auto packing = SampleMaximalPoissonDisks(domain, *bound, 41);
-  ASSERT_TRUE(packing.ok());
-  RunAndCheck(*packing, 41, 800, 1, "radial sizing");
+  Packing packing = RadialTorusMps(41);
+  RunAndCheck(packing, 41, 800, 1, "radial sizing");
 }
 
 }  // namespace

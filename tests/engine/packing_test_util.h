@@ -38,6 +38,21 @@ inline Packing Mps(const Domain& domain, double r, uint64_t seed) {
   return *std::move(packing);
 }
 
+// A variable sizing on the unit torus that every phase for variable radii is tested with: radius
+// 0.015 at the centre, growing with slope 0.05 to 0.035.
+inline SizingFunction RadialTorusSizing() {
+  const auto sizing = SizingFunction::Radial({0.5, 0.5}, 0.015, 0.05, 0.015, 0.035);
+  EXPECT_TRUE(sizing.ok()) << sizing.status();
+  return *sizing->BindTo(Torus());
+}
+
+// An MPS of the unit torus with RadialTorusSizing().
+inline Packing RadialTorusMps(uint64_t seed) {
+  auto packing = SampleMaximalPoissonDisks(Torus(), RadialTorusSizing(), seed);
+  EXPECT_TRUE(packing.ok()) << packing.status();
+  return *std::move(packing);
+}
+
 // Conflict-free and maximal by the verifier; `where` names the state in a failure.
 inline void ExpectValid(const Packing& packing, const std::string& where) {
   const auto stats = VerifyPacking(packing);
