@@ -22,11 +22,12 @@ add_library(disktune_engine STATIC
   radial_distribution.cc
   sizing_function.cc
   spectral_analysis.cc
+  tiled_phase_runner.cc
   tuning_phase.cc
   void_corners.cc
   wkt_reader.cc
   ${CGAL_SOURCES}
 )
 target_include_directories(disktune_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings
+target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings Threads::Threads
                       PRIVATE CGAL::CGAL)

@@ -29,6 +29,8 @@ class BackgroundGrid {
   void Insert(int32_t id, Point2 p);
   void Erase(int32_t id, Point2 p);
   void Reserve(size_t ids) { next_.reserve(ids); }
+  // Empties the cell holding p (Clear of a packing: one call per disk, not per cell).
+  void ClearCellOf(Point2 p) { head_[CellOf(p)] = -1; }
 
   // Calls f(id) for every id in the cells that meet the square of half-side `reach` around p
   // (each id once, also when the square wraps around a small torus). The caller filters by

@@ -46,6 +46,11 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
         "handover_yield, eject_handover_yield and handover_window_per_disk must be >= 0 (0 turns "
         "the handover off)");
   }
+  if (!(options.tile_attempts_per_disk >= 0) || options.threads < 0) {
+    return absl::InvalidArgumentError(
+        "tile_attempts_per_disk and threads must be >= 0 (0 turns tiling off / one per hardware "
+        "thread)");
+  }
   if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
   }
@@ -82,12 +87,27 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
   const double mean_r2 = packing.density() * 4 * packing.domain().area() / std::numbers::pi /
                          static_cast<double>(packing.size());
   const double tolerance = std::numbers::pi * mean_r2 / 4 / packing.domain().area();
-  return DensityTuner(options, std::move(phases), tolerance);
+  std::unique_ptr<TiledPhaseRunner> tiles;
+  if (options.tile_attempts_per_disk > 0) {
+    TiledRunOptions tiling;
+    tiling.threads = options.threads;
+    auto runner = TiledPhaseRunner::Create(packing, tiling);
+    if (runner.ok()) {
+      tiles = std::make_unique<TiledPhaseRunner>(*std::move(runner));
+    } else if (runner.status().code() != absl::StatusCode::kFailedPrecondition) {
+      return runner.status();
+    }  // else too small to tile: one attempt at a time
+  }
+  return DensityTuner(options, std::move(phases), tolerance, std::move(tiles));
 }
 
 DensityTuner::DensityTuner(const TuningOptions& options, std::unique_ptr<Phases> phases,
-                           double tolerance)
-    : options_(options), phases_(std::move(phases)), tolerance_(tolerance), rng_(options.seed) {}
+                           double tolerance, std::unique_ptr<TiledPhaseRunner> tiles)
+    : options_(options),
+      phases_(std::move(phases)),
+      tolerance_(tolerance),
+      rng_(options.seed),
+      tiles_(std::move(tiles)) {}
 DensityTuner::DensityTuner(DensityTuner&&) noexcept = default;
 DensityTuner& DensityTuner::operator=(DensityTuner&&) noexcept = default;
 DensityTuner::~DensityTuner() = default;
@@ -104,11 +124,37 @@ bool DensityTuner::SelectPhase(const Packing& packing) {
   const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
   if (stage_ >= static_cast<int>(list.size())) return false;
   progress_.phase = list[stage_].first;
+  tile_yield_ = 1;
   window_attempts_ = 0;
   window_start_disks_ = packing.size();
   yield_attempts_ = 0;
   yield_start_disks_ = packing.size();
   return true;
+}
+
+double DensityTuner::TiledAttemptsPerDisk(const Packing& packing,
+                                          const PhaseOperation& phase) const {
+  if (tiles_ == nullptr || !phase.local()) return 0;
+  const double per_disk = options_.tile_attempts_per_disk;
+  // A group holds about a quarter of the disks.
+  const double group_attempts = per_disk * static_cast<double>(packing.size()) / 4;
+  const double gap_disks = std::abs(options_.target_density - packing.density()) / tolerance_;
+  // A smaller group while the target is near; one attempt at a time once it is nearer than an
+  // eighth of a group's expected change.
+  const double expected = std::max(tile_yield_, 0.0) * group_attempts;
+  const double fraction = expected > 0 ? std::min(1.0, gap_disks / (2 * expected)) : 1.0;
+  if (fraction < 0.125) return 0;
+  // Budgets stop between attempts: keep the last stretch serial. An attempt changes a few disks.
+  const double attempts = fraction * group_attempts;
+  if (options_.max_attempts > 0 &&
+      static_cast<double>(options_.max_attempts - progress_.attempts) < 2 * attempts) {
+    return 0;
+  }
+  if (options_.max_changes > 0 &&
+      static_cast<double>(options_.max_changes - progress_.changes()) < 16 * attempts) {
+    return 0;
+  }
+  return per_disk * fraction;
 }
 
 std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl& control,
@@ -131,6 +177,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     return std::max<int64_t>(options_.stall_window_min,
                              static_cast<int64_t>(per_disk * static_cast<double>(disks)));
   };
+  int since_check = 0;  // attempts since the last look at the clock and the control
   for (int64_t k = 0;; ++k) {
     const double gap = options_.target_density - packing.density();
     if (std::abs(gap) <= tolerance_) return finish(TuningStop::kTargetReached);
@@ -147,7 +194,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     if (options_.max_changes > 0 && progress_.changes() >= options_.max_changes) {
       return finish(TuningStop::kBudgetExhausted);
     }
-    if ((k & 255) == 0) {
+    if (since_check == 0) {
       if (control.ShouldStop()) {
         return finish(control.StopStatus().code() == absl::StatusCode::kCancelled
                           ? TuningStop::kCancelled
@@ -164,16 +211,43 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
         return std::nullopt;
       }
     }
-    const PhaseAttempt a = list[stage_].second->Attempt(packing, rng_);
-    ++progress_.attempts;
-    ++window_attempts_;
-    ++yield_attempts_;
-    if (a.applied) {
-      ++progress_.applied;
-      progress_.injected += a.injected;
-      progress_.ejected += a.ejected;
-      progress_.moved += a.moved;
+    PhaseOperation& operation = *list[stage_].second;
+    const double tiled = TiledAttemptsPerDisk(packing, operation);
+    int64_t attempts = 1;
+    if (tiled > 0) {
+      // One tile group; a new tiling origin each round of four groups.
+      if (tile_groups_ % 4 == 0) {
+        const Box2 box = packing.domain().bounding_box();
+        const double side = tiles_->tile_side();
+        tile_origin_ = {box.lo.x + side * UniformUnit(rng_), box.lo.y + side * UniformUnit(rng_)};
+      }
+      const int group = static_cast<int>(tile_groups_++ % 4);
+      const int64_t before = packing.size();
+      const TileGroupOutcome g = tiles_->RunGroup(packing, list[stage_].first, group, tile_origin_,
+                                                  tiled, rng_(), control);
+      attempts = g.attempts;
+      progress_.applied += g.applied;
+      progress_.injected += g.injected;
+      progress_.ejected += g.ejected;
+      progress_.moved += g.moved;
+      tile_yield_ = attempts > 0 ? static_cast<double>(direction_ * (packing.size() - before)) /
+                                       static_cast<double>(attempts)
+                                 : 0;
+      since_check = 0;                    // look at the clock after every group
+      if (attempts == 0) tiles_.reset();  // no tile holds a disk: one attempt at a time
+    } else {
+      const PhaseAttempt a = operation.Attempt(packing, rng_);
+      if (a.applied) {
+        ++progress_.applied;
+        progress_.injected += a.injected;
+        progress_.ejected += a.ejected;
+        progress_.moved += a.moved;
+      }
+      since_check = (since_check + 1) & 255;
     }
+    progress_.attempts += attempts;
+    window_attempts_ += attempts;
+    yield_attempts_ += attempts;
     if (yield_attempts_ >= window_for(yield_start_disks_, options_.handover_window_per_disk)) {
       // The handover: phase I still progresses but phase II progresses faster from here.
       const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
@@ -191,6 +265,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       if (to_phase_two) {
         ++stage_;
         progress_.phase = list[stage_].first;
+        tile_yield_ = 1;
         window_attempts_ = 0;
         window_start_disks_ = packing.size();
       }
@@ -213,6 +288,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
           return finish(TuningStop::kSaturated);
         }
         progress_.phase = list[stage_].first;
+        tile_yield_ = 1;
       }
       window_attempts_ = 0;
       window_start_disks_ = packing.size();

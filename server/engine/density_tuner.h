@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/packing.h"
 #include "server/engine/run_control.h"
+#include "server/engine/tiled_phase_runner.h"
 #include "server/engine/tuning_phase.h"
 #include "server/engine/tuning_random.h"
 
@@ -44,15 +45,25 @@ struct TuningOptions {
   // soon as it adds fewer than `handover_yield` disks per attempt over a window of
   // max(stall_window_min, handover_window_per_disk * N) attempts. Phase I needs ~20 attempts a
   // disk near its saturation (0.75) while phase II, ten times dearer per attempt, still adds
-  // about one disk in two attempts there: handing over at 0.1 (near density 0.64) reaches 0.75
-  // three times sooner than phase I alone. 0 turns the rule off.
-  double handover_yield = 0.1;
+  // about one disk in four attempts there. Handing over at 0.3 (near density 0.59) reaches 0.75
+  // from MPS at 10^6 disks in 8.3 s against 9.0 s at 0.1 (and 10^5 disks equally fast). 0 turns
+  // the rule off.
+  double handover_yield = 0.3;
   double handover_window_per_disk = 0.125;
   // The same for ejection: void-diameter ejection hands over to neighbour-attractor ejection when
   // it removes fewer than `eject_handover_yield` disks per attempt (measured over the same
   // window). Near its saturation (0.42) phase I needs over 40 attempts a disk while phase II,
   // about four times dearer per attempt, needs about 12. 0 turns the rule off.
   double eject_handover_yield = 0.05;
+  // Tiled runs (tiled_phase_runner.h): on packings at least 256 r_max across, the local phases
+  // (all but crystal growth) run in tile groups of about this many attempts a disk of the group,
+  // on `threads` threads (0: one per hardware thread), while the target is farther than twice
+  // what a group changes; then one attempt at a time, to stop within one disk. The result depends
+  // on neither the thread count nor the time slices. 0 turns tiling off.
+  // A group of 0.1 attempts a disk of it takes about 0.5 s at 10^6 disks on two threads; 0.05
+  // halves that and tunes 7% slower (each group copies its tiles' neighbourhoods).
+  double tile_attempts_per_disk = 0.1;
+  int threads = 0;
 };
 
 enum class TuningStop {
@@ -102,10 +113,15 @@ class DensityTuner {
   const TuningProgress& progress() const { return progress_; }
   // The density difference that counts as reaching the target: one disk's worth.
   double tolerance() const { return tolerance_; }
+  // Whether the local phases run in tile groups (see TuningOptions::tile_attempts_per_disk).
+  bool tiled() const { return tiles_ != nullptr; }
 
  private:
   struct Phases;
-  DensityTuner(const TuningOptions& options, std::unique_ptr<Phases> phases, double tolerance);
+  DensityTuner(const TuningOptions& options, std::unique_ptr<Phases> phases, double tolerance,
+               std::unique_ptr<TiledPhaseRunner> tiles);
+  // The attempts a disk for the next tile group, or 0 for one attempt at a time.
+  double TiledAttemptsPerDisk(const Packing& packing, const PhaseOperation& phase) const;
   // Picks the phase for the current density, or nullopt when none can progress.
   bool SelectPhase(const Packing& packing);
 
@@ -123,6 +139,11 @@ class DensityTuner {
   int64_t window_start_disks_ = 0;
   int64_t yield_attempts_ = 0;  // the handover window (see TuningOptions::handover_yield)
   int64_t yield_start_disks_ = 0;
+  // Tiled runs: null when the packing is too small or tiling is off.
+  std::unique_ptr<TiledPhaseRunner> tiles_;
+  int64_t tile_groups_ = 0;  // groups run; a new tiling origin every four
+  Point2 tile_origin_;
+  double tile_yield_ = 1;  // disks gained (or lost) an attempt in the last group; 1 at first
 };
 
 }  // namespace disktune

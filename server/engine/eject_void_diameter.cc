@@ -65,6 +65,11 @@ absl::StatusOr<VoidDiameterEjection> VoidDiameterEjection::Create(
 PhaseAttempt VoidDiameterEjection::Attempt(Packing& packing, TuningRng& rng) {
   if (packing.size() < 2) return {};
   const auto a = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+  return AttemptAt(packing, a, rng);
+}
+
+PhaseAttempt VoidDiameterEjection::AttemptAt(Packing& packing, int32_t a, TuningRng& rng) {
+  if (packing.size() < 2 || a < 0 || a >= packing.size()) return {};
   const double ra = packing.radius(a);
   neighbours_.clear();
   packing.ForEachWithin(packing.center(a), ra + packing.max_radius(), [&](int32_t j, Vector2 d) {

@@ -36,6 +36,8 @@ class VoidDiameterEjection {
   // One attempt on a random disk and a random neighbour. The packing must be conflict-free and
   // maximal; it is so again afterwards, changed or not.
   PhaseAttempt Attempt(Packing& packing, TuningRng& rng);
+  // One attempt on disk a and a random neighbour of it.
+  PhaseAttempt AttemptAt(Packing& packing, int32_t a, TuningRng& rng);
   // One attempt on the pair (a, b), a != b, b's circle meeting a's.
   PhaseAttempt AttemptOn(Packing& packing, int32_t a, int32_t b, TuningRng& rng);
 

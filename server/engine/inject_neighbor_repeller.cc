@@ -1,6 +1,7 @@
 #include "server/engine/inject_neighbor_repeller.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/status_macros.h"
@@ -9,6 +10,10 @@ namespace disktune {
 
 absl::StatusOr<NeighborRepellerInjection> NeighborRepellerInjection::Create(
     const Packing& packing, const NeighborRepellerInjectionOptions& options) {
+  if (!(options.loose_preference >= 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("loose_preference must be >= 1, got ", options.loose_preference));
+  }
   if (options.max_new_disks < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("max_new_disks must be >= 1, got ", options.max_new_disks));
@@ -26,8 +31,25 @@ absl::StatusOr<NeighborRepellerInjection> NeighborRepellerInjection::Create(
 
 PhaseAttempt NeighborRepellerInjection::Attempt(Packing& packing, TuningRng& rng) {
   if (packing.empty()) return {};
-  const auto p = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+  auto p = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+  // Rejection sampling by weight; weights are relative to the mean crowding, so few draws fail.
+  for (int draw = 1; draw < kMaxDraws; ++draw) {
+    const double w = SelectionWeight(packing, p, packing.density());
+    if (w >= 1 || UniformUnit(rng) < w) break;
+    p = static_cast<int32_t>(UniformIndex(rng, static_cast<uint64_t>(packing.size())));
+  }
   return AttemptAt(packing, p, rng);
+}
+
+double NeighborRepellerInjection::SelectionWeight(const Packing& packing, int32_t p,
+                                                  double density) const {
+  if (options_.loose_preference == 1) return 1;
+  const double r = packing.radius(p);
+  int crowding = -1;  // p itself is counted
+  packing.ForEachWithin(packing.center(p), 2 * r, [&](int32_t, Vector2) { ++crowding; });
+  const int loose = static_cast<int>(std::floor(16 * density)) - 2;
+  if (crowding <= loose) return 1;
+  return std::pow(options_.loose_preference, loose - crowding);
 }
 
 void NeighborRepellerInjection::Undo(Packing& packing) {

@@ -30,6 +30,12 @@ struct NeighborRepellerInjectionOptions {
   // moves relax the neighbourhood: on the unit torus, r = 0.02, phase II saturates at 0.78-0.80
   // with them and at 0.765 without.
   bool keep_moves_without_gap = true;
+  // Where attempts start. 1: a disk chosen uniformly (the paper). Above 1: a disk with c other
+  // centres within 2r is taken with weight min(1, loose_preference^(c0 - c)), c0 = floor(16 rho)
+  // - 2 (16 rho: the mean of c at density rho), so attempts go where a gap can open. From MPS to
+  // 0.75 at 10^5 disks, 4 takes a third fewer attempts and half the time, and the randomness
+  // figures (|psi6|, low-frequency power) stay those of uniform choice (README).
+  double loose_preference = 4;
 };
 
 class NeighborRepellerInjection {
@@ -44,11 +50,15 @@ class NeighborRepellerInjection {
   PhaseAttempt Attempt(Packing& packing, TuningRng& rng);
   // One attempt around disk p (0 <= p < size).
   PhaseAttempt AttemptAt(Packing& packing, int32_t p, TuningRng& rng);
+  // The weight with which Attempt takes disk p (see loose_preference), in (0, 1], at density
+  // `density` (the whole packing's: a tiled run passes it to its copies).
+  double SelectionWeight(const Packing& packing, int32_t p, double density) const;
 
  private:
   NeighborRepellerInjection(VoidCornerFinder finder, VoidDiameterInjection fallback,
                             const NeighborRepellerInjectionOptions& options)
       : finder_(std::move(finder)), fallback_(std::move(fallback)), options_(options) {}
+  static constexpr int kMaxDraws = 4096;  // then the last drawn disk, whatever its weight
   // Puts every moved disk back (latest first) and removes the added ones.
   void Undo(Packing& packing);
 

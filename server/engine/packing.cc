@@ -77,6 +77,15 @@ void Packing::Move(int32_t i, Point2 p) {
   grid_.Insert(i, p);
 }
 
+void Packing::Clear() {
+  for (const Point2& p : centers_) grid_.ClearCellOf(p);
+  centers_.clear();
+  radii_.clear();
+  pinned_.clear();
+  pinned_count_ = 0;
+  radius_square_sum_ = 0;
+}
+
 void Packing::Reserve(size_t n) {
   centers_.reserve(n);
   if (!sizing_.uniform()) radii_.reserve(n);

@@ -4,6 +4,7 @@
 #ifndef DISKTUNE_SERVER_ENGINE_PACKING_H_
 #define DISKTUNE_SERVER_ENGINE_PACKING_H_
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -42,6 +43,8 @@ class Packing {
   // Moves disk i to p (wrapped), with radius r(p); its pinned flag stays.
   void Move(int32_t i, Point2 p);
   void Reserve(size_t n);
+  // Removes every disk (the grid keeps its cells: refilling costs no allocation).
+  void Clear();
 
   // Calls f(j, d) for every disk j whose centre lies within `dist` of p, where d is the
   // displacement from p to centre j (minimum image on the torus).
@@ -51,6 +54,15 @@ class Packing {
     grid_.ForEachCandidate(p, dist, [&](int32_t j) {
       const Vector2 d = domain_.Displacement(p, centers_[j]);
       if (SquaredLength(d) <= d2max) f(j, d);
+    });
+  }
+
+  // As ForEachWithin, for the centres in the square of half-side `half` around p.
+  template <typename F>
+  void ForEachInSquare(Point2 p, double half, F&& f) const {
+    grid_.ForEachCandidate(p, half, [&](int32_t j) {
+      const Vector2 d = domain_.Displacement(p, centers_[j]);
+      if (std::abs(d.x) <= half && std::abs(d.y) <= half) f(j, d);
     });
   }
 

@@ -1,6 +1,7 @@
 #include "server/engine/tuning_phase.h"
 
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -26,10 +27,28 @@ constexpr std::array<std::pair<TuningPhase, std::string_view>, 6> kNames = {{
 // Adapts a phase class with Attempt(Packing&, TuningRng&) to the interface.
 template <typename Phase>
 class Adapter final : public PhaseOperation {
+  static constexpr bool kLocal = !std::is_same_v<Phase, CrystalGrowthInjection> &&
+                                 !std::is_same_v<Phase, CrystalGrowthEjection>;
+
  public:
   explicit Adapter(Phase phase) : phase_(std::move(phase)) {}
   PhaseAttempt Attempt(Packing& packing, TuningRng& rng) override {
     return phase_.Attempt(packing, rng);
+  }
+  bool local() const override { return kLocal; }
+  double SelectionWeight(const Packing& packing, int32_t p, double density) const override {
+    if constexpr (requires { phase_.SelectionWeight(packing, p, density); }) {
+      return phase_.SelectionWeight(packing, p, density);
+    } else {
+      return 1;
+    }
+  }
+  PhaseAttempt AttemptAt(Packing& packing, int32_t p, TuningRng& rng) override {
+    if constexpr (kLocal) {
+      return phase_.AttemptAt(packing, p, rng);
+    } else {
+      return {};
+    }
   }
 
  private:

@@ -42,7 +42,20 @@ class PhaseOperation {
  public:
   virtual ~PhaseOperation() = default;
   virtual PhaseAttempt Attempt(Packing& packing, TuningRng& rng) = 0;
+  // Phases whose attempt centres on one chosen disk and stays near it (every phase but crystal
+  // growth, which grows a front): one attempt on disk p. Tiled runs need it.
+  virtual bool local() const = 0;
+  virtual PhaseAttempt AttemptAt(Packing& packing, int32_t p, TuningRng& rng) = 0;
+  // The weight in (0, 1] with which Attempt takes p, relative to the others (1: uniform choice),
+  // when the whole packing has density `density`.
+  virtual double SelectionWeight(const Packing& packing, int32_t p, double density) const = 0;
 };
+
+// How far from its chosen disk an attempt of a local phase reads the packing and changes it, in
+// units of r_max: neighbours within 2 r_max are moved within their voids (3) and each void reads
+// the neighbours of its disk (5). Tiled runs keep tiles this far apart.
+inline constexpr double kLocalWriteReach = 3;
+inline constexpr double kLocalReadReach = 5;
 
 // UNIMPLEMENTED for phases this build does not have yet; FAILED_PRECONDITION when the packing
 // does not suit the phase (e.g. a torus smaller than 8 r_max).
