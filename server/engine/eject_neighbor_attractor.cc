@@ -255,12 +255,16 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
   const Point2 p_old = packing.center(p);
   const double density_before = packing.density();
   undo_.clear();
+  // AttractedPosition computes q's void in void_; after a move void_ is p's remaining void again.
+  bool p_void = true;
   for (const int32_t q : neighbours_) {
     Point2 target;
+    p_void = false;
     if (!AttractedPosition(packing, p, q, constraints, &target)) continue;
     undo_.emplace_back(q, packing.center(q));
     packing.Move(q, target);
     finder_.Find(packing, single, &void_);
+    p_void = true;
     if (void_.corners.empty() && !void_.circle_points) {
       packing.Remove(p);
       PhaseAttempt outcome;
@@ -271,6 +275,8 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
     }
   }
   if (undo_.empty()) return {};
+  // When the last neighbours could not move, void_ holds the last one's void: p's again.
+  if (!p_void) finder_.Find(packing, single, &void_);
   // void_ is p's remaining void: at least some geometric progress by moving p into it.
   Point2 target;
   const bool uniform = packing.sizing().uniform();

@@ -14,6 +14,7 @@
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/packing_verifier.h"
 #include "server/engine/sizing_function.h"
+#include "server/engine/tuning_phase.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {
@@ -167,6 +168,28 @@ TEST(NeighborAttractorEjectionTest, InvariantsWithVariableRadii) {
   const double start = packing.density();
   RunAndCheck(packing, 41, 800, 1, "radial sizing");
   EXPECT_LT(packing.density(), start);
+}
+
+// A regression: when the last neighbours could not move, p was relocated to cover the last one's
+// void instead of its own, and left a gap (found by the tiled runs' test: this sizing, seed 4, a
+// gap after 14805 attempts).
+TEST(NeighborAttractorEjectionTest, InvariantsWithVariableRadiiInAPolygon) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing =
+      *SizingFunction::Radial({0.5, 0.5}, 0.0028, 0.004, 0.0028, 0.0038)->BindTo(domain);
+  Packing packing = *SampleMaximalPoissonDisks(domain, sizing, 4);
+  auto injection = MakePhaseOperation(TuningPhase::kInjectVoidDiameter, packing);
+  auto attractor = NeighborAttractorEjection::Create(packing);
+  ASSERT_TRUE(injection.ok() && attractor.ok());
+  TuningRng rng(4);
+  for (int k = 0; k < 30000; ++k) (*injection)->Attempt(packing, rng);
+  const double start = packing.density();
+  for (int k = 0; k < 20000; ++k) {
+    attractor->Attempt(packing, rng);
+    if (k % 1000 == 999) ExpectValid(packing, "attempt " + std::to_string(k));
+    if (HasFatalFailure()) return;
+  }
+  EXPECT_LT(packing.density(), start - 0.05);
 }
 
 TEST(NeighborAttractorEjectionTest, DeterministicForASeed) {

@@ -82,8 +82,8 @@ TEST(TiledPhaseRunnerTest, VariableRadiiAndPinnedDisksStayValid) {
     if (packing->pinned(i)) pinned.push_back(packing->center(i));
   }
   RunRounds(*packing, TuningPhase::kInjectVoidDiameter, 4, 2);
-  // Not the attractor: it has a fault of its own with variable radii in polygons (see below).
-  RunRounds(*packing, TuningPhase::kEjectVoidDiameter, 5, 2);
+  RunRounds(*packing, TuningPhase::kEjectNeighborAttractor, 5, 2);
+  RunRounds(*packing, TuningPhase::kEjectVoidDiameter, 6, 2);
   std::vector<Point2> after;
   for (int32_t i = 0; i < packing->size(); ++i) {
     if (packing->pinned(i)) after.push_back(packing->center(i));
@@ -148,25 +148,6 @@ TEST(TiledDensityTunerTest, ReachesTargetsWithinOneDiskOnAnyThreadCount) {
       results[threads - 1] = packing.centers();
     }
     EXPECT_EQ(results[0], results[1]) << target;
-  }
-}
-
-// Found by the tiled test above: serial neighbour-attractor ejection with variable radii in a
-// polygon leaves a gap near the boundary (seed 4, within 5000 attempts; the torus and uniform radii
-// stay maximal). Not a tiling fault; disabled until the phase is fixed.
-TEST(NeighborAttractorBugTest, DISABLED_VariableRadiiInAPolygonStayMaximal) {
-  const Domain domain = FromWktFile("l_shape_holes.wkt");
-  const SizingFunction sizing =
-      *SizingFunction::Radial({0.5, 0.5}, 0.0028, 0.004, 0.0028, 0.0038)->BindTo(domain);
-  Packing packing = *SampleMaximalPoissonDisks(domain, sizing, 4);
-  auto injection = *MakePhaseOperation(TuningPhase::kInjectVoidDiameter, packing);
-  auto attractor = *MakePhaseOperation(TuningPhase::kEjectNeighborAttractor, packing);
-  TuningRng rng(4);
-  for (int k = 0; k < 30000; ++k) injection->Attempt(packing, rng);
-  for (int k = 0; k < 20000; ++k) {
-    attractor->Attempt(packing, rng);
-    if (k % 1000 == 999) ExpectValid(packing, "attempt " + std::to_string(k));
-    if (HasFatalFailure()) return;
   }
 }
 
