@@ -9,6 +9,7 @@
 #include <limits>
 #include <new>
 #include <numbers>
+#include <thread>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -132,7 +133,10 @@ class Sampler {
         periodic_(domain.periodic()),
         uniform_(sizing.uniform()),
         r_min_(sizing.min_radius()),
-        r_max_(sizing.max_radius()) {}
+        r_max_(sizing.max_radius()),
+        threads_(options.threads > 0
+                     ? options.threads
+                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {}
 
   absl::StatusOr<Packing> Run(std::span<const Point2> pinned) {
     if (absl::Status s = InitGrid(); !s.ok()) return s;
@@ -209,6 +213,7 @@ class Sampler {
     stride_ = nx_ + 2 * halo_;
     const size_t padded = static_cast<size_t>(stride_) * (ny_ + 2 * halo_);
     cell_code_.assign(padded, kEmpty);
+    fresh_.assign((padded + 63) / 64, 0);
     if (!uniform_) cell_radius_.assign(padded, 0.0);
     // The cells that may hold a centre within r_max of a point in the central cell, nearest first
     // so that a conflict is usually found in the first few.
@@ -332,6 +337,8 @@ class Sampler {
   void Store(int x, int y, uint64_t code, double r) {
     const size_t i = BaseOf(x, y).index;
     cell_code_[i] = code;
+    fresh_[i >> 6] |= uint64_t{1} << (i & 63);
+    fresh_cells_.push_back(i);
     if (!uniform_) cell_radius_[i] = r;
   }
 
@@ -368,74 +375,135 @@ class Sampler {
   }
 
   // Darts uniform over the union of the live cells, all of one size: each accepted centre is
-  // uniform over the uncovered part of D (rejection of covered darts keeps it so). Darts are drawn
-  // in blocks, in the same order as one at a time, so that the cells a dart will read can be
-  // prefetched a few darts ahead: at 10^6 disks the grid is larger than the caches.
+  // uniform over the uncovered part of D (rejection of covered darts keeps it so). Darts go in
+  // blocks, in two passes. The first tests each dart against the disks there were when the block
+  // began, in parallel (reads only); a dart those disks cover is covered still, as disks are never
+  // removed. The second goes through the block in order and tests only the other darts again, now
+  // against every disk: that is the sequential process, so the packing does not depend on the
+  // thread count. Most darts miss, so most of the work is the parallel pass; the cells a dart
+  // will read are prefetched a few darts ahead, as at 10^6 disks the grid is larger than the
+  // caches.
   absl::Status ThrowDarts() {
     const auto budget =
         static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
-    constexpr int kBlock = 4096, kAheadCell = 16, kAheadRows = 8;
-    struct Dart {
-      uint32_t k;     // index into active_
-      uint64_t bits;  // 32 random bits for the x offset, 32 for y
-    };
-    std::vector<Dart> block(kBlock);
+    constexpr int64_t kMaxBlock = 16384;
     const uint32_t sub_mask = (1u << level_) - 1;
     const int shift = 32 - level_;
     int64_t thrown = 0;
     while (thrown < budget && live_ > 0) {
       if (control_.ShouldStop()) return control_.StopStatus();
-      if (++blocks_ % 64 == 0) {
+      if (++blocks_ % 16 == 0) {
         control_.Report({"sampling", disk_count_,
                          std::min(0.99, static_cast<double>(disk_count_) / estimate_)});
       }
       if (active_.size() > 2 * live_ + 1024) Compact();
       const size_t n = active_.size();
-      for (Dart& d : block) {
+      // No block much past the level's budget: deep levels have few cells.
+      const auto size = static_cast<size_t>(std::clamp<int64_t>(budget - thrown, 256, kMaxBlock));
+      block_.resize(size);
+      for (Dart& d : block_) {
         d.k = static_cast<uint32_t>(random_.Index(n));
         d.bits = random_.Next();
       }
-      for (int i = 0; i < kBlock; ++i) {
-        if (i + kAheadCell < kBlock) __builtin_prefetch(&active_[block[i + kAheadCell].k]);
-        if (i + kAheadRows < kBlock) PrefetchNeighbours(active_[block[i + kAheadRows].k]);
-        Cell& cell = active_[block[i].k];
+      const size_t parts = size >= 4096 ? static_cast<size_t>(threads_) : 1;
+      {
+        std::vector<std::jthread> helpers;
+        for (size_t part = 1; part < parts; ++part) {
+          helpers.emplace_back([&, part] {
+            TestDarts(size * part / parts, size * (part + 1) / parts, sub_mask, shift);
+          });
+        }
+        TestDarts(0, size / parts, sub_mask, shift);
+      }
+      for (Dart& d : block_) {
+        Cell& cell = active_[d.k];
         if (cell.x == kDead) continue;  // rejected; not a dart over the live cells
         ++thrown;
-        const bool boundary = (cell.y & kBoundaryBit) != 0;
-        const uint32_t cy = cell.y & ~kBoundaryBit;
-        // The level cell is sub-cell (x & mask, y & mask) of its base cell; the lattice offsets
-        // of its points share their top `level` bits with that sub-cell index.
+        if (d.state == kInvalid) continue;
+        if (d.state != kFree) {
+          if (d.state == kCoveredRetire) Retire(cell);
+          continue;
+        }
+        // No disk of the block's start covers the dart: only those added since may.
         const BaseCell b = BaseOf(cell);
-        const uint64_t ox =
-            (static_cast<uint64_t>(cell.x & sub_mask) << shift) | ((block[i].bits >> 32) >> level_);
-        const uint64_t oy = (static_cast<uint64_t>(cy & sub_mask) << shift) |
-                            ((block[i].bits & 0xffffffffu) >> level_);
-        const uint64_t code = (ox << 32) | oy;
-        if (code == kEmpty) continue;  // the one lattice point that marks empty cells
-        const Point2 x = Center(code, b.x, b.y);
-        if (periodic_ && (x.x >= period_ || x.y >= period_)) continue;  // round-off at the seam
-        if (boundary && !domain_.Contains(x)) continue;
+        const Point2 x = Center(d.code, b.x, b.y);
         bool retire = false;
-        const bool covered = AnyNeighbour(b, [&](const Neighbour& nb) {
-          const double r = CellRadius(nb.index);
-          if (SquaredDistance(x, nb.center) >= r * r) return false;
-          // A miss. If the disk that covers the dart covers the whole cell, retire the cell now:
-          // later darts then waste less time on it.
-          if (!boundary) {
-            const Point2 lo{origin_.x + cell.x * side_, origin_.y + cy * side_};
-            const Point2 corners[4] = {
-                lo, {lo.x + side_, lo.y}, {lo.x, lo.y + side_}, {lo.x + side_, lo.y + side_}};
-            retire = CoversAll(nb, corners, 4);
-          }
+        const bool covered = AnyFreshNeighbour(b, [&](const Neighbour& nb) {
+          if (!Covers(nb, x)) return false;
+          retire = RetiresCell(nb, cell);
           return true;
         });
-        if (!covered) AddDisk(b, code, x);
+        if (!covered) AddDisk(b, d.code, x);
         // After a hit the cell's diagonal is at most r_min: the new disk covers all of it.
         if (!covered || retire) Retire(cell);
         if (live_ == 0) break;
       }
+      for (const size_t i : fresh_cells_) fresh_[i >> 6] = 0;
+      fresh_cells_.clear();
     }
     return absl::OkStatus();
+  }
+
+  // As AnyNeighbour, over the cells that got their disk during the current block only: a bit map
+  // of the padded grid (an eighth of a byte a cell, cache-resident) instead of the grid itself.
+  template <typename F>
+  bool AnyFreshNeighbour(const BaseCell& b, F&& f) const {
+    for (const Offset& o : offsets_) {
+      const size_t i = b.index + o.linear;
+      if (((fresh_[i >> 6] >> (i & 63)) & 1) == 0) continue;
+      if (f(Neighbour{i, Center(cell_code_[i], b.x + o.dx, b.y + o.dy)})) return true;
+    }
+    return false;
+  }
+
+  // The first pass over block_[begin, end): each dart's code and its state against the disks of
+  // the grid as it is (see ThrowDarts). Reads only.
+  void TestDarts(size_t begin, size_t end, uint32_t sub_mask, int shift) {
+    constexpr size_t kAheadCell = 16, kAheadRows = 8;
+    for (size_t i = begin; i < end; ++i) {
+      if (i + kAheadCell < end) __builtin_prefetch(&active_[block_[i + kAheadCell].k]);
+      if (i + kAheadRows < end) PrefetchNeighbours(active_[block_[i + kAheadRows].k]);
+      Dart& d = block_[i];
+      d.state = kInvalid;
+      const Cell& cell = active_[d.k];
+      if (cell.x == kDead) continue;
+      const bool boundary = (cell.y & kBoundaryBit) != 0;
+      const uint32_t cy = cell.y & ~kBoundaryBit;
+      // The level cell is sub-cell (x & mask, y & mask) of its base cell; the lattice offsets
+      // of its points share their top `level` bits with that sub-cell index.
+      const BaseCell b = BaseOf(cell);
+      const uint64_t ox =
+          (static_cast<uint64_t>(cell.x & sub_mask) << shift) | ((d.bits >> 32) >> level_);
+      const uint64_t oy =
+          (static_cast<uint64_t>(cy & sub_mask) << shift) | ((d.bits & 0xffffffffu) >> level_);
+      d.code = (ox << 32) | oy;
+      if (d.code == kEmpty) continue;  // the one lattice point that marks empty cells
+      const Point2 x = Center(d.code, b.x, b.y);
+      if (periodic_ && (x.x >= period_ || x.y >= period_)) continue;  // round-off at the seam
+      if (boundary && !domain_.Contains(x)) continue;
+      d.state = kFree;
+      AnyNeighbour(b, [&](const Neighbour& nb) {
+        if (!Covers(nb, x)) return false;
+        d.state = RetiresCell(nb, cell) ? kCoveredRetire : kCovered;
+        return true;
+      });
+    }
+  }
+
+  // Whether the neighbour's disk holds x (a miss).
+  bool Covers(const Neighbour& nb, Point2 x) const {
+    const double r = CellRadius(nb.index);
+    return SquaredDistance(x, nb.center) < r * r;
+  }
+  // After a miss: whether the disk that covers the dart covers the whole (interior) cell, which
+  // then retires at once, so that later darts waste less time on it.
+  bool RetiresCell(const Neighbour& nb, const Cell& cell) const {
+    if ((cell.y & kBoundaryBit) != 0) return false;
+    const uint32_t cy = cell.y & ~kBoundaryBit;
+    const Point2 lo{origin_.x + cell.x * side_, origin_.y + cy * side_};
+    const Point2 corners[4] = {
+        lo, {lo.x + side_, lo.y}, {lo.x, lo.y + side_}, {lo.x + side_, lo.y + side_}};
+    return CoversAll(nb, corners, 4);
   }
 
   void Retire(Cell& cell) {
@@ -453,15 +521,42 @@ class Sampler {
   // a single disk. The 3 x 3 lattice points of a parent are tested once against each nearby
   // disk, as bit masks; children at the boundary use the exact clip vertices instead.
   absl::Status Refine() {
-    HugeVector<Cell> next;
-    next.reserve(active_.size() * 2);
+    // Each parent's children depend on the grid alone: ranges of parents are refined on their
+    // own threads and joined in order, the same cells as one pass.
+    const size_t n = active_.size();
+    const size_t parts = n >= 65536 ? static_cast<size_t>(threads_) : 1;
+    std::vector<HugeVector<Cell>> next(parts);
+    std::vector<char> done(parts, 0);
+    const auto run = [&](size_t part) {
+      next[part].reserve(n / parts * 2 + 16);
+      std::vector<Point2> clip;
+      done[part] = RefineRange(n * part / parts, n * (part + 1) / parts, &next[part], &clip);
+    };
+    {
+      std::vector<std::jthread> helpers;
+      for (size_t part = 1; part < parts; ++part) helpers.emplace_back(run, part);
+      run(0);
+    }
+    for (const char d : done) {
+      if (!d) return control_.StopStatus();
+    }
+    for (size_t part = 1; part < parts; ++part) {
+      next[0].insert(next[0].end(), next[part].begin(), next[part].end());
+    }
+    active_ = std::move(next[0]);
+    live_ = active_.size();
+    return absl::OkStatus();
+  }
+
+  // Refine's children of active_[begin, end) appended to *next; false when told to stop.
+  bool RefineRange(size_t begin, size_t end, HugeVector<Cell>* next,
+                   std::vector<Point2>* clip) const {
     const double half = side_ / 2;
     const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
     // Bit (row * 3 + col) is lattice point (col, row); each child needs its four corners.
     static constexpr uint16_t kChildMask[4] = {0b000011011, 0b000110110, 0b011011000, 0b110110000};
-    std::vector<Point2> clip;
-    for (size_t n = 0; n < active_.size(); ++n) {
-      if ((n & 65535) == 0 && control_.ShouldStop()) return control_.StopStatus();
+    for (size_t n = begin; n < end; ++n) {
+      if ((n & 65535) == 0 && control_.ShouldStop()) return false;
       const Cell c = active_[n];
       const bool boundary = (c.y & kBoundaryBit) != 0;
       const uint32_t cy = c.y & ~kBoundaryBit;
@@ -503,14 +598,12 @@ class Sampler {
           const BoxRelation rel = domain_.Classify(b);
           if (rel == BoxRelation::kOutside) continue;
           child_boundary = rel == BoxRelation::kCrossesBoundary;
-          if (child_boundary && ClipCovered(b, &clip)) continue;
+          if (child_boundary && ClipCovered(b, clip)) continue;
         }
-        next.push_back({x, y | (child_boundary ? kBoundaryBit : 0)});
+        next->push_back({x, y | (child_boundary ? kBoundaryBit : 0)});
       }
     }
-    active_ = std::move(next);
-    live_ = active_.size();
-    return absl::OkStatus();
+    return true;
   }
 
   // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex.
@@ -544,6 +637,20 @@ class Sampler {
   HugeVector<uint64_t> cell_code_;  // padded base grid; kEmpty where no centre
   HugeVector<double> cell_radius_;  // padded base grid, variable radii only
   std::vector<Offset> offsets_;     // neighbour cells, nearest first
+  // A dart of the current block: its cell (index into active_), random bits, lattice code and
+  // state against the disks there were when the block began.
+  enum DartState : uint8_t { kInvalid, kFree, kCovered, kCoveredRetire };
+  struct Dart {
+    uint32_t k;
+    DartState state;
+    uint64_t bits;
+    uint64_t code;
+  };
+  std::vector<Dart> block_;
+  // The padded-grid cells stored since the current block began, as bits and as a list (to clear).
+  std::vector<uint64_t> fresh_;
+  std::vector<size_t> fresh_cells_;
+  int threads_ = 1;
   HugeVector<Cell> active_;
   size_t live_ = 0;
   // Padded-grid cell -> exact centre of its pinned disk (empty without pinned disks).

@@ -21,6 +21,9 @@ struct MpsOptions {
   double miss_budget_per_cell = 0.8;
   // Deepest split below the base level (cells then span r_min / sqrt(2) / 2^depth).
   int max_depth = 30;
+  // Threads for the darts' first pass and the refinement; 0: one per hardware thread. The
+  // packing does not depend on it.
+  int threads = 0;
 };
 
 // An estimate of the disk count of an MPS of D, cheap enough to check a cap before sampling.

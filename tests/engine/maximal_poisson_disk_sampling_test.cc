@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "server/engine/domain.h"
@@ -149,6 +150,38 @@ TEST(MaximalPoissonDiskSamplingTest, DeterministicForASeed) {
   ASSERT_TRUE(a.ok() && b.ok() && c.ok());
   EXPECT_EQ(a->centers(), b->centers());
   EXPECT_NE(a->centers(), c->centers());
+}
+
+// Blocks of darts and refinement passes split over threads once they are large (about 30,000
+// disks and up): the packing must be the same for every thread count, and valid.
+TEST(MaximalPoissonDiskSamplingTest, TheThreadCountDoesNotChangeThePacking) {
+  const Domain torus = Torus();
+  std::ifstream in(std::string(DISKTUNE_TEST_DATA_DIR) + "/l_shape_holes.wkt");
+  std::stringstream text;
+  text << in.rdbuf();
+  ASSERT_OK_AND_ASSIGN(const Domain polygon, Domain::FromWkt(text.str()));
+  ASSERT_OK_AND_ASSIGN(const SizingFunction uniform, Bound(SizingFunction::Uniform(0.003), torus));
+  ASSERT_OK_AND_ASSIGN(
+      const SizingFunction radial,
+      Bound(SizingFunction::Radial({0.5, 0.5}, 0.002, 0.004, 0.002, 0.003), polygon));
+  for (const auto& [domain, sizing] : {std::pair{&torus, &uniform}, std::pair{&polygon, &radial}}) {
+    std::vector<Point2> first;
+    for (const int threads : {1, 2, 3}) {
+      MpsOptions options;
+      options.threads = threads;
+      auto packing = SampleMaximalPoissonDisks(*domain, *sizing, 5, RunControl(), options);
+      ASSERT_TRUE(packing.ok()) << packing.status();
+      ASSERT_GT(packing->size(), 40000);
+      if (threads == 1) {
+        first = packing->centers();
+        const auto stats = VerifyPacking(*packing);
+        ASSERT_TRUE(stats.ok());
+        EXPECT_TRUE(stats->conflict_free && stats->maximal);
+      } else {
+        EXPECT_EQ(packing->centers(), first) << threads << " threads";
+      }
+    }
+  }
 }
 
 TEST(MaximalPoissonDiskSamplingTest, EstimateIsCloseToTheCount) {
