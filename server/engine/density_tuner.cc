@@ -144,14 +144,16 @@ double DensityTuner::TiledAttemptsPerDisk(const Packing& packing,
   const double expected = std::max(tile_yield_, 0.0) * group_attempts;
   const double fraction = expected > 0 ? std::min(1.0, gap_disks / (2 * expected)) : 1.0;
   if (fraction < 0.125) return 0;
-  // Budgets stop between attempts: keep the last stretch serial. An attempt changes a few disks.
-  const double attempts = fraction * group_attempts;
+  // Budgets stop between attempts: keep the last stretch serial. A group cannot make more attempts
+  // than per_disk * fraction * N (a polygon's group may hold more than a quarter of the disks), and
+  // an attempt changes a few disks (16 is far above the measured mean).
+  const double most_attempts = per_disk * fraction * static_cast<double>(packing.size());
   if (options_.max_attempts > 0 &&
-      static_cast<double>(options_.max_attempts - progress_.attempts) < 2 * attempts) {
+      static_cast<double>(options_.max_attempts - progress_.attempts) < most_attempts) {
     return 0;
   }
   if (options_.max_changes > 0 &&
-      static_cast<double>(options_.max_changes - progress_.changes()) < 16 * attempts) {
+      static_cast<double>(options_.max_changes - progress_.changes()) < 16 * most_attempts) {
     return 0;
   }
   return per_disk * fraction;

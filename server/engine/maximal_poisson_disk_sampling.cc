@@ -378,11 +378,12 @@ class Sampler {
   // uniform over the uncovered part of D (rejection of covered darts keeps it so). Darts go in
   // blocks, in two passes. The first tests each dart against the disks there were when the block
   // began, in parallel (reads only); a dart those disks cover is covered still, as disks are never
-  // removed. The second goes through the block in order and tests only the other darts again, now
-  // against every disk: that is the sequential process, so the packing does not depend on the
-  // thread count. Most darts miss, so most of the work is the parallel pass; the cells a dart
-  // will read are prefetched a few darts ahead, as at 10^6 disks the grid is larger than the
-  // caches.
+  // removed. The second goes through the block in order and tests only the other darts again,
+  // against the disks added since: which darts are accepted is exactly as one dart at a time. (A
+  // cell may retire on a different covering disk than a one-at-a-time scan would find first; every
+  // such disk covers the whole cell.) The packing does not depend on the thread count. Most darts
+  // miss, so most of the work is the parallel pass; the cells a dart will read are prefetched a few
+  // darts ahead, as at 10^6 disks the grid is larger than the caches.
   absl::Status ThrowDarts() {
     const auto budget =
         static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
@@ -540,8 +541,13 @@ class Sampler {
     for (const char d : done) {
       if (!d) return control_.StopStatus();
     }
-    for (size_t part = 1; part < parts; ++part) {
-      next[0].insert(next[0].end(), next[part].begin(), next[part].end());
+    if (parts > 1) {
+      size_t total = 0;
+      for (const auto& part : next) total += part.size();
+      next[0].reserve(total);
+      for (size_t part = 1; part < parts; ++part) {
+        next[0].insert(next[0].end(), next[part].begin(), next[part].end());
+      }
     }
     active_ = std::move(next[0]);
     live_ = active_.size();

@@ -136,9 +136,10 @@ void TiledPhaseRunner::RunTile(Worker& worker, const Packing& packing, TuningPha
   auto& operation = worker.operations[static_cast<size_t>(phase)];
   if (operation == nullptr) {
     auto made = MakePhaseOperation(phase, local);
-    if (!made.ok()) return;  // Create checked the phase and the domain; not reached
+    if (!made.ok()) return;  // the phase does not suit the packing: no attempts
     operation = *std::move(made);
   }
+  if (!operation->local()) return;  // crystal growth: no tiled attempts
   TuningRng rng(seed);
   const double density = packing.density();
   TileGroupOutcome& outcome = out->outcome;
@@ -218,6 +219,11 @@ TileGroupOutcome TiledPhaseRunner::RunGroup(Packing& packing, TuningPhase phase,
   std::atomic<size_t> next{0};
   const auto work = [&](Worker& worker) {
     for (size_t t = next.fetch_add(1); t < centers.size(); t = next.fetch_add(1)) {
+      // Told to stop: the tiles not started yet are left as they are.
+      if (control.ShouldStop()) {
+        results[t].outcome.stopped = true;
+        continue;
+      }
       RunTile(worker, packing, phase, domain.Wrap(centers[t]), attempts_per_disk,
               MixSeed(seed, tile_ids[t]), control, &results[t]);
     }

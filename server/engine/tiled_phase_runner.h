@@ -4,9 +4,11 @@
 // one group are a whole tile apart. Each tile of a group is tuned in a private copy of its
 // neighbourhood, on any thread, with its own random stream; then the copies' changes are written
 // back in tile order. An attempt on a disk of a tile reads the packing within 5 r_max and changes
-// it within 3 r_max (tuning_phase.h), so the tiles of a group never see each other's work: every
+// it within 4 r_max (tuning_phase.h), so the tiles of a group never see each other's work: every
 // attempt is one the serial phase could have made, the packing stays conflict-free and maximal,
-// and the result is the same for any number of threads.
+// and the result is the same for any number of threads. Each thread's copy keeps a background grid
+// of the whole domain (4 bytes a cell, about 5.6 bytes a disk), so that refilling it allocates
+// nothing.
 #ifndef DISKTUNE_SERVER_ENGINE_TILED_PHASE_RUNNER_H_
 #define DISKTUNE_SERVER_ENGINE_TILED_PHASE_RUNNER_H_
 

@@ -52,9 +52,11 @@ class PhaseOperation {
 };
 
 // How far from its chosen disk an attempt of a local phase reads the packing and changes it, in
-// units of r_max: neighbours within 2 r_max are moved within their voids (3) and each void reads
-// the neighbours of its disk (5). Tiled runs keep tiles this far apart.
-inline constexpr double kLocalWriteReach = 3;
+// units of r_max. Writes: the repeller moves neighbours (within 2) inside their voids (3);
+// void-diameter ejection may move the chosen disk a into the void of a and a neighbour b, up to
+// 4 away when a's own disk is covered. Reads: each void reads the neighbours of its disk, and a new
+// centre the disks within r_max of it (5). Tiled runs keep tiles this far apart.
+inline constexpr double kLocalWriteReach = 4;
 inline constexpr double kLocalReadReach = 5;
 
 // UNIMPLEMENTED for phases this build does not have yet; FAILED_PRECONDITION when the packing
