@@ -217,16 +217,20 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     const double tiled = TiledAttemptsPerDisk(packing, operation);
     int64_t attempts = 1;
     if (tiled > 0) {
-      // One tile group; a new tiling origin each round of four groups.
-      if (tile_groups_ % 4 == 0) {
-        const Box2 box = packing.domain().bounding_box();
-        const double side = tiles_->tile_side();
-        tile_origin_ = {box.lo.x + side * UniformUnit(rng_), box.lo.y + side * UniformUnit(rng_)};
-      }
-      const int group = static_cast<int>(tile_groups_++ % 4);
       const int64_t before = packing.size();
-      const TileGroupOutcome g = tiles_->RunGroup(packing, list[stage_].first, group, tile_origin_,
-                                                  tiled, rng_(), control);
+      TileGroupOutcome g;
+      if (prepared_) {
+        // PrepareTiledGroup computed this very group from this state.
+        tiles_->ApplyGroup(packing);
+        g = prepared_outcome_;
+        prepared_ = false;
+      } else {
+        int group = 0;
+        uint64_t seed = 0;
+        DrawGroup(packing, &group, &seed);
+        g = tiles_->RunGroup(packing, list[stage_].first, group, tile_origin_, tiled, seed,
+                             control);
+      }
       attempts = g.attempts;
       progress_.applied += g.applied;
       progress_.injected += g.injected;
@@ -238,6 +242,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       since_check = 0;                    // look at the clock after every group
       if (attempts == 0) tiles_.reset();  // no tile holds a disk: one attempt at a time
     } else {
+      prepared_ = false;  // not reached: a prepared group is always the next step
       const PhaseAttempt a = operation.Attempt(packing, rng_);
       if (a.applied) {
         ++progress_.applied;
@@ -296,6 +301,43 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       window_start_disks_ = packing.size();
     }
   }
+}
+
+void DensityTuner::DrawGroup(const Packing& packing, int* group, uint64_t* seed) {
+  if (tile_groups_ % 4 == 0) {
+    const Box2 box = packing.domain().bounding_box();
+    const double side = tiles_->tile_side();
+    tile_origin_ = {box.lo.x + side * UniformUnit(rng_), box.lo.y + side * UniformUnit(rng_)};
+  }
+  *group = static_cast<int>(tile_groups_++ % 4);
+  *seed = rng_();
+}
+
+bool DensityTuner::NextStepIsTiledGroup(const Packing& packing) const {
+  // Run's checks before a step, without their effects: any of them stops or turns round first.
+  if (!started_ || tiles_ == nullptr) return false;
+  if (prepared_) return true;
+  const double gap = options_.target_density - packing.density();
+  if (std::abs(gap) <= tolerance_ || (gap > 0) != (direction_ > 0)) return false;
+  const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
+  if (stage_ >= static_cast<int>(list.size())) return false;
+  if (options_.max_attempts > 0 && progress_.attempts >= options_.max_attempts) return false;
+  if (options_.max_changes > 0 && progress_.changes() >= options_.max_changes) return false;
+  return TiledAttemptsPerDisk(packing, *list[stage_].second) > 0;
+}
+
+bool DensityTuner::PrepareTiledGroup(const Packing& packing, const RunControl& control) {
+  if (prepared_) return true;
+  if (!NextStepIsTiledGroup(packing) || control.ShouldStop()) return false;
+  const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
+  const double tiled = TiledAttemptsPerDisk(packing, *list[stage_].second);
+  int group = 0;
+  uint64_t seed = 0;
+  DrawGroup(packing, &group, &seed);
+  prepared_outcome_ =
+      tiles_->ComputeGroup(packing, list[stage_].first, group, tile_origin_, tiled, seed, control);
+  prepared_ = true;
+  return true;
 }
 
 TuningResult DensityTuner::RunToStop(Packing& packing, const RunControl& control) {

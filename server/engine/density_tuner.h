@@ -110,6 +110,14 @@ class DensityTuner {
   // Runs to a stop.
   TuningResult RunToStop(Packing& packing, const RunControl& control);
 
+  // Whether Run's next step is a tile group (started, not stopping, tiling on for this phase).
+  bool NextStepIsTiledGroup(const Packing& packing) const;
+  // When it is, tunes that group's tiles now from `packing`, reading it only, so that a caller
+  // may hold a shared lock meanwhile; the next Run call, on the same unchanged packing, writes the
+  // changes back as its first step. The same packings as Run alone. False when the next step is
+  // not a tile group (nothing done).
+  bool PrepareTiledGroup(const Packing& packing, const RunControl& control);
+
   const TuningProgress& progress() const { return progress_; }
   // The density difference that counts as reaching the target: one disk's worth.
   double tolerance() const { return tolerance_; }
@@ -122,6 +130,8 @@ class DensityTuner {
                std::unique_ptr<TiledPhaseRunner> tiles);
   // The attempts a disk for the next tile group, or 0 for one attempt at a time.
   double TiledAttemptsPerDisk(const Packing& packing, const PhaseOperation& phase) const;
+  // The next group's number, tiling origin (a new one every four groups) and seed, drawn from rng_.
+  void DrawGroup(const Packing& packing, int* group, uint64_t* seed);
   // Picks the phase for the current density, or nullopt when none can progress.
   bool SelectPhase(const Packing& packing);
 
@@ -144,6 +154,9 @@ class DensityTuner {
   int64_t tile_groups_ = 0;  // groups run; a new tiling origin every four
   Point2 tile_origin_;
   double tile_yield_ = 1;  // disks gained (or lost) an attempt in the last group; 1 at first
+  // A group PrepareTiledGroup computed, for Run to write back.
+  bool prepared_ = false;
+  TileGroupOutcome prepared_outcome_;
 };
 
 }  // namespace disktune

@@ -197,7 +197,17 @@ void TiledPhaseRunner::RunTile(Worker& worker, const Packing& packing, TuningPha
 TileGroupOutcome TiledPhaseRunner::RunGroup(Packing& packing, TuningPhase phase, int group,
                                             Point2 origin, double attempts_per_disk, uint64_t seed,
                                             const RunControl& control) {
+  const TileGroupOutcome total =
+      ComputeGroup(packing, phase, group, origin, attempts_per_disk, seed, control);
+  ApplyGroup(packing);
+  return total;
+}
+
+TileGroupOutcome TiledPhaseRunner::ComputeGroup(const Packing& packing, TuningPhase phase,
+                                                int group, Point2 origin, double attempts_per_disk,
+                                                uint64_t seed, const RunControl& control) {
   TileGroupOutcome total;
+  pending_.clear();
   if (packing.empty() || group < 0 || group > 3 || !(attempts_per_disk > 0)) return total;
   const Domain& domain = packing.domain();
   const Box2 box = domain.bounding_box();
@@ -235,15 +245,7 @@ TileGroupOutcome TiledPhaseRunner::RunGroup(Packing& packing, TuningPhase phase,
     work(*workers_[0]);
   }
 
-  // Written back in tile order: moves first (a removed disk paired with an added centre keeps its
-  // index), then removals from the highest index down (so that the swap-remove never moves a disk
-  // still to be removed), then additions.
-  std::vector<int32_t> removals;
-  for (TileResult& r : results) {
-    const size_t moves = std::min(r.removed.size(), r.added.size());
-    for (size_t k = 0; k < moves; ++k) packing.Move(r.removed[k], r.added[k]);
-    removals.insert(removals.end(), r.removed.begin() + static_cast<ptrdiff_t>(moves),
-                    r.removed.end());
+  for (const TileResult& r : results) {
     total.attempts += r.outcome.attempts;
     total.applied += r.outcome.applied;
     total.injected += r.outcome.injected;
@@ -251,13 +253,28 @@ TileGroupOutcome TiledPhaseRunner::RunGroup(Packing& packing, TuningPhase phase,
     total.moved += r.outcome.moved;
     total.stopped = total.stopped || r.outcome.stopped;
   }
+  pending_ = std::move(results);
+  return total;
+}
+
+void TiledPhaseRunner::ApplyGroup(Packing& packing) {
+  // Written back in tile order: moves first (a removed disk paired with an added centre keeps its
+  // index), then removals from the highest index down (so that the swap-remove never moves a disk
+  // still to be removed), then additions.
+  std::vector<int32_t> removals;
+  for (const TileResult& r : pending_) {
+    const size_t moves = std::min(r.removed.size(), r.added.size());
+    for (size_t k = 0; k < moves; ++k) packing.Move(r.removed[k], r.added[k]);
+    removals.insert(removals.end(), r.removed.begin() + static_cast<ptrdiff_t>(moves),
+                    r.removed.end());
+  }
   std::sort(removals.begin(), removals.end(), std::greater<>());
   for (const int32_t id : removals) packing.Remove(id);
-  for (const TileResult& r : results) {
+  for (const TileResult& r : pending_) {
     const size_t moves = std::min(r.removed.size(), r.added.size());
     for (size_t k = moves; k < r.added.size(); ++k) packing.Add(r.added[k]);
   }
-  return total;
+  pending_.clear();
 }
 
 }  // namespace disktune

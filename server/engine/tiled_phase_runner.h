@@ -60,6 +60,12 @@ class TiledPhaseRunner {
   // sizing) given to Create, conflict-free and maximal; it stays so.
   TileGroupOutcome RunGroup(Packing& packing, TuningPhase phase, int group, Point2 origin,
                             double attempts_per_disk, uint64_t seed, const RunControl& control);
+  // RunGroup in two steps: ComputeGroup tunes the tiles' copies and keeps their changes, reading
+  // `packing` only (callers may let other readers in meanwhile); ApplyGroup writes them back to
+  // the same, unchanged packing. Counts are ComputeGroup's.
+  TileGroupOutcome ComputeGroup(const Packing& packing, TuningPhase phase, int group, Point2 origin,
+                                double attempts_per_disk, uint64_t seed, const RunControl& control);
+  void ApplyGroup(Packing& packing);
 
  private:
   struct Worker;
@@ -75,6 +81,7 @@ class TiledPhaseRunner {
   int columns_ = 0, rows_ = 0;
   double max_radius_ = 0;
   std::vector<std::unique_ptr<Worker>> workers_;
+  std::vector<TileResult> pending_;  // ComputeGroup's changes, until ApplyGroup
 };
 
 }  // namespace disktune

@@ -532,6 +532,14 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
   while (!result.has_value()) {
+    bool prepared = false;
+    {
+      // A tile group of a large session (up to about 0.5 s at 10^6 disks) only reads the packing
+      // while its tiles are tuned: readers go on meanwhile, and the exclusive lock below only
+      // writes the group back. This call alone writes the packing (the claim).
+      const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+      prepared = tuner->PrepareTiledGroup(entry->packing(), call.control());
+    }
     {
       // Each slice ends with a valid packing; readers in between see it whole.
       const std::unique_lock<std::shared_mutex> lock(entry->mutex());
@@ -539,12 +547,14 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
       // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
       // in: the work is cut at the same attempts whatever the timing, which keeps it
       // deterministic (the tuner re-reads N for its stall windows at each Run call, so slices
-      // cut by the clock would change its phase switches).
+      // cut by the clock would change its phase switches). A tile group ends the slice, so that
+      // the next one is prepared under the shared lock.
       const auto slice_end = SteadyClock::now() + kTuneSlice;
       do {
         result =
             tuner->Run(entry->mutable_packing(), call.control(), SteadyClock::time_point::min());
-      } while (!result.has_value() && SteadyClock::now() < slice_end);
+      } while (!result.has_value() && !prepared && SteadyClock::now() < slice_end &&
+               !tuner->NextStepIsTiledGroup(entry->packing()));
       if (tuner->progress().applied != applied_before) entry->set_revision(++revision);
     }
     if (result.has_value()) break;

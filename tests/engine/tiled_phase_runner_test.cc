@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,35 @@ TEST(TiledDensityTunerTest, ReachesTargetsWithinOneDiskOnAnyThreadCount) {
       results[threads - 1] = packing.centers();
     }
     EXPECT_EQ(results[0], results[1]) << target;
+  }
+}
+
+// The service tunes a group's tiles under a shared lock (PrepareTiledGroup) and writes them back
+// under an exclusive one (Run): the same packing as one RunToStop.
+TEST(TiledDensityTunerTest, PreparedGroupsGiveTheSamePacking) {
+  for (const double target : {0.72, 0.42}) {
+    Packing whole = Mps(Torus(), kRadius, 10), stepped = Mps(Torus(), kRadius, 10);
+    TuningOptions options;
+    options.target_density = target;
+    options.seed = 12;
+    auto a = DensityTuner::Create(whole, options);
+    auto b = DensityTuner::Create(stepped, options);
+    ASSERT_TRUE(a.ok() && b.ok());
+    const TuningResult ra = a->RunToStop(whole, RunControl());
+    std::optional<TuningResult> rb;
+    int prepared = 0;
+    while (!rb) {
+      const bool next_tiled = b->NextStepIsTiledGroup(stepped);
+      const bool did = b->PrepareTiledGroup(stepped, RunControl());
+      EXPECT_EQ(did, next_tiled);
+      prepared += did;
+      rb = b->Run(stepped, RunControl(), RunControl::Clock::time_point::min());
+    }
+    EXPECT_GT(prepared, 4) << target;
+    EXPECT_EQ(ra.stop, rb->stop);
+    EXPECT_EQ(ra.progress.attempts, rb->progress.attempts);
+    EXPECT_EQ(whole.centers(), stepped.centers()) << target;
+    ExpectValid(stepped, "prepared groups to " + std::to_string(target));
   }
 }
 
