@@ -52,11 +52,18 @@ constexpr int kChunk = 64;  // frequencies a a tile: the tile's sums and factors
 // sums[r][a] += sum over the block's disks d of x_d[a] y_d[r], complex, for r < kRows and
 // a < width. x: kDisks rows of `width` (real and imaginary parts apart, so it vectorises);
 // y: kDisks x kRows. Four disks a pass load and store each sum once per four terms; the tiles
-// keep everything in L1. Cloned for AVX2 + FMA, picked at load time where the CPU has them.
-__attribute__((target_clones("arch=haswell", "default"))) void AccumulateBlock(
-    int width, const double* __restrict__ xr, const double* __restrict__ xi,
-    const double* __restrict__ yr, const double* __restrict__ yi, double* __restrict__ sr,
-    double* __restrict__ si) {
+// keep everything in L1. Cloned for AVX2 + FMA, picked at load time where the CPU has them (not
+// under ThreadSanitizer, whose runtime is not up yet when the loader picks).
+#if defined(__SANITIZE_THREAD__)
+#define DISKTUNE_CLONE_FOR_AVX2
+#else
+#define DISKTUNE_CLONE_FOR_AVX2 __attribute__((target_clones("arch=haswell", "default")))
+#endif
+DISKTUNE_CLONE_FOR_AVX2 void AccumulateBlock(int width, const double* __restrict__ xr,
+                                             const double* __restrict__ xi,
+                                             const double* __restrict__ yr,
+                                             const double* __restrict__ yi, double* __restrict__ sr,
+                                             double* __restrict__ si) {
   const double* __restrict__ x0r = xr;
   const double* __restrict__ x0i = xi;
   const double* __restrict__ x1r = xr + width;
