@@ -462,5 +462,42 @@ TEST(TuneTest, SameSeedAndRequestGiveIdenticalPoints) {
   EXPECT_FALSE(points[0].empty());
 }
 
+// Sessions at least 256 r_max across are tuned in tile groups, each computed under the session's
+// shared lock: reads meanwhile see verified states, and the result is the one without reads.
+TEST(TuneTest, TiledSessionsGiveTheSamePointsWithReadsMeanwhile) {
+  TestServer server;
+  std::vector<std::vector<double>> points;
+  for (const std::string id : {"tiled-quiet", "tiled-read"}) {
+    v1::Session session;
+    ASSERT_TRUE(server.Create(TorusRequest(1, 0.0038, id, 31), &session).ok());
+    if (id == "tiled-read") {
+      BackgroundTune tune(server.stub(), TuneRequestFor(session.name(), 0.75));
+      ASSERT_TRUE(tune.WaitForMessages(1));
+      for (int round = 0; round < 3; ++round) {
+        v1::PackingStats stats;
+        ASSERT_TRUE(server.Stats(session.name(), &stats).ok());
+        ExpectValid(stats);
+      }
+      ASSERT_TRUE(tune.Finish().ok());
+      const std::vector<v1::TuneProgress> messages = tune.messages();
+      ASSERT_FALSE(messages.empty());
+      EXPECT_EQ(messages.back().stop_reason(), v1::TARGET_REACHED);
+      ExpectValid(messages.back().stats());
+    } else {
+      std::vector<v1::TuneProgress> messages;
+      ASSERT_TRUE(server.Tune(TuneRequestFor(session.name(), 0.75), &messages).ok());
+      EXPECT_EQ(messages.back().stop_reason(), v1::TARGET_REACHED);
+      ExpectValid(messages.back().stats());
+    }
+    std::vector<v1::PointsChunk> chunks;
+    ASSERT_TRUE(server.Points(session.name(), &chunks).ok());
+    std::vector<double> xyr;
+    for (const v1::PointsChunk& c : chunks) xyr.insert(xyr.end(), c.xyr().begin(), c.xyr().end());
+    EXPECT_GT(xyr.size() / 3, 60000u);
+    points.push_back(std::move(xyr));
+  }
+  EXPECT_EQ(points[0], points[1]);
+}
+
 }  // namespace
 }  // namespace disktune
