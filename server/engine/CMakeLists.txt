@@ -18,6 +18,7 @@ add_library(disktune_engine STATIC
   maximal_poisson_disk_sampling.cc
   mesh_quality.cc
   packing.cc
+  peak_memory.cc
   point_set_distance.cc
   radial_distribution.cc
   sizing_function.cc

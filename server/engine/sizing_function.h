@@ -2,6 +2,7 @@
 #ifndef DISKTUNE_SERVER_ENGINE_SIZING_FUNCTION_H_
 #define DISKTUNE_SERVER_ENGINE_SIZING_FUNCTION_H_
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,8 @@ class SizingFunction {
   // The integral of 1 / r(x)^2 over D, estimated on a grid: N ~ c * this for a packing.
   double InverseSquareIntegral(const Domain& domain) const;
   std::string ToString() const;
+  // Bytes this function holds beyond its own size (a grid's node values).
+  size_t MemoryBytes() const { return values_.capacity() * sizeof(double); }
 
  private:
   SizingFunction() = default;
