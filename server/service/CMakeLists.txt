@@ -4,6 +4,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
   convert.cc
+  memory_budget.cc
   packing_service_impl.cc
   server_options.cc
   session_store.cc

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/engine/tuning_phase.h"
+#include "server/service/status_util.h"
 
 namespace disktune {
 namespace {
@@ -200,12 +201,19 @@ absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& requ
   }
   options.target_density = target;
   if (!request.phase().empty() && request.phase() != "auto") {
-    // Cut to 64 bytes (longer than any name) so a huge name is not echoed back whole.
-    absl::StatusOr<TuningPhase> phase = ParsePhase(std::string_view(request.phase()).substr(0, 64));
+    absl::StatusOr<TuningPhase> phase = ParsePhase(request.phase());
     if (!phase.ok()) {
+      // The message is built here, not taken from the engine's, so that the caller's text is
+      // echoed escaped and cut (64 bytes is longer than any name).
+      std::string names;
+      for (const auto& phases : {kInjectionPhases, kEjectionPhases}) {
+        for (const TuningPhase p : phases) {
+          absl::StrAppend(&names, names.empty() ? "" : ", ", std::string(PhaseName(p)));
+        }
+      }
       return absl::InvalidArgumentError(
-          absl::StrCat("phase must be \"\" or \"auto\" (automatic) or a phase name: ",
-                       phase.status().message()));
+          absl::StrCat("phase must be \"\" or \"auto\" (automatic) or a phase name, got \"",
+                       EscapeForMessage(request.phase(), 64), "\"; use one of: ", names));
     }
     options.phase = *phase;
   }

@@ -57,6 +57,13 @@ int main(int argc, char** argv) {
   app.add_option("--max-message-bytes", options.max_message_bytes,
                  "largest request or response message")
       ->capture_default_str();
+  app.add_option("--max-memory-bytes", options.max_memory_bytes,
+                 "memory budget for the sessions held and the calls in flight together, by the "
+                 "engine's estimate of each call's peak; a create, tune, mesh, analyze or points "
+                 "call that would exceed it is refused with RESOURCE_EXHAUSTED before it starts. "
+                 "Default: 75% of the cgroup memory limit (memory.max or memory.limit_in_bytes), "
+                 "else of the physical memory, on this machine")
+      ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 

@@ -183,7 +183,7 @@ absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::strin
   }
   return absl::InvalidArgumentError(absl::StrCat(
       field, " must be \"sessions/{id}\" with id matching [a-z0-9][a-z0-9-]{0,62}, got \"",
-      absl::CHexEscape(name.substr(0, 100)), "\""));
+      EscapeForMessage(name, 100), "\""));
 }
 
 absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested) {

@@ -1,14 +1,66 @@
 #include "server/service/server_options.h"
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <string>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "server/service/status_util.h"
 
 namespace disktune {
+namespace {
+
+// The file's first line; false when it cannot be read.
+bool ReadFirstLine(const char* path, std::string* line) {
+  std::ifstream in(path);
+  return in.good() && std::getline(in, *line);
+}
+
+}  // namespace
+
+int64_t ParseCgroupMemoryLimit(absl::string_view text) {
+  text = absl::StripAsciiWhitespace(text);
+  if (text == "max") return 0;
+  uint64_t value = 0;
+  if (!absl::SimpleAtoi(text, &value)) return -1;
+  // cgroup v1 writes "unlimited" as LLONG_MAX rounded down to a page.
+  if (value >= (uint64_t{1} << 62)) return 0;
+  return static_cast<int64_t>(value);
+}
+
+int64_t MachineMemoryLimitBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page_size = sysconf(_SC_PAGE_SIZE);
+  int64_t limit = pages > 0 && page_size > 0 ? int64_t{pages} * page_size : 0;
+  for (const char* path :
+       {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+    std::string line;
+    if (!ReadFirstLine(path, &line)) continue;
+    const int64_t cgroup = ParseCgroupMemoryLimit(line);
+    if (cgroup > 0) limit = limit > 0 ? std::min(limit, cgroup) : cgroup;
+    break;  // the first file present is this machine's cgroup version
+  }
+  // Nothing known (no sysconf, no cgroup): a conservative 4 GiB.
+  return limit > 0 ? limit : int64_t{4} << 30;
+}
+
+int64_t DefaultMaxMemoryBytes() {
+  return std::max(kMinMaxMemoryBytes,
+                  static_cast<int64_t>(kDefaultMemoryFraction *
+                                       static_cast<double>(MachineMemoryLimitBytes())));
+}
 
 absl::Status ServerOptions::Validate() const {
   const size_t colon = address.rfind(':');
   if (address.empty() || colon == std::string::npos || colon == 0 || colon + 1 == address.size()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("address must be HOST:PORT (e.g. 127.0.0.1:50051), got \"", address, "\""));
+        absl::StrCat("address must be HOST:PORT (e.g. 127.0.0.1:50051), got \"",
+                     EscapeForMessage(address), "\""));
   }
   if (max_disks_per_session <= 0) {
     return absl::InvalidArgumentError(
@@ -16,6 +68,10 @@ absl::Status ServerOptions::Validate() const {
   }
   if (max_sessions <= 0) {
     return absl::InvalidArgumentError(absl::StrCat("max_sessions must be > 0, got ", max_sessions));
+  }
+  if (max_memory_bytes < kMinMaxMemoryBytes) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_memory_bytes must be >= ", kMinMaxMemoryBytes, " (16 MiB), got ", max_memory_bytes));
   }
   // A points chunk is up to 786,432 bytes of payload; leave room for it.
   constexpr int kMinMessageBytes = 4 << 20;

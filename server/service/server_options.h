@@ -7,8 +7,24 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "absl/strings/string_view.h"
 
 namespace disktune {
+
+// The share of the machine's (or container's) memory the default budget takes: the rest is
+// left to the process itself (gRPC buffers, messages in flight, allocator slack, the code).
+inline constexpr double kDefaultMemoryFraction = 0.75;
+// The smallest budget accepted: below it not even a small session fits beside the server.
+inline constexpr int64_t kMinMaxMemoryBytes = int64_t{16} << 20;
+
+// The memory limit of this process's cgroup (v2 /sys/fs/cgroup/memory.max, else v1
+// /sys/fs/cgroup/memory/memory.limit_in_bytes) if one is set, else the physical memory
+// (sysconf), as a number of bytes; kDefaultMemoryFraction of it is the default budget.
+int64_t MachineMemoryLimitBytes();
+int64_t DefaultMaxMemoryBytes();
+// A cgroup memory file's limit: "max" (v2) or a value near 2^63 (v1's "unlimited") mean none (0);
+// -1 when the text is not a number.
+int64_t ParseCgroupMemoryLimit(absl::string_view text);
 
 struct ServerOptions {
   // HOST:PORT to listen on; port 0 picks a free port. 0.0.0.0 only in deployments.
@@ -19,6 +35,9 @@ struct ServerOptions {
   int max_sessions = 64;
   // Largest request or response message, in bytes (a WKT domain travels in one message).
   int max_message_bytes = 64 << 20;
+  // Memory the sessions held and the calls in flight may use together, by the engine's estimates
+  // of each call's peak; calls that would go over are RESOURCE_EXHAUSTED before they allocate.
+  int64_t max_memory_bytes = DefaultMaxMemoryBytes();
 
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;

@@ -1,0 +1,68 @@
+// The server's memory budget: every long call reserves its estimated peak (the engine's
+// peak_memory.h) before it starts, and held sessions keep a reservation of what they hold. A
+// reservation that would take the total over the limit is refused, so that the server says
+// RESOURCE_EXHAUSTED instead of being killed by the kernel with every session in it.
+#ifndef DISKTUNE_SERVER_SERVICE_MEMORY_BUDGET_H_
+#define DISKTUNE_SERVER_SERVICE_MEMORY_BUDGET_H_
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace disktune {
+
+class MemoryBudget {
+ public:
+  // Bytes reserved until destroyed (or moved from); empty when default-constructed.
+  class Reservation {
+   public:
+    Reservation() = default;
+    Reservation(Reservation&& other) noexcept;
+    Reservation& operator=(Reservation&& other) noexcept;
+    Reservation(const Reservation&) = delete;
+    Reservation& operator=(const Reservation&) = delete;
+    ~Reservation() { Release(); }
+
+    int64_t bytes() const { return bytes_; }
+    // Holds `bytes` from now on, without checking the limit: for memory already allocated (a
+    // session's actual size once created or tuned), which refusing would not free.
+    void Resize(int64_t bytes);
+    void Release();
+
+   private:
+    friend class MemoryBudget;
+    Reservation(MemoryBudget* budget, int64_t bytes) : budget_(budget), bytes_(bytes) {}
+    MemoryBudget* budget_ = nullptr;
+    int64_t bytes_ = 0;
+  };
+
+  // `limit_bytes` > 0. The budget must outlive its reservations.
+  explicit MemoryBudget(int64_t limit_bytes) : limit_(limit_bytes) {}
+  MemoryBudget(const MemoryBudget&) = delete;
+  MemoryBudget& operator=(const MemoryBudget&) = delete;
+
+  // Reserves `estimated_bytes` (rounded up; NaN or infinite counts as over any limit) for `what`
+  // ("a GetMesh of sessions/x"), or RESOURCE_EXHAUSTED with the estimate, the budget and what is
+  // in use when it would take the total over the limit.
+  absl::StatusOr<Reservation> Reserve(double estimated_bytes, absl::string_view what);
+
+  int64_t limit() const { return limit_; }
+  int64_t in_use() const;
+
+ private:
+  void Add(int64_t delta);
+
+  const int64_t limit_;
+  mutable std::mutex mu_;
+  int64_t in_use_ = 0;  // guarded by mu_
+};
+
+// Bytes as a short human figure: "1.13 GB" (powers of 1000, as the README and issue quote them).
+std::string FormatBytes(double bytes);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_MEMORY_BUDGET_H_
