@@ -5,6 +5,8 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "server/engine/peak_memory.h"
+#include "server/service/status_util.h"
 
 namespace disktune {
 namespace {
@@ -16,6 +18,11 @@ constexpr absl::string_view kTokenPrefix = "after:";
 bool IsIdChar(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-'; }
 
 }  // namespace
+
+int64_t SessionEntry::MemoryBytes() const {
+  return static_cast<int64_t>(PackingBytes(packing_)) +
+         static_cast<int64_t>(initial_centers_.capacity() * sizeof(Point2) + spec_.capacity());
+}
 
 std::optional<CachedStats> SessionEntry::StatsFor(int64_t revision) const {
   const std::lock_guard<std::mutex> lock(stats_mu_);
@@ -35,7 +42,7 @@ absl::Status SessionStore::ValidateRequestedId(absl::string_view id) {
     return absl::InvalidArgumentError(absl::StrCat(
         "session_id must match [a-z][a-z0-9-]{0,62} (a lower-case letter, then up to 62 "
         "lower-case letters, digits or hyphens), got \"",
-        absl::CHexEscape(id.substr(0, 80)), "\""));
+        EscapeForMessage(id, 80), "\""));
   }
   return absl::OkStatus();
 }
@@ -56,10 +63,17 @@ absl::Status SessionStore::CheckInsertableLocked(absl::string_view requested_id)
           absl::StrCat("session \"sessions/", requested_id,
                        "\" already exists; choose another session_id or delete it first"));
     }
+    if (pending_ids_.find(requested_id) != pending_ids_.end()) {
+      return absl::AlreadyExistsError(
+          absl::StrCat("session \"sessions/", requested_id,
+                       "\" is being created by another call; choose another session_id"));
+    }
   }
-  if (static_cast<int>(sessions_.size()) >= max_sessions_) {
-    return absl::ResourceExhaustedError(absl::StrCat("this server already holds ", max_sessions_,
-                                                     " sessions, its maximum; delete one first"));
+  const int held = static_cast<int>(sessions_.size());
+  if (held + pending_creates_ >= max_sessions_) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "this server already holds ", held, " sessions and is creating ", pending_creates_,
+        ", its maximum being ", max_sessions_, "; delete one first or retry later"));
   }
   return absl::OkStatus();
 }
@@ -69,9 +83,57 @@ absl::Status SessionStore::CheckInsertable(absl::string_view requested_id) const
   return CheckInsertableLocked(requested_id);
 }
 
+absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(absl::string_view requested_id) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
+  ++pending_creates_;
+  if (!requested_id.empty()) pending_ids_.emplace(requested_id);
+  return CreateSlot(this, std::string(requested_id));
+}
+
+void SessionStore::EndCreateLocked(const std::string& requested_id) {
+  --pending_creates_;
+  if (!requested_id.empty()) pending_ids_.erase(pending_ids_.find(requested_id));
+}
+
+SessionStore::CreateSlot::CreateSlot(CreateSlot&& other) noexcept
+    : store_(std::exchange(other.store_, nullptr)), requested_id_(std::move(other.requested_id_)) {}
+
+SessionStore::CreateSlot& SessionStore::CreateSlot::operator=(CreateSlot&& other) noexcept {
+  if (this != &other) {
+    Release();
+    store_ = std::exchange(other.store_, nullptr);
+    requested_id_ = std::move(other.requested_id_);
+  }
+  return *this;
+}
+
+SessionStore::CreateSlot::~CreateSlot() { Release(); }
+
+void SessionStore::CreateSlot::Release() {
+  if (store_ == nullptr) return;
+  const std::lock_guard<std::mutex> lock(store_->mu_);
+  store_->EndCreateLocked(requested_id_);
+  store_ = nullptr;
+}
+
+absl::StatusOr<std::string> SessionStore::Insert(CreateSlot slot,
+                                                 std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  // The slot's place becomes the session's (or is given up when the insert fails).
+  EndCreateLocked(slot.requested_id_);
+  slot.store_ = nullptr;
+  return InsertLocked(slot.requested_id_, std::move(entry));
+}
+
 absl::StatusOr<std::string> SessionStore::Insert(absl::string_view requested_id,
                                                  std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
+  return InsertLocked(requested_id, std::move(entry));
+}
+
+absl::StatusOr<std::string> SessionStore::InsertLocked(absl::string_view requested_id,
+                                                       std::shared_ptr<SessionEntry> entry) {
   if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
   std::string id(requested_id);
   while (id.empty() || sessions_.find(id) != sessions_.end()) {
@@ -140,6 +202,11 @@ absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
 int SessionStore::size() const {
   const std::lock_guard<std::mutex> lock(mu_);
   return static_cast<int>(sessions_.size());
+}
+
+int SessionStore::pending_creates() const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return pending_creates_;
 }
 
 }  // namespace disktune

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <random>
+#include <set>
 #include <shared_mutex>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "server/engine/geometry.h"
 #include "server/engine/packing.h"
 #include "server/engine/packing_stats.h"
+#include "server/service/memory_budget.h"
 
 namespace disktune {
 
@@ -67,6 +69,16 @@ class SessionEntry {
   int64_t tunes_started() const { return tunes_started_; }
   void count_tune_started() { ++tunes_started_; }
 
+  // What the session holds (packing, its domain and sizing copies, initial centres, spec), the
+  // figure its memory reservation keeps; read under the lock, or by the creating call.
+  int64_t MemoryBytes() const;
+  // The session's share of the server's memory budget, held as long as the entry lives (readers
+  // that still hold a deleted entry keep it counted until they finish).
+  void set_memory(MemoryBudget::Reservation memory) { memory_ = std::move(memory); }
+  // Re-sizes that share to MemoryBytes() once a Tune has changed the packing; by the call holding
+  // the tuning claim, under the lock.
+  void UpdateMemory() { memory_.Resize(MemoryBytes()); }
+
   // The cached figures if they describe `revision`.
   std::optional<CachedStats> StatsFor(int64_t revision) const;
   // Readers holding the shared lock fill the cache, hence const.
@@ -81,7 +93,8 @@ class SessionEntry {
   mutable std::mutex stats_mu_;
   mutable std::optional<CachedStats> stats_;  // guarded by stats_mu_
   std::atomic<bool> tuning_{false};
-  int64_t tunes_started_ = 0;  // guarded by the tuning claim
+  int64_t tunes_started_ = 0;         // guarded by the tuning claim
+  MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 
 class SessionStore {
@@ -93,9 +106,35 @@ class SessionStore {
   // Ids that names may carry: caller-chosen ones and the server's 16 hex digits.
   static bool IsWellFormedId(absl::string_view id);
 
-  // Fails early, before expensive work, the way Insert would: malformed or taken requested id,
-  // or the store is full. Empty `requested_id` means the server picks one.
+  // A create in flight: from StartCreate until Insert or its destruction it counts against
+  // max_sessions, and its requested id (if any) is taken, so that concurrent creates over the
+  // limit are refused at once rather than after their work. Move-only.
+  class CreateSlot {
+   public:
+    CreateSlot(CreateSlot&& other) noexcept;
+    CreateSlot& operator=(CreateSlot&& other) noexcept;
+    CreateSlot(const CreateSlot&) = delete;
+    CreateSlot& operator=(const CreateSlot&) = delete;
+    ~CreateSlot();
+
+   private:
+    friend class SessionStore;
+    void Release();
+    CreateSlot(SessionStore* store, std::string requested_id)
+        : store_(store), requested_id_(std::move(requested_id)) {}
+    SessionStore* store_ = nullptr;  // null once inserted or moved from
+    std::string requested_id_;
+  };
+
+  // Fails early, before expensive work, the way Insert would: malformed or taken requested id
+  // (stored, or requested by a create in flight), or the store is full counting the creates in
+  // flight. Empty `requested_id` means the server picks one.
   absl::Status CheckInsertable(absl::string_view requested_id) const;
+  // CheckInsertable, and on success a slot that keeps the place until the create is inserted or
+  // given up.
+  absl::StatusOr<CreateSlot> StartCreate(absl::string_view requested_id);
+  // Stores `entry` under the slot's requested id (or a fresh one), releasing the slot either way.
+  absl::StatusOr<std::string> Insert(CreateSlot slot, std::shared_ptr<SessionEntry> entry);
   // Stores `entry` under `requested_id`, or a fresh random id when empty; returns the id.
   // INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
   absl::StatusOr<std::string> Insert(absl::string_view requested_id,
@@ -117,14 +156,21 @@ class SessionStore {
   absl::StatusOr<Page> List(int page_size, absl::string_view page_token) const;
 
   int size() const;
+  // Creates in flight (StartCreate slots not yet inserted nor dropped).
+  int pending_creates() const;
 
  private:
   absl::Status CheckInsertableLocked(absl::string_view requested_id) const;
+  absl::StatusOr<std::string> InsertLocked(absl::string_view requested_id,
+                                           std::shared_ptr<SessionEntry> entry);
+  void EndCreateLocked(const std::string& requested_id);
 
   const int max_sessions_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<SessionEntry>, std::less<>> sessions_;  // guarded by mu_
   std::mt19937_64 id_rng_{std::random_device{}()};                              // guarded by mu_
+  int pending_creates_ = 0;                                                     // guarded by mu_
+  std::multiset<std::string, std::less<>> pending_ids_;  // non-empty requested ids; guarded by mu_
 };
 
 }  // namespace disktune

@@ -154,3 +154,59 @@ TEST(SessionEntryTest, KeepsTheInitialCentresWhileThePackingChanges) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+TEST(SessionStoreTest, CreateSlotsCountAgainstTheLimitUntilInsertedOrDropped) {
+  SessionStore store(2);
+  absl::StatusOr<SessionStore::CreateSlot> a = store.StartCreate("a");
+  ASSERT_TRUE(a.ok());
+  {
+    absl::StatusOr<SessionStore::CreateSlot> b = store.StartCreate("");
+    ASSERT_TRUE(b.ok());
+    EXPECT_EQ(store.pending_creates(), 2);
+    const absl::StatusOr<SessionStore::CreateSlot> c = store.StartCreate("c");
+    EXPECT_EQ(c.status().code(), absl::StatusCode::kResourceExhausted);
+    EXPECT_THAT(c.status().message(), HasSubstr("holds 0 sessions and is creating 2"));
+    EXPECT_EQ(store.CheckInsertable("").code(), absl::StatusCode::kResourceExhausted);
+  }  // b given up: its place is free again
+  EXPECT_EQ(store.pending_creates(), 1);
+  // The requested id is taken while its create is in flight.
+  const absl::StatusOr<SessionStore::CreateSlot> again = store.StartCreate("a");
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_THAT(again.status().message(), HasSubstr("is being created by another call"));
+
+  const absl::StatusOr<std::string> id = store.Insert(*std::move(a), MakeEntry());
+  ASSERT_TRUE(id.ok()) << id.status();
+  EXPECT_EQ(*id, "a");
+  EXPECT_EQ(store.pending_creates(), 0);
+  EXPECT_EQ(store.size(), 1);
+  EXPECT_EQ(store.StartCreate("a").status().code(), absl::StatusCode::kAlreadyExists);
+  absl::StatusOr<SessionStore::CreateSlot> d = store.StartCreate("");
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(store.StartCreate("").status().code(), absl::StatusCode::kResourceExhausted);
+  ASSERT_TRUE(store.Insert(*std::move(d), MakeEntry()).ok());
+  EXPECT_EQ(store.size(), 2);
+  EXPECT_EQ(store.pending_creates(), 0);
+}
+
+TEST(SessionStoreTest, EntryMemoryIsReleasedWithTheLastHolder) {
+  MemoryBudget budget(int64_t{1} << 30);
+  SessionStore store(4);
+  std::shared_ptr<SessionEntry> entry = MakeEntry();
+  EXPECT_GT(entry->MemoryBytes(), 0);
+  absl::StatusOr<MemoryBudget::Reservation> memory = budget.Reserve(1e6, "a create");
+  ASSERT_TRUE(memory.ok());
+  memory->Resize(entry->MemoryBytes());
+  entry->set_memory(*std::move(memory));
+  EXPECT_EQ(budget.in_use(), entry->MemoryBytes());
+  ASSERT_TRUE(store.Insert("kept", entry).ok());
+  ASSERT_TRUE(store.Erase("kept").ok());
+  EXPECT_EQ(budget.in_use(), entry->MemoryBytes());  // a reader still holds it
+  entry.reset();
+  EXPECT_EQ(budget.in_use(), 0);
+}
+
+}  // namespace
+}  // namespace disktune
