@@ -20,12 +20,14 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
+#include "grpcpp/health_check_service_interface.h"
 #include "server/engine/boundary_sampling.h"
 #include "server/engine/delaunay_mesh.h"
 #include "server/engine/density_tuner.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
 #include "server/engine/mesh_quality.h"
 #include "server/engine/packing_verifier.h"
+#include "server/engine/peak_memory.h"
 #include "server/engine/point_set_distance.h"
 #include "server/engine/radial_distribution.h"
 #include "server/engine/run_control.h"
@@ -226,7 +228,7 @@ absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
 }
 
 PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
-    : options_(options), store_(options.max_sessions) {}
+    : options_(options), budget_(options.max_memory_bytes), store_(options.max_sessions) {}
 
 absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::string_view name,
                                                                          std::string* id) const {
@@ -257,8 +259,9 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
     return absl::InvalidArgumentError("session is required: give its domain and sizing");
   }
   const v1::Session& session = request.session();
-  // Cheap refusals first, so a full store or taken id costs no sampling.
-  RETURN_IF_ERROR(store_.CheckInsertable(request.session_id()));
+  // Cheap refusals first, so a full store or taken id costs no sampling. The slot counts this
+  // create against max_sessions until it is stored or fails.
+  ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(request.session_id()));
   ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
   ASSIGN_OR_RETURN(const SizingFunction sizing,
                    SizingFromProto(session.sizing(), domain, "session.sizing"));
@@ -299,6 +302,12 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         "session.boundary_conforming needs a polygon domain (session.domain.wkt): the torus has "
         "no boundary to conform to; unset it for torus sessions");
   }
+
+  // Reserved before the sampler allocates; what the session goes on holding is kept below.
+  ASSIGN_OR_RETURN(
+      MemoryBudget::Reservation memory,
+      budget_.Reserve(EstimateCreatePeakBytes(domain, *bound, session.boundary_conforming()),
+                      absl::StrFormat("a create of about %.0f disks", estimate)));
 
   const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
@@ -343,7 +352,9 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
   entry->CacheStats(cached);
-  ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
+  memory.Resize(entry->MemoryBytes());
+  entry->set_memory(std::move(memory));
+  ASSIGN_OR_RETURN(const std::string id, store_.Insert(std::move(slot), entry));
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
@@ -435,9 +446,13 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
   // client never holds the lock against writers.
   std::vector<double> xyr;
   int64_t revision = 0;
+  MemoryBudget::Reservation memory;
   {
     const std::shared_lock<std::shared_mutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
+    // The snapshot's 24 bytes a disk, and a chunk in flight.
+    ASSIGN_OR_RETURN(memory, budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
+                                             absl::StrCat("a StreamPoints of ", request.name())));
     revision = entry->revision();
     xyr.resize(static_cast<size_t>(packing.size()) * 3);
     for (int32_t i = 0; i < packing.size(); ++i) {
@@ -502,9 +517,14 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   const auto start = SteadyClock::now();
   std::optional<DensityTuner> tuner;
   int64_t revision = 0;
+  MemoryBudget::Reservation memory;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
     const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // Reserved before the tuner allocates; the session's own share is re-sized at the end.
+    ASSIGN_OR_RETURN(
+        memory, budget_.Reserve(EstimateTunePeakBytes(entry->packing(), options.target_density),
+                                absl::StrCat("a Tune of ", request.name())));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
@@ -572,6 +592,10 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   // The tuner's work (void and corner buffers) is freed here, not at the next create.
   tuner.reset();
   malloc_trim(0);
+  {
+    const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+    entry->UpdateMemory();
+  }
   const auto stopped_at = [&] {
     return absl::StrFormat("the session was left valid at revision %d", revision);
   };
@@ -628,8 +652,12 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   // for the call's duration), so a Tune is not held up while the mesh is built.
   std::optional<Packing> snapshot;
   int64_t snapshot_revision = 0;
+  MemoryBudget::Reservation memory;
   {
     const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // Reserved before the snapshot and the mesh allocate, held until the last chunk is sent.
+    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
+                                             absl::StrCat("a GetMesh of ", request.name())));
     snapshot.emplace(entry->packing());
     snapshot_revision = entry->revision();
   }
@@ -735,8 +763,19 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
   int64_t revision = 0;
+  MemoryBudget::Reservation memory;
   {
     const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // Reserved before the snapshot and the periodogram allocate. The frequency is checked again
+    // below, on the snapshot, with the same disk count.
+    const Packing& held = entry->packing();
+    int m = 0;
+    if (held.domain().periodic()) {
+      ASSIGN_OR_RETURN(m, PeriodogramMaxFrequency(held.size(), request.max_frequency()));
+    }
+    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateAnalysisPeakBytes(
+                                                 held, m, request.include_spectrum_image()),
+                                             absl::StrCat("an Analyze of ", request.name())));
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }

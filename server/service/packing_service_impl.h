@@ -11,6 +11,8 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
+#include "grpcpp/server.h"
+#include "server/service/memory_budget.h"
 #include "server/service/server_options.h"
 #include "server/service/session_store.h"
 
@@ -62,6 +64,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
+  // Bytes of the memory budget reserved now: sessions held and calls in flight, as estimated.
+  int64_t memory_in_use() const { return budget_.in_use(); }
+  // The budget itself, for an embedding program (or a test) that allocates beside the service.
+  MemoryBudget& memory_budget() { return budget_; }
 
   // Stops every running call at its next check (a few milliseconds) with UNAVAILABLE, and every
   // later one likewise; for a second stop signal while the server drains. Thread-safe.
@@ -88,6 +94,8 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                                                        std::string* id = nullptr) const;
 
   const ServerOptions options_;
+  // Before store_: the sessions' reservations are released into it when the store goes.
+  mutable MemoryBudget budget_;
   SessionStore store_;
   std::atomic<bool> aborting_{false};
 };
