@@ -87,8 +87,10 @@ int main(int argc, char** argv) {
               << " (address in use or malformed?)\n";
     return 1;
   }
+  disktune::SetServingStatus(*server, true);
   const std::string host = options.address.substr(0, options.address.rfind(':'));
-  std::cout << "disktuned listening on " << host << ":" << port << std::endl;
+  std::cout << "disktuned listening on " << host << ":" << port << " (memory budget "
+            << options.max_memory_bytes << " bytes)" << std::endl;
   if (!port_file.empty() && !WritePortFile(port_file, port)) {
     std::cerr << "disktuned: could not write the port file " << port_file << "\n";
     server->Shutdown();
@@ -100,6 +102,8 @@ int main(int argc, char** argv) {
   }
   std::cout << "disktuned: signal " << signal_number
             << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;
+  // Probes see NOT_SERVING (for "" and the service) from now on, until the server stops.
+  disktune::SetServingStatus(*server, false);
   // In-flight calls get 10 s to finish; then gRPC cancels them. Shutdown blocks, so it runs
   // beside this thread, which keeps listening for a second signal.
   std::atomic<bool> drained{false};

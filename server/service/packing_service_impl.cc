@@ -859,4 +859,12 @@ grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
   return ToGrpcStatus(DoAnalyze(context, *request, response));
 }
 
+void SetServingStatus(grpc::Server& server, bool serving) {
+  grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
+  if (health == nullptr) return;
+  health->SetServingStatus(serving);  // every name set so far, "" among them
+  health->SetServingStatus("", serving);
+  health->SetServingStatus(v1::PackingService::service_full_name(), serving);
+}
+
 }  // namespace disktune

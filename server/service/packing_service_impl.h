@@ -108,6 +108,12 @@ absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested);
 // `max_message_bytes`; else RESOURCE_EXHAUSTED naming the largest max_frequency that does.
 absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes);
 
+// Sets grpc.health.v1's answer for "" (the whole server) and for "disktune.v1.PackingService":
+// SERVING once the server runs, NOT_SERVING from the start of a drain, so that probes and load
+// balancers stop sending work. `server` needs the default health service
+// (grpc::EnableDefaultHealthCheckService before it was built); without it this does nothing.
+void SetServingStatus(grpc::Server& server, bool serving);
+
 // "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.
 absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field);
 
