@@ -18,12 +18,25 @@ spec:
       containers:
         - name: disktuned
           image: disktune:latest
-          args: ["--max-disks-per-session", "5000000", "--max-sessions", "64"]
+          # The memory budget is 6 GiB, 75% of the 8 GiB limit below (the default without the
+          # flag too, as disktuned reads its cgroup's memory.max; explicit here so that the two
+          # numbers are changed together). The other 2 GiB are the process's own: gRPC buffers,
+          # messages in flight, allocator slack. Every create, tune, mesh, analyze and points
+          # call reserves its estimated peak within the budget before it starts, and held
+          # sessions count theirs (about 45 bytes a disk: 64 sessions of 5 M disks would be
+          # 14 GB, so the budget, not --max-sessions, is what refuses the 30th or so). Work over
+          # the budget is RESOURCE_EXHAUSTED instead of an OOM kill that loses every session.
+          args: ["--max-disks-per-session", "5000000", "--max-sessions", "64",
+                 "--max-memory-bytes", "6442450944"]
           ports: [{name: grpc, containerPort: 50051}]
-          readinessProbe: {grpc: {port: 50051}, periodSeconds: 10}
+          # NOT_SERVING for the service from the start of a drain (SIGTERM), so no new work comes.
+          readinessProbe:
+            grpc: {port: 50051, service: disktune.v1.PackingService}
+            periodSeconds: 10
           livenessProbe: {grpc: {port: 50051}, periodSeconds: 20}
           resources:
-            requests: {cpu: "1", memory: 2Gi}
+            # A request at the budget keeps the scheduler from overcommitting the node below it.
+            requests: {cpu: "1", memory: 6Gi}
             limits: {memory: 8Gi}
 ---
 apiVersion: v1

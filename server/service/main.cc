@@ -52,17 +52,16 @@ int main(int argc, char** argv) {
   app.add_option("--max-disks-per-session", options.max_disks_per_session,
                  "refuse packings estimated to hold more disks")
       ->capture_default_str();
-  app.add_option("--max-sessions", options.max_sessions, "most sessions held at once")
+  app.add_option("--max-sessions", options.max_sessions,
+                 "most sessions held at once, creates in flight included")
       ->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
                  "largest request or response message")
       ->capture_default_str();
   app.add_option("--max-memory-bytes", options.max_memory_bytes,
-                 "memory budget for the sessions held and the calls in flight together, by the "
-                 "engine's estimate of each call's peak; a create, tune, mesh, analyze or points "
-                 "call that would exceed it is refused with RESOURCE_EXHAUSTED before it starts. "
-                 "Default: 75% of the cgroup memory limit (memory.max or memory.limit_in_bytes), "
-                 "else of the physical memory, on this machine")
+                 "memory for the sessions held and the calls in flight together (each call "
+                 "reserves its estimated peak; over it: RESOURCE_EXHAUSTED before any work); "
+                 "default 75% of the cgroup memory limit, else of the physical memory")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);

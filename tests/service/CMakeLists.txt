@@ -4,3 +4,6 @@ add_executable(service_tests ${service_test_sources})
 target_link_libraries(service_tests PRIVATE disktune_service GTest::gtest GTest::gmock
                       GTest::gtest_main)
 gtest_discover_tests(service_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
+# api_documentation_test reads the API's comments.
+target_compile_definitions(service_tests PRIVATE
+                           DISKTUNE_PROTO_DIR="${PROJECT_SOURCE_DIR}/proto/disktune/v1")
