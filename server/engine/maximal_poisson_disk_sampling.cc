@@ -72,14 +72,33 @@ template <typename T>
 using HugeVector = std::vector<T, HugePageAllocator<T>>;
 
 // An active cell of the flat quadtree at the current level: integer coordinates in units of the
-// level's cell side. The top bit of y marks cells that cross the domain boundary; x == kDead
-// marks a cell found covered during the level (compacted away later, keeping the order).
-struct Cell {
-  uint32_t x;
-  uint32_t y;
+// level's cell side. The top bit of y marks cells that cross the domain boundary; x == kDead marks
+// a cell found covered during the level (compacted away later, keeping the order). Coordinates
+// are 32-bit while a level's coordinates fit below the top bit (8 bytes a cell: level 0 has a
+// cell a disk or so), 64-bit below that: the deep levels that slivers between disks need hold few
+// cells, but on a grid of 3,790 cells a side 32 bits end at level 19.
+template <typename Coord>
+struct LevelCell {
+  static constexpr Coord kBoundaryBit = Coord{1} << (std::numeric_limits<Coord>::digits - 1);
+  static constexpr Coord kDead = std::numeric_limits<Coord>::max();
+  Coord x;
+  Coord y;
+  bool dead() const { return x == kDead; }
+  bool boundary() const { return (y & kBoundaryBit) != 0; }
+  Coord row() const { return y & ~kBoundaryBit; }
 };
-constexpr uint32_t kBoundaryBit = 1u << 31;
-constexpr uint32_t kDead = std::numeric_limits<uint32_t>::max();
+using NarrowCell = LevelCell<uint32_t>;
+using WideCell = LevelCell<uint64_t>;
+
+// The last level: its cells have a diagonal of r_min 2^-30 < kEps r_min, so a dart covered by a
+// disk proves the whole cell covered within the tolerance, and every dart retires its cell.
+constexpr int FinalLevel() {
+  int level = 0;
+  for (double diagonal = 1; diagonal > kEps; diagonal /= 2) ++level;
+  return level;
+}
+constexpr int kFinalLevel = FinalLevel();
+static_assert(kFinalLevel < 32, "darts need a lattice bit below the final level's cells");
 
 // xoshiro256++ (Blackman and Vigna 2019), seeded by SplitMix64: a small, fast generator of high
 // statistical quality. Spelled out so that a seed gives the same packing with every standard
@@ -142,19 +161,28 @@ class Sampler {
     if (absl::Status s = InitGrid(); !s.ok()) return s;
     if (absl::Status s = AddPinned(pinned); !s.ok()) return s;
     estimate_ = std::max(1.0, EstimateMpsDiskCount(domain_, sizing_));
+    // Levels until no cell is left: at the final level every dart retires its cell.
     for (level_ = 0;; ++level_) {
       side_ = std::ldexp(base_side_, -level_);
-      if (absl::Status s = ThrowDarts(); !s.ok()) return s;
-      Compact();
-      // Below the last level the cells are beneath the predicates' resolution.
-      if (live_ == 0 || level_ >= max_level_) break;
-      if (absl::Status s = Refine(); !s.ok()) return s;
+      const bool wide = level_ > max_narrow_level_;
+      if (absl::Status s = wide ? ThrowDarts(wide_) : ThrowDarts(narrow_); !s.ok()) return s;
+      if (live_ == 0) break;
+      absl::Status s;
+      if (wide) {
+        s = Refine(wide_, &wide_);
+      } else if (level_ + 1 > max_narrow_level_) {
+        s = Refine(narrow_, &wide_);
+        narrow_ = {};
+      } else {
+        s = Refine(narrow_, &narrow_);
+      }
+      if (!s.ok()) return s;
     }
     // The packing in grid order: neighbours in space are neighbours in memory, which the
     // verifier and the tuning phases profit from.
     Packing packing(domain_, sizing_);
     packing.Reserve(static_cast<size_t>(disk_count_));
-    const bool any_pinned = !pinned_cells_.empty();
+    const bool any_pinned = !exact_cells_.empty();
     for (int y = 0; y < ny_; ++y) {
       const uint64_t* row = &cell_code_[BaseOf(0, y).index];
       for (int x = 0; x < nx_; ++x) {
@@ -163,11 +191,13 @@ class Sampler {
           packing.Add(Center(row[x], x, y));
           continue;
         }
-        const auto it = pinned_cells_.find(BaseOf(x, y).index);
-        if (it == pinned_cells_.end()) {
+        const auto it = exact_cells_.find(BaseOf(x, y).index);
+        if (it == exact_cells_.end()) {
           packing.Add(Center(row[x], x, y));
+        } else if (it->second.pinned) {
+          packing.AddPinned(it->second.center);  // the exact position, not the grid's code
         } else {
-          packing.AddPinned(it->second);  // the exact position, not the grid's code
+          packing.Add(it->second.center);
         }
       }
     }
@@ -233,24 +263,26 @@ class Sampler {
                      [](const auto& a, const auto& b) { return a.first < b.first; });
     for (const auto& entry : offsets) offsets_.push_back(entry.second);
 
-    // Keep level coordinates (n 2^level) below 2^31, and 8 random bits for a dart's offset.
-    max_level_ = std::min(options_.max_depth, 24);
-    while (max_level_ > 0 && std::ldexp(static_cast<double>(std::max(nx_, ny_)), max_level_) >=
-                                 static_cast<double>(kBoundaryBit)) {
-      --max_level_;
+    // Narrow cells while a level's coordinates (n 2^level) stay below their top bit.
+    max_narrow_level_ = 0;
+    while (max_narrow_level_ < std::min(kFinalLevel, options_.max_narrow_level) &&
+           std::ldexp(static_cast<double>(std::max(nx_, ny_)), max_narrow_level_ + 1) <
+               static_cast<double>(NarrowCell::kBoundaryBit)) {
+      ++max_narrow_level_;
     }
-    active_.reserve(static_cast<size_t>(nx_) * ny_);
+    narrow_.reserve(static_cast<size_t>(nx_) * ny_);
     for (int y = 0; y < ny_; ++y) {
       for (int x = 0; x < nx_; ++x) {
         const BoxRelation rel =
             periodic_ ? BoxRelation::kInside : domain_.Classify(LevelBox(x, y, base_side_));
         if (rel == BoxRelation::kOutside) continue;
-        active_.push_back(
+        narrow_.push_back(
             {static_cast<uint32_t>(x),
-             static_cast<uint32_t>(y) | (rel == BoxRelation::kCrossesBoundary ? kBoundaryBit : 0)});
+             static_cast<uint32_t>(y) |
+                 (rel == BoxRelation::kCrossesBoundary ? NarrowCell::kBoundaryBit : 0)});
       }
     }
-    live_ = active_.size();
+    live_ = narrow_.size();
     return absl::OkStatus();
   }
 
@@ -280,12 +312,12 @@ class Sampler {
       uint64_t oy = lattice((p.y - origin_.y) / base_side_ - b.y);
       if (((ox << 32) | oy) == kEmpty) --oy;  // the one lattice point reserved for empty cells
       AddDisk(b, (ox << 32) | oy, p);
-      pinned_cells_.emplace(b.index, p);
+      exact_cells_.emplace(b.index, ExactCenter{p, true});
     }
     return absl::OkStatus();
   }
 
-  Box2 LevelBox(uint32_t x, uint32_t y, double side) const {
+  Box2 LevelBox(uint64_t x, uint64_t y, double side) const {
     const Point2 lo{origin_.x + x * side, origin_.y + y * side};
     return {lo, {lo.x + side, lo.y + side}};
   }
@@ -299,9 +331,9 @@ class Sampler {
                   std::clamp(static_cast<int>((p.y - origin_.y) / base_side_), 0, ny_ - 1));
   }
   // The base cell of a level cell.
-  BaseCell BaseOf(const Cell& c) const {
-    return BaseOf(static_cast<int>(c.x >> level_),
-                  static_cast<int>((c.y & ~kBoundaryBit) >> level_));
+  template <typename C>
+  BaseCell BaseOf(const C& c) const {
+    return BaseOf(static_cast<int>(c.x >> level_), static_cast<int>(c.row() >> level_));
   }
   // The centre coded `code` in the (possibly halo) base cell (x, y).
   Point2 Center(uint64_t code, int x, int y) const {
@@ -363,8 +395,9 @@ class Sampler {
     }
   }
 
-  void PrefetchNeighbours(const Cell& cell) const {
-    if (cell.x == kDead) return;
+  template <typename C>
+  void PrefetchNeighbours(const C& cell) const {
+    if (cell.dead()) return;
     const uint64_t* row =
         &cell_code_[BaseOf(cell).index - static_cast<size_t>(halo_) * stride_ - halo_];
     // Each row of the neighbourhood may straddle two cache lines: fetch both ends.
@@ -384,11 +417,19 @@ class Sampler {
   // such disk covers the whole cell.) The packing does not depend on the thread count. Most darts
   // miss, so most of the work is the parallel pass; the cells a dart will read are prefetched a few
   // darts ahead, as at 10^6 disks the grid is larger than the caches.
-  absl::Status ThrowDarts() {
-    const auto budget =
-        static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
+  //
+  // At the final level a covered dart retires its cell too (the cell is within the tolerance of
+  // the covering disk), and so does a dart that falls outside D, through ResolveFinalCell: the
+  // level runs until no cell is left.
+  template <typename C>
+  absl::Status ThrowDarts(HugeVector<C>& active) {
+    const bool final_level = level_ == kFinalLevel;
+    const int64_t budget =
+        final_level
+            ? std::numeric_limits<int64_t>::max()
+            : static_cast<int64_t>(options_.miss_budget_per_cell * static_cast<double>(live_)) + 1;
     constexpr int64_t kMaxBlock = 16384;
-    const uint32_t sub_mask = (1u << level_) - 1;
+    const uint64_t sub_mask = (uint64_t{1} << level_) - 1;
     const int shift = 32 - level_;
     int64_t thrown = 0;
     while (thrown < budget && live_ > 0) {
@@ -397,8 +438,8 @@ class Sampler {
         control_.Report({"sampling", disk_count_,
                          std::min(0.99, static_cast<double>(disk_count_) / estimate_)});
       }
-      if (active_.size() > 2 * live_ + 1024) Compact();
-      const size_t n = active_.size();
+      if (active.size() > 2 * live_ + 1024) Compact(active);
+      const size_t n = active.size();
       // No block much past the level's budget: deep levels have few cells.
       const auto size = static_cast<size_t>(std::clamp<int64_t>(budget - thrown, 256, kMaxBlock));
       block_.resize(size);
@@ -411,16 +452,22 @@ class Sampler {
         std::vector<std::jthread> helpers;
         for (size_t part = 1; part < parts; ++part) {
           helpers.emplace_back([&, part] {
-            TestDarts(size * part / parts, size * (part + 1) / parts, sub_mask, shift);
+            TestDarts(active, size * part / parts, size * (part + 1) / parts, sub_mask, shift);
           });
         }
-        TestDarts(0, size / parts, sub_mask, shift);
+        TestDarts(active, 0, size / parts, sub_mask, shift);
       }
       for (Dart& d : block_) {
-        Cell& cell = active_[d.k];
-        if (cell.x == kDead) continue;  // rejected; not a dart over the live cells
+        C& cell = active[d.k];
+        if (cell.dead()) continue;  // rejected; not a dart over the live cells
         ++thrown;
-        if (d.state == kInvalid) continue;
+        if (d.state == kInvalid) {
+          if (final_level) {
+            ResolveFinalCell(cell);
+            Retire(cell);
+          }
+          continue;
+        }
         if (d.state != kFree) {
           if (d.state == kCoveredRetire) Retire(cell);
           continue;
@@ -428,10 +475,10 @@ class Sampler {
         // No disk of the block's start covers the dart: only those added since may.
         const BaseCell b = BaseOf(cell);
         const Point2 x = Center(d.code, b.x, b.y);
-        bool retire = false;
+        bool retire = final_level;
         const bool covered = AnyFreshNeighbour(b, [&](const Neighbour& nb) {
           if (!Covers(nb, x)) return false;
-          retire = RetiresCell(nb, cell);
+          retire = retire || RetiresCell(nb, cell);
           return true;
         });
         if (!covered) AddDisk(b, d.code, x);
@@ -442,7 +489,35 @@ class Sampler {
       for (const size_t i : fresh_cells_) fresh_[i >> 6] = 0;
       fresh_cells_.clear();
     }
+    Compact(active);
     return absl::OkStatus();
+  }
+
+  // A final-level cell whose dart fell outside D (or on the seam, or on the lattice point of
+  // empty cells): the cell is covered within the tolerance when one point q of cell ∩ D is
+  // covered, as its diagonal is below kEps r_min; otherwise q itself is uncovered and becomes a
+  // disk (an uncovered point of D, as any accepted dart; the deterministic choice moves it less
+  // than kEps r_min). q is a clip vertex at the boundary (in D), the cell's centre inside.
+  template <typename C>
+  void ResolveFinalCell(const C& cell) {
+    const Box2 box = LevelBox(cell.x, cell.row(), side_);
+    Point2 q = box.lo + 0.5 * (box.hi - box.lo);
+    if (cell.boundary()) {
+      std::vector<Point2> clip;
+      domain_.AppendClipVertices(box, &clip);
+      if (clip.empty()) return;  // box ∩ D is empty
+      q = clip.front();
+    }
+    const BaseCell b = BaseOf(q);
+    if (AnyNeighbour(b, [&](const Neighbour& nb) { return Covers(nb, q); })) return;
+    const auto lattice = [](double t) {
+      return static_cast<uint64_t>(std::clamp(std::nearbyint(t * 0x1.0p32), 0.0, 4294967295.0));
+    };
+    const uint64_t ox = lattice((q.x - origin_.x) / base_side_ - b.x);
+    uint64_t oy = lattice((q.y - origin_.y) / base_side_ - b.y);
+    if (((ox << 32) | oy) == kEmpty) --oy;  // the one lattice point reserved for empty cells
+    AddDisk(b, (ox << 32) | oy, q);
+    exact_cells_.emplace(b.index, ExactCenter{q, false});
   }
 
   // As AnyNeighbour, over the cells that got their disk during the current block only: a bit map
@@ -459,17 +534,20 @@ class Sampler {
 
   // The first pass over block_[begin, end): each dart's code and its state against the disks of
   // the grid as it is (see ThrowDarts). Reads only.
-  void TestDarts(size_t begin, size_t end, uint32_t sub_mask, int shift) {
+  template <typename C>
+  void TestDarts(const HugeVector<C>& active, size_t begin, size_t end, uint64_t sub_mask,
+                 int shift) {
     constexpr size_t kAheadCell = 16, kAheadRows = 8;
+    const bool final_level = level_ == kFinalLevel;
     for (size_t i = begin; i < end; ++i) {
-      if (i + kAheadCell < end) __builtin_prefetch(&active_[block_[i + kAheadCell].k]);
-      if (i + kAheadRows < end) PrefetchNeighbours(active_[block_[i + kAheadRows].k]);
+      if (i + kAheadCell < end) __builtin_prefetch(&active[block_[i + kAheadCell].k]);
+      if (i + kAheadRows < end) PrefetchNeighbours(active[block_[i + kAheadRows].k]);
       Dart& d = block_[i];
       d.state = kInvalid;
-      const Cell& cell = active_[d.k];
-      if (cell.x == kDead) continue;
-      const bool boundary = (cell.y & kBoundaryBit) != 0;
-      const uint32_t cy = cell.y & ~kBoundaryBit;
+      const C& cell = active[d.k];
+      if (cell.dead()) continue;
+      const bool boundary = cell.boundary();
+      const uint64_t cy = cell.row();
       // The level cell is sub-cell (x & mask, y & mask) of its base cell; the lattice offsets
       // of its points share their top `level` bits with that sub-cell index.
       const BaseCell b = BaseOf(cell);
@@ -485,7 +563,7 @@ class Sampler {
       d.state = kFree;
       AnyNeighbour(b, [&](const Neighbour& nb) {
         if (!Covers(nb, x)) return false;
-        d.state = RetiresCell(nb, cell) ? kCoveredRetire : kCovered;
+        d.state = final_level || RetiresCell(nb, cell) ? kCoveredRetire : kCovered;
         return true;
       });
     }
@@ -498,40 +576,46 @@ class Sampler {
   }
   // After a miss: whether the disk that covers the dart covers the whole (interior) cell, which
   // then retires at once, so that later darts waste less time on it.
-  bool RetiresCell(const Neighbour& nb, const Cell& cell) const {
-    if ((cell.y & kBoundaryBit) != 0) return false;
-    const uint32_t cy = cell.y & ~kBoundaryBit;
-    const Point2 lo{origin_.x + cell.x * side_, origin_.y + cy * side_};
+  template <typename C>
+  bool RetiresCell(const Neighbour& nb, const C& cell) const {
+    if (cell.boundary()) return false;
+    const Point2 lo{origin_.x + static_cast<double>(cell.x) * side_,
+                    origin_.y + static_cast<double>(cell.row()) * side_};
     const Point2 corners[4] = {
         lo, {lo.x + side_, lo.y}, {lo.x, lo.y + side_}, {lo.x + side_, lo.y + side_}};
     return CoversAll(nb, corners, 4);
   }
 
-  void Retire(Cell& cell) {
-    cell.x = kDead;
+  template <typename C>
+  void Retire(C& cell) {
+    cell.x = C::kDead;
     --live_;
   }
 
   // Drops dead cells, keeping the order (and with it the locality of the refinement pass).
-  void Compact() {
-    std::erase_if(active_, [](const Cell& c) { return c.x == kDead; });
-    live_ = active_.size();
+  template <typename C>
+  void Compact(HugeVector<C>& active) {
+    std::erase_if(active, [](const C& c) { return c.dead(); });
+    live_ = active.size();
   }
 
   // Splits every active cell into four and keeps the children that meet D and are not covered by
   // a single disk. The 3 x 3 lattice points of a parent are tested once against each nearby
   // disk, as bit masks; children at the boundary use the exact clip vertices instead.
-  absl::Status Refine() {
+  // The children are of type Out: wide cells once the next level's coordinates need them.
+  template <typename In, typename Out>
+  absl::Status Refine(const HugeVector<In>& active, HugeVector<Out>* out) {
     // Each parent's children depend on the grid alone: ranges of parents are refined on their
     // own threads and joined in order, the same cells as one pass.
-    const size_t n = active_.size();
+    const size_t n = active.size();
     const size_t parts = n >= 65536 ? static_cast<size_t>(threads_) : 1;
-    std::vector<HugeVector<Cell>> next(parts);
+    std::vector<HugeVector<Out>> next(parts);
     std::vector<char> done(parts, 0);
     const auto run = [&](size_t part) {
       next[part].reserve(n / parts * 2 + 16);
       std::vector<Point2> clip;
-      done[part] = RefineRange(n * part / parts, n * (part + 1) / parts, &next[part], &clip);
+      done[part] =
+          RefineRange(active, n * part / parts, n * (part + 1) / parts, &next[part], &clip);
     };
     {
       std::vector<std::jthread> helpers;
@@ -549,13 +633,14 @@ class Sampler {
         next[0].insert(next[0].end(), next[part].begin(), next[part].end());
       }
     }
-    active_ = std::move(next[0]);
-    live_ = active_.size();
+    *out = std::move(next[0]);
+    live_ = out->size();
     return absl::OkStatus();
   }
 
-  // Refine's children of active_[begin, end) appended to *next; false when told to stop.
-  bool RefineRange(size_t begin, size_t end, HugeVector<Cell>* next,
+  // Refine's children of active[begin, end) appended to *next; false when told to stop.
+  template <typename In, typename Out>
+  bool RefineRange(const HugeVector<In>& active, size_t begin, size_t end, HugeVector<Out>* next,
                    std::vector<Point2>* clip) const {
     const double half = side_ / 2;
     const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
@@ -563,10 +648,11 @@ class Sampler {
     static constexpr uint16_t kChildMask[4] = {0b000011011, 0b000110110, 0b011011000, 0b110110000};
     for (size_t n = begin; n < end; ++n) {
       if ((n & 65535) == 0 && control_.ShouldStop()) return false;
-      const Cell c = active_[n];
-      const bool boundary = (c.y & kBoundaryBit) != 0;
-      const uint32_t cy = c.y & ~kBoundaryBit;
-      const Point2 lo{origin_.x + c.x * side_, origin_.y + cy * side_};
+      const In c = active[n];
+      const bool boundary = c.boundary();
+      const uint64_t cy = c.row();
+      const Point2 lo{origin_.x + static_cast<double>(c.x) * side_,
+                      origin_.y + static_cast<double>(cy) * side_};
       Point2 lattice[9];
       for (int row = 0; row < 3; ++row) {
         for (int col = 0; col < 3; ++col) {
@@ -597,7 +683,9 @@ class Sampler {
       });
       for (uint32_t k = 0; k < 4; ++k) {
         if (covered_children & (1u << k)) continue;
-        const uint32_t x = 2 * c.x + (k & 1), y = 2 * cy + (k >> 1);
+        using Coord = decltype(Out::x);
+        const Coord x = 2 * static_cast<Coord>(c.x) + (k & 1);
+        const Coord y = 2 * static_cast<Coord>(cy) + (k >> 1);
         bool child_boundary = false;
         if (boundary) {
           const Box2 b = LevelBox(x, y, half);
@@ -606,7 +694,7 @@ class Sampler {
           child_boundary = rel == BoxRelation::kCrossesBoundary;
           if (child_boundary && ClipCovered(b, clip)) continue;
         }
-        next->push_back({x, y | (child_boundary ? kBoundaryBit : 0)});
+        next->push_back({x, y | (child_boundary ? Out::kBoundaryBit : Coord{0})});
       }
     }
     return true;
@@ -639,11 +727,12 @@ class Sampler {
   double base_side_ = 0;  // level-0 cell side, <= r_min / sqrt(2): one centre a cell at most
   double side_ = 0;       // the current level's cell side
   double period_ = 0;
-  int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, level_ = 0, max_level_ = 0;
+  int nx_ = 0, ny_ = 0, halo_ = 0, stride_ = 0, level_ = 0;
+  int max_narrow_level_ = 0;        // the deepest level of narrow cells; wide cells below it
   HugeVector<uint64_t> cell_code_;  // padded base grid; kEmpty where no centre
   HugeVector<double> cell_radius_;  // padded base grid, variable radii only
   std::vector<Offset> offsets_;     // neighbour cells, nearest first
-  // A dart of the current block: its cell (index into active_), random bits, lattice code and
+  // A dart of the current block: its cell (index into the active cells), random bits, code and
   // state against the disks there were when the block began.
   enum DartState : uint8_t { kInvalid, kFree, kCovered, kCoveredRetire };
   struct Dart {
@@ -657,10 +746,17 @@ class Sampler {
   std::vector<uint64_t> fresh_;
   std::vector<size_t> fresh_cells_;
   int threads_ = 1;
-  HugeVector<Cell> active_;
+  // The active cells of the current level: narrow ones down to max_narrow_level_, then wide.
+  HugeVector<NarrowCell> narrow_;
+  HugeVector<WideCell> wide_;
   size_t live_ = 0;
-  // Padded-grid cell -> exact centre of its pinned disk (empty without pinned disks).
-  std::unordered_map<size_t, Point2> pinned_cells_;
+  // Padded-grid cell -> exact centre of a disk whose grid code rounds it: the pinned disks and
+  // those of ResolveFinalCell (empty in most packings).
+  struct ExactCenter {
+    Point2 center;
+    bool pinned;
+  };
+  std::unordered_map<size_t, ExactCenter> exact_cells_;
 };
 
 }  // namespace

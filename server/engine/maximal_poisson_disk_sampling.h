@@ -19,8 +19,11 @@ namespace disktune {
 struct MpsOptions {
   // Misses allowed per active cell at a level before the cells are split.
   double miss_budget_per_cell = 0.8;
-  // Deepest split below the base level (cells then span r_min / sqrt(2) / 2^depth).
-  int max_depth = 30;
+  // Deepest level of 32-bit cell coordinates (the sampler lowers it to what the grid allows, then
+  // goes on with 64-bit ones). A test hook: the packing does not depend on it. The levels go on
+  // until no active cell is left; the last, 30 levels below the base grid, has cells of diagonal
+  // below kEps r_min.
+  int max_narrow_level = 30;
   // Threads for the darts' first pass and the refinement; 0: one per hardware thread. The
   // packing does not depend on it.
   int threads = 0;

@@ -1,6 +1,8 @@
 // MPS throughput (guide section 6: at least 1,000,000 disks/s on the unit torus).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -9,6 +11,7 @@
 #include "server/engine/boundary_sampling.h"
 #include "server/engine/domain.h"
 #include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/packing_verifier.h"
 #include "server/engine/sizing_function.h"
 
 namespace disktune {
@@ -105,6 +108,51 @@ void BM_MpsPolygon(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(disks), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MpsPolygon)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The creates of issue 9 that came out non-maximal (gap 1.5e-7 r): the unit torus at
+// r = 0.00037322 (5.0 M disks, the server's default cap; seeds 3, 100 and 101) and r = 0.0006
+// (1.9 M; seeds 2 and 3). range(0) is r in units of 1e-8, range(1) the seed. Each is sampled,
+// then verified; a packing that is not maximal and conflict-free is an error.
+void BM_MpsLargeTorusVerified(benchmark::State& state) {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  const double r = static_cast<double>(state.range(0)) * 1e-8;
+  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
+  const auto seed = static_cast<uint64_t>(state.range(1));
+  double sample_s = 0, verify_s = 0, gap = 0;
+  int64_t disks = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto packing = SampleMaximalPoissonDisks(domain, sizing, seed);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!packing.ok()) {
+      state.SkipWithError(packing.status().ToString().c_str());
+      return;
+    }
+    auto stats = VerifyPacking(*packing);
+    const auto t2 = std::chrono::steady_clock::now();
+    if (!stats.ok() || !stats->conflict_free || !stats->maximal) {
+      state.SkipWithError(stats.ok() ? "the packing failed verification"
+                                     : stats.status().ToString().c_str());
+      return;
+    }
+    sample_s += std::chrono::duration<double>(t1 - t0).count();
+    verify_s += std::chrono::duration<double>(t2 - t1).count();
+    gap = std::max(gap, stats->max_gap_ratio - 1);
+    disks = static_cast<int64_t>(packing->size());
+  }
+  state.counters["disks"] = static_cast<double>(disks);
+  state.counters["sample_s"] = sample_s / state.iterations();
+  state.counters["verify_s"] = verify_s / state.iterations();
+  state.counters["gap_minus_1"] = gap;
+}
+BENCHMARK(BM_MpsLargeTorusVerified)
+    ->Args({37322, 3})
+    ->Args({37322, 100})
+    ->Args({37322, 101})
+    ->Args({60000, 2})
+    ->Args({60000, 3})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 }  // namespace disktune

@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -179,6 +180,70 @@ TEST(MaximalPoissonDiskSamplingTest, TheThreadCountDoesNotChangeThePacking) {
         EXPECT_TRUE(stats->conflict_free && stats->maximal);
       } else {
         EXPECT_EQ(packing->centers(), first) << threads << " threads";
+      }
+    }
+  }
+}
+
+// Issue 9: creates of 1.9 M and 5 M disks on the unit torus came out with a gap of 1.5e-7 r. The
+// sampler stopped at the deepest level whose cell coordinates fit in 31 bits (19 for a grid of
+// 3,790 cells a side) with active cells left. Forcing that switch at level 2 here, the sampler
+// must go on with wide cells, to the same packing, maximal.
+TEST(MaximalPoissonDiskSamplingTest, WideCellsBelowTheNarrowLevelsGiveTheSamePacking) {
+  const Domain torus = Torus();
+  const Domain polygon = FromWktFile("l_shape_holes.wkt");
+  ASSERT_OK_AND_ASSIGN(const SizingFunction uniform, Bound(SizingFunction::Uniform(0.01), torus));
+  ASSERT_OK_AND_ASSIGN(const SizingFunction radial,
+                       Bound(SizingFunction::Radial({0.5, 0.5}, 0.01, 0.05, 0.01, 0.03), polygon));
+  for (const auto& [domain, sizing] : {std::pair{&torus, &uniform}, std::pair{&polygon, &radial}}) {
+    for (const uint64_t seed : {1, 2, 3}) {
+      auto narrow = SampleMaximalPoissonDisks(*domain, *sizing, seed);
+      MpsOptions options;
+      options.max_narrow_level = 2;
+      auto wide = SampleMaximalPoissonDisks(*domain, *sizing, seed, RunControl(), options);
+      ASSERT_TRUE(narrow.ok() && wide.ok()) << narrow.status() << wide.status();
+      EXPECT_EQ(narrow->centers(), wide->centers()) << "seed " << seed;
+      const auto stats = VerifyPacking(*wide);
+      ASSERT_TRUE(stats.ok());
+      EXPECT_TRUE(stats->conflict_free && stats->maximal)
+          << "seed " << seed << " gap " << stats->max_gap_ratio;
+    }
+  }
+}
+
+// Three pinned disks whose circles pass within delta r of a point c leave a sliver of D about
+// delta r across that only deep levels reach: 27 for delta = 1e-8, past the level the sampler
+// used to stop at (24), and the final level (30) for slivers below the tolerance. On the torus
+// the sliver is inside D; on the square it is cut by the boundary (two pinned centres on it).
+// Before the fix delta = 3e-9 with seed 2 came out with a gap of 1 + 3e-9 at c.
+TEST(MaximalPoissonDiskSamplingTest, SliversBetweenPinnedDisksAreCoveredAtEveryDepth) {
+  const Domain torus = Torus();
+  ASSERT_OK_AND_ASSIGN(const Domain square, Domain::FromWkt("POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))"));
+  const double r = 0.1;
+  ASSERT_OK_AND_ASSIGN(const SizingFunction on_torus, Bound(SizingFunction::Uniform(r), torus));
+  ASSERT_OK_AND_ASSIGN(const SizingFunction on_square, Bound(SizingFunction::Uniform(r), square));
+  for (const double delta : {1e-6, 1e-8, 5e-9, 3e-9, 2e-9, 1e-10, 1e-13}) {
+    const double d = r * (1 + delta);
+    const Point2 c{0.5, 0.5};
+    std::vector<Point2> around;  // at 90, 210 and 330 degrees from c
+    for (int k = 0; k < 3; ++k) {
+      const double a = std::numbers::pi / 2 + k * 2 * std::numbers::pi / 3;
+      around.push_back({c.x + d * std::cos(a), c.y + d * std::sin(a)});
+    }
+    const std::vector<Point2> at_edge = {{0.5 - d, 0}, {0.5 + d, 0}, {0.5, d}};
+    for (const uint64_t seed : {1, 2, 3, 4, 5, 6}) {
+      for (const auto& [domain, sizing, pinned] :
+           {std::tuple{&torus, &on_torus, &std::as_const(around)},
+            std::tuple{&square, &on_square, &at_edge}}) {
+        auto packing = SampleMaximalPoissonDisks(*domain, *sizing, *pinned, seed);
+        ASSERT_TRUE(packing.ok()) << packing.status();
+        const auto stats = VerifyPacking(*packing);
+        ASSERT_TRUE(stats.ok());
+        EXPECT_TRUE(stats->conflict_free) << "delta " << delta << " seed " << seed;
+        EXPECT_TRUE(stats->maximal)
+            << "delta " << delta << " seed " << seed << " gap " << stats->max_gap_ratio << " at ("
+            << stats->max_gap_point.x << ", " << stats->max_gap_point.y << ")";
+        for (const Point2& p : packing->centers()) EXPECT_TRUE(domain->Contains(p));
       }
     }
   }
