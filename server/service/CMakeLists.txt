@@ -7,6 +7,7 @@ add_library(disktune_service STATIC
   packing_service_impl.cc
   server_options.cc
   session_store.cc
+  shared_verification.cc
   status_util.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})

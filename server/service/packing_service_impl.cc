@@ -120,17 +120,36 @@ double SecondsSince(SteadyClock::time_point start) {
   return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
-// Verified figures of the entry's current revision; the caller holds its shared lock.
+// Verified figures of the entry's current revision or a later one; the caller must not hold the
+// entry's lock. The verification is shared with the session's other readers, and runs on a
+// snapshot: a Tune waiting for its exclusive lock is held up by the copy, not the verification.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
                                     const SessionEntry& entry) {
-  if (std::optional<CachedStats> cached = entry.StatsFor(entry.revision())) return *cached;
+  int64_t revision = 0;
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+    revision = entry.revision();
+  }
+  if (std::optional<CachedStats> cached = entry.verification().Cached(revision)) return *cached;
   const CallControl call(context, aborting);
-  const auto start = SteadyClock::now();
-  absl::StatusOr<PackingStats> stats = VerifyPacking(entry.packing(), call.control());
-  if (!stats.ok()) return call.Explain(stats.status());
-  CachedStats result{entry.revision(), *stats, SecondsSince(start)};
-  entry.CacheStats(result);
-  return result;
+  const auto verify = [&]() -> absl::StatusOr<CachedStats> {
+    std::optional<Packing> snapshot;
+    int64_t snapshot_revision = 0;
+    {
+      const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+      snapshot.emplace(entry.packing());
+      snapshot_revision = entry.revision();
+    }
+    const auto start = SteadyClock::now();
+    absl::StatusOr<PackingStats> stats = VerifyPacking(*snapshot, call.control());
+    if (!stats.ok()) return call.Explain(stats.status());
+    return CachedStats{snapshot_revision, *stats, SecondsSince(start)};
+  };
+  const auto stop = [&]() -> absl::Status {
+    if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+    return absl::OkStatus();
+  };
+  return entry.verification().AtLeast(revision, verify, stop);
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -242,10 +261,12 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  const std::shared_lock<std::shared_mutex> lock(entry.mutex());
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
-  out->set_pinned_disk_count(entry.packing().pinned_count());
+  {
+    const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+    out->set_pinned_disk_count(entry.packing().pinned_count());
+  }
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
   return absl::OkStatus();
 }
@@ -342,7 +363,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
-  entry->CacheStats(cached);
+  entry->verification().Put(cached);
   ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
 
   *response = std::move(spec);
@@ -420,7 +441,6 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           v1::PackingStats* response) {
   absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
   if (!entry.ok()) return ToGrpcStatus(entry.status());
-  const std::shared_lock<std::shared_mutex> lock((*entry)->mutex());
   absl::StatusOr<CachedStats> stats = StatsOf(context, &aborting_, **entry);
   if (!stats.ok()) return ToGrpcStatus(stats.status());
   StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
@@ -598,7 +618,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   last.set_done(true);
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
     if (!stats.stats.conflict_free || !stats.stats.maximal) {
       return absl::InternalError(absl::StrFormat(

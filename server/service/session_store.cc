@@ -17,17 +17,6 @@ bool IsIdChar(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') 
 
 }  // namespace
 
-std::optional<CachedStats> SessionEntry::StatsFor(int64_t revision) const {
-  const std::lock_guard<std::mutex> lock(stats_mu_);
-  if (stats_.has_value() && stats_->revision == revision) return stats_;
-  return std::nullopt;
-}
-
-void SessionEntry::CacheStats(CachedStats stats) const {
-  const std::lock_guard<std::mutex> lock(stats_mu_);
-  if (!stats_.has_value() || stats_->revision <= stats.revision) stats_ = std::move(stats);
-}
-
 absl::Status SessionStore::ValidateRequestedId(absl::string_view id) {
   bool ok = !id.empty() && id.size() <= kMaxIdLength && id[0] >= 'a' && id[0] <= 'z';
   for (const char c : id) ok = ok && IsIdChar(c);

@@ -22,15 +22,9 @@
 #include "server/engine/geometry.h"
 #include "server/engine/packing.h"
 #include "server/engine/packing_stats.h"
+#include "server/service/shared_verification.h"
 
 namespace disktune {
-
-// Verified figures of one revision.
-struct CachedStats {
-  int64_t revision = 0;
-  PackingStats stats;
-  double verify_seconds = 0;
-};
 
 class SessionEntry {
  public:
@@ -67,10 +61,9 @@ class SessionEntry {
   int64_t tunes_started() const { return tunes_started_; }
   void count_tune_started() { ++tunes_started_; }
 
-  // The cached figures if they describe `revision`.
-  std::optional<CachedStats> StatsFor(int64_t revision) const;
-  // Readers holding the shared lock fill the cache, hence const.
-  void CacheStats(CachedStats stats) const;
+  // The verified figures of its revisions, shared by its readers; readers fill it, hence
+  // reachable from a const entry.
+  SharedVerification& verification() const { return verification_; }
 
  private:
   const std::string spec_;
@@ -78,8 +71,7 @@ class SessionEntry {
   Packing packing_;
   const std::vector<Point2> initial_centers_;
   int64_t revision_ = 1;
-  mutable std::mutex stats_mu_;
-  mutable std::optional<CachedStats> stats_;  // guarded by stats_mu_
+  mutable SharedVerification verification_;
   std::atomic<bool> tuning_{false};
   int64_t tunes_started_ = 0;  // guarded by the tuning claim
 };

@@ -27,3 +27,7 @@ target_link_libraries(mesh_bench PRIVATE disktune_engine benchmark::benchmark)
 # Analysis of 10^5 disks: periodogram at Analyze's default frequency, psi6, g(r).
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE disktune_service benchmark::benchmark)
+
+# A Tune with 0 or 8 concurrent GetStats / StreamPoints readers, through the in-process service.
+add_executable(tune_readers_bench tune_readers_bench.cc)
+target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::benchmark)

@@ -100,18 +100,6 @@ TEST(SessionStoreTest, ListPagesInIdOrderAndRejectsForeignTokens) {
   }
 }
 
-TEST(SessionStoreTest, StatsCacheIsKeyedByRevision) {
-  const std::shared_ptr<SessionEntry> entry = MakeEntry();
-  EXPECT_FALSE(entry->StatsFor(1).has_value());
-  CachedStats stats;
-  stats.revision = 1;
-  stats.stats.disk_count = 7;
-  entry->CacheStats(stats);
-  ASSERT_TRUE(entry->StatsFor(1).has_value());
-  EXPECT_EQ(entry->StatsFor(1)->stats.disk_count, 7);
-  EXPECT_FALSE(entry->StatsFor(2).has_value());
-}
-
 TEST(ServerOptionsTest, DefaultsAreValidAndBadFieldsAreNamed) {
   EXPECT_TRUE(ServerOptions{}.Validate().ok());
   ServerOptions o;
