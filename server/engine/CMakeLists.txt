@@ -20,6 +20,7 @@ add_library(disktune_engine STATIC
   packing.cc
   point_set_distance.cc
   radial_distribution.cc
+  run_parts.cc
   sizing_function.cc
   spectral_analysis.cc
   tiled_phase_runner.cc
@@ -29,5 +30,6 @@ add_library(disktune_engine STATIC
   ${CGAL_SOURCES}
 )
 target_include_directories(disktune_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings Threads::Threads
+target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings absl::function_ref
+                      Threads::Threads
                       PRIVATE CGAL::CGAL)

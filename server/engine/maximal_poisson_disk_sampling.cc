@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/run_parts.h"
 
 namespace disktune {
 namespace {
@@ -448,15 +449,9 @@ class Sampler {
         d.bits = random_.Next();
       }
       const size_t parts = size >= 4096 ? static_cast<size_t>(threads_) : 1;
-      {
-        std::vector<std::jthread> helpers;
-        for (size_t part = 1; part < parts; ++part) {
-          helpers.emplace_back([&, part] {
-            TestDarts(active, size * part / parts, size * (part + 1) / parts, sub_mask, shift);
-          });
-        }
-        TestDarts(active, 0, size / parts, sub_mask, shift);
-      }
+      RunParts(parts, [&](size_t part) {
+        TestDarts(active, size * part / parts, size * (part + 1) / parts, sub_mask, shift);
+      });
       for (Dart& d : block_) {
         C& cell = active[d.k];
         if (cell.dead()) continue;  // rejected; not a dart over the live cells
@@ -617,11 +612,7 @@ class Sampler {
       done[part] =
           RefineRange(active, n * part / parts, n * (part + 1) / parts, &next[part], &clip);
     };
-    {
-      std::vector<std::jthread> helpers;
-      for (size_t part = 1; part < parts; ++part) helpers.emplace_back(run, part);
-      run(0);
-    }
+    RunParts(parts, run);
     for (const char d : done) {
       if (!d) return control_.StopStatus();
     }
@@ -790,8 +781,14 @@ absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
       !(bound_sizing.max_radius() >= bound_sizing.min_radius())) {
     return absl::FailedPreconditionError("the sizing function is not bound to the domain");
   }
-  Sampler sampler(domain, bound_sizing, seed, control, options);
-  return sampler.Run(pinned);
+  try {
+    Sampler sampler(domain, bound_sizing, seed, control, options);
+    return sampler.Run(pinned);
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "out of memory while sampling about ", EstimateMpsDiskCount(domain, bound_sizing),
+        " disks; use a larger radius or a smaller domain"));
+  }
 }
 
 }  // namespace disktune

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/run_parts.h"
 #include "server/engine/tuning_random.h"
 
 namespace disktune {
@@ -238,12 +239,10 @@ TileGroupOutcome TiledPhaseRunner::ComputeGroup(const Packing& packing, TuningPh
               MixSeed(seed, tile_ids[t]), control, &results[t]);
     }
   };
-  {
-    std::vector<std::jthread> helpers;
-    const size_t extra = std::min(workers_.size(), centers.size()) - 1;
-    for (size_t w = 1; w <= extra; ++w) helpers.emplace_back(work, std::ref(*workers_[w]));
-    work(*workers_[0]);
-  }
+  // A worker's exception (say std::bad_alloc in its copy) reaches the caller; the packing itself
+  // is only read here.
+  RunParts(std::max<size_t>(1, std::min(workers_.size(), centers.size())),
+           [&](size_t w) { work(*workers_[w]); });
 
   for (const TileResult& r : results) {
     total.attempts += r.outcome.attempts;

@@ -6,6 +6,7 @@ add_library(disktune_service STATIC
   convert.cc
   packing_service_impl.cc
   server_options.cc
+  session_mutex.cc
   session_store.cc
   shared_verification.cc
   status_util.cc

@@ -127,7 +127,7 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
                                     const SessionEntry& entry) {
   int64_t revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
     revision = entry.revision();
   }
   if (std::optional<CachedStats> cached = entry.verification().Cached(revision)) return *cached;
@@ -136,7 +136,7 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
     std::optional<Packing> snapshot;
     int64_t snapshot_revision = 0;
     {
-      const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+      const std::shared_lock<SessionMutex> lock(entry.mutex());
       snapshot.emplace(entry.packing());
       snapshot_revision = entry.revision();
     }
@@ -264,7 +264,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
   {
-    const std::shared_lock<std::shared_mutex> lock(entry.mutex());
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
     out->set_pinned_disk_count(entry.packing().pinned_count());
   }
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
@@ -456,7 +456,7 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
   std::vector<double> xyr;
   int64_t revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     revision = entry->revision();
     xyr.resize(static_cast<size_t>(packing.size()) * 3);
@@ -524,7 +524,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   int64_t revision = 0;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
@@ -557,12 +557,12 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
       // A tile group of a large session (up to about 0.5 s at 10^6 disks) only reads the packing
       // while its tiles are tuned: readers go on meanwhile, and the exclusive lock below only
       // writes the group back. This call alone writes the packing (the claim).
-      const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+      const std::shared_lock<SessionMutex> lock(entry->mutex());
       prepared = tuner->PrepareTiledGroup(entry->packing(), call.control());
     }
     {
       // Each slice ends with a valid packing; readers in between see it whole.
-      const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+      const std::unique_lock<SessionMutex> lock(entry->mutex());
       const int64_t applied_before = tuner->progress().applied;
       // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
       // in: the work is cut at the same attempts whatever the timing, which keeps it
@@ -649,7 +649,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   std::optional<Packing> snapshot;
   int64_t snapshot_revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     snapshot.emplace(entry->packing());
     snapshot_revision = entry->revision();
   }
@@ -756,7 +756,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   std::optional<Packing> snapshot;
   int64_t revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }

@@ -22,6 +22,7 @@
 #include "server/engine/geometry.h"
 #include "server/engine/packing.h"
 #include "server/engine/packing_stats.h"
+#include "server/service/session_mutex.h"
 #include "server/service/shared_verification.h"
 
 namespace disktune {
@@ -38,7 +39,7 @@ class SessionEntry {
   const std::string& spec() const { return spec_; }
 
   // Guards packing(), revision() and set_revision(); take it shared to read, unique to write.
-  std::shared_mutex& mutex() const { return mu_; }
+  SessionMutex& mutex() const { return mu_; }
   const Packing& packing() const { return packing_; }
   Packing& mutable_packing() { return packing_; }
   int64_t revision() const { return revision_; }
@@ -67,7 +68,7 @@ class SessionEntry {
 
  private:
   const std::string spec_;
-  mutable std::shared_mutex mu_;
+  mutable SessionMutex mu_;
   Packing packing_;
   const std::vector<Point2> initial_centers_;
   int64_t revision_ = 1;
