@@ -4,6 +4,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
   convert.cc
+  handler_guard.cc
   packing_service_impl.cc
   server_options.cc
   session_mutex.cc

@@ -33,6 +33,7 @@
 #include "server/engine/status_macros.h"
 #include "server/engine/tuning_phase.h"
 #include "server/service/convert.h"
+#include "server/service/handler_guard.h"
 #include "server/service/status_util.h"
 
 namespace disktune {
@@ -377,16 +378,17 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
-  return ToGrpcStatus(DoCreateSession(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoCreateSession(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             const v1::GetSessionRequest* request,
                                             v1::Session* response) {
-  std::string id;
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name(), &id);
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  return ToGrpcStatus(FillSession(context, id, **entry, response));
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    std::string id;
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name(), &id));
+    return FillSession(context, id, *entry, response);
+  }));
 }
 
 absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
@@ -422,29 +424,30 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
                                               const v1::ListSessionsRequest* request,
                                               v1::ListSessionsResponse* response) {
-  return ToGrpcStatus(DoListSessions(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoListSessions(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
-  absl::StatusOr<std::string> id = ParseSessionName(request->name(), "name");
-  if (!id.ok()) return ToGrpcStatus(id.status());
-  const absl::Status erased = store_.Erase(*id);
-  // A large packing was just freed (unless a reader still holds it); return it to the system.
-  if (erased.ok()) malloc_trim(0);
-  return ToGrpcStatus(erased);
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
+    RETURN_IF_ERROR(store_.Erase(id));
+    // A large packing was just freed (unless a reader still holds it); return it to the system.
+    malloc_trim(0);
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           const v1::GetStatsRequest* request,
                                           v1::PackingStats* response) {
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  absl::StatusOr<CachedStats> stats = StatsOf(context, &aborting_, **entry);
-  if (!stats.ok()) return ToGrpcStatus(stats.status());
-  StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
-  return grpc::Status::OK;
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
+    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
+    return absl::OkStatus();
+  }));
 }
 
 absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
@@ -493,7 +496,7 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
   // No malloc_trim here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
-  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
@@ -637,7 +640,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
-  return ToGrpcStatus(DoTune(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoTune(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
@@ -730,7 +733,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
                                          const v1::GetMeshRequest* request,
                                          grpc::ServerWriter<v1::MeshChunk>* writer) {
-  return ToGrpcStatus(DoGetMesh(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoGetMesh(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
@@ -837,7 +840,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
                                          const v1::AnalyzeRequest* request,
                                          v1::Analysis* response) {
-  return ToGrpcStatus(DoAnalyze(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoAnalyze(context, *request, response); }));
 }
 
 }  // namespace disktune

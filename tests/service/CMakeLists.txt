@@ -4,3 +4,11 @@ add_executable(service_tests ${service_test_sources})
 target_link_libraries(service_tests PRIVATE disktune_service GTest::gtest GTest::gmock
                       GTest::gtest_main)
 gtest_discover_tests(service_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
+
+# Allocation failures forced through this binary's own operator new (a hook no other test sees).
+add_executable(alloc_failure_tests alloc_failure/alloc_failure_test.cc)
+target_link_libraries(alloc_failure_tests PRIVATE disktune_service GTest::gtest GTest::gmock
+                      GTest::gtest_main)
+gtest_discover_tests(alloc_failure_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
+# The replacement operator delete frees what the replacement operator new took from malloc.
+target_compile_options(alloc_failure_tests PRIVATE -Wno-mismatched-new-delete)
