@@ -35,6 +35,7 @@
 #include "server/engine/status_macros.h"
 #include "server/engine/tuning_phase.h"
 #include "server/service/convert.h"
+#include "server/service/handler_guard.h"
 #include "server/service/status_util.h"
 
 namespace disktune {
@@ -122,17 +123,36 @@ double SecondsSince(SteadyClock::time_point start) {
   return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
-// Verified figures of the entry's current revision; the caller holds its shared lock.
+// Verified figures of the entry's current revision or a later one; the caller must not hold the
+// entry's lock. The verification is shared with the session's other readers, and runs on a
+// snapshot: a Tune waiting for its exclusive lock is held up by the copy, not the verification.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
                                     const SessionEntry& entry) {
-  if (std::optional<CachedStats> cached = entry.StatsFor(entry.revision())) return *cached;
+  int64_t revision = 0;
+  {
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
+    revision = entry.revision();
+  }
+  if (std::optional<CachedStats> cached = entry.verification().Cached(revision)) return *cached;
   const CallControl call(context, aborting);
-  const auto start = SteadyClock::now();
-  absl::StatusOr<PackingStats> stats = VerifyPacking(entry.packing(), call.control());
-  if (!stats.ok()) return call.Explain(stats.status());
-  CachedStats result{entry.revision(), *stats, SecondsSince(start)};
-  entry.CacheStats(result);
-  return result;
+  const auto verify = [&]() -> absl::StatusOr<CachedStats> {
+    std::optional<Packing> snapshot;
+    int64_t snapshot_revision = 0;
+    {
+      const std::shared_lock<SessionMutex> lock(entry.mutex());
+      snapshot.emplace(entry.packing());
+      snapshot_revision = entry.revision();
+    }
+    const auto start = SteadyClock::now();
+    absl::StatusOr<PackingStats> stats = VerifyPacking(*snapshot, call.control());
+    if (!stats.ok()) return call.Explain(stats.status());
+    return CachedStats{snapshot_revision, *stats, SecondsSince(start)};
+  };
+  const auto stop = [&]() -> absl::Status {
+    if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+    return absl::OkStatus();
+  };
+  return entry.verification().AtLeast(revision, verify, stop);
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -244,10 +264,12 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  const std::shared_lock<std::shared_mutex> lock(entry.mutex());
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
-  out->set_pinned_disk_count(entry.packing().pinned_count());
+  {
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
+    out->set_pinned_disk_count(entry.packing().pinned_count());
+  }
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
   return absl::OkStatus();
 }
@@ -351,7 +373,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
-  entry->CacheStats(cached);
+  entry->verification().Put(cached);
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
   ASSIGN_OR_RETURN(const std::string id, store_.Insert(std::move(slot), entry));
@@ -367,16 +389,17 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
-  return ToGrpcStatus(DoCreateSession(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoCreateSession(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             const v1::GetSessionRequest* request,
                                             v1::Session* response) {
-  std::string id;
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name(), &id);
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  return ToGrpcStatus(FillSession(context, id, **entry, response));
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    std::string id;
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name(), &id));
+    return FillSession(context, id, *entry, response);
+  }));
 }
 
 absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
@@ -412,30 +435,30 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
                                               const v1::ListSessionsRequest* request,
                                               v1::ListSessionsResponse* response) {
-  return ToGrpcStatus(DoListSessions(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoListSessions(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
-  absl::StatusOr<std::string> id = ParseSessionName(request->name(), "name");
-  if (!id.ok()) return ToGrpcStatus(id.status());
-  const absl::Status erased = store_.Erase(*id);
-  // A large packing was just freed (unless a reader still holds it); return it to the system.
-  if (erased.ok()) malloc_trim(0);
-  return ToGrpcStatus(erased);
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
+    RETURN_IF_ERROR(store_.Erase(id));
+    // A large packing was just freed (unless a reader still holds it); return it to the system.
+    malloc_trim(0);
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           const v1::GetStatsRequest* request,
                                           v1::PackingStats* response) {
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  const std::shared_lock<std::shared_mutex> lock((*entry)->mutex());
-  absl::StatusOr<CachedStats> stats = StatsOf(context, &aborting_, **entry);
-  if (!stats.ok()) return ToGrpcStatus(stats.status());
-  StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
-  return grpc::Status::OK;
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
+    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
+    return absl::OkStatus();
+  }));
 }
 
 absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
@@ -448,7 +471,7 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     // The snapshot's 24 bytes a disk, and a chunk in flight.
     ASSIGN_OR_RETURN(memory, budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
@@ -488,7 +511,7 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
   // No malloc_trim here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
-  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
@@ -520,7 +543,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   MemoryBudget::Reservation memory;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     // Reserved before the tuner allocates; the session's own share is re-sized at the end.
     ASSIGN_OR_RETURN(
         memory, budget_.Reserve(EstimateTunePeakBytes(entry->packing(), options.target_density),
@@ -557,12 +580,12 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
       // A tile group of a large session (up to about 0.5 s at 10^6 disks) only reads the packing
       // while its tiles are tuned: readers go on meanwhile, and the exclusive lock below only
       // writes the group back. This call alone writes the packing (the claim).
-      const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+      const std::shared_lock<SessionMutex> lock(entry->mutex());
       prepared = tuner->PrepareTiledGroup(entry->packing(), call.control());
     }
     {
       // Each slice ends with a valid packing; readers in between see it whole.
-      const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+      const std::unique_lock<SessionMutex> lock(entry->mutex());
       const int64_t applied_before = tuner->progress().applied;
       // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
       // in: the work is cut at the same attempts whatever the timing, which keeps it
@@ -593,7 +616,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   tuner.reset();
   malloc_trim(0);
   {
-    const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+    const std::unique_lock<SessionMutex> lock(entry->mutex());
     entry->UpdateMemory();
   }
   const auto stopped_at = [&] {
@@ -622,7 +645,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   last.set_done(true);
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
     if (!stats.stats.conflict_free || !stats.stats.maximal) {
       return absl::InternalError(absl::StrFormat(
@@ -641,7 +664,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
-  return ToGrpcStatus(DoTune(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoTune(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
@@ -654,7 +677,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   int64_t snapshot_revision = 0;
   MemoryBudget::Reservation memory;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     // Reserved before the snapshot and the mesh allocate, held until the last chunk is sent.
     ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
                                              absl::StrCat("a GetMesh of ", request.name())));
@@ -738,7 +761,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
                                          const v1::GetMeshRequest* request,
                                          grpc::ServerWriter<v1::MeshChunk>* writer) {
-  return ToGrpcStatus(DoGetMesh(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoGetMesh(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
@@ -765,7 +788,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     // Reserved before the snapshot and the periodogram allocate. The frequency is checked again
     // below, on the snapshot, with the same disk count.
     const Packing& held = entry->packing();
@@ -856,7 +879,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
                                          const v1::AnalyzeRequest* request,
                                          v1::Analysis* response) {
-  return ToGrpcStatus(DoAnalyze(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoAnalyze(context, *request, response); }));
 }
 
 void SetServingStatus(grpc::Server& server, bool serving) {
