@@ -9,8 +9,9 @@
 namespace disktune {
 namespace {
 
-// Every coefficient below is a measured peak (VmHWM growth over a trimmed heap) per unit, times
-// kMargin; the measurements are in tests/service/peak_memory_test.cc and the README.
+// The coefficients below are measured peaks (VmHWM growth over a trimmed heap, through the
+// service) per unit, rounded up; each estimate is their sum times kMargin. The measurements are
+// tests/service/peak_memory_test.cc's (DISKTUNE_PEAK_DISKS=1e6 and 5e6) and in the README.
 constexpr double kMargin = 1.25;
 // Allocations of a few hundred kB that every operation makes whatever its size (blocks of
 // darts, thread stacks, CGAL's allocator pools) and that a per-disk figure misses at small sizes.
@@ -33,14 +34,17 @@ constexpr double kSamplerBytesPerCell = 8 + 0.125 + 3 * 8;
 constexpr double kSamplerRadiusBytesPerCell = 8;
 
 // VerifyPacking's sites and triangulation per disk (the torus adds a ghost band of about n / 8):
-// Delaunay for a uniform radius, regular (weighted points, hidden vertices) otherwise.
+// Delaunay for a uniform radius, regular (weighted points, hidden vertices) otherwise. A whole
+// create measured 195 to 201 bytes a disk uniform (10^6 and 5 x 10^6, torus and polygons) and
+// 281 to 287 radial, packing and initial centres (42 and 50) included.
 constexpr double kVerifyBytesPerDisk = 160;
 constexpr double kVerifyRegularBytesPerDisk = 245;
 
 // DelaunayMesh's sites and triangulation per disk, then what stays: the TriangleMesh (vertices,
 // 2 N triangles with their periodic offsets) and ComputeMeshQuality's or
-// ComputePointSetDistance's work, whichever is larger.
-constexpr double kMeshBuildBytesPerDisk = 175;
+// ComputePointSetDistance's work, whichever is larger. A whole GetMesh measured 242 to 251 bytes
+// a disk at 10^6 and 287 at 5 x 10^6 (uniform torus), the snapshot included.
+constexpr double kMeshBuildBytesPerDisk = 210;
 constexpr double kMeshKeptBytesPerDisk = 16 + 2 * (12 + 6);
 constexpr double kMeshFiguresBytesPerDisk = 100;
 
@@ -49,6 +53,8 @@ constexpr double kAnalysisBytesPerDisk = 16;
 
 // Tuning: the phases' void and corner buffers per disk, and per tile-group worker thread a copy
 // of its tiles' neighbourhoods and a background grid of the whole domain (tiled_phase_runner.h).
+// Small beside the final verification: a whole Tune from MPS to 0.7 measured 184 to 223 bytes a
+// disk (uniform) and 277 to 286 (radial, to 0.6), the growth of the packing included.
 constexpr double kTuneBytesPerDisk = 16;
 
 double Squared(double x) { return x * x; }
