@@ -3,8 +3,7 @@
 // a CreateSession, a GetMesh, an Analyze and a Tune, on uniform, variable-radius, polygon and
 // boundary-conforming sessions. Every estimate must cover its measured peak and, when calibrating,
 // not exceed it so much that the budget would refuse work it could do. DISKTUNE_PEAK_DISKS=N
-// (default 1e5) sets the size;
-// the README's figures are from 10^6 and 5 x 10^6, each run alone.
+// (default 1e5) sets the size; the README's figures are from 10^6 and 5 x 10^6, each run alone.
 #include "server/engine/peak_memory.h"
 
 #include <cmath>
