@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/random.h"
 
 namespace disktune {
 namespace {
@@ -24,22 +25,8 @@ constexpr double kNegligible = 1e-10;
 // (About 100 bytes a piece while sampling.)
 constexpr double kMaxPieces = 16.0 * 1024 * 1024;
 
-// SplitMix64: a small generator spelled out so that a seed gives the same boundary everywhere.
-class Random {
- public:
-  explicit Random(uint64_t seed) : state_(seed ^ 0x6a09e667f3bcc908ULL) {}
-  uint64_t Next() {
-    uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  // Uniform in [0, 1).
-  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-
- private:
-  uint64_t state_;
-};
+// The boundary's own stream: a seed's MPS stream (Xoshiro256PlusPlus) starts elsewhere.
+constexpr uint64_t kBoundaryStream = 0x6a09e667f3bcc908ULL;
 
 // A Fenwick tree of the uncovered lengths of the pieces: draws a piece with probability
 // proportional to its uncovered length in O(log n).
@@ -137,7 +124,7 @@ class BoundarySampler {
   BoundarySampler(const Domain& domain, const SizingFunction& sizing, uint64_t seed)
       : domain_(domain),
         sizing_(sizing),
-        random_(seed),
+        random_(seed ^ kBoundaryStream),
         r_min_(sizing.min_radius()),
         r_max_(sizing.max_radius()),
         pinned_buckets_(sizing.max_radius()),
@@ -277,7 +264,7 @@ class BoundarySampler {
 
   const Domain& domain_;
   const SizingFunction& sizing_;
-  Random random_;
+  SplitMix64 random_;
   const double r_min_, r_max_;
   double piece_half_ = 0;
   std::vector<Point2> pinned_;

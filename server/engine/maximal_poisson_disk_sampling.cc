@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/random.h"
 #include "server/engine/run_parts.h"
 
 namespace disktune {
@@ -100,41 +101,6 @@ constexpr int FinalLevel() {
 }
 constexpr int kFinalLevel = FinalLevel();
 static_assert(kFinalLevel < 32, "darts need a lattice bit below the final level's cells");
-
-// xoshiro256++ (Blackman and Vigna 2019), seeded by SplitMix64: a small, fast generator of high
-// statistical quality. Spelled out so that a seed gives the same packing with every standard
-// library; std::mt19937_64 cost a fifth of the sampler's time.
-class Random {
- public:
-  explicit Random(uint64_t seed) {
-    for (uint64_t& word : s_) {
-      seed += 0x9e3779b97f4a7c15ULL;
-      uint64_t z = seed;
-      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-      word = z ^ (z >> 31);
-    }
-  }
-  uint64_t Next() {
-    const uint64_t result = Rotl(s_[0] + s_[3], 23) + s_[0];
-    const uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = Rotl(s_[3], 45);
-    return result;
-  }
-  // Uniform in [0, n) (Lemire's multiply-shift; the bias is below 2^-32 for our n).
-  size_t Index(size_t n) {
-    return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
-  }
-
- private:
-  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  uint64_t s_[4];
-};
 
 // The sampler keeps its own grid of base cells of side <= r_min / sqrt(2), so that a cell holds
 // at most one centre, stored inline as a code (no indirection in the hot loops). The grid has a
@@ -706,7 +672,7 @@ class Sampler {
   const SizingFunction& sizing_;
   const RunControl& control_;
   const MpsOptions options_;
-  Random random_;
+  Xoshiro256PlusPlus random_;
   const bool periodic_;
   const bool uniform_;
   const double r_min_, r_max_;

@@ -8,19 +8,12 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/random.h"
 #include "server/engine/run_parts.h"
 #include "server/engine/tuning_random.h"
 
 namespace disktune {
 namespace {
-
-// SplitMix64's finaliser: independent-looking streams from consecutive tile numbers.
-uint64_t MixSeed(uint64_t seed, uint64_t tile) {
-  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (tile + 1);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 inline bool LexLess(Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
 
@@ -236,7 +229,7 @@ TileGroupOutcome TiledPhaseRunner::ComputeGroup(const Packing& packing, TuningPh
         continue;
       }
       RunTile(worker, packing, phase, domain.Wrap(centers[t]), attempts_per_disk,
-              MixSeed(seed, tile_ids[t]), control, &results[t]);
+              DeriveSeed(seed, tile_ids[t]), control, &results[t]);
     }
   };
   // A worker's exception (say std::bad_alloc in its copy) reaches the caller; the packing itself

@@ -28,6 +28,7 @@
 #include "server/engine/packing_verifier.h"
 #include "server/engine/point_set_distance.h"
 #include "server/engine/radial_distribution.h"
+#include "server/engine/random.h"
 #include "server/engine/run_control.h"
 #include "server/engine/spectral_analysis.h"
 #include "server/engine/status_macros.h"
@@ -164,14 +165,6 @@ class TuningClaim {
  private:
   SessionEntry* const entry_;
 };
-
-// Steele, Lea and Flood's SplitMix64 finaliser: nearby inputs give unrelated seeds.
-uint64_t SplitMix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111eb;
-  return x ^ (x >> 31);
-}
 
 v1::StopReason StopReasonToProto(TuningStop stop) {
   switch (stop) {
@@ -532,7 +525,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
     options.seed =
-        SplitMix64(SplitMix64(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
+        SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
     absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
     if (!created.ok()) return created.status();
     tuner.emplace(*std::move(created));
