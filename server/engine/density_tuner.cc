@@ -232,10 +232,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
                              control);
       }
       attempts = g.attempts;
-      progress_.applied += g.applied;
-      progress_.injected += g.injected;
-      progress_.ejected += g.ejected;
-      progress_.moved += g.moved;
+      progress_ += static_cast<const ChangeCounts&>(g);
       tile_yield_ = attempts > 0 ? static_cast<double>(direction_ * (packing.size() - before)) /
                                        static_cast<double>(attempts)
                                  : 0;
@@ -243,16 +240,9 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       if (attempts == 0) tiles_.reset();  // no tile holds a disk: one attempt at a time
     } else {
       prepared_ = false;  // not reached: a prepared group is always the next step
-      const PhaseAttempt a = operation.Attempt(packing, rng_);
-      if (a.applied) {
-        ++progress_.applied;
-        progress_.injected += a.injected;
-        progress_.ejected += a.ejected;
-        progress_.moved += a.moved;
-      }
+      progress_ += operation.Attempt(packing, rng_);
       since_check = (since_check + 1) & 255;
     }
-    progress_.attempts += attempts;
     window_attempts_ += attempts;
     yield_attempts_ += attempts;
     if (yield_attempts_ >= window_for(yield_start_disks_, options_.handover_window_per_disk)) {

@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "absl/status/statusor.h"
+#include "server/engine/change_counts.h"
 #include "server/engine/packing.h"
 #include "server/engine/run_control.h"
 #include "server/engine/tiled_phase_runner.h"
@@ -75,15 +76,11 @@ enum class TuningStop {
 };
 std::string_view TuningStopName(TuningStop stop);
 
-struct TuningProgress {
+struct TuningProgress : ChangeCounts {
   TuningPhase phase = TuningPhase::kInjectVoidDiameter;
-  int64_t attempts = 0;  // phase attempts made
-  int64_t applied = 0;   // attempts that changed the packing
-  int64_t injected = 0, ejected = 0, moved = 0;
   int64_t disk_count = 0;
   double density = 0;
   double elapsed_seconds = 0;
-  int64_t changes() const { return injected + ejected + moved; }
 };
 
 struct TuningResult {

@@ -152,12 +152,7 @@ void TiledPhaseRunner::RunTile(Worker& worker, const Packing& packing, TuningPha
       if (w >= 1 || UniformUnit(rng) < w) p = i;
     }
     if (p < 0) break;  // the tile has lost its disks
-    const PhaseAttempt a = operation->AttemptAt(local, p, rng);
-    ++outcome.attempts;
-    outcome.applied += a.applied;
-    outcome.injected += a.injected;
-    outcome.ejected += a.ejected;
-    outcome.moved += a.moved;
+    outcome += operation->AttemptAt(local, p, rng);
   }
 
   // The edits. Most disks keep their place and their local index; the others (changed, or given
@@ -238,11 +233,7 @@ TileGroupOutcome TiledPhaseRunner::ComputeGroup(const Packing& packing, TuningPh
            [&](size_t w) { work(*workers_[w]); });
 
   for (const TileResult& r : results) {
-    total.attempts += r.outcome.attempts;
-    total.applied += r.outcome.applied;
-    total.injected += r.outcome.injected;
-    total.ejected += r.outcome.ejected;
-    total.moved += r.outcome.moved;
+    total += static_cast<const ChangeCounts&>(r.outcome);
     total.stopped = total.stopped || r.outcome.stopped;
   }
   pending_ = std::move(results);

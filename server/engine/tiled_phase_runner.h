@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "server/engine/change_counts.h"
 #include "server/engine/packing.h"
 #include "server/engine/run_control.h"
 #include "server/engine/tuning_phase.h"
@@ -33,9 +34,7 @@ struct TiledRunOptions {
 };
 
 // What the attempts of one tile group did.
-struct TileGroupOutcome {
-  int64_t attempts = 0, applied = 0;
-  int64_t injected = 0, ejected = 0, moved = 0;
+struct TileGroupOutcome : ChangeCounts {
   bool stopped = false;  // the control said stop; some tiles made fewer attempts
 };
 

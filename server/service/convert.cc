@@ -277,4 +277,17 @@ void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out) {
   HistogramToProto(quality.voronoi_aspects, out->mutable_voronoi_aspect_histogram());
 }
 
+void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out) {
+  out->set_phase(std::string(PhaseName(progress.phase)));
+  out->set_attempts(progress.attempts);
+  out->set_applied(progress.applied);
+  out->set_injected(progress.injected);
+  out->set_ejected(progress.ejected);
+  out->set_moved(progress.moved);
+  out->set_disk_count(progress.disk_count);
+  out->set_density(progress.density);
+  out->set_elapsed_seconds(progress.elapsed_seconds);
+  out->set_revision(revision);
+}
+
 }  // namespace disktune

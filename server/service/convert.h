@@ -47,6 +47,9 @@ void StatsToProto(const PackingStats& stats, int64_t revision, double verify_sec
 
 void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out);
 
+// A Tune's progress at `revision` (its stats and stop reason are the caller's).
+void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out);
+
 }  // namespace disktune
 
 #endif  // DISKTUNE_SERVER_SERVICE_CONVERT_H_

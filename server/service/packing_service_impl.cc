@@ -532,18 +532,6 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     entry->count_tune_started();
   }
 
-  auto fill = [&](const TuningProgress& p, v1::TuneProgress* out) {
-    out->set_phase(std::string(PhaseName(p.phase)));
-    out->set_attempts(p.attempts);
-    out->set_applied(p.applied);
-    out->set_injected(p.injected);
-    out->set_ejected(p.ejected);
-    out->set_moved(p.moved);
-    out->set_disk_count(p.disk_count);
-    out->set_density(p.density);
-    out->set_elapsed_seconds(p.elapsed_seconds);
-    out->set_revision(revision);
-  };
   std::optional<TuningResult> result;
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
@@ -578,7 +566,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     if (now - last_sent >= kTuneProgressInterval) {
       last_sent = now;
       v1::TuneProgress message;
-      fill(tuner->progress(), &message);
+      TuneProgressToProto(tuner->progress(), revision, &message);
       if (!writer->Write(message)) {
         client_gone = true;
         break;
@@ -610,7 +598,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
 
   v1::TuneProgress last;
-  fill(result->progress, &last);
+  TuneProgressToProto(result->progress, revision, &last);
   last.set_done(true);
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
