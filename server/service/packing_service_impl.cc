@@ -30,6 +30,7 @@
 #include "server/engine/peak_memory.h"
 #include "server/engine/point_set_distance.h"
 #include "server/engine/radial_distribution.h"
+#include "server/engine/random.h"
 #include "server/engine/run_control.h"
 #include "server/engine/spectral_analysis.h"
 #include "server/engine/status_macros.h"
@@ -166,14 +167,6 @@ class TuningClaim {
  private:
   SessionEntry* const entry_;
 };
-
-// Steele, Lea and Flood's SplitMix64 finaliser: nearby inputs give unrelated seeds.
-uint64_t SplitMix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111eb;
-  return x ^ (x >> 31);
-}
 
 v1::StopReason StopReasonToProto(TuningStop stop) {
   switch (stop) {
@@ -552,25 +545,13 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
     options.seed =
-        SplitMix64(SplitMix64(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
+        SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
     absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
     if (!created.ok()) return created.status();
     tuner.emplace(*std::move(created));
     entry->count_tune_started();
   }
 
-  auto fill = [&](const TuningProgress& p, v1::TuneProgress* out) {
-    out->set_phase(std::string(PhaseName(p.phase)));
-    out->set_attempts(p.attempts);
-    out->set_applied(p.applied);
-    out->set_injected(p.injected);
-    out->set_ejected(p.ejected);
-    out->set_moved(p.moved);
-    out->set_disk_count(p.disk_count);
-    out->set_density(p.density);
-    out->set_elapsed_seconds(p.elapsed_seconds);
-    out->set_revision(revision);
-  };
   std::optional<TuningResult> result;
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
@@ -605,7 +586,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     if (now - last_sent >= kTuneProgressInterval) {
       last_sent = now;
       v1::TuneProgress message;
-      fill(tuner->progress(), &message);
+      TuneProgressToProto(tuner->progress(), revision, &message);
       if (!writer->Write(message)) {
         client_gone = true;
         break;
@@ -641,7 +622,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
 
   v1::TuneProgress last;
-  fill(result->progress, &last);
+  TuneProgressToProto(result->progress, revision, &last);
   last.set_done(true);
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
