@@ -699,6 +699,10 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
     first.set_revision(snapshot_revision);
   }
   snapshot.reset();
+  // The triangulation (about 200 bytes a disk) and the snapshot are freed by now, and glibc would
+  // keep their pages, in as many arenas as calls ran at once: hand them back, so that the RSS
+  // stays near what the memory budget counts.
+  malloc_trim(0);
   first.set_triangle_count(mesh.triangle_count());
   first.set_vertex_count(static_cast<int64_t>(mesh.vertices.size()));
   first.set_period(mesh.period);
