@@ -1,7 +1,7 @@
-// Golden checksums (issue 10): the disks after MPS and after 300 attempts of each phase, for
-// three seeds on the torus and on a polygon with holes, fixed before the engine is moved into
-// folders. A refactoring that keeps behaviour keeps every one of these; a deliberate change of
-// behaviour updates them in its own commit, saying why.
+// Golden checksums (issue 10): the disks after MPS, after 300 attempts of each phase and after the
+// automatic tuner both ways, for three seeds on the torus and on a polygon with holes, fixed before
+// the engine is moved into folders. A refactoring that keeps behaviour keeps every one of these; a
+// deliberate change of behaviour updates them in its own commit, saying why.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -10,6 +10,7 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <utility>
 
 #include "server/engine/density_tuner.h"
 #include "server/engine/tuning_phase.h"
@@ -74,6 +75,19 @@ TEST(GoldenPackingTest, MpsAndEveryPhaseKeepTheirChecksums) {
         for (int k = 0; k < 300; ++k) (*operation)->Attempt(packing, rng);
         ExpectValid(packing, domain + " " + std::string(PhaseName(phase)));
         stages[std::string(PhaseName(phase))] = Checksum(packing);
+      }
+      // The automatic policy both ways, tiling off at this size, within an attempt budget.
+      for (const auto& [name, target] : {std::pair{"tune_up", 0.8}, std::pair{"tune_down", 0.33}}) {
+        Packing packing = mps;
+        TuningOptions options;
+        options.target_density = target;
+        options.seed = seed;
+        options.max_attempts = 20000;
+        auto tuner = DensityTuner::Create(packing, options);
+        ASSERT_TRUE(tuner.ok()) << tuner.status();
+        const TuningResult result = tuner->RunToStop(packing, RunControl());
+        ExpectValid(packing, domain + " " + name);
+        stages[name] = Checksum(packing) ^ static_cast<uint64_t>(result.progress.attempts);
       }
       for (const auto& [stage, sum] : stages) {
         char line[200];
