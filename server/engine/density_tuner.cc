@@ -123,13 +123,18 @@ bool DensityTuner::SelectPhase(const Packing& packing) {
   }
   const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
   if (stage_ >= static_cast<int>(list.size())) return false;
+  EnterStage(packing);
+  return true;
+}
+
+void DensityTuner::EnterStage(const Packing& packing) {
+  const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
   progress_.phase = list[stage_].first;
   tile_yield_ = 1;
   window_attempts_ = 0;
   window_start_disks_ = packing.size();
   yield_attempts_ = 0;
   yield_start_disks_ = packing.size();
-  return true;
 }
 
 double DensityTuner::TiledAttemptsPerDisk(const Packing& packing,
@@ -261,13 +266,11 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
             -yield < options_.eject_handover_yield));
       if (to_phase_two) {
         ++stage_;
-        progress_.phase = list[stage_].first;
-        tile_yield_ = 1;
-        window_attempts_ = 0;
-        window_start_disks_ = packing.size();
+        EnterStage(packing);
+      } else {
+        yield_attempts_ = 0;
+        yield_start_disks_ = packing.size();
       }
-      yield_attempts_ = 0;
-      yield_start_disks_ = packing.size();
     }
     const bool crystal = progress_.phase == TuningPhase::kInjectCrystalGrowth ||
                          progress_.phase == TuningPhase::kEjectCrystalGrowth;
@@ -284,11 +287,11 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
         if (stage_ >= static_cast<int>(list.size()) || options_.phase.has_value()) {
           return finish(TuningStop::kSaturated);
         }
-        progress_.phase = list[stage_].first;
-        tile_yield_ = 1;
+        EnterStage(packing);  // its yield window no longer matters: only stage 0 hands over
+      } else {
+        window_attempts_ = 0;
+        window_start_disks_ = packing.size();
       }
-      window_attempts_ = 0;
-      window_start_disks_ = packing.size();
     }
   }
 }

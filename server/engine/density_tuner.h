@@ -131,6 +131,8 @@ class DensityTuner {
   void DrawGroup(const Packing& packing, int* group, uint64_t* seed);
   // Picks the phase for the current density, or nullopt when none can progress.
   bool SelectPhase(const Packing& packing);
+  // Starts list[stage_] of the current direction: its stall and hand-over windows begin now.
+  void EnterStage(const Packing& packing);
 
   TuningOptions options_;
   std::unique_ptr<Phases> phases_;
