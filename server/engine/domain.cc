@@ -186,11 +186,21 @@ EdgeBuckets BucketEdges(const std::vector<Segment2>& edges, const Box2& bbox, do
 
 // The x of the crossing of segment s with the horizontal line at height y, for a segment with
 // (a.y > y) != (b.y > y) (the half-open rule that makes ray casting consistent at vertices).
+// Clamped to the segment's x range, so that round-off never puts the crossing on the far side of
+// a vertical line that both endpoints are on one side of (Contains relies on it).
 double CrossingX(const Segment2& s, double y) {
-  return s.a.x + (y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
+  const double x = s.a.x + (y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
+  return std::clamp(x, std::min(s.a.x, s.b.x), std::max(s.a.x, s.b.x));
+}
+
+// The same for the vertical line at x, for a segment with (a.x > x) != (b.x > x).
+double CrossingY(const Segment2& s, double x) {
+  const double y = s.a.y + (x - s.a.x) * (s.b.y - s.a.y) / (s.b.x - s.a.x);
+  return std::clamp(y, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
 }
 
 bool Straddles(const Segment2& s, double y) { return (s.a.y > y) != (s.b.y > y); }
+bool StraddlesVertical(const Segment2& s, double x) { return (s.a.x > x) != (s.b.x > x); }
 
 // Per-ring signed area (shoelace around the first vertex, for precision).
 double SignedArea(const Ring& ring) {
@@ -214,9 +224,23 @@ struct Domain::EdgeIndex {
   std::vector<uint32_t> start;     // CSR offsets per cell
   std::vector<Segment2> segments;  // the edges listed per cell, copied for locality
   std::vector<uint8_t> status;     // per cell: 0 outside D, 1 inside D, 2 has edges
+  // Per row j, the sorted x of every crossing of the boundary with the row's lower grid line
+  // y = LineY(j) (CSR: line_start[j] .. line_start[j + 1] in line_x).
+  std::vector<uint32_t> line_start;
+  std::vector<double> line_x;
 
   int Cell(int i, int j) const { return j * frame.nx + i; }
+  // Computed the same way wherever a line is used, so that every crossing agrees.
+  double LineY(int j) const { return frame.origin.y + j * frame.ch; }
 
+  // Point location by crossing parity along a path that never leaves p's cell but for a ray along
+  // a grid line: from x = +infinity along the row's lower line to below p (the crossings there are
+  // precomputed and sorted: a binary search), then up to p (only the cell's edges can cross it).
+  // A ray along the whole row instead costs the row's edges per query, which for a long domain is
+  // all of them (issue 9: quadratic sampling of jagged polygons). Vertices on the path follow the
+  // half-open rules of Straddles / StraddlesVertical, i.e. the path is moved by infinitesimals
+  // up and right; the corner's two crossings of one edge are derived from its single CrossingX,
+  // so round-off cannot count the edge on both legs or on neither.
   bool Contains(Point2 p) const {
     if (!reach.Contains(p)) return false;
     const int i = frame.CellX(p.x);
@@ -224,24 +248,28 @@ struct Domain::EdgeIndex {
     const int c = Cell(i, j);
     if (status[c] != 2) return status[c] == 1;
     const double tol2 = tol * tol;
+    const double y_line = LineY(j);
+    const double* xs = line_x.data() + line_start[j];
+    const double* xs_end = line_x.data() + line_start[j + 1];
+    bool inside = ((xs_end - std::upper_bound(xs, xs_end, p.x)) & 1) != 0;
     for (uint32_t k = start[c]; k < start[c + 1]; ++k) {
-      if (SquaredDistanceToSegment(p, segments[k]) <= tol2) return true;
-    }
-    // Ray cast along the row towards its nearer end; each crossing is counted in the one cell
-    // that owns its x, so edges listed in several cells count once.
-    const bool rightwards = frame.nx - 1 - i <= i;
-    const int k0 = rightwards ? i : 0;
-    const int k1 = rightwards ? frame.nx - 1 : i;
-    bool inside = false;
-    for (int k = k0; k <= k1; ++k) {
-      const int cell = Cell(k, j);
-      for (uint32_t e = start[cell]; e < start[cell + 1]; ++e) {
-        const Segment2& s = segments[e];
-        if (!Straddles(s, p.y)) continue;
-        const double x = CrossingX(s, p.y);
-        if (frame.CellX(x) != k) continue;
-        if (rightwards ? x > p.x : x < p.x) inside = !inside;
+      const Segment2& s = segments[k];
+      // Within the tolerance of the boundary: in D (closed), and the parity below is then moot.
+      if (SquaredDistanceToSegment(p, s) <= tol2) return true;
+      if (!StraddlesVertical(s, p.x)) continue;
+      // Whether s crosses the vertical x = p.x above the line: for an edge that also crosses the
+      // line, from which side of p.x it does (with the sign of its slope), exactly as counted by
+      // the sorted crossings.
+      bool above_line;
+      if (Straddles(s, y_line)) {
+        const bool right = CrossingX(s, y_line) > p.x;
+        const bool falling = (s.b.x < s.a.x) != (s.b.y < s.a.y);  // no product to underflow
+        above_line = right == falling;
+      } else {
+        above_line = s.a.y > y_line;
       }
+      const bool above_p = CrossingY(s, p.x) > p.y;
+      if (above_line != above_p) inside = !inside;
     }
     return inside;
   }
@@ -493,6 +521,30 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
   index->segments.resize(buckets.ids.size());
   for (size_t k = 0; k < buckets.ids.size(); ++k) {
     index->segments[k] = d.boundary_[buckets.ids[k]];
+  }
+  // Each row's lower line: the crossings sorted, for Contains.
+  index->line_start.assign(f.ny + 1, 0);
+  const auto for_each_line = [&f, &index](const Segment2& s, auto fn) {
+    const int j0 = std::max(0, f.CellY(std::min(s.a.y, s.b.y)) - 1);
+    const int j1 = std::min(f.ny - 1, f.CellY(std::max(s.a.y, s.b.y)) + 1);
+    for (int j = j0; j <= j1; ++j) {
+      if (Straddles(s, index->LineY(j))) fn(j);
+    }
+  };
+  for (const Segment2& s : d.boundary_) {
+    for_each_line(s, [&index](int j) { ++index->line_start[j + 1]; });
+  }
+  for (int j = 0; j < f.ny; ++j) index->line_start[j + 1] += index->line_start[j];
+  index->line_x.resize(index->line_start[f.ny]);
+  {
+    std::vector<uint32_t> fill(index->line_start.begin(), index->line_start.end() - 1);
+    for (const Segment2& s : d.boundary_) {
+      for_each_line(s, [&](int j) { index->line_x[fill[j]++] = CrossingX(s, index->LineY(j)); });
+    }
+    for (int j = 0; j < f.ny; ++j) {
+      std::sort(index->line_x.begin() + index->line_start[j],
+                index->line_x.begin() + index->line_start[j + 1]);
+    }
   }
   index->status.assign(cells, 0);
   std::vector<double> xs;
