@@ -394,53 +394,99 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
   const GridFrame& f = buckets.frame;
 
   // No two edges may meet except consecutive edges of a ring at their shared vertex. Only
-  // pairs listed in a common cell can meet, which keeps this near-linear.
-  const size_t cells = static_cast<size_t>(f.nx) * f.ny;
-  for (size_t c = 0; c < cells; ++c) {
-    for (uint32_t u = buckets.start[c]; u < buckets.start[c + 1]; ++u) {
-      for (uint32_t v = u + 1; v < buckets.start[c + 1]; ++v) {
-        const uint32_t e1 = buckets.ids[u];
-        const uint32_t e2 = buckets.ids[v];
-        const EdgeInfo& i1 = info[e1];
-        const EdgeInfo& i2 = info[e2];
-        const Segment2& s1 = d.boundary_[e1];
-        const Segment2& s2 = d.boundary_[e2];
-        if (i1.ring_id == i2.ring_id) {
-          const uint32_t n = i1.ring_size;
-          const bool next12 = (i1.index + 1) % n == i2.index;
-          const bool next21 = (i2.index + 1) % n == i1.index;
-          if (next12 || next21) {
-            // Consecutive edges (u, v), (v, w) overlap when w folds back onto uv. (In a
-            // triangle every pair is consecutive; the collinear check covers it.)
-            const Segment2& first = next12 ? s1 : s2;
-            const Segment2& second = next12 ? s2 : s1;
-            const Point2 u0 = first.a, v0 = first.b, w0 = second.b;
-            if (Orient(u0, v0, w0) == 0 && Dot(u0 - v0, w0 - v0) > 0) {
-              return absl::InvalidArgumentError(
-                  absl::StrCat(RingName(i1.polygon, i1.ring), " folds back on itself at ",
-                               FormatPoint(v0), " (a zero-angle spike)"));
-            }
-            continue;
-          }
+  // pairs listed in a common cell can meet. The error of pair (u, v) of a cell's list, OK when
+  // the pair is fine.
+  const auto pair_error = [&](uint32_t u, uint32_t v) -> absl::Status {
+    const uint32_t e1 = buckets.ids[u];
+    const uint32_t e2 = buckets.ids[v];
+    const EdgeInfo& i1 = info[e1];
+    const EdgeInfo& i2 = info[e2];
+    const Segment2& s1 = d.boundary_[e1];
+    const Segment2& s2 = d.boundary_[e2];
+    if (i1.ring_id == i2.ring_id) {
+      const uint32_t n = i1.ring_size;
+      const bool next12 = (i1.index + 1) % n == i2.index;
+      const bool next21 = (i2.index + 1) % n == i1.index;
+      if (next12 || next21) {
+        // Consecutive edges (u, v), (v, w) overlap when w folds back onto uv. (In a
+        // triangle every pair is consecutive; the collinear check covers it.)
+        const Segment2& first = next12 ? s1 : s2;
+        const Segment2& second = next12 ? s2 : s1;
+        const Point2 u0 = first.a, v0 = first.b, w0 = second.b;
+        if (Orient(u0, v0, w0) == 0 && Dot(u0 - v0, w0 - v0) > 0) {
+          return absl::InvalidArgumentError(absl::StrCat(RingName(i1.polygon, i1.ring),
+                                                         " folds back on itself at ",
+                                                         FormatPoint(v0), " (a zero-angle spike)"));
         }
-        Point2 where;
-        if (!SegmentsMeet(s1.a, s1.b, s2.a, s2.b, &where)) continue;
-        if (i1.ring_id == i2.ring_id) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(RingName(i1.polygon, i1.ring), " intersects itself at ",
-                           FormatPoint(where), " (edges ", std::min(i1.index, i2.index), " and ",
-                           std::max(i1.index, i2.index), "); rings must be simple"));
-        }
-        if (i1.polygon == i2.polygon) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(RingName(i1.polygon, i1.ring), " and ", RingName(i2.polygon, i2.ring),
-                           " meet at ", FormatPoint(where), "; rings may neither cross nor touch"));
-        }
-        return absl::InvalidArgumentError(
-            absl::StrCat("polygons ", i1.polygon, " and ", i2.polygon, " meet at ",
-                         FormatPoint(where), "; the polygons of a MULTIPOLYGON must be disjoint"));
+        return absl::OkStatus();
       }
     }
+    Point2 where;
+    if (!SegmentsMeet(s1.a, s1.b, s2.a, s2.b, &where)) return absl::OkStatus();
+    if (i1.ring_id == i2.ring_id) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(RingName(i1.polygon, i1.ring), " intersects itself at ", FormatPoint(where),
+                       " (edges ", std::min(i1.index, i2.index), " and ",
+                       std::max(i1.index, i2.index), "); rings must be simple"));
+    }
+    if (i1.polygon == i2.polygon) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(RingName(i1.polygon, i1.ring), " and ", RingName(i2.polygon, i2.ring),
+                       " meet at ", FormatPoint(where), "; rings may neither cross nor touch"));
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat("polygons ", i1.polygon, " and ", i2.polygon, " meet at ", FormatPoint(where),
+                     "; the polygons of a MULTIPOLYGON must be disjoint"));
+  };
+  // A cell of k edges has k^2 / 2 pairs: a dense cell (a jagged boundary, about sqrt(n) edges a
+  // cell) is swept instead, along the axis where its edges are narrowest, testing only the pairs
+  // whose extents overlap on it (sort and sweep). Both report the first bad pair in list order,
+  // so the message names the same place.
+  constexpr uint32_t kSweepAbove = 32;
+  struct Extent {
+    double lo, hi;
+    uint32_t u;
+  };
+  std::vector<Extent> extents;
+  const size_t cells = static_cast<size_t>(f.nx) * f.ny;
+  for (size_t c = 0; c < cells; ++c) {
+    const uint32_t begin = buckets.start[c], end = buckets.start[c + 1];
+    if (end - begin <= kSweepAbove) {
+      for (uint32_t u = begin; u < end; ++u) {
+        for (uint32_t v = u + 1; v < end; ++v) {
+          if (absl::Status error = pair_error(u, v); !error.ok()) return error;
+        }
+      }
+      continue;
+    }
+    double width = 0, height = 0;
+    for (uint32_t u = begin; u < end; ++u) {
+      const Segment2& s = d.boundary_[buckets.ids[u]];
+      width += std::abs(s.b.x - s.a.x);
+      height += std::abs(s.b.y - s.a.y);
+    }
+    const bool along_x = width <= height;
+    extents.clear();
+    for (uint32_t u = begin; u < end; ++u) {
+      const Segment2& s = d.boundary_[buckets.ids[u]];
+      const double a = along_x ? s.a.x : s.a.y, b = along_x ? s.b.x : s.b.y;
+      extents.push_back({std::min(a, b), std::max(a, b), u});
+    }
+    std::sort(extents.begin(), extents.end(),
+              [](const Extent& a, const Extent& b) { return a.lo < b.lo; });
+    std::pair<uint32_t, uint32_t> first_bad{end, end};
+    absl::Status first_error;
+    for (size_t a = 0; a < extents.size(); ++a) {
+      for (size_t b = a + 1; b < extents.size() && extents[b].lo <= extents[a].hi; ++b) {
+        const std::pair<uint32_t, uint32_t> pair = std::minmax(extents[a].u, extents[b].u);
+        if (pair >= first_bad) continue;
+        if (absl::Status error = pair_error(pair.first, pair.second); !error.ok()) {
+          first_bad = pair;
+          first_error = std::move(error);
+        }
+      }
+    }
+    if (!first_error.ok()) return first_error;
   }
   if (!zero_area_ring.empty()) {
     return absl::InvalidArgumentError(
