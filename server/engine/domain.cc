@@ -158,17 +158,38 @@ EdgeBuckets BucketEdges(const std::vector<Segment2>& edges, const Box2& bbox, do
   const double w = bbox.width() + 2 * margin;
   const double h = bbox.height() + 2 * margin;
   const double n = static_cast<double>(std::max<size_t>(edges.size(), 1));
-  // About two cells per edge, square cells.
+  // About two cells per edge.
   const double target = std::min(2.0 * n, 4.0e6);
-  double cell = std::sqrt(w * h / target);
-  // Long edges would be listed in many cells: coarsen so that the lists stay O(n).
-  double travel = 0;
-  for (const Segment2& s : edges) travel += std::abs(s.b.x - s.a.x) + std::abs(s.b.y - s.a.y);
-  if (travel / cell > 16 * n) cell = travel / (16 * n);
+  // An edge is listed in about 1 + |dx| / cw + |dy| / ch cells, whose sum over the edges is least,
+  // for a given cell count, when cw / ch = sum |dx| / sum |dy|. Square cells serve ordinary
+  // boundaries; a strongly anisotropic one (a sawtooth of n thin teeth along a side: each square
+  // cell would list about sqrt(n) teeth, and each tooth cross several cells) gets cells of that
+  // shape.
+  double travel = 0, travel_x = 0, travel_y = 0;
+  for (const Segment2& s : edges) {
+    travel += std::abs(s.b.x - s.a.x) + std::abs(s.b.y - s.a.y);
+    travel_x += std::abs(s.b.x - s.a.x);
+    travel_y += std::abs(s.b.y - s.a.y);
+  }
+  constexpr double kSquareUpTo = 8;  // the anisotropy still served by square cells
+  double cw, ch;
+  if (travel_x > kSquareUpTo * travel_y || travel_y > kSquareUpTo * travel_x) {
+    const double aspect = std::clamp(travel_x / travel_y, 1e-6, 1e6);
+    cw = std::sqrt(w * h * aspect / target);
+    ch = std::sqrt(w * h / (aspect * target));
+    // Long edges would be listed in many cells: coarsen so that the lists stay O(n).
+    const double listed = travel_x / cw + travel_y / ch;
+    if (listed > 16 * n) cw *= listed / (16 * n), ch *= listed / (16 * n);
+  } else {
+    double cell = std::sqrt(w * h / target);
+    // As above, for square cells.
+    if (travel / cell > 16 * n) cell = travel / (16 * n);
+    cw = ch = cell;
+  }
   GridFrame& f = b.frame;
   f.origin = {bbox.lo.x - margin, bbox.lo.y - margin};
-  f.nx = static_cast<int>(std::clamp(std::ceil(w / cell), 1.0, target));
-  f.ny = static_cast<int>(std::clamp(std::ceil(h / cell), 1.0, target));
+  f.nx = static_cast<int>(std::clamp(std::ceil(w / cw), 1.0, target));
+  f.ny = static_cast<int>(std::clamp(std::ceil(h / ch), 1.0, target));
   f.cw = w / f.nx;
   f.ch = h / f.ny;
   b.pad = 1e-9 * std::max(f.cw, f.ch) + 2 * tol;
