@@ -716,16 +716,25 @@ BoxRelation Domain::Classify(const Box2& box) const {
 }
 
 void Domain::AppendClipVertices(const Box2& box, std::vector<Point2>* out) const {
+  ForEachClipVertex(box, [out](Point2 v) {
+    out->push_back(v);
+    return true;
+  });
+}
+
+bool Domain::ForEachClipVertex(const Box2& box, absl::FunctionRef<bool(Point2)> visit) const {
   const Point2 corners[4] = {box.lo, {box.hi.x, box.lo.y}, box.hi, {box.lo.x, box.hi.y}};
   if (periodic_) {
-    out->insert(out->end(), corners, corners + 4);
-    return;
+    for (const Point2& c : corners) {
+      if (!visit(c)) return false;
+    }
+    return true;
   }
-  if (index_ == nullptr) return;
+  if (index_ == nullptr) return true;
   const EdgeIndex& index = *index_;
-  if (!box.Intersects(index.reach)) return;
+  if (!box.Intersects(index.reach)) return true;
   for (const Point2& c : corners) {
-    if (index.Contains(c)) out->push_back(c);
+    if (index.Contains(c) && !visit(c)) return false;
   }
   const GridFrame& f = index.frame;
   const int i0 = f.CellX(box.lo.x), i1 = f.CellX(box.hi.x);
@@ -741,11 +750,11 @@ void Domain::AppendClipVertices(const Box2& box, std::vector<Point2>* out) const
           const double mx = 0.5 * (q0.x + q1.x), my = 0.5 * (q0.y + q1.y);
           if (f.CellX(mx) != i || f.CellY(my) != j) continue;
         }
-        out->push_back(q0);
-        out->push_back(q1);
+        if (!visit(q0) || !visit(q1)) return false;
       }
     }
   }
+  return true;
 }
 
 std::string Domain::ToString() const {

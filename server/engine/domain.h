@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
 #include "server/engine/geometry.h"
 
@@ -69,6 +70,10 @@ class Domain {
   // the polygon vertices in the box and the crossings of boundary edges with the box edges.
   // A disk covers box ∩ D iff it covers all of them. Torus: the four corners.
   void AppendClipVertices(const Box2& box, std::vector<Point2>* out) const;
+  // The same points, in the same order, passed to `visit` until it returns false; returns whether
+  // every point was visited. A caller deciding whether one disk covers box ∩ D can stop at the
+  // first point no candidate covers instead of clipping every edge of a jagged boundary.
+  bool ForEachClipVertex(const Box2& box, absl::FunctionRef<bool(Point2)> visit) const;
 
   // WKT of the polygons, or a description of the torus.
   std::string ToString() const;

@@ -530,8 +530,8 @@ class Sampler {
     std::vector<char> done(parts, 0);
     const auto run = [&](size_t part) {
       next[part].reserve(n / parts * 2 + 16);
-      std::vector<Point2> clip;
-      done[part] = RefineRange(n * part / parts, n * (part + 1) / parts, &next[part], &clip);
+      std::vector<Neighbour> candidates;
+      done[part] = RefineRange(n * part / parts, n * (part + 1) / parts, &next[part], &candidates);
     };
     {
       std::vector<std::jthread> helpers;
@@ -556,7 +556,7 @@ class Sampler {
 
   // Refine's children of active_[begin, end) appended to *next; false when told to stop.
   bool RefineRange(size_t begin, size_t end, HugeVector<Cell>* next,
-                   std::vector<Point2>* clip) const {
+                   std::vector<Neighbour>* candidates) const {
     const double half = side_ / 2;
     const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
     // Bit (row * 3 + col) is lattice point (col, row); each child needs its four corners.
@@ -604,7 +604,7 @@ class Sampler {
           const BoxRelation rel = domain_.Classify(b);
           if (rel == BoxRelation::kOutside) continue;
           child_boundary = rel == BoxRelation::kCrossesBoundary;
-          if (child_boundary && ClipCovered(b, clip)) continue;
+          if (child_boundary && ClipCovered(b, candidates)) continue;
         }
         next->push_back({x, y | (child_boundary ? kBoundaryBit : 0)});
       }
@@ -612,15 +612,32 @@ class Sampler {
     return true;
   }
 
-  // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex.
-  bool ClipCovered(const Box2& box, std::vector<Point2>* clip) const {
-    clip->clear();
-    domain_.AppendClipVertices(box, clip);
-    if (clip->empty()) return true;  // box ∩ D is empty or degenerate
-    // A disk covering the clip vertices holds (*clip)[0]: its centre is within r_max of it.
-    return AnyNeighbour(BaseOf((*clip)[0]), [&](const Neighbour& nb) {
-      return CoversAll(nb, clip->data(), clip->size());
+  // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex. The
+  // vertices are streamed and the disks that may cover them all narrowed as they come, so an
+  // uncovered cell costs the clip vertices up to the first one none covers: a jagged boundary
+  // puts many edges in a cell, and clipping them all made the refinement quadratic (issue 9).
+  bool ClipCovered(const Box2& box, std::vector<Neighbour>* candidates) const {
+    // A disk covering a point of the box has its centre within r (1 + eps) + half a diagonal of
+    // the box's centre, in the box's base cell's neighbourhood.
+    const Point2 mid{0.5 * (box.lo.x + box.hi.x), 0.5 * (box.lo.y + box.hi.y)};
+    const double half_diagonal = 0.5 * Distance(box.lo, box.hi);
+    candidates->clear();
+    AnyNeighbour(BaseOf(mid), [&](const Neighbour& nb) {
+      const double reach = CellRadius(nb.index) * (1 + kEps) + half_diagonal;
+      if (SquaredDistance(mid, nb.center) <= reach * reach) candidates->push_back(nb);
+      return false;
     });
+    bool any = false;
+    domain_.ForEachClipVertex(box, [&](Point2 v) {
+      any = true;
+      // As CoversAll, one point at a time.
+      std::erase_if(*candidates, [&](const Neighbour& nb) {
+        const double r = CellRadius(nb.index);
+        return SquaredDistance(v, nb.center) > r * r * (1 + kEps);
+      });
+      return !candidates->empty();
+    });
+    return !any || !candidates->empty();  // no vertex: box ∩ D is empty or degenerate
   }
 
   const Domain& domain_;
