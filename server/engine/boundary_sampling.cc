@@ -118,6 +118,15 @@ class Buckets {
   std::unordered_map<int64_t, std::vector<int32_t>> cells_;
 };
 
+// The pieces the edges are cut into for a smallest radius r_min.
+double PieceCount(const Domain& domain, double r_min) {
+  const double piece_length = kPieceLength * r_min;
+  double pieces = 0;
+  for (const Segment2& e : domain.boundary())
+    pieces += std::ceil(Distance(e.a, e.b) / piece_length);
+  return pieces;
+}
+
 // Edge pieces and their uncovered parts, in the edge's arc length.
 struct Piece {
   Point2 a;       // the edge's start
@@ -144,11 +153,8 @@ class BoundarySampler {
         piece_buckets_(sizing.max_radius()) {}
 
   absl::StatusOr<BoundarySampling> Run() {
+    const double pieces = PieceCount(domain_, r_min_);
     const double piece_length = kPieceLength * r_min_;
-    double pieces = 0;
-    for (const Segment2& e : domain_.boundary()) {
-      pieces += std::ceil(Distance(e.a, e.b) / piece_length);
-    }
     if (!(pieces <= kMaxPieces)) {
       return absl::ResourceExhaustedError(absl::StrCat(
           "boundary sampling would need ", pieces, " edge pieces: the smallest radius ", r_min_,
@@ -294,6 +300,10 @@ double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bou
   double perimeter = 0;
   for (const Segment2& e : domain.boundary()) perimeter += Distance(e.a, e.b);
   return perimeter / bound_sizing.min_radius() + static_cast<double>(domain.boundary().size());
+}
+
+double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& bound_sizing) {
+  return PieceCount(domain, bound_sizing.min_radius());
 }
 
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,

@@ -37,6 +37,11 @@ struct BoundarySampling {
 // pinned points along an edge are at least r_min apart, so at most perimeter / r_min + vertices.
 double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
 
+// SampleBoundary's work, in edge visits: the edge pieces it samples (pieces of r_min / 2), each
+// visited by the few pinned disks that reach it. Add it to EstimateMpsBoundaryWork for a
+// boundary-conforming packing. 0 on the torus.
+double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& bound_sizing);
+
 // Samples the pinned boundary disks of a polygon domain. Vertices first, in order, each kept
 // unless it lies inside an earlier vertex's disk. Then edge points are drawn uniformly from the
 // part of the whole boundary (every ring, holes too) that no pinned disk covers yet, one at a

@@ -694,6 +694,15 @@ double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_si
          std::max(1.0, std::ceil(box.height() / side));
 }
 
+double EstimateMpsBoundaryWork(const Domain& domain, const SizingFunction& bound_sizing) {
+  const double side = bound_sizing.min_radius() / std::numbers::sqrt2;
+  double work = 0;
+  for (const Segment2& e : domain.boundary()) {
+    work += 1 + (std::abs(e.b.x - e.a.x) + std::abs(e.b.y - e.a.y)) / side;
+  }
+  return work;
+}
+
 absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
                                                   const SizingFunction& bound_sizing, uint64_t seed,
                                                   const RunControl& control,

@@ -34,6 +34,13 @@ double EstimateMpsDiskCount(const Domain& domain, const SizingFunction& bound_si
 // makes few disks but a huge grid, so servers should cap it too.
 double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_sizing);
 
+// The sampler's boundary work on a polygon, in edge visits: the pairs (base cell, boundary edge)
+// that meet, about the sum over edges of 1 + (|dx| + |dy|) / s with s = r_min / sqrt(2). Every
+// boundary test of a cell visits the edges near it, so on a jagged boundary (teeth taller than
+// r_min) the time follows this, not the disk count or the vertex count: servers should cap it
+// too. Linear in the vertex count; 0 on the torus.
+double EstimateMpsBoundaryWork(const Domain& domain, const SizingFunction& bound_sizing);
+
 // Samples a maximal, conflict-free packing of D. Deterministic for (domain, sizing, seed).
 // `bound_sizing` must be bound to `domain`. Returns CANCELLED or DEADLINE_EXCEEDED when `control`
 // stops it, RESOURCE_EXHAUSTED when the background grid would be too large.

@@ -293,6 +293,18 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         "smallest radius (r_min or the smallest grid value)",
         bound->min_radius(), box.width(), box.height(), cells, max_cells));
   }
+  // On a jagged polygon the time follows the boundary's edge visits, not the disks (issue 9).
+  const double boundary_work =
+      EstimateMpsBoundaryWork(domain, *bound) +
+      (session.boundary_conforming() ? EstimateBoundarySamplingWork(domain, *bound) : 0.0);
+  if (!(boundary_work <= static_cast<double>(options_.max_boundary_work_per_session))) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "session.domain: sampling this boundary (%d edges) at the smallest radius %.17g would "
+        "cost about %.0f edge visits, over this server's budget of %d; use a larger radius or a "
+        "boundary with fewer or shorter edges",
+        domain.boundary().size(), bound->min_radius(), boundary_work,
+        options_.max_boundary_work_per_session));
+  }
   const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
   if (session.boundary_conforming() && domain.periodic()) {
     return absl::InvalidArgumentError(

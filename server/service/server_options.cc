@@ -14,6 +14,10 @@ absl::Status ServerOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("max_disks_per_session must be > 0, got ", max_disks_per_session));
   }
+  if (max_boundary_work_per_session <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_boundary_work_per_session must be > 0, got ", max_boundary_work_per_session));
+  }
   if (max_sessions <= 0) {
     return absl::InvalidArgumentError(absl::StrCat("max_sessions must be > 0, got ", max_sessions));
   }

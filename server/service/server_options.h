@@ -15,6 +15,13 @@ struct ServerOptions {
   std::string address = "127.0.0.1:50051";
   // CreateSession refuses packings estimated to hold more disks (RESOURCE_EXHAUSTED).
   int64_t max_disks_per_session = 5'000'000;
+  // CreateSession refuses polygons whose boundary work is estimated above this many edge visits
+  // (RESOURCE_EXHAUSTED, with the estimate): EstimateMpsBoundaryWork, plus
+  // EstimateBoundarySamplingWork for boundary-conforming sessions. The sampler's time on a jagged
+  // boundary follows it, about 0.1 us a visit on a 2-core machine (2026-12), so the default holds a
+  // create's boundary work to a few seconds; a sawtooth of 10^6 vertices with teeth smaller than r
+  // costs about 2.5 10^6.
+  int64_t max_boundary_work_per_session = 30'000'000;
   // Sessions held at once; further creates are RESOURCE_EXHAUSTED.
   int max_sessions = 64;
   // Largest request or response message, in bytes (a WKT domain travels in one message).
