@@ -27,3 +27,8 @@ target_link_libraries(mesh_bench PRIVATE disktune_engine benchmark::benchmark)
 # Analysis of 10^5 disks: periodogram at Analyze's default frequency, psi6, g(r).
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE disktune_service benchmark::benchmark)
+
+# Jagged polygon boundaries (issue 9 item 2): sawtooth polygons of 10^3 to 10^6 vertices, each
+# paired with a baseline shape of the same vertex count and radius.
+add_executable(polygon_bench polygon_bench.cc)
+target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
