@@ -8,7 +8,8 @@
 //  - BM_SawtoothStrip: a strip n/2 long and 10 high whose bottom is a sawtooth of unit teeth,
 //    r = 2 (disks grow with n, about one a vertex): the shape that made CreateSession quadratic;
 //    baseline BM_ThinRectangle, the 4-vertex rectangle of the same box and radius.
-// Per-vertex time (the us_per_vertex counter) flat across sizes means linear scaling. Run:
+// Time per vertex (the us_per_n counter, wall time: the sampler is threaded) flat across sizes
+// means linear scaling. Run:
 //   build/tests/bench/polygon_bench --benchmark_counters_tabular=true
 // The strip stops at 10^5 vertices: beyond, its 3.5 10^5 base cells across cut the sampler's
 // deepest level, the fault of issue 9 item 1 (the rectangle of that size fails as well).
@@ -44,7 +45,9 @@ std::string SawtoothSquareWkt(int64_t vertices, double tooth) {
   return out.str();
 }
 
-std::string RegularPolygonWkt(int64_t vertices) {
+// The WKT closing vertex counts against the reader's cap of 10^6: one fewer distinct vertex.
+std::string RegularPolygonWkt(int64_t points) {
+  const int64_t vertices = points - 1;
   std::ostringstream out;
   out.precision(17);
   out << "POLYGON ((";
@@ -98,9 +101,10 @@ void RunCreate(benchmark::State& state, const std::string& wkt, double radius, b
   }
   state.counters["vertices"] = static_cast<double>(vertices);
   state.counters["disks"] = static_cast<double>(disks) / state.iterations();
-  state.counters["us_per_vertex"] =
-      benchmark::Counter(static_cast<double>(vertices) * state.iterations() * 1e-6,
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // Per nominal size n = range(0) (the thin rectangle pairs with the strip of n vertices).
+  state.counters["us_per_n"] = benchmark::Counter(
+      static_cast<double>(state.range(0)) * static_cast<double>(state.iterations()) * 1e-6,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_SawtoothSquare(benchmark::State& state) {
@@ -122,13 +126,13 @@ void SquareSizes(benchmark::internal::Benchmark* b) {
   for (int conforming = 0; conforming <= 1; ++conforming) {
     for (int64_t n : {1'000, 10'000, 100'000, 1'000'000}) b->Args({n, conforming});
   }
-  b->ArgNames({"vertices", "conforming"})->Unit(benchmark::kMillisecond);
+  b->ArgNames({"vertices", "conforming"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 void StripSizes(benchmark::internal::Benchmark* b) {
   for (int conforming = 0; conforming <= 1; ++conforming) {
     for (int64_t n : {1'000, 10'000, 100'000}) b->Args({n, conforming});
   }
-  b->ArgNames({"vertices", "conforming"})->Unit(benchmark::kMillisecond);
+  b->ArgNames({"vertices", "conforming"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 BENCHMARK(BM_SawtoothSquare)->Apply(SquareSizes);
 BENCHMARK(BM_RegularPolygon)->Apply(SquareSizes);
