@@ -8,8 +8,8 @@
 //  - BM_SawtoothStrip: a strip n/2 long and 10 high whose bottom is a sawtooth of unit teeth,
 //    r = 2 (disks grow with n, about one a vertex): the shape that made CreateSession quadratic;
 //    baseline BM_ThinRectangle, the 4-vertex rectangle of the same box and radius.
-// Time per vertex (the us_per_n counter, wall time: the sampler is threaded) flat across sizes
-// means linear scaling. Run:
+// Vertices per second of wall time (the n_per_s counter; wall time, as the sampler is threaded)
+// flat across sizes means linear scaling. Run:
 //   build/tests/bench/polygon_bench --benchmark_counters_tabular=true
 // The strip stops at 10^5 vertices: beyond, its 3.5 10^5 base cells across cut the sampler's
 // deepest level, the fault of issue 9 item 1 (the rectangle of that size fails as well).
@@ -102,9 +102,9 @@ void RunCreate(benchmark::State& state, const std::string& wkt, double radius, b
   state.counters["vertices"] = static_cast<double>(vertices);
   state.counters["disks"] = static_cast<double>(disks) / state.iterations();
   // Per nominal size n = range(0) (the thin rectangle pairs with the strip of n vertices).
-  state.counters["us_per_n"] = benchmark::Counter(
-      static_cast<double>(state.range(0)) * static_cast<double>(state.iterations()) * 1e-6,
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["n_per_s"] = benchmark::Counter(
+      static_cast<double>(state.range(0)) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
 }
 
 void BM_SawtoothSquare(benchmark::State& state) {
