@@ -303,7 +303,8 @@ double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bou
 }
 
 double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& bound_sizing) {
-  return PieceCount(domain, bound_sizing.min_radius());
+  constexpr double kVisitsPerPiece = 32;  // see the header
+  return kVisitsPerPiece * PieceCount(domain, bound_sizing.min_radius());
 }
 
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
