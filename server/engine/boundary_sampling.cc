@@ -303,7 +303,7 @@ double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bou
 }
 
 double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& bound_sizing) {
-  constexpr double kVisitsPerPiece = 32;  // see the header
+  constexpr double kVisitsPerPiece = 10;  // see the header
   return kVisitsPerPiece * PieceCount(domain, bound_sizing.min_radius());
 }
 

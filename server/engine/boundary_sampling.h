@@ -38,11 +38,11 @@ struct BoundarySampling {
 double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
 
 // SampleBoundary's work, in the units of EstimateMpsBoundaryWork (add the two for a
-// boundary-conforming packing): the edge pieces it samples (of r_min / 2), each weighted by what a
-// piece costs (built with its interval list, bucketed, kept in the length tree, cut by the pinned
-// disks that reach it): about 30 of the sampler's edge visits, measured on sawtooth boundaries
-// (2026-12, 2-core machine: 2.4 10^6 pieces 8 s, 1.7 10^6 sampler visits 0.19 s, both loaded).
-// 0 on the torus.
+// boundary-conforming packing): the edge pieces it samples (of r_min / 2, at least one an edge),
+// each weighted by what a piece costs (built with its interval list, bucketed, kept in the length
+// tree, cut by the pinned disks that reach it): about 10 of the sampler's edge visits, measured on
+// sawtooth boundaries (2026-12, 2-core machine, loaded: 1.0 10^6 pieces 1.2 s and 2.4 10^6 pieces
+// 8 s, against 0.1 to 0.2 us a sampler visit). 0 on the torus.
 double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& bound_sizing);
 
 // Samples the pinned boundary disks of a polygon domain. Vertices first, in order, each kept

@@ -18,11 +18,11 @@ struct ServerOptions {
   // CreateSession refuses polygons whose boundary work is estimated above this many edge visits
   // (RESOURCE_EXHAUSTED, with the estimate): EstimateMpsBoundaryWork, plus
   // EstimateBoundarySamplingWork for boundary-conforming sessions. The time of a create on a
-  // jagged boundary follows it, about 0.1 us a visit on a 2-core machine (2026-12), so the default
-  // holds a create's boundary work to a few seconds; a sawtooth of 10^6 vertices with teeth smaller
-  // than r estimates 1.4 10^6 (2.1 10^7 conforming), one of 10^5 teeth 0.3 tall at r = 0.01
-  // 4.3 10^6 (10^8 conforming: refused).
-  int64_t max_boundary_work_per_session = 30'000'000;
+  // jagged boundary follows it, 0.1 to 0.2 us a visit on a 2-core machine (2026-12), so the
+  // default holds a create's boundary work to a few seconds. Sawtooth polygons of 10^6 vertices
+  // with teeth smaller than r estimate 1.4 10^6 (1.1 10^7 conforming); of 10^5 teeth 0.3 tall,
+  // at r = 0.01, 4.3 10^6 (6.5 10^7 conforming, about 10 s: refused).
+  int64_t max_boundary_work_per_session = 20'000'000;
   // Sessions held at once; further creates are RESOURCE_EXHAUSTED.
   int max_sessions = 64;
   // Largest request or response message, in bytes (a WKT domain travels in one message).

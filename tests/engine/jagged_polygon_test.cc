@@ -220,8 +220,8 @@ TEST(JaggedPolygonTest, BoundaryWorkEstimate) {
   const Domain tall = MakeDomain(SawtoothSquare(1000, 0.3));
   const SizingFunction sizing = *SizingFunction::Uniform(0.003)->BindTo(tall);
   EXPECT_GT(EstimateMpsBoundaryWork(tall, sizing), 2000 * 140);
-  // Pieces of r / 2: about 2 m 0.3 / 0.0015 of them along the teeth, at 32 visits each.
-  EXPECT_GT(EstimateBoundarySamplingWork(tall, sizing), 32 * 2000 * 0.3 / 0.0015);
+  // Pieces of r / 2: about 2 m 0.3 / 0.0015 of them along the teeth, at 10 visits each.
+  EXPECT_GT(EstimateBoundarySamplingWork(tall, sizing), 10 * 2000 * 0.3 / 0.0015);
 }
 
 }  // namespace
