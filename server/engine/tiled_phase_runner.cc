@@ -8,18 +8,12 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/random.h"
+#include "server/engine/run_parts.h"
 #include "server/engine/tuning_random.h"
 
 namespace disktune {
 namespace {
-
-// SplitMix64's finaliser: independent-looking streams from consecutive tile numbers.
-uint64_t MixSeed(uint64_t seed, uint64_t tile) {
-  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (tile + 1);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 inline bool LexLess(Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
 
@@ -158,12 +152,7 @@ void TiledPhaseRunner::RunTile(Worker& worker, const Packing& packing, TuningPha
       if (w >= 1 || UniformUnit(rng) < w) p = i;
     }
     if (p < 0) break;  // the tile has lost its disks
-    const PhaseAttempt a = operation->AttemptAt(local, p, rng);
-    ++outcome.attempts;
-    outcome.applied += a.applied;
-    outcome.injected += a.injected;
-    outcome.ejected += a.ejected;
-    outcome.moved += a.moved;
+    outcome += operation->AttemptAt(local, p, rng);
   }
 
   // The edits. Most disks keep their place and their local index; the others (changed, or given
@@ -235,22 +224,16 @@ TileGroupOutcome TiledPhaseRunner::ComputeGroup(const Packing& packing, TuningPh
         continue;
       }
       RunTile(worker, packing, phase, domain.Wrap(centers[t]), attempts_per_disk,
-              MixSeed(seed, tile_ids[t]), control, &results[t]);
+              DeriveSeed(seed, tile_ids[t]), control, &results[t]);
     }
   };
-  {
-    std::vector<std::jthread> helpers;
-    const size_t extra = std::min(workers_.size(), centers.size()) - 1;
-    for (size_t w = 1; w <= extra; ++w) helpers.emplace_back(work, std::ref(*workers_[w]));
-    work(*workers_[0]);
-  }
+  // A worker's exception (say std::bad_alloc in its copy) reaches the caller; the packing itself
+  // is only read here.
+  RunParts(std::max<size_t>(1, std::min(workers_.size(), centers.size())),
+           [&](size_t w) { work(*workers_[w]); });
 
   for (const TileResult& r : results) {
-    total.attempts += r.outcome.attempts;
-    total.applied += r.outcome.applied;
-    total.injected += r.outcome.injected;
-    total.ejected += r.outcome.ejected;
-    total.moved += r.outcome.moved;
+    total += static_cast<const ChangeCounts&>(r.outcome);
     total.stopped = total.stopped || r.outcome.stopped;
   }
   pending_ = std::move(results);

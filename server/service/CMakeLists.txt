@@ -4,9 +4,12 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
   convert.cc
+  handler_guard.cc
   packing_service_impl.cc
   server_options.cc
+  session_mutex.cc
   session_store.cc
+  shared_verification.cc
   status_util.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})

@@ -28,11 +28,13 @@
 #include "server/engine/packing_verifier.h"
 #include "server/engine/point_set_distance.h"
 #include "server/engine/radial_distribution.h"
+#include "server/engine/random.h"
 #include "server/engine/run_control.h"
 #include "server/engine/spectral_analysis.h"
 #include "server/engine/status_macros.h"
 #include "server/engine/tuning_phase.h"
 #include "server/service/convert.h"
+#include "server/service/handler_guard.h"
 #include "server/service/status_util.h"
 
 namespace disktune {
@@ -120,17 +122,36 @@ double SecondsSince(SteadyClock::time_point start) {
   return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
-// Verified figures of the entry's current revision; the caller holds its shared lock.
+// Verified figures of the entry's current revision or a later one; the caller must not hold the
+// entry's lock. The verification is shared with the session's other readers, and runs on a
+// snapshot: a Tune waiting for its exclusive lock is held up by the copy, not the verification.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
                                     const SessionEntry& entry) {
-  if (std::optional<CachedStats> cached = entry.StatsFor(entry.revision())) return *cached;
+  int64_t revision = 0;
+  {
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
+    revision = entry.revision();
+  }
+  if (std::optional<CachedStats> cached = entry.verification().Cached(revision)) return *cached;
   const CallControl call(context, aborting);
-  const auto start = SteadyClock::now();
-  absl::StatusOr<PackingStats> stats = VerifyPacking(entry.packing(), call.control());
-  if (!stats.ok()) return call.Explain(stats.status());
-  CachedStats result{entry.revision(), *stats, SecondsSince(start)};
-  entry.CacheStats(result);
-  return result;
+  const auto verify = [&]() -> absl::StatusOr<CachedStats> {
+    std::optional<Packing> snapshot;
+    int64_t snapshot_revision = 0;
+    {
+      const std::shared_lock<SessionMutex> lock(entry.mutex());
+      snapshot.emplace(entry.packing());
+      snapshot_revision = entry.revision();
+    }
+    const auto start = SteadyClock::now();
+    absl::StatusOr<PackingStats> stats = VerifyPacking(*snapshot, call.control());
+    if (!stats.ok()) return call.Explain(stats.status());
+    return CachedStats{snapshot_revision, *stats, SecondsSince(start)};
+  };
+  const auto stop = [&]() -> absl::Status {
+    if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+    return absl::OkStatus();
+  };
+  return entry.verification().AtLeast(revision, verify, stop);
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -144,14 +165,6 @@ class TuningClaim {
  private:
   SessionEntry* const entry_;
 };
-
-// Steele, Lea and Flood's SplitMix64 finaliser: nearby inputs give unrelated seeds.
-uint64_t SplitMix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111eb;
-  return x ^ (x >> 31);
-}
 
 v1::StopReason StopReasonToProto(TuningStop stop) {
   switch (stop) {
@@ -242,10 +255,12 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  const std::shared_lock<std::shared_mutex> lock(entry.mutex());
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
   out->set_revision(stats.revision);
-  out->set_pinned_disk_count(entry.packing().pinned_count());
+  {
+    const std::shared_lock<SessionMutex> lock(entry.mutex());
+    out->set_pinned_disk_count(entry.packing().pinned_count());
+  }
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
   return absl::OkStatus();
 }
@@ -354,7 +369,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
   auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
-  entry->CacheStats(cached);
+  entry->verification().Put(cached);
   ASSIGN_OR_RETURN(const std::string id, store_.Insert(request.session_id(), entry));
 
   *response = std::move(spec);
@@ -368,16 +383,17 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
-  return ToGrpcStatus(DoCreateSession(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoCreateSession(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             const v1::GetSessionRequest* request,
                                             v1::Session* response) {
-  std::string id;
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name(), &id);
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  return ToGrpcStatus(FillSession(context, id, **entry, response));
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    std::string id;
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name(), &id));
+    return FillSession(context, id, *entry, response);
+  }));
 }
 
 absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
@@ -413,30 +429,30 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
                                               const v1::ListSessionsRequest* request,
                                               v1::ListSessionsResponse* response) {
-  return ToGrpcStatus(DoListSessions(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoListSessions(context, *request, response); }));
 }
 
 grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
-  absl::StatusOr<std::string> id = ParseSessionName(request->name(), "name");
-  if (!id.ok()) return ToGrpcStatus(id.status());
-  const absl::Status erased = store_.Erase(*id);
-  // A large packing was just freed (unless a reader still holds it); return it to the system.
-  if (erased.ok()) malloc_trim(0);
-  return ToGrpcStatus(erased);
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
+    RETURN_IF_ERROR(store_.Erase(id));
+    // A large packing was just freed (unless a reader still holds it); return it to the system.
+    malloc_trim(0);
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           const v1::GetStatsRequest* request,
                                           v1::PackingStats* response) {
-  absl::StatusOr<std::shared_ptr<SessionEntry>> entry = Lookup(request->name());
-  if (!entry.ok()) return ToGrpcStatus(entry.status());
-  const std::shared_lock<std::shared_mutex> lock((*entry)->mutex());
-  absl::StatusOr<CachedStats> stats = StatsOf(context, &aborting_, **entry);
-  if (!stats.ok()) return ToGrpcStatus(stats.status());
-  StatsToProto(stats->stats, stats->revision, stats->verify_seconds, response);
-  return grpc::Status::OK;
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
+    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
+    return absl::OkStatus();
+  }));
 }
 
 absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
@@ -448,7 +464,7 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
   std::vector<double> xyr;
   int64_t revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     revision = entry->revision();
     xyr.resize(static_cast<size_t>(packing.size()) * 3);
@@ -485,7 +501,7 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
   // No malloc_trim here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
-  return ToGrpcStatus(DoStreamPoints(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
@@ -516,30 +532,18 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   int64_t revision = 0;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
     options.seed =
-        SplitMix64(SplitMix64(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
+        SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
     absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
     if (!created.ok()) return created.status();
     tuner.emplace(*std::move(created));
     entry->count_tune_started();
   }
 
-  auto fill = [&](const TuningProgress& p, v1::TuneProgress* out) {
-    out->set_phase(std::string(PhaseName(p.phase)));
-    out->set_attempts(p.attempts);
-    out->set_applied(p.applied);
-    out->set_injected(p.injected);
-    out->set_ejected(p.ejected);
-    out->set_moved(p.moved);
-    out->set_disk_count(p.disk_count);
-    out->set_density(p.density);
-    out->set_elapsed_seconds(p.elapsed_seconds);
-    out->set_revision(revision);
-  };
   std::optional<TuningResult> result;
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
@@ -549,12 +553,12 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
       // A tile group of a large session (up to about 0.5 s at 10^6 disks) only reads the packing
       // while its tiles are tuned: readers go on meanwhile, and the exclusive lock below only
       // writes the group back. This call alone writes the packing (the claim).
-      const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+      const std::shared_lock<SessionMutex> lock(entry->mutex());
       prepared = tuner->PrepareTiledGroup(entry->packing(), call.control());
     }
     {
       // Each slice ends with a valid packing; readers in between see it whole.
-      const std::unique_lock<std::shared_mutex> lock(entry->mutex());
+      const std::unique_lock<SessionMutex> lock(entry->mutex());
       const int64_t applied_before = tuner->progress().applied;
       // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
       // in: the work is cut at the same attempts whatever the timing, which keeps it
@@ -574,7 +578,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     if (now - last_sent >= kTuneProgressInterval) {
       last_sent = now;
       v1::TuneProgress message;
-      fill(tuner->progress(), &message);
+      TuneProgressToProto(tuner->progress(), revision, &message);
       if (!writer->Write(message)) {
         client_gone = true;
         break;
@@ -606,11 +610,11 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
 
   v1::TuneProgress last;
-  fill(result->progress, &last);
+  TuneProgressToProto(result->progress, revision, &last);
   last.set_done(true);
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
     if (!stats.stats.conflict_free || !stats.stats.maximal) {
       return absl::InternalError(absl::StrFormat(
@@ -629,7 +633,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
-  return ToGrpcStatus(DoTune(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoTune(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
@@ -641,7 +645,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   std::optional<Packing> snapshot;
   int64_t snapshot_revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     snapshot.emplace(entry->packing());
     snapshot_revision = entry->revision();
   }
@@ -722,7 +726,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
                                          const v1::GetMeshRequest* request,
                                          grpc::ServerWriter<v1::MeshChunk>* writer) {
-  return ToGrpcStatus(DoGetMesh(context, *request, writer));
+  return ToGrpcStatus(Guarded([&] { return DoGetMesh(context, *request, writer); }));
 }
 
 absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
@@ -748,7 +752,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   std::optional<Packing> snapshot;
   int64_t revision = 0;
   {
-    const std::shared_lock<std::shared_mutex> lock(entry->mutex());
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }
@@ -829,7 +833,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
                                          const v1::AnalyzeRequest* request,
                                          v1::Analysis* response) {
-  return ToGrpcStatus(DoAnalyze(context, *request, response));
+  return ToGrpcStatus(Guarded([&] { return DoAnalyze(context, *request, response); }));
 }
 
 }  // namespace disktune

@@ -28,6 +28,10 @@ target_link_libraries(mesh_bench PRIVATE disktune_engine benchmark::benchmark)
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE disktune_service benchmark::benchmark)
 
+# A Tune with 0 or 8 concurrent GetStats / StreamPoints readers, through the in-process service.
+add_executable(tune_readers_bench tune_readers_bench.cc)
+target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::benchmark)
+
 # Jagged polygon boundaries (issue 9 item 2): sawtooth polygons of 10^3 to 10^6 vertices, each
 # paired with a baseline shape of the same vertex count and radius.
 add_executable(polygon_bench polygon_bench.cc)
