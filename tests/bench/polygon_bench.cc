@@ -11,8 +11,6 @@
 // Vertices per second of wall time (the n_per_s counter; wall time, as the sampler is threaded)
 // flat across sizes means linear scaling. Run:
 //   build/tests/bench/polygon_bench --benchmark_counters_tabular=true
-// The strip stops at 10^5 vertices: beyond, its 3.5 10^5 base cells across cut the sampler's
-// deepest level, the fault of issue 9 item 1 (the rectangle of that size fails as well).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -130,7 +128,7 @@ void SquareSizes(benchmark::internal::Benchmark* b) {
 }
 void StripSizes(benchmark::internal::Benchmark* b) {
   for (int conforming = 0; conforming <= 1; ++conforming) {
-    for (int64_t n : {1'000, 10'000, 100'000}) b->Args({n, conforming});
+    for (int64_t n : {1'000, 10'000, 100'000, 1'000'000}) b->Args({n, conforming});
   }
   b->ArgNames({"vertices", "conforming"})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
