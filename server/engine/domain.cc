@@ -158,17 +158,38 @@ EdgeBuckets BucketEdges(const std::vector<Segment2>& edges, const Box2& bbox, do
   const double w = bbox.width() + 2 * margin;
   const double h = bbox.height() + 2 * margin;
   const double n = static_cast<double>(std::max<size_t>(edges.size(), 1));
-  // About two cells per edge, square cells.
+  // About two cells per edge.
   const double target = std::min(2.0 * n, 4.0e6);
-  double cell = std::sqrt(w * h / target);
-  // Long edges would be listed in many cells: coarsen so that the lists stay O(n).
-  double travel = 0;
-  for (const Segment2& s : edges) travel += std::abs(s.b.x - s.a.x) + std::abs(s.b.y - s.a.y);
-  if (travel / cell > 16 * n) cell = travel / (16 * n);
+  // An edge is listed in about 1 + |dx| / cw + |dy| / ch cells, whose sum over the edges is least,
+  // for a given cell count, when cw / ch = sum |dx| / sum |dy|. Square cells serve ordinary
+  // boundaries; a strongly anisotropic one (a sawtooth of n thin teeth along a side: each square
+  // cell would list about sqrt(n) teeth, and each tooth cross several cells) gets cells of that
+  // shape.
+  double travel = 0, travel_x = 0, travel_y = 0;
+  for (const Segment2& s : edges) {
+    travel += std::abs(s.b.x - s.a.x) + std::abs(s.b.y - s.a.y);
+    travel_x += std::abs(s.b.x - s.a.x);
+    travel_y += std::abs(s.b.y - s.a.y);
+  }
+  constexpr double kSquareUpTo = 8;  // the anisotropy still served by square cells
+  double cw, ch;
+  if (travel_x > kSquareUpTo * travel_y || travel_y > kSquareUpTo * travel_x) {
+    const double aspect = std::clamp(travel_x / travel_y, 1e-6, 1e6);
+    cw = std::sqrt(w * h * aspect / target);
+    ch = std::sqrt(w * h / (aspect * target));
+    // Long edges would be listed in many cells: coarsen so that the lists stay O(n).
+    const double listed = travel_x / cw + travel_y / ch;
+    if (listed > 16 * n) cw *= listed / (16 * n), ch *= listed / (16 * n);
+  } else {
+    double cell = std::sqrt(w * h / target);
+    // As above, for square cells.
+    if (travel / cell > 16 * n) cell = travel / (16 * n);
+    cw = ch = cell;
+  }
   GridFrame& f = b.frame;
   f.origin = {bbox.lo.x - margin, bbox.lo.y - margin};
-  f.nx = static_cast<int>(std::clamp(std::ceil(w / cell), 1.0, target));
-  f.ny = static_cast<int>(std::clamp(std::ceil(h / cell), 1.0, target));
+  f.nx = static_cast<int>(std::clamp(std::ceil(w / cw), 1.0, target));
+  f.ny = static_cast<int>(std::clamp(std::ceil(h / ch), 1.0, target));
   f.cw = w / f.nx;
   f.ch = h / f.ny;
   b.pad = 1e-9 * std::max(f.cw, f.ch) + 2 * tol;
@@ -186,11 +207,21 @@ EdgeBuckets BucketEdges(const std::vector<Segment2>& edges, const Box2& bbox, do
 
 // The x of the crossing of segment s with the horizontal line at height y, for a segment with
 // (a.y > y) != (b.y > y) (the half-open rule that makes ray casting consistent at vertices).
+// Clamped to the segment's x range, so that round-off never puts the crossing on the far side of
+// a vertical line that both endpoints are on one side of (Contains relies on it).
 double CrossingX(const Segment2& s, double y) {
-  return s.a.x + (y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
+  const double x = s.a.x + (y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
+  return std::clamp(x, std::min(s.a.x, s.b.x), std::max(s.a.x, s.b.x));
+}
+
+// The same for the vertical line at x, for a segment with (a.x > x) != (b.x > x).
+double CrossingY(const Segment2& s, double x) {
+  const double y = s.a.y + (x - s.a.x) * (s.b.y - s.a.y) / (s.b.x - s.a.x);
+  return std::clamp(y, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
 }
 
 bool Straddles(const Segment2& s, double y) { return (s.a.y > y) != (s.b.y > y); }
+bool StraddlesVertical(const Segment2& s, double x) { return (s.a.x > x) != (s.b.x > x); }
 
 // Per-ring signed area (shoelace around the first vertex, for precision).
 double SignedArea(const Ring& ring) {
@@ -214,9 +245,23 @@ struct Domain::EdgeIndex {
   std::vector<uint32_t> start;     // CSR offsets per cell
   std::vector<Segment2> segments;  // the edges listed per cell, copied for locality
   std::vector<uint8_t> status;     // per cell: 0 outside D, 1 inside D, 2 has edges
+  // Per row j, the sorted x of every crossing of the boundary with the row's lower grid line
+  // y = LineY(j) (CSR: line_start[j] .. line_start[j + 1] in line_x).
+  std::vector<uint32_t> line_start;
+  std::vector<double> line_x;
 
   int Cell(int i, int j) const { return j * frame.nx + i; }
+  // Computed the same way wherever a line is used, so that every crossing agrees.
+  double LineY(int j) const { return frame.origin.y + j * frame.ch; }
 
+  // Point location by crossing parity along a path that never leaves p's cell but for a ray along
+  // a grid line: from x = +infinity along the row's lower line to below p (the crossings there are
+  // precomputed and sorted: a binary search), then up to p (only the cell's edges can cross it).
+  // A ray along the whole row instead costs the row's edges per query, which for a long domain is
+  // all of them (issue 9: quadratic sampling of jagged polygons). Vertices on the path follow the
+  // half-open rules of Straddles / StraddlesVertical, i.e. the path is moved by infinitesimals
+  // up and right; the corner's two crossings of one edge are derived from its single CrossingX,
+  // so round-off cannot count the edge on both legs or on neither.
   bool Contains(Point2 p) const {
     if (!reach.Contains(p)) return false;
     const int i = frame.CellX(p.x);
@@ -224,24 +269,28 @@ struct Domain::EdgeIndex {
     const int c = Cell(i, j);
     if (status[c] != 2) return status[c] == 1;
     const double tol2 = tol * tol;
+    const double y_line = LineY(j);
+    const double* xs = line_x.data() + line_start[j];
+    const double* xs_end = line_x.data() + line_start[j + 1];
+    bool inside = ((xs_end - std::upper_bound(xs, xs_end, p.x)) & 1) != 0;
     for (uint32_t k = start[c]; k < start[c + 1]; ++k) {
-      if (SquaredDistanceToSegment(p, segments[k]) <= tol2) return true;
-    }
-    // Ray cast along the row towards its nearer end; each crossing is counted in the one cell
-    // that owns its x, so edges listed in several cells count once.
-    const bool rightwards = frame.nx - 1 - i <= i;
-    const int k0 = rightwards ? i : 0;
-    const int k1 = rightwards ? frame.nx - 1 : i;
-    bool inside = false;
-    for (int k = k0; k <= k1; ++k) {
-      const int cell = Cell(k, j);
-      for (uint32_t e = start[cell]; e < start[cell + 1]; ++e) {
-        const Segment2& s = segments[e];
-        if (!Straddles(s, p.y)) continue;
-        const double x = CrossingX(s, p.y);
-        if (frame.CellX(x) != k) continue;
-        if (rightwards ? x > p.x : x < p.x) inside = !inside;
+      const Segment2& s = segments[k];
+      // Within the tolerance of the boundary: in D (closed), and the parity below is then moot.
+      if (SquaredDistanceToSegment(p, s) <= tol2) return true;
+      if (!StraddlesVertical(s, p.x)) continue;
+      // Whether s crosses the vertical x = p.x above the line: for an edge that also crosses the
+      // line, from which side of p.x it does (with the sign of its slope), exactly as counted by
+      // the sorted crossings.
+      bool above_line;
+      if (Straddles(s, y_line)) {
+        const bool right = CrossingX(s, y_line) > p.x;
+        const bool falling = (s.b.x < s.a.x) != (s.b.y < s.a.y);  // no product to underflow
+        above_line = right == falling;
+      } else {
+        above_line = s.a.y > y_line;
       }
+      const bool above_p = CrossingY(s, p.x) > p.y;
+      if (above_line != above_p) inside = !inside;
     }
     return inside;
   }
@@ -366,53 +415,99 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
   const GridFrame& f = buckets.frame;
 
   // No two edges may meet except consecutive edges of a ring at their shared vertex. Only
-  // pairs listed in a common cell can meet, which keeps this near-linear.
-  const size_t cells = static_cast<size_t>(f.nx) * f.ny;
-  for (size_t c = 0; c < cells; ++c) {
-    for (uint32_t u = buckets.start[c]; u < buckets.start[c + 1]; ++u) {
-      for (uint32_t v = u + 1; v < buckets.start[c + 1]; ++v) {
-        const uint32_t e1 = buckets.ids[u];
-        const uint32_t e2 = buckets.ids[v];
-        const EdgeInfo& i1 = info[e1];
-        const EdgeInfo& i2 = info[e2];
-        const Segment2& s1 = d.boundary_[e1];
-        const Segment2& s2 = d.boundary_[e2];
-        if (i1.ring_id == i2.ring_id) {
-          const uint32_t n = i1.ring_size;
-          const bool next12 = (i1.index + 1) % n == i2.index;
-          const bool next21 = (i2.index + 1) % n == i1.index;
-          if (next12 || next21) {
-            // Consecutive edges (u, v), (v, w) overlap when w folds back onto uv. (In a
-            // triangle every pair is consecutive; the collinear check covers it.)
-            const Segment2& first = next12 ? s1 : s2;
-            const Segment2& second = next12 ? s2 : s1;
-            const Point2 u0 = first.a, v0 = first.b, w0 = second.b;
-            if (Orient(u0, v0, w0) == 0 && Dot(u0 - v0, w0 - v0) > 0) {
-              return absl::InvalidArgumentError(
-                  absl::StrCat(RingName(i1.polygon, i1.ring), " folds back on itself at ",
-                               FormatPoint(v0), " (a zero-angle spike)"));
-            }
-            continue;
-          }
+  // pairs listed in a common cell can meet. The error of pair (u, v) of a cell's list, OK when
+  // the pair is fine.
+  const auto pair_error = [&](uint32_t u, uint32_t v) -> absl::Status {
+    const uint32_t e1 = buckets.ids[u];
+    const uint32_t e2 = buckets.ids[v];
+    const EdgeInfo& i1 = info[e1];
+    const EdgeInfo& i2 = info[e2];
+    const Segment2& s1 = d.boundary_[e1];
+    const Segment2& s2 = d.boundary_[e2];
+    if (i1.ring_id == i2.ring_id) {
+      const uint32_t n = i1.ring_size;
+      const bool next12 = (i1.index + 1) % n == i2.index;
+      const bool next21 = (i2.index + 1) % n == i1.index;
+      if (next12 || next21) {
+        // Consecutive edges (u, v), (v, w) overlap when w folds back onto uv. (In a
+        // triangle every pair is consecutive; the collinear check covers it.)
+        const Segment2& first = next12 ? s1 : s2;
+        const Segment2& second = next12 ? s2 : s1;
+        const Point2 u0 = first.a, v0 = first.b, w0 = second.b;
+        if (Orient(u0, v0, w0) == 0 && Dot(u0 - v0, w0 - v0) > 0) {
+          return absl::InvalidArgumentError(absl::StrCat(RingName(i1.polygon, i1.ring),
+                                                         " folds back on itself at ",
+                                                         FormatPoint(v0), " (a zero-angle spike)"));
         }
-        Point2 where;
-        if (!SegmentsMeet(s1.a, s1.b, s2.a, s2.b, &where)) continue;
-        if (i1.ring_id == i2.ring_id) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(RingName(i1.polygon, i1.ring), " intersects itself at ",
-                           FormatPoint(where), " (edges ", std::min(i1.index, i2.index), " and ",
-                           std::max(i1.index, i2.index), "); rings must be simple"));
-        }
-        if (i1.polygon == i2.polygon) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(RingName(i1.polygon, i1.ring), " and ", RingName(i2.polygon, i2.ring),
-                           " meet at ", FormatPoint(where), "; rings may neither cross nor touch"));
-        }
-        return absl::InvalidArgumentError(
-            absl::StrCat("polygons ", i1.polygon, " and ", i2.polygon, " meet at ",
-                         FormatPoint(where), "; the polygons of a MULTIPOLYGON must be disjoint"));
+        return absl::OkStatus();
       }
     }
+    Point2 where;
+    if (!SegmentsMeet(s1.a, s1.b, s2.a, s2.b, &where)) return absl::OkStatus();
+    if (i1.ring_id == i2.ring_id) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(RingName(i1.polygon, i1.ring), " intersects itself at ", FormatPoint(where),
+                       " (edges ", std::min(i1.index, i2.index), " and ",
+                       std::max(i1.index, i2.index), "); rings must be simple"));
+    }
+    if (i1.polygon == i2.polygon) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(RingName(i1.polygon, i1.ring), " and ", RingName(i2.polygon, i2.ring),
+                       " meet at ", FormatPoint(where), "; rings may neither cross nor touch"));
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat("polygons ", i1.polygon, " and ", i2.polygon, " meet at ", FormatPoint(where),
+                     "; the polygons of a MULTIPOLYGON must be disjoint"));
+  };
+  // A cell of k edges has k^2 / 2 pairs: a dense cell (a jagged boundary, about sqrt(n) edges a
+  // cell) is swept instead, along the axis where its edges are narrowest, testing only the pairs
+  // whose extents overlap on it (sort and sweep). Both report the first bad pair in list order,
+  // so the message names the same place.
+  constexpr uint32_t kSweepAbove = 32;
+  struct Extent {
+    double lo, hi;
+    uint32_t u;
+  };
+  std::vector<Extent> extents;
+  const size_t cells = static_cast<size_t>(f.nx) * f.ny;
+  for (size_t c = 0; c < cells; ++c) {
+    const uint32_t begin = buckets.start[c], end = buckets.start[c + 1];
+    if (end - begin <= kSweepAbove) {
+      for (uint32_t u = begin; u < end; ++u) {
+        for (uint32_t v = u + 1; v < end; ++v) {
+          if (absl::Status error = pair_error(u, v); !error.ok()) return error;
+        }
+      }
+      continue;
+    }
+    double width = 0, height = 0;
+    for (uint32_t u = begin; u < end; ++u) {
+      const Segment2& s = d.boundary_[buckets.ids[u]];
+      width += std::abs(s.b.x - s.a.x);
+      height += std::abs(s.b.y - s.a.y);
+    }
+    const bool along_x = width <= height;
+    extents.clear();
+    for (uint32_t u = begin; u < end; ++u) {
+      const Segment2& s = d.boundary_[buckets.ids[u]];
+      const double a = along_x ? s.a.x : s.a.y, b = along_x ? s.b.x : s.b.y;
+      extents.push_back({std::min(a, b), std::max(a, b), u});
+    }
+    std::sort(extents.begin(), extents.end(),
+              [](const Extent& a, const Extent& b) { return a.lo < b.lo; });
+    std::pair<uint32_t, uint32_t> first_bad{end, end};
+    absl::Status first_error;
+    for (size_t a = 0; a < extents.size(); ++a) {
+      for (size_t b = a + 1; b < extents.size() && extents[b].lo <= extents[a].hi; ++b) {
+        const std::pair<uint32_t, uint32_t> pair = std::minmax(extents[a].u, extents[b].u);
+        if (pair >= first_bad) continue;
+        if (absl::Status error = pair_error(pair.first, pair.second); !error.ok()) {
+          first_bad = pair;
+          first_error = std::move(error);
+        }
+      }
+    }
+    if (!first_error.ok()) return first_error;
   }
   if (!zero_area_ring.empty()) {
     return absl::InvalidArgumentError(
@@ -493,6 +588,30 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
   index->segments.resize(buckets.ids.size());
   for (size_t k = 0; k < buckets.ids.size(); ++k) {
     index->segments[k] = d.boundary_[buckets.ids[k]];
+  }
+  // Each row's lower line: the crossings sorted, for Contains.
+  index->line_start.assign(f.ny + 1, 0);
+  const auto for_each_line = [&f, &index](const Segment2& s, auto fn) {
+    const int j0 = std::max(0, f.CellY(std::min(s.a.y, s.b.y)) - 1);
+    const int j1 = std::min(f.ny - 1, f.CellY(std::max(s.a.y, s.b.y)) + 1);
+    for (int j = j0; j <= j1; ++j) {
+      if (Straddles(s, index->LineY(j))) fn(j);
+    }
+  };
+  for (const Segment2& s : d.boundary_) {
+    for_each_line(s, [&index](int j) { ++index->line_start[j + 1]; });
+  }
+  for (int j = 0; j < f.ny; ++j) index->line_start[j + 1] += index->line_start[j];
+  index->line_x.resize(index->line_start[f.ny]);
+  {
+    std::vector<uint32_t> fill(index->line_start.begin(), index->line_start.end() - 1);
+    for (const Segment2& s : d.boundary_) {
+      for_each_line(s, [&](int j) { index->line_x[fill[j]++] = CrossingX(s, index->LineY(j)); });
+    }
+    for (int j = 0; j < f.ny; ++j) {
+      std::sort(index->line_x.begin() + index->line_start[j],
+                index->line_x.begin() + index->line_start[j + 1]);
+    }
   }
   index->status.assign(cells, 0);
   std::vector<double> xs;
@@ -597,16 +716,25 @@ BoxRelation Domain::Classify(const Box2& box) const {
 }
 
 void Domain::AppendClipVertices(const Box2& box, std::vector<Point2>* out) const {
+  ForEachClipVertex(box, [out](Point2 v) {
+    out->push_back(v);
+    return true;
+  });
+}
+
+bool Domain::ForEachClipVertex(const Box2& box, absl::FunctionRef<bool(Point2)> visit) const {
   const Point2 corners[4] = {box.lo, {box.hi.x, box.lo.y}, box.hi, {box.lo.x, box.hi.y}};
   if (periodic_) {
-    out->insert(out->end(), corners, corners + 4);
-    return;
+    for (const Point2& c : corners) {
+      if (!visit(c)) return false;
+    }
+    return true;
   }
-  if (index_ == nullptr) return;
+  if (index_ == nullptr) return true;
   const EdgeIndex& index = *index_;
-  if (!box.Intersects(index.reach)) return;
+  if (!box.Intersects(index.reach)) return true;
   for (const Point2& c : corners) {
-    if (index.Contains(c)) out->push_back(c);
+    if (index.Contains(c) && !visit(c)) return false;
   }
   const GridFrame& f = index.frame;
   const int i0 = f.CellX(box.lo.x), i1 = f.CellX(box.hi.x);
@@ -622,11 +750,11 @@ void Domain::AppendClipVertices(const Box2& box, std::vector<Point2>* out) const
           const double mx = 0.5 * (q0.x + q1.x), my = 0.5 * (q0.y + q1.y);
           if (f.CellX(mx) != i || f.CellY(my) != j) continue;
         }
-        out->push_back(q0);
-        out->push_back(q1);
+        if (!visit(q0) || !visit(q1)) return false;
       }
     }
   }
+  return true;
 }
 
 std::string Domain::ToString() const {

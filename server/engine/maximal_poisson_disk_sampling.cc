@@ -574,9 +574,9 @@ class Sampler {
     std::vector<char> done(parts, 0);
     const auto run = [&](size_t part) {
       next[part].reserve(n / parts * 2 + 16);
-      std::vector<Point2> clip;
+      std::vector<Neighbour> candidates;
       done[part] =
-          RefineRange(active, n * part / parts, n * (part + 1) / parts, &next[part], &clip);
+          RefineRange(active, n * part / parts, n * (part + 1) / parts, &next[part], &candidates);
     };
     RunParts(parts, run);
     for (const char d : done) {
@@ -598,7 +598,7 @@ class Sampler {
   // Refine's children of active[begin, end) appended to *next; false when told to stop.
   template <typename In, typename Out>
   bool RefineRange(const HugeVector<In>& active, size_t begin, size_t end, HugeVector<Out>* next,
-                   std::vector<Point2>* clip) const {
+                   std::vector<Neighbour>* candidates) const {
     const double half = side_ / 2;
     const double half_diagonal = side_ * (std::numbers::sqrt2 / 2);
     // Bit (row * 3 + col) is lattice point (col, row); each child needs its four corners.
@@ -649,7 +649,7 @@ class Sampler {
           const BoxRelation rel = domain_.Classify(b);
           if (rel == BoxRelation::kOutside) continue;
           child_boundary = rel == BoxRelation::kCrossesBoundary;
-          if (child_boundary && ClipCovered(b, clip)) continue;
+          if (child_boundary && ClipCovered(b, candidates)) continue;
         }
         next->push_back({x, y | (child_boundary ? Out::kBoundaryBit : Coord{0})});
       }
@@ -657,15 +657,32 @@ class Sampler {
     return true;
   }
 
-  // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex.
-  bool ClipCovered(const Box2& box, std::vector<Point2>* clip) const {
-    clip->clear();
-    domain_.AppendClipVertices(box, clip);
-    if (clip->empty()) return true;  // box ∩ D is empty or degenerate
-    // A disk covering the clip vertices holds (*clip)[0]: its centre is within r_max of it.
-    return AnyNeighbour(BaseOf((*clip)[0]), [&](const Neighbour& nb) {
-      return CoversAll(nb, clip->data(), clip->size());
+  // Whether one disk covers box ∩ D (a boundary cell): it must cover every clip vertex. The
+  // vertices are streamed and the disks that may cover them all narrowed as they come, so an
+  // uncovered cell costs the clip vertices up to the first one none covers: a jagged boundary
+  // puts many edges in a cell, and clipping them all made the refinement quadratic (issue 9).
+  bool ClipCovered(const Box2& box, std::vector<Neighbour>* candidates) const {
+    // A disk covering a point of the box has its centre within r (1 + eps) + half a diagonal of
+    // the box's centre, in the box's base cell's neighbourhood.
+    const Point2 mid{0.5 * (box.lo.x + box.hi.x), 0.5 * (box.lo.y + box.hi.y)};
+    const double half_diagonal = 0.5 * Distance(box.lo, box.hi);
+    candidates->clear();
+    AnyNeighbour(BaseOf(mid), [&](const Neighbour& nb) {
+      const double reach = CellRadius(nb.index) * (1 + kEps) + half_diagonal;
+      if (SquaredDistance(mid, nb.center) <= reach * reach) candidates->push_back(nb);
+      return false;
     });
+    bool any = false;
+    domain_.ForEachClipVertex(box, [&](Point2 v) {
+      any = true;
+      // As CoversAll, one point at a time.
+      std::erase_if(*candidates, [&](const Neighbour& nb) {
+        const double r = CellRadius(nb.index);
+        return SquaredDistance(v, nb.center) > r * r * (1 + kEps);
+      });
+      return !candidates->empty();
+    });
+    return !any || !candidates->empty();  // no vertex: box ∩ D is empty or degenerate
   }
 
   const Domain& domain_;
@@ -728,6 +745,15 @@ double EstimateMpsGridCells(const Domain& domain, const SizingFunction& bound_si
   const Box2& box = domain.bounding_box();
   return std::max(1.0, std::ceil(box.width() / side)) *
          std::max(1.0, std::ceil(box.height() / side));
+}
+
+double EstimateMpsBoundaryWork(const Domain& domain, const SizingFunction& bound_sizing) {
+  const double side = bound_sizing.min_radius() / std::numbers::sqrt2;
+  double work = 0;
+  for (const Segment2& e : domain.boundary()) {
+    work += 1 + (std::abs(e.b.x - e.a.x) + std::abs(e.b.y - e.a.y)) / side;
+  }
+  return work;
 }
 
 absl::StatusOr<Packing> SampleMaximalPoissonDisks(const Domain& domain,
