@@ -31,3 +31,8 @@ target_link_libraries(analysis_bench PRIVATE disktune_service benchmark::benchma
 # A Tune with 0 or 8 concurrent GetStats / StreamPoints readers, through the in-process service.
 add_executable(tune_readers_bench tune_readers_bench.cc)
 target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::benchmark)
+
+# Jagged polygon boundaries (issue 9 item 2): sawtooth polygons of 10^3 to 10^6 vertices, each
+# paired with a baseline shape of the same vertex count and radius.
+add_executable(polygon_bench polygon_bench.cc)
+target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
