@@ -39,7 +39,8 @@ struct ServerOptions {
   // with teeth smaller than r estimate 1.4 10^6 (1.1 10^7 conforming); of 10^5 teeth 0.3 tall,
   // at r = 0.01, 4.3 10^6 (6.5 10^7 conforming, about 10 s: refused).
   int64_t max_boundary_work_per_session = 20'000'000;
-  // Sessions held at once; further creates are RESOURCE_EXHAUSTED.
+  // Sessions held at once, creates in flight included; further creates are RESOURCE_EXHAUSTED
+  // at once, before any work.
   int max_sessions = 64;
   // Largest request or response message, in bytes (a WKT domain travels in one message).
   int max_message_bytes = 64 << 20;
