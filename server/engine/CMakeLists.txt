@@ -1,3 +1,9 @@
+# The pieces the client shares with the server, so that both read WKT and judge obtuse triangles
+# by one definition: the WKT reader, and obtuse.h (header-only). No CGAL, no gRPC.
+add_library(disktune_engine_shared STATIC wkt_reader.cc)
+target_include_directories(disktune_engine_shared PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_engine_shared PUBLIC absl::status absl::statusor absl::strings)
+
 # The geometry library: plain C++20, no gRPC or protobuf. CGAL is confined to the .cc files
 # listed under CGAL_SOURCES so that only they pay for its headers.
 set(CGAL_SOURCES
@@ -26,10 +32,9 @@ add_library(disktune_engine STATIC
   tiled_phase_runner.cc
   tuning_phase.cc
   void_corners.cc
-  wkt_reader.cc
   ${CGAL_SOURCES}
 )
 target_include_directories(disktune_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_engine PUBLIC absl::status absl::statusor absl::strings absl::function_ref
-                      Threads::Threads
+target_link_libraries(disktune_engine PUBLIC disktune_engine_shared absl::status absl::statusor
+                      absl::strings absl::function_ref Threads::Threads
                       PRIVATE CGAL::CGAL)

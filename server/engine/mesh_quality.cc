@@ -3,19 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/obtuse.h"
 
 namespace disktune {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kDegreesPerRadian = 180 / std::numbers::pi;
-// An angle is obtuse above 90 degrees plus this (the paper's meshes reach 90.00 exactly).
-constexpr double kObtuseSlackDeg = 1e-9;
 
 Histogram MakeHistogram(double lo, double hi, int bins) {
   Histogram h;
@@ -124,8 +121,7 @@ absl::StatusOr<MeshQuality> ComputeMeshQuality(const TriangleMesh& mesh,
     const Point2 p[3] = {mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)};
     double smallest = kInf, largest = 0;
     for (int k = 0; k < 3; ++k) {
-      const Vector2 u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
-      const double angle = std::atan2(std::fabs(Cross(u, w)), Dot(u, w)) * kDegreesPerRadian;
+      const double angle = CornerAngleDeg(p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
       Add(&q.angles, angle);
       smallest = std::min(smallest, angle);
       largest = std::max(largest, angle);
@@ -133,7 +129,7 @@ absl::StatusOr<MeshQuality> ComputeMeshQuality(const TriangleMesh& mesh,
     q.min_angle_deg = std::min(q.min_angle_deg, smallest);
     q.max_angle_deg = std::max(q.max_angle_deg, largest);
     sum_min_angle += smallest;
-    if (largest > 90 + kObtuseSlackDeg) ++q.obtuse_count;
+    if (IsObtuseLargestAngle(largest)) ++q.obtuse_count;
   }
   if (f > 0) q.mean_min_angle_deg = sum_min_angle / f;
 
