@@ -1,5 +1,7 @@
-# The `disktune` command-line client over the generated stubs; the mesh writers and the pictures
-# are plain C++ (the pictures through cairo), testable without gRPC.
+# The `disktune` command-line client over the generated stubs. main.cc parses and dispatches; each
+# subcommand is one file in commands/; the pieces they share are libraries, testable without a
+# server (tests/client). The mesh writers and the pictures are plain C++ (the pictures through
+# cairo).
 find_package(CLI11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
@@ -8,7 +10,37 @@ target_include_directories(disktune_mesh_export PUBLIC ${PROJECT_SOURCE_DIR})
 add_library(disktune_render STATIC render.cc)
 target_include_directories(disktune_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_render PUBLIC PkgConfig::CAIRO)
-add_executable(disktune main.cc)
+# One home each: the connection, deadline and error printing; the StreamPoints and GetMesh
+# readers; the CSV writer; the revision retry; argument and sizing reading; printing.
+add_library(disktune_client_core STATIC
+  analyze_call.cc
+  args.cc
+  connection.cc
+  csv_writer.cc
+  interrupt_watcher.cc
+  mesh_stream.cc
+  output.cc
+  points_stream.cc
+  revision_retry.cc
+  sizing_spec.cc
+  spinner.cc
+)
+target_include_directories(disktune_client_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_client_core PUBLIC disktune_proto gRPC::grpc++ CLI11::CLI11
+                      Threads::Threads)
+add_executable(disktune
+  main.cc
+  commands/analyze.cc
+  commands/create.cc
+  commands/delete.cc
+  commands/get.cc
+  commands/health.cc
+  commands/list.cc
+  commands/mesh.cc
+  commands/points.cc
+  commands/render.cc
+  commands/stats.cc
+  commands/tune.cc
+)
 target_include_directories(disktune PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune PRIVATE disktune_mesh_export disktune_render disktune_proto
-                      gRPC::grpc++ CLI11::CLI11)
+target_link_libraries(disktune PRIVATE disktune_client_core disktune_mesh_export disktune_render)

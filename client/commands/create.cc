@@ -1,0 +1,124 @@
+// `disktune create`: samples a packing into a new session; the name on stdout (for scripts), a
+// one-line verdict on stderr.
+#include <iostream>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "client/args.h"
+#include "client/commands/commands.h"
+#include "client/output.h"
+#include "client/sizing_spec.h"
+#include "client/spinner.h"
+
+namespace disktune::cli {
+namespace {
+
+namespace v1 = disktune::v1;
+
+std::string CreatedSummary(const v1::Session& s) {
+  const v1::PackingStats& st = s.stats();
+  const std::string pinned =
+      s.boundary_conforming()
+          ? Format(" (%lld pinned on the boundary)", static_cast<long long>(s.pinned_disk_count()))
+          : "";
+  return Format(
+      "created %s: %lld disks%s, density %.4f, %s, %s (seed %llu; sampled in %.2f s, "
+      "verified in %.2f s)",
+      s.name().c_str(), static_cast<long long>(st.disk_count()), pinned.c_str(), st.density(),
+      st.conflict_free() ? "conflict-free" : "NOT conflict-free",
+      st.maximal() ? "maximal" : "NOT maximal", static_cast<unsigned long long>(s.seed()),
+      s.generate_seconds(), st.verify_seconds());
+}
+
+class CreateCommand final : public Command {
+ public:
+  explicit CreateCommand(CLI::App* app)
+      : Command(app->add_subcommand("create", "sample a packing into a new session")) {
+    CLI::App* c = subcommand();
+    c->add_option("--domain", domain_kind_, "domain kind: torus (with --side)")
+        ->check(CLI::IsMember({"torus"}));
+    c->add_option("--side", side_text_, "torus side length");
+    c->add_option("--domain-wkt", wkt_file_,
+                  "polygon domain: a file holding WKT POLYGON or "
+                  "MULTIPOLYGON (outer ring, then holes)");
+    c->add_option("--radius", radius_text_, "uniform sizing: the disk radius R");
+    c->add_option("--sizing", sizing_spec_,
+                  "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | "
+                  "radial:cx,cy,rc,slope,rmin,rmax | grid:FILE (see below)");
+    c->footer(std::string("Sizing:\n") + kSizingHelp +
+              "\nPrints the session name on stdout and a one-line verdict on stderr.\n"
+              "Examples:\n"
+              "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
+              "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
+              "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
+              "  disktune create --domain torus --side 1 --sizing "
+              "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
+    c->add_option("--seed", seed_, "random seed (the server picks one when unset)");
+    c->add_option("--id", id_, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
+    c->add_flag("--conform-boundary", conform_boundary_,
+                "polygon domains: pin disks at every vertex and along every edge first, so "
+                "that tuning keeps them and `mesh` conforms to the boundary");
+  }
+
+  int Run(Client& client, const GlobalOptions& global) override {
+    v1::CreateSessionRequest request;
+    request.set_session_id(id_);
+    v1::Session* session = request.mutable_session();
+    SetDomain(session->mutable_domain());
+    if (radius_text_.empty() == sizing_spec_.empty()) {
+      throw UsageError{"give exactly one of --radius R (uniform) or --sizing SPEC"};
+    }
+    if (!radius_text_.empty()) {
+      session->mutable_sizing()->mutable_uniform()->set_radius(
+          ParseDouble(radius_text_, "--radius"));
+    } else {
+      *session->mutable_sizing() = ParseSizing(sizing_spec_);
+    }
+    if (seed_.has_value()) session->set_seed(*seed_);
+    session->set_boundary_conforming(conform_boundary_);
+    v1::Session response;
+    grpc::Status status;
+    {
+      const Spinner spinner("sampling and verifying");
+      status = client.Call(&v1::PackingService::Stub::CreateSession, request, &response);
+    }
+    if (!status.ok()) return client.Fail(status);
+    if (global.json) {
+      std::cout << ToJson(response);
+    } else {
+      std::cout << response.name() << "\n";
+      std::cerr << CreatedSummary(response) << "\n";
+    }
+    return 0;
+  }
+
+ private:
+  void SetDomain(v1::Domain* domain) const {
+    if (!wkt_file_.empty() && !domain_kind_.empty()) {
+      throw UsageError{"give either --domain torus --side L or --domain-wkt FILE, not both"};
+    }
+    if (!wkt_file_.empty()) {
+      std::string wkt = ReadFile(wkt_file_);
+      if (!IsUtf8(wkt)) throw UsageError{"the WKT file \"" + wkt_file_ + "\" is not UTF-8 text"};
+      domain->mutable_polygon()->set_wkt(std::move(wkt));
+    } else if (domain_kind_ == "torus") {
+      if (side_text_.empty()) throw UsageError{"--domain torus needs --side L"};
+      domain->mutable_periodic_square()->set_side(ParseDouble(side_text_, "--side"));
+    } else {
+      throw UsageError{"give a domain: --domain torus --side L, or --domain-wkt FILE"};
+    }
+  }
+
+  std::string domain_kind_, side_text_, wkt_file_, radius_text_, sizing_spec_, id_;
+  std::optional<uint64_t> seed_;
+  bool conform_boundary_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddCreateCommand(CLI::App* app) {
+  return std::make_unique<CreateCommand>(app);
+}
+
+}  // namespace disktune::cli

@@ -1,0 +1,220 @@
+// `disktune tune NAME --target D`: streams the Tune call, draws its progress on a terminal, and
+// prints why it stopped with the final verified figures. Ctrl-C cancels the tune (exit 130).
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "client/args.h"
+#include "client/commands/commands.h"
+#include "client/interrupt_watcher.h"
+#include "client/output.h"
+
+namespace disktune::cli {
+namespace {
+
+namespace v1 = disktune::v1;
+
+// A tune runs long: its deadline unless --timeout is given.
+constexpr double kDefaultTuneTimeoutSeconds = 600;
+
+const char* StopReasonText(v1::StopReason reason) {
+  switch (reason) {
+    case v1::TARGET_REACHED:
+      return "target reached (within one disk's density)";
+    case v1::SATURATED:
+      return "saturated (no phase makes progress towards the target any more)";
+    case v1::BUDGET_EXHAUSTED:
+      return "budget used up (--max-ops, --max-changes or --max-seconds)";
+    case v1::CANCELLED:
+      return "cancelled";
+    case v1::DEADLINE_EXCEEDED:
+      return "deadline exceeded";
+    default:
+      return "unknown";
+  }
+}
+
+// The live one-line progress bar (stderr on a terminal only).
+void DrawTuneProgress(const v1::TuneProgress& p, double start_density, double target) {
+  constexpr int kWidth = 20;
+  const double span = target - start_density;
+  const double fraction =
+      std::abs(span) > 0 ? std::clamp((p.density() - start_density) / span, 0.0, 1.0) : 1.0;
+  const int filled = static_cast<int>(std::lround(fraction * kWidth));
+  const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '-');
+  const double rate = p.elapsed_seconds() > 0 ? p.applied() / p.elapsed_seconds() : 0;
+  std::fprintf(stderr,
+               "\r\033[K[%s] %s  density %.4f -> %.4f  %lld disks  %lld attempts  %.0f applied/s"
+               "  %.1f s",
+               bar.c_str(), p.phase().c_str(), p.density(), target,
+               static_cast<long long>(p.disk_count()), static_cast<long long>(p.attempts()), rate,
+               p.elapsed_seconds());
+  std::fflush(stderr);
+}
+
+void PrintTuneSummary(const v1::TuneProgress& p, double target) {
+  PrintField("stopped", StopReasonText(p.stop_reason()));
+  PrintField("target", Format("%.6f", target));
+  PrintField("last phase", p.phase());
+  PrintField("attempts",
+             Format("%lld (%lld applied: %lld injected, %lld ejected, %lld moved)",
+                    static_cast<long long>(p.attempts()), static_cast<long long>(p.applied()),
+                    static_cast<long long>(p.injected()), static_cast<long long>(p.ejected()),
+                    static_cast<long long>(p.moved())));
+  const double rate = p.elapsed_seconds() > 0 ? p.applied() / p.elapsed_seconds() : 0;
+  PrintField("tuned in", Format("%.3f s (%.0f applied/s)", p.elapsed_seconds(), rate));
+  PrintStats(p.stats());
+}
+
+// After Ctrl-C: the state the session was left in, on stderr; exit 130.
+int ReportInterrupted(Client& client, const std::string& name) {
+  // The server stops at its next check, a few ms after the cancel reaches it, and may finish the
+  // 50 ms slice it was in; wait that long so the figures below are those it stopped at.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  grpc::ClientContext context;
+  // Its own deadline: the tune's may be spent.
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  v1::GetStatsRequest request;
+  request.set_name(name);
+  v1::PackingStats stats;
+  const grpc::Status status = client.stub().GetStats(&context, request, &stats);
+  if (!status.ok()) {
+    std::cerr << "interrupted: the tune was cancelled; reading the session's state failed: ";
+    client.Fail(status);
+    return kExitInterrupted;
+  }
+  std::cerr << Format(
+      "interrupted: the tune was cancelled; %s was left %s at revision %lld (%lld disks, "
+      "density %.6f, %s, %s)\n",
+      name.c_str(), stats.conflict_free() && stats.maximal() ? "valid" : "INVALID",
+      static_cast<long long>(stats.revision()), static_cast<long long>(stats.disk_count()),
+      stats.density(), stats.conflict_free() ? "conflict-free" : "NOT conflict-free",
+      stats.maximal() ? "maximal" : "NOT maximal");
+  return kExitInterrupted;
+}
+
+class TuneCommand final : public Command {
+ public:
+  explicit TuneCommand(CLI::App* app)
+      : Command(app->add_subcommand("tune",
+                                    "tune a session's density to a target, one disk at a time")) {
+    CLI::App* c = subcommand();
+    AddNameArgument(c, &name_);
+    c->add_option("--target", target_text_,
+                  "target density (area fraction) in [0.30229989403903630, "
+                  "0.90689968211710892]; MPS gives about 0.547")
+        ->required();
+    c->add_option("--phase", phase_,
+                  "auto (default: the least aggressive phase that progresses), or one of "
+                  "inject_void_diameter, inject_neighbor_repeller, inject_crystal_growth, "
+                  "eject_void_diameter, eject_neighbor_attractor, eject_crystal_growth");
+    c->add_option("--max-ops", max_ops_, "stop after N phase attempts (0: no budget)");
+    c->add_option("--max-changes", max_changes_,
+                  "stop after N changes: disks injected, ejected or moved (0: no budget)");
+    c->add_option("--max-seconds", max_seconds_, "stop after S seconds of tuning (0: no budget)");
+    c->footer(
+        "The deadline of a tune is 600 s unless --timeout is given; a passed deadline stops the\n"
+        "tuning (exit 1, DEADLINE_EXCEEDED) with the session valid. On a terminal a progress bar\n"
+        "is drawn on stderr. At the end prints the stop reason and the final verified stats\n"
+        "(--json: the final TuneProgress message). Exit 0 when the target was reached, the\n"
+        "phases saturated or a budget ran out; 1 when the call failed. Ctrl-C cancels the\n"
+        "tune, prints the revision the session was left at (valid) and exits 130.\n"
+        "Examples:\n"
+        "  disktune tune my-session --target 0.75\n"
+        "  disktune tune my-session --target 0.35 --max-seconds 30 --json\n");
+  }
+
+  double default_timeout_seconds() const override { return kDefaultTuneTimeoutSeconds; }
+  bool watches_interrupts() const override { return true; }
+
+  int Run(Client& client, const GlobalOptions& global) override {
+    v1::TuneRequest request;
+    request.set_name(SessionName(name_));
+    request.set_target_density(ParseDouble(target_text_, "--target"));
+    request.set_phase(phase_);
+    request.set_max_attempts(max_ops_);
+    request.set_max_changes(max_changes_);
+    request.set_max_seconds(max_seconds_);
+    return RunTune(client, request, global.json);
+  }
+
+ private:
+  static int RunTune(Client& client, const v1::TuneRequest& request, bool json) {
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    double start_density = request.target_density();
+    if (tty) {
+      // Only for the bar's left end; cached by the server, so cheap.
+      v1::GetStatsRequest stats_request;
+      stats_request.set_name(request.name());
+      v1::PackingStats stats;
+      if (client.Call(&v1::PackingService::Stub::GetStats, stats_request, &stats).ok()) {
+        start_density = stats.density();
+      }
+    }
+    grpc::ClientContext context;
+    client.Prepare(&context);
+    v1::TuneProgress last;
+    bool done = false;
+    grpc::Status status;
+    bool interrupted = false;
+    {
+      const InterruptWatcher watcher(&context);
+      std::unique_ptr<grpc::ClientReader<v1::TuneProgress>> reader =
+          client.stub().Tune(&context, request);
+      v1::TuneProgress message;
+      while (reader->Read(&message)) {
+        done = message.done();
+        if (tty && !done) DrawTuneProgress(message, start_density, request.target_density());
+        last = message;
+      }
+      status = reader->Finish();
+      interrupted = watcher.interrupted();
+      if (tty) {
+        std::fputs("\r\033[K", stderr);
+        std::fflush(stderr);
+      }
+    }
+    if (interrupted) return ReportInterrupted(client, request.name());
+    if (!status.ok()) {
+      if (status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+        std::cerr << "error: DEADLINE_EXCEEDED: " << status.error_message()
+                  << " (the session stays valid; tune's default deadline is 600 s, give a larger "
+                     "--timeout SECONDS)\n";
+        return kExitRpcFailure;
+      }
+      return client.Fail(status);
+    }
+    if (!done) {
+      return client.Fail(grpc::Status(grpc::StatusCode::DATA_LOSS,
+                                      "the tune stream ended without its final message"));
+    }
+    if (json) {
+      std::cout << ToJson(last);
+    } else {
+      PrintTuneSummary(last, request.target_density());
+    }
+    return 0;
+  }
+
+  std::string name_;
+  std::string target_text_;
+  std::string phase_ = "auto";
+  int64_t max_ops_ = 0;
+  int64_t max_changes_ = 0;
+  double max_seconds_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddTuneCommand(CLI::App* app) {
+  return std::make_unique<TuneCommand>(app);
+}
+
+}  // namespace disktune::cli

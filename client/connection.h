@@ -1,0 +1,71 @@
+// The one place where the client talks to disktuned: the channel, the deadline every call carries
+// (--timeout), and how a failure is told ("error: CODE_NAME: message" on stderr, exit 1; usage
+// mistakes exit 2).
+#ifndef DISKTUNE_CLIENT_CONNECTION_H_
+#define DISKTUNE_CLIENT_CONNECTION_H_
+
+#include <memory>
+#include <string>
+
+#include "disktune/v1/packing_service.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+
+namespace disktune::cli {
+
+inline constexpr int kExitRpcFailure = 1;
+inline constexpr int kExitUsage = 2;
+// The shell's code for a command stopped by SIGINT.
+inline constexpr int kExitInterrupted = 130;
+
+// A usage mistake found after parsing (bad number, unreadable file, ...): main prints
+// "error: usage: <message>" and exits kExitUsage.
+struct UsageError {
+  std::string message;
+};
+
+// "INVALID_ARGUMENT" and so on, as grpc::StatusCode spells them.
+const char* CodeName(grpc::StatusCode code);
+
+// Prints "error: CODE_NAME: message" to stderr; returns kExitRpcFailure. `server` adds a hint
+// when the server cannot be reached at all (UNAVAILABLE).
+int Fail(const grpc::Status& status, const std::string& server = "");
+
+// "sessions/ID" from "sessions/ID" or "ID".
+std::string SessionName(const std::string& name_or_id);
+
+class Client {
+ public:
+  // Nothing is sent until the first call.
+  Client(const std::string& server, double timeout_seconds);
+
+  // Sets the deadline, the same relative one for every call.
+  void Prepare(grpc::ClientContext* context) const;
+
+  // One unary call of PackingService under the deadline.
+  template <typename Request, typename Response>
+  grpc::Status Call(grpc::Status (disktune::v1::PackingService::Stub::*method)(grpc::ClientContext*,
+                                                                               const Request&,
+                                                                               Response*),
+                    const Request& request, Response* response) {
+    grpc::ClientContext context;
+    Prepare(&context);
+    return (stub_.get()->*method)(&context, request, response);
+  }
+
+  // Fail with this client's server in the hint.
+  int Fail(const grpc::Status& status) const { return cli::Fail(status, server_); }
+
+  disktune::v1::PackingService::Stub& stub() { return *stub_; }
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
+  const std::string& server() const { return server_; }
+
+ private:
+  std::string server_;
+  double timeout_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<disktune::v1::PackingService::Stub> stub_;
+};
+
+}  // namespace disktune::cli
+
+#endif  // DISKTUNE_CLIENT_CONNECTION_H_
