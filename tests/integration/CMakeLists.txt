@@ -10,9 +10,3 @@ target_compile_definitions(integration_tests PRIVATE
 add_dependencies(integration_tests disktuned disktune)
 gtest_discover_tests(integration_tests DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS integration TIMEOUT 300)
-
-# The client's plain-C++ mesh writers and pictures.
-add_executable(client_tests mesh_export_test.cc render_test.cc)
-target_link_libraries(client_tests PRIVATE disktune_mesh_export disktune_render GTest::gtest
-                      GTest::gtest_main)
-gtest_discover_tests(client_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)

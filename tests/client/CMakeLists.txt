@@ -1,0 +1,12 @@
+# The client's units, no server needed: the mesh writers, the pictures, the CSV writer, the checks
+# on a points stream and the revision retry.
+add_executable(client_tests
+  csv_writer_test.cc
+  mesh_export_test.cc
+  points_stream_test.cc
+  render_test.cc
+  revision_retry_test.cc
+)
+target_link_libraries(client_tests PRIVATE disktune_client_core disktune_mesh_export
+                      disktune_render GTest::gtest GTest::gmock GTest::gtest_main)
+gtest_discover_tests(client_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
