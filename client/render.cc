@@ -7,9 +7,14 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <memory>
+#include <utility>
+
+#include "absl/status/statusor.h"
+#include "server/engine/geometry.h"
+#include "server/engine/obtuse.h"
+#include "server/engine/wkt_reader.h"
 
 namespace disktune {
 namespace {
@@ -246,44 +251,26 @@ bool ImageFormatForPath(const std::string& path, ImageFormat* format) {
   return true;
 }
 
-bool ParseWktRings(const std::string& wkt, std::vector<std::vector<double>>* rings) {
-  rings->clear();
-  size_t open = std::string::npos;
-  for (size_t i = 0; i < wkt.size(); ++i) {
-    if (wkt[i] == '(') {
-      open = i;
-    } else if (wkt[i] == ')' && open != std::string::npos) {
-      // An innermost list: "x y, x y, ...".
-      const std::string body = wkt.substr(open + 1, i - open - 1);
-      open = std::string::npos;
-      std::vector<double> ring;
-      const char* p = body.c_str();
-      while (true) {
-        while (*p == ' ' || *p == ',' || *p == '\t' || *p == '\n' || *p == '\r') ++p;
-        if (*p == '\0') break;
-        char* end = nullptr;
-        const double v = std::strtod(p, &end);
-        if (end == p || !std::isfinite(v)) return false;
-        ring.push_back(v);
-        p = end;
+absl::Status ReadOutlineWkt(std::string_view wkt, Outline* outline) {
+  absl::StatusOr<MultiPolygon> polygons = ReadWkt(wkt);
+  if (!polygons.ok()) return polygons.status();
+  *outline = Outline();
+  for (const Polygon& polygon : *polygons) {
+    for (const Ring& ring : polygon.rings) {
+      std::vector<double> xy;
+      xy.reserve(2 * ring.size());
+      // The closing edge is implied (cairo_close_path); a repeated first vertex would add a
+      // zero-length one.
+      const size_t n =
+          ring.size() > 1 && ring.front() == ring.back() ? ring.size() - 1 : ring.size();
+      for (size_t i = 0; i < n; ++i) {
+        xy.push_back(ring[i].x);
+        xy.push_back(ring[i].y);
       }
-      if (ring.size() % 2 != 0 || ring.size() < 6) return false;
-      // Drop the repeated closing vertex.
-      if (ring[0] == ring[ring.size() - 2] && ring[1] == ring.back()) ring.resize(ring.size() - 2);
-      rings->push_back(std::move(ring));
+      outline->rings.push_back(std::move(xy));
     }
   }
-  return !rings->empty();
-}
-
-bool IsObtuse(double ax, double ay, double bx, double by, double cx, double cy) {
-  // The angle at a corner is obtuse when the dot product of its two edges is negative.
-  const auto obtuse_at = [](double px, double py, double qx, double qy, double rx, double ry) {
-    const double ux = qx - px, uy = qy - py, vx = rx - px, vy = ry - py;
-    return ux * vx + uy * vy < -1e-12 * std::hypot(ux, uy) * std::hypot(vx, vy);
-  };
-  return obtuse_at(ax, ay, bx, by, cx, cy) || obtuse_at(bx, by, cx, cy, ax, ay) ||
-         obtuse_at(cx, cy, ax, ay, bx, by);
+  return absl::OkStatus();
 }
 
 bool RenderPacking(const Outline& outline, const std::vector<double>& xy,
@@ -360,7 +347,7 @@ bool RenderMesh(const Outline& outline, const std::vector<double>& xy,
           py[k] += period * offsets[6 * t + 2 * k + 1];
         }
       }
-      const bool obtuse = IsObtuse(px[0], py[0], px[1], py[1], px[2], py[2]);
+      const bool obtuse = IsObtuseTriangle({px[0], py[0]}, {px[1], py[1]}, {px[2], py[2]});
       if (obtuse != obtuse_pass) continue;
       const double min_x = std::min({px[0], px[1], px[2]}), max_x = std::max({px[0], px[1], px[2]});
       const double min_y = std::min({py[0], py[1], py[2]}), max_y = std::max({py[0], py[1], py[2]});

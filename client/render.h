@@ -1,13 +1,17 @@
 // Pictures of a session for people (SVG or PNG through cairo): the packing, its mesh with the
 // obtuse triangles in red (the paper's Figures 8 and 9), the angle histogram, line plots of the
 // radial power, anisotropy and g(r), and the log-scaled spectrum image. No gRPC here: plain
-// arrays in, a file out, so the pictures are testable alone.
+// arrays in, a file out, so the pictures are testable alone. The WKT reading and the obtuse rule
+// are the server's own (disktune_engine_shared).
 #ifndef DISKTUNE_CLIENT_RENDER_H_
 #define DISKTUNE_CLIENT_RENDER_H_
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
+
+#include "absl/status/status.h"
 
 namespace disktune {
 
@@ -31,9 +35,11 @@ struct Outline {
   std::vector<std::vector<double>> rings;
 };
 
-// The rings of a WKT POLYGON or MULTIPOLYGON (every innermost parenthesised list of "x y"
-// pairs); false when there is none or a number does not parse.
-bool ParseWktRings(const std::string& wkt, std::vector<std::vector<double>>* rings);
+// The rings of a polygon domain's WKT POLYGON or MULTIPOLYGON into `outline` (torus_side 0),
+// read by the server's own reader (server/engine/wkt_reader.h) so that the outline drawn is the
+// domain sampled; each ring's repeated closing vertex is left out. The reader's INVALID_ARGUMENT
+// when the text is not such WKT.
+absl::Status ReadOutlineWkt(std::string_view wkt, Outline* outline);
 
 // Each Render* writes one picture to canvas.path and returns true, or false with *error set
 // (a cairo failure, an unwritable file, inconsistent input).
@@ -44,16 +50,14 @@ bool ParseWktRings(const std::string& wkt, std::vector<std::vector<double>>* rin
 bool RenderPacking(const Outline& outline, const std::vector<double>& xy,
                    const std::vector<double>& radius, const Canvas& canvas, std::string* error);
 
-// The triangles of a mesh (3 vertex indices each into `xy`), obtuse ones filled red, others
+// The triangles of a mesh (3 vertex indices each into `xy`), obtuse ones filled red (by the
+// server's rule, server/engine/obtuse.h, so they are the triangles obtuse_count counts), others
 // light grey, edges dark. Torus meshes (`offsets`: 6 a triangle, `period` > 0): corner k at
 // vertex + period * offset, and each triangle also drawn shifted by the period where it sticks
 // out of the square, clipped to it.
 bool RenderMesh(const Outline& outline, const std::vector<double>& xy,
                 const std::vector<int32_t>& triangles, const std::vector<int32_t>& offsets,
                 double period, const Canvas& canvas, std::string* error);
-
-// True when the triangle's largest angle exceeds 90 degrees (by more than round-off).
-bool IsObtuse(double ax, double ay, double bx, double by, double cx, double cy);
 
 struct PlotText {
   std::string title;

@@ -30,7 +30,7 @@ grpc::Status FetchOutline(Client& client, const std::string& name, Outline* outl
   *outline = Outline();
   if (session.domain().has_periodic_square()) {
     outline->torus_side = session.domain().periodic_square().side();
-  } else if (!ParseWktRings(session.domain().polygon().wkt(), &outline->rings)) {
+  } else if (!ReadOutlineWkt(session.domain().polygon().wkt(), outline).ok()) {
     return grpc::Status(grpc::StatusCode::DATA_LOSS,
                         "the session's domain WKT has no ring the client can read");
   }

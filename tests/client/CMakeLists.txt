@@ -1,5 +1,5 @@
-# The client's units, no server needed: the mesh writers, the pictures, the CSV writer, the checks
-# on a points stream and the revision retry.
+# The client's units, no server needed: the mesh writers, the pictures (with the server's obtuse
+# rule and WKT reader), the CSV writer, the checks on a points stream and the revision retry.
 add_executable(client_tests
   csv_writer_test.cc
   mesh_export_test.cc

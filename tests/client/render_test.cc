@@ -1,5 +1,6 @@
 // The client's pictures read back: PNG size and content (red obtuse triangles present or not),
-// SVG headers, the spectrum image's grey levels, WKT rings, and refused input.
+// SVG headers, the spectrum image's grey levels, outlines from WKT, and refused input; the red
+// triangles follow the server's obtuse rule.
 #include "client/render.h"
 
 #include <cairo.h>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "server/engine/obtuse.h"
 
 namespace disktune {
 namespace {
@@ -87,6 +89,41 @@ TEST(RenderTest, ObtuseTrianglesAreRedAndAcuteOnesAreNot) {
   ASSERT_TRUE(without.ok());
   EXPECT_EQ(without.Count(Red), 0);
   EXPECT_GT(without.Count(NotWhite), 1000);
+}
+
+// The angle at the origin of (0, 0), (1, 0), (-sin d, cos d) is 90 degrees plus d.
+std::vector<double> RightAnglePlus(double degrees) {
+  const double d = degrees * M_PI / 180;
+  return {0, 0, 1, 0, -std::sin(d), std::cos(d)};
+}
+
+TEST(RenderTest, RedTrianglesAreThoseTheServerCountsObtuse) {
+  // The server's rule (obtuse.h): above 90 degrees by more than 1e-9 degrees. The client's own
+  // test (dot product below -1e-12 |u| |v|, about 90 + 5.7e-11 degrees) drew 90 + 1e-10 red.
+  for (const double excess : {0.0, 1e-10, 5e-10}) {
+    const std::vector<double> xy = RightAnglePlus(excess);
+    EXPECT_FALSE(IsObtuseTriangle({xy[0], xy[1]}, {xy[2], xy[3]}, {xy[4], xy[5]})) << excess;
+  }
+  for (const double excess : {1e-8, 1e-3, 30.0}) {
+    const std::vector<double> xy = RightAnglePlus(excess);
+    EXPECT_TRUE(IsObtuseTriangle({xy[0], xy[1]}, {xy[2], xy[3]}, {xy[4], xy[5]})) << excess;
+  }
+  EXPECT_NEAR(CornerAngleDeg({0, 0}, {1, 0}, {0, 1}), 90, 1e-12);
+  EXPECT_NEAR(CornerAngleDeg({0, 0}, {1, 0}, {-1, 0}), 180, 1e-12);
+
+  const Outline none;
+  std::string error;
+  const Canvas almost = PngCanvas("almost_right.png", 200, 200);
+  ASSERT_TRUE(RenderMesh(none, RightAnglePlus(1e-10), {0, 1, 2}, {}, 0, almost, &error)) << error;
+  const Png right(almost.path);
+  ASSERT_TRUE(right.ok());
+  EXPECT_EQ(right.Count(Red), 0);
+  EXPECT_GT(right.Count(NotWhite), 1000);
+  const Canvas beyond = PngCanvas("beyond_right.png", 200, 200);
+  ASSERT_TRUE(RenderMesh(none, RightAnglePlus(1e-8), {0, 1, 2}, {}, 0, beyond, &error)) << error;
+  const Png obtuse(beyond.path);
+  ASSERT_TRUE(obtuse.ok());
+  EXPECT_GT(obtuse.Count(Red), 1000);
 }
 
 TEST(RenderTest, TorusTrianglesAreDrawnAcrossTheSquare) {
@@ -193,7 +230,7 @@ TEST(RenderTest, RefusesBadInput) {
   EXPECT_NE(error.find("cannot write"), std::string::npos) << error;
 }
 
-TEST(RenderTest, FormatsByExtensionAndWktRings) {
+TEST(RenderTest, FormatsByExtension) {
   ImageFormat format;
   ASSERT_TRUE(ImageFormatForPath("a/b.SVG", &format));
   EXPECT_EQ(format, ImageFormat::kSvg);
@@ -201,15 +238,25 @@ TEST(RenderTest, FormatsByExtensionAndWktRings) {
   EXPECT_EQ(format, ImageFormat::kPng);
   EXPECT_FALSE(ImageFormatForPath("b.jpg", &format));
   EXPECT_FALSE(ImageFormatForPath("a.png/b", &format));
-  std::vector<std::vector<double>> rings;
-  ASSERT_TRUE(ParseWktRings("POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 1 2, 2 2))", &rings));
-  ASSERT_EQ(rings.size(), 2u);
-  EXPECT_EQ(rings[0], (std::vector<double>{0, 0, 4, 0, 4, 4, 0, 4}));
-  EXPECT_EQ(rings[1], (std::vector<double>{1, 1, 1, 2, 2, 2}));
-  ASSERT_TRUE(ParseWktRings("MULTIPOLYGON (((0 0, 1 0, 0 1)), ((5 5, 6 5, 5 6)))", &rings));
-  EXPECT_EQ(rings.size(), 2u);
-  EXPECT_FALSE(ParseWktRings("POLYGON ((0 0, 1 x, 0 1))", &rings));
-  EXPECT_FALSE(ParseWktRings("POLYGON EMPTY", &rings));
+}
+
+TEST(RenderTest, OutlinesAreReadByTheServersWktReader) {
+  Outline outline;
+  ASSERT_TRUE(
+      ReadOutlineWkt("POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 1 2, 2 2))", &outline).ok());
+  EXPECT_EQ(outline.torus_side, 0);
+  ASSERT_EQ(outline.rings.size(), 2u);
+  EXPECT_EQ(outline.rings[0], (std::vector<double>{0, 0, 4, 0, 4, 4, 0, 4}));  // closing one out
+  EXPECT_EQ(outline.rings[1], (std::vector<double>{1, 1, 1, 2, 2, 2}));
+  ASSERT_TRUE(ReadOutlineWkt("multipolygon (((0 0, 1 0, 0 1)), ((5 5, 6 5, 5 6)))", &outline).ok());
+  EXPECT_EQ(outline.rings.size(), 2u);
+  EXPECT_FALSE(ReadOutlineWkt("POLYGON ((0 0, 1 x, 0 1))", &outline).ok());
+  EXPECT_FALSE(ReadOutlineWkt("POLYGON EMPTY", &outline).ok());
+  // Refused by the server, so never a session's domain; the client's own reader took these
+  // (every innermost parenthesised list was a ring).
+  EXPECT_FALSE(ReadOutlineWkt("LINESTRING (0 0, 1 0, 1 1)", &outline).ok());
+  EXPECT_FALSE(ReadOutlineWkt("POLYGON ((0 0, 1 0, 0 1)) trailing", &outline).ok());
+  EXPECT_FALSE(ReadOutlineWkt("POLYGON ((0 0 0, 1 0 0, 0 1 0))", &outline).ok());
 }
 
 }  // namespace
