@@ -19,7 +19,7 @@ namespace {
 // The same cap as the WKT reader: beyond it validation and indexing cost too much memory.
 constexpr size_t kMaxVertices = 1'000'000;
 // Larger coordinates overflow the squared quantities used in the predicates.
-constexpr double kMaxCoordinate = 1e100;
+constexpr double kMaxCoordinate = kMaxLength;
 // Relative tolerance of Contains() for points on the boundary (header contract).
 constexpr double kBoundaryTolerance = 1e-12;
 
@@ -302,6 +302,11 @@ absl::StatusOr<Domain> Domain::PeriodicSquare(double side) {
   if (!std::isfinite(side) || side <= 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("periodic square side ", side, " must be finite and > 0"));
+  }
+  if (side < kMinLength || side > kMaxLength) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "periodic square side ", side, " must lie in [", kMinLength, ", ", kMaxLength,
+        "]: squared distances at that scale would underflow or overflow; rescale the problem"));
   }
   Domain d;
   d.periodic_ = true;

@@ -272,6 +272,12 @@ absl::StatusOr<SizingFunction> SizingFunction::BindTo(const Domain& domain) cons
     return absl::InvalidArgumentError(
         absl::StrCat("the sizing function reaches ", f.r_min_, " over the domain; r must be > 0"));
   }
+  if (f.r_min_ < kMinLength || f.r_max_ > kMaxLength) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the sizing function ranges over [", f.r_min_, ", ", f.r_max_, "]; radii must lie in [",
+        kMinLength, ", ", kMaxLength,
+        "]: squared distances at that scale would underflow or overflow; rescale the problem"));
+  }
   if (domain.periodic() && f.r_max_ > 0.25 * domain.side()) {
     return absl::InvalidArgumentError(absl::StrCat(
         "the largest radius ", f.r_max_, " exceeds 0.25 * torus side = ", 0.25 * domain.side(),

@@ -10,6 +10,7 @@
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "server/engine/sizing_function.h"
 
 namespace disktune {
 namespace {
@@ -436,6 +437,30 @@ TEST(DomainShapesTest, ClipVerticesAtCombTip) {
   ASSERT_EQ(hull.size(), 3u);
   EXPECT_THAT(out, ::testing::Contains(Point2{0.5, 0.9}));
   for (const Point2& q : hull) EXPECT_NEAR(std::max(q.y, 0.8), q.y, 1e-15);
+}
+
+}  // namespace
+}  // namespace disktune
+
+namespace disktune {
+namespace {
+
+// Found by the black-box suite: a torus of side 1e-300 with r = 1e-301 (about 70 disks) came back
+// as "about -nan disks": its area underflows to 0. Such scales are refused with the range, as are
+// radii outside it.
+TEST(DomainScaleTest, SidesAndRadiiOutsideThePredicatesRangeAreRefused) {
+  for (const double side : {1e-300, 1e-101, 1e101, 1e300}) {
+    const auto torus = Domain::PeriodicSquare(side);
+    EXPECT_EQ(torus.status().code(), absl::StatusCode::kInvalidArgument) << side;
+    EXPECT_NE(torus.status().message().find("must lie in [1e-100, 1e+100]"), std::string::npos)
+        << torus.status();
+  }
+  EXPECT_TRUE(Domain::PeriodicSquare(1e-100).ok());
+  EXPECT_TRUE(Domain::PeriodicSquare(1e100).ok());
+  const Domain small = *Domain::PeriodicSquare(1e-90);
+  const auto tiny = SizingFunction::Uniform(1e-101)->BindTo(small);
+  EXPECT_EQ(tiny.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(SizingFunction::Uniform(1e-92)->BindTo(small).ok());
 }
 
 }  // namespace
