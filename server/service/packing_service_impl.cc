@@ -127,8 +127,12 @@ double SecondsSince(SteadyClock::time_point start) {
 // Verified figures of the entry's current revision or a later one; the caller must not hold the
 // entry's lock. The verification is shared with the session's other readers, and runs on a
 // snapshot: a Tune waiting for its exclusive lock is held up by the copy, not the verification.
+//
+// A reader's verification yields to a Tune of the session (see SharedVerification::AtLeast) and
+// reserves its snapshot and triangulation in `budget`; the Tune's own final one does neither (its
+// reservation covers it): `budget` is then null.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
-                                    const SessionEntry& entry) {
+                                    const SessionEntry& entry, MemoryBudget* budget) {
   int64_t revision = 0;
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -139,9 +143,18 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
   const auto verify = [&]() -> absl::StatusOr<CachedStats> {
     std::optional<Packing> snapshot;
     int64_t snapshot_revision = 0;
+    MemoryBudget::Reservation memory;
     {
       const std::shared_lock<SessionMutex> lock(entry.mutex());
-      snapshot.emplace(entry.packing());
+      const Packing& packing = entry.packing();
+      if (budget != nullptr) {
+        ASSIGN_OR_RETURN(
+            memory, budget->Reserve(PackingBytes(packing) +
+                                        EstimateVerifyPeakBytes(static_cast<double>(packing.size()),
+                                                                packing.sizing().uniform()),
+                                    "a verification of a session's current revision"));
+      }
+      snapshot.emplace(packing);
       snapshot_revision = entry.revision();
     }
     const auto start = SteadyClock::now();
@@ -153,7 +166,7 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
     if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
     return absl::OkStatus();
   };
-  return entry.verification().AtLeast(revision, verify, stop);
+  return entry.verification().AtLeast(revision, verify, stop, budget != nullptr && entry.tuning());
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -257,7 +270,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry));
+  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_));
   out->set_revision(stats.revision);
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -460,7 +473,7 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           v1::PackingStats* response) {
   return ToGrpcStatus(Guarded([&]() -> absl::Status {
     ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
-    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry, &budget_));
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
     return absl::OkStatus();
   }));
@@ -639,7 +652,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   last.set_stop_reason(StopReasonToProto(result->stop));
   {
     // This call holds the claim: the revision verified is the one it reached.
-    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry));
+    ASSIGN_OR_RETURN(const CachedStats stats,
+                     StatsOf(context, &aborting_, *entry, /*budget=*/nullptr));
     if (!stats.stats.conflict_free || !stats.stats.maximal) {
       return absl::InternalError(absl::StrFormat(
           "tuning left a packing that failed verification at revision %d (conflict_free = %s, "

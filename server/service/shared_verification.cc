@@ -1,5 +1,6 @@
 #include "server/service/shared_verification.h"
 
+#include <algorithm>
 #include <chrono>
 #include <utility>
 
@@ -12,21 +13,30 @@ constexpr auto kStopPoll = std::chrono::milliseconds(10);
 }  // namespace
 
 absl::StatusOr<CachedStats> SharedVerification::AtLeast(int64_t revision, const VerifyFn& verify,
-                                                        const StopFn& stop) {
+                                                        const StopFn& stop, bool yield) {
+  using Clock = std::chrono::steady_clock;
   std::unique_lock<std::mutex> lock(mu_);
   while (true) {
     if (cached_.has_value() && cached_->revision >= revision) return *cached_;
-    if (!running_) break;
-    // The verification in flight may or may not cover `revision`; either way wait for it: if it
-    // does not, this caller verifies next, so at most one verification runs.
-    done_.wait_for(lock, kStopPoll);
+    if (running_) {
+      // The verification in flight may or may not cover `revision`; either way wait for it: if
+      // it does not, this caller verifies next, so at most one verification runs.
+      done_.wait_for(lock, kStopPoll);
+    } else {
+      const Clock::time_point ready = last_end_ + last_duration_;
+      if (!yield || Clock::now() >= ready) break;
+      done_.wait_until(lock, std::min(ready, Clock::now() + kStopPoll));
+    }
     if (absl::Status s = stop(); !s.ok()) return s;
   }
   running_ = true;
   ++runs_;
   lock.unlock();
+  const Clock::time_point start = Clock::now();
   absl::StatusOr<CachedStats> result = verify();
   lock.lock();
+  last_end_ = Clock::now();
+  last_duration_ = last_end_ - start;
   running_ = false;
   if (result.ok()) PutLocked(*result);
   done_.notify_all();

@@ -5,6 +5,7 @@
 #ifndef DISKTUNE_SERVER_SERVICE_SHARED_VERIFICATION_H_
 #define DISKTUNE_SERVER_SERVICE_SHARED_VERIFICATION_H_
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -35,8 +36,11 @@ class SharedVerification {
   // Figures of revision `revision` or a later one: the cached ones when they are that recent,
   // else those of the verification in flight when it is (joined), else of a verification this
   // caller runs once the one in flight has ended. A verification that fails is not shared: each
-  // waiter then tries again, one of them verifying.
-  absl::StatusOr<CachedStats> AtLeast(int64_t revision, const VerifyFn& verify, const StopFn& stop);
+  // waiter then tries again, one of them verifying. With `yield` (a Tune is running on the
+  // session), a new verification starts no sooner than the last one took after it ended: readers
+  // take at most half a core from the Tune, and wait longer instead.
+  absl::StatusOr<CachedStats> AtLeast(int64_t revision, const VerifyFn& verify, const StopFn& stop,
+                                      bool yield = false);
 
   // Figures known without verifying (the create's own verification); kept if newer.
   void Put(CachedStats stats);
@@ -50,9 +54,11 @@ class SharedVerification {
 
   mutable std::mutex mu_;
   std::condition_variable done_;
-  std::optional<CachedStats> cached_;  // guarded by mu_
-  bool running_ = false;               // guarded by mu_
-  int64_t runs_ = 0;                   // guarded by mu_
+  std::optional<CachedStats> cached_;                    // guarded by mu_
+  bool running_ = false;                                 // guarded by mu_
+  std::chrono::steady_clock::time_point last_end_;       // guarded by mu_
+  std::chrono::steady_clock::duration last_duration_{};  // guarded by mu_
+  int64_t runs_ = 0;                                     // guarded by mu_
 };
 
 }  // namespace disktune

@@ -158,3 +158,32 @@ TEST(SharedVerificationTest, AWaiterWhoseCallEndsStopsWaiting) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+// While a Tune runs (yield), readers' verifications take at most half the time: the next starts
+// no sooner than the last one took after it ended.
+TEST(SharedVerificationTest, ReadersYieldingToATuneLeaveGapsAsLongAsTheVerifications) {
+  SharedVerification verification;
+  const auto verify_at = [](int64_t revision) {
+    return [revision]() -> absl::StatusOr<CachedStats> {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      CachedStats stats;
+      stats.revision = revision;
+      return stats;
+    };
+  };
+  const auto never_stop = [] { return absl::OkStatus(); };
+  ASSERT_TRUE(verification.AtLeast(1, verify_at(1), never_stop, /*yield=*/true).ok());
+  auto start = std::chrono::steady_clock::now();
+  ASSERT_TRUE(verification.AtLeast(2, verify_at(2), never_stop, /*yield=*/true).ok());
+  // 100 ms of gap, then 100 ms of verification.
+  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(190));
+  start = std::chrono::steady_clock::now();
+  ASSERT_TRUE(verification.AtLeast(3, verify_at(3), never_stop, /*yield=*/false).ok());
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(180));
+}
+
+}  // namespace
+}  // namespace disktune
