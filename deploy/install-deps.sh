@@ -15,6 +15,7 @@ case "$mode" in
       libcgal-dev libgmp-dev libmpfr-dev libboost-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       libcli11-dev libcairo2-dev
+      python3-grpcio python3-protobuf
     )
     ;;
   runtime)
