@@ -52,10 +52,16 @@ int main(int argc, char** argv) {
   app.add_option("--max-disks-per-session", options.max_disks_per_session,
                  "refuse packings estimated to hold more disks")
       ->capture_default_str();
-  app.add_option("--max-sessions", options.max_sessions, "most sessions held at once")
+  app.add_option("--max-sessions", options.max_sessions,
+                 "most sessions held at once, creates in flight included")
       ->capture_default_str();
   app.add_option("--max-message-bytes", options.max_message_bytes,
                  "largest request or response message")
+      ->capture_default_str();
+  app.add_option("--max-memory-bytes", options.max_memory_bytes,
+                 "memory for the sessions held and the calls in flight together (each call "
+                 "reserves its estimated peak; over it: RESOURCE_EXHAUSTED before any work); "
+                 "default 75% of the cgroup memory limit, else of the physical memory")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
@@ -80,8 +86,10 @@ int main(int argc, char** argv) {
               << " (address in use or malformed?)\n";
     return 1;
   }
+  disktune::SetServingStatus(*server, true);
   const std::string host = options.address.substr(0, options.address.rfind(':'));
-  std::cout << "disktuned listening on " << host << ":" << port << std::endl;
+  std::cout << "disktuned listening on " << host << ":" << port << " (memory budget "
+            << options.max_memory_bytes << " bytes)" << std::endl;
   if (!port_file.empty() && !WritePortFile(port_file, port)) {
     std::cerr << "disktuned: could not write the port file " << port_file << "\n";
     server->Shutdown();
@@ -93,6 +101,8 @@ int main(int argc, char** argv) {
   }
   std::cout << "disktuned: signal " << signal_number
             << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;
+  // Probes see NOT_SERVING (for "" and the service) from now on, until the server stops.
+  disktune::SetServingStatus(*server, false);
   // In-flight calls get 10 s to finish; then gRPC cancels them. Shutdown blocks, so it runs
   // beside this thread, which keeps listening for a second signal.
   std::atomic<bool> drained{false};

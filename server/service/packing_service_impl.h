@@ -11,6 +11,8 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
+#include "grpcpp/server.h"
+#include "server/service/memory_budget.h"
 #include "server/service/server_options.h"
 #include "server/service/session_store.h"
 
@@ -62,6 +64,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
+  // Bytes of the memory budget reserved now: sessions held and calls in flight, as estimated.
+  int64_t memory_in_use() const { return budget_.in_use(); }
+  // The budget itself, for an embedding program (or a test) that allocates beside the service.
+  MemoryBudget& memory_budget() { return budget_; }
 
   // Stops every running call at its next check (a few milliseconds) with UNAVAILABLE, and every
   // later one likewise; for a second stop signal while the server drains. Thread-safe.
@@ -88,6 +94,8 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                                                        std::string* id = nullptr) const;
 
   const ServerOptions options_;
+  // Before store_: the sessions' reservations are released into it when the store goes.
+  mutable MemoryBudget budget_;
   SessionStore store_;
   std::atomic<bool> aborting_{false};
 };
@@ -99,6 +107,12 @@ absl::StatusOr<int> PeriodogramMaxFrequency(int64_t disk_count, int requested);
 // OK when Analyze's spectrum image at `max_frequency` (floats, (2m + 1)^2) fits a message of
 // `max_message_bytes`; else RESOURCE_EXHAUSTED naming the largest max_frequency that does.
 absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes);
+
+// Sets grpc.health.v1's answer for "" (the whole server) and for "disktune.v1.PackingService":
+// SERVING once the server runs, NOT_SERVING from the start of a drain, so that probes and load
+// balancers stop sending work. `server` needs the default health service
+// (grpc::EnableDefaultHealthCheckService before it was built); without it this does nothing.
+void SetServingStatus(grpc::Server& server, bool serving);
 
 // "sessions/{id}" -> id; INVALID_ARGUMENT naming `field` otherwise.
 absl::StatusOr<std::string> ParseSessionName(absl::string_view name, absl::string_view field);

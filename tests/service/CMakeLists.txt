@@ -12,3 +12,6 @@ target_link_libraries(alloc_failure_tests PRIVATE disktune_service GTest::gtest 
 gtest_discover_tests(alloc_failure_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
 # The replacement operator delete frees what the replacement operator new took from malloc.
 target_compile_options(alloc_failure_tests PRIVATE -Wno-mismatched-new-delete)
+# api_documentation_test reads the API's comments.
+target_compile_definitions(service_tests PRIVATE
+                           DISKTUNE_PROTO_DIR="${PROJECT_SOURCE_DIR}/proto/disktune/v1")
