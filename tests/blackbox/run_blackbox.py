@@ -1,0 +1,869 @@
+#!/usr/bin/python3
+"""Black-box tests of disktuned: a Python grpcio client built from proto/disktune/v1 against the
+real server binary, started here on a free loopback port and stopped at the end.
+
+    /usr/bin/python3 run_blackbox.py --server build/server/service/disktuned \
+        --stubs build/proto/gen_py [unittest options, e.g. -v or a test name]
+
+Registered in ctest as `blackbox` (ctest -L blackbox). Plain unittest, no pytest. Every call has
+a deadline; the whole suite takes about a minute or less.
+"""
+
+import argparse
+import importlib.util
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+ARGS = None  # filled in by main()
+SUITE_LIMIT = 90.0  # seconds: past this the watchdog kills the servers and fails the run
+SERVERS = []  # every Server started, for the watchdog
+
+# Deadlines (seconds). Small calls get SHORT, creates and tunes of the sizes used here LONG.
+SHORT = 10.0
+LONG = 30.0
+
+
+def load_stubs(stub_dir):
+    """Imports the generated modules. grpc/health/v1/health_pb2.py cannot be imported as
+    grpc.health... (the installed grpc package shadows the generated folder), so it is loaded from
+    its file and called through a generic stub."""
+    sys.path.insert(0, stub_dir)
+    global grpc, pb, svc, svc_grpc, health_pb2, empty_pb2
+    import grpc  # noqa: F401
+    from disktune.v1 import packing_pb2 as pb
+    from disktune.v1 import packing_service_pb2 as svc
+    from disktune.v1 import packing_service_pb2_grpc as svc_grpc
+    from google.protobuf import empty_pb2  # noqa: F401
+    path = os.path.join(stub_dir, "grpc", "health", "v1", "health_pb2.py")
+    spec = importlib.util.spec_from_file_location("disktune_blackbox_health_pb2", path)
+    health_pb2 = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(health_pb2)
+
+
+def die_with_parent():
+    """In the child before exec: SIGKILL when this runner dies (ctest's timeout included), so no
+    disktuned outlives the suite."""
+    import ctypes
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def start_watchdog():
+    def fire():
+        print(f"black-box suite: over {SUITE_LIMIT:.0f} s, killing the servers", file=sys.stderr)
+        for server in SERVERS:
+            server.kill()
+        os._exit(1)
+
+    timer = threading.Timer(SUITE_LIMIT, fire)
+    timer.daemon = True
+    timer.start()
+
+
+class Server:
+    """One disktuned process on 127.0.0.1, its port picked by the server itself (port 0, reported
+    through --port-file: no race with other processes for the port)."""
+
+    def __init__(self, *extra_args):
+        self.tmp = tempfile.TemporaryDirectory(prefix="disktune-blackbox-")
+        port_file = os.path.join(self.tmp.name, "port")
+        self.log_path = os.path.join(self.tmp.name, "server.log")
+        self.log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(
+            [ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file, *extra_args],
+            stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
+        SERVERS.append(self)
+        deadline = time.monotonic() + 15
+        port = None
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"disktuned exited with {self.proc.returncode}: {self.output()}")
+            try:
+                with open(port_file) as f:
+                    text = f.read().strip()
+                if text:
+                    port = int(text)
+                    break
+            except (FileNotFoundError, ValueError):
+                pass
+            time.sleep(0.02)
+        if port is None:
+            self.kill()
+            raise RuntimeError("disktuned wrote no port within 15 s")
+        self.address = f"127.0.0.1:{port}"
+        self.channel = grpc.insecure_channel(self.address)
+        self.stub = svc_grpc.PackingServiceStub(self.channel)
+        self.health_check = self.channel.unary_unary(
+            "/grpc.health.v1.Health/Check",
+            request_serializer=health_pb2.HealthCheckRequest.SerializeToString,
+            response_deserializer=health_pb2.HealthCheckResponse.FromString)
+        # Wait for health: SERVING for "".
+        while True:
+            try:
+                r = self.health_check(health_pb2.HealthCheckRequest(service=""), timeout=1)
+                if r.status == health_pb2.HealthCheckResponse.SERVING:
+                    break
+            except grpc.RpcError:
+                pass
+            if time.monotonic() > deadline:
+                self.kill()
+                raise RuntimeError("disktuned not SERVING within 15 s")
+            time.sleep(0.05)
+
+    def output(self):
+        self.log.flush()
+        with open(self.log_path, "rb") as f:
+            return f.read().decode(errors="replace")
+
+    def stop(self):
+        """SIGTERM (drains, should exit 0); SIGKILL after 12 s. Returns the exit status."""
+        self.channel.close()
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=12)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        self.log.close()
+        code = self.proc.returncode
+        self.tmp.cleanup()
+        return code
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def torus(side=1.0):
+    return pb.Domain(periodic_square=pb.PeriodicSquare(side=side))
+
+
+def polygon(wkt):
+    return pb.Domain(polygon=pb.PolygonWkt(wkt=wkt))
+
+
+def uniform(r):
+    return pb.Sizing(uniform=pb.UniformSizing(radius=r))
+
+
+def session(domain, sizing, seed=None, conforming=False):
+    s = pb.Session(domain=domain, sizing=sizing, boundary_conforming=conforming)
+    if seed is not None:
+        s.seed = seed
+    return s
+
+
+def create_req(domain, sizing, session_id="", seed=1, conforming=False):
+    return svc.CreateSessionRequest(session=session(domain, sizing, seed, conforming),
+                                    session_id=session_id)
+
+
+def disks_for(r, area=1.0):
+    """About how many MPS disks (density 0.547) of radius r fill the area."""
+    return 0.547 * area * 4 / (math.pi * r * r)
+
+
+def radius_for(n, area=1.0):
+    return math.sqrt(0.547 * area * 4 / (math.pi * n))
+
+
+SQUARE = "POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))"
+
+
+class ServiceTestCase(unittest.TestCase):
+    """Helpers shared by the cases."""
+
+    def assertStatus(self, call, code, *fragments, forbid=()):
+        """call() must fail with `code`; the message must contain every fragment (and none of
+        `forbid`). Returns the message."""
+        with self.assertRaises(grpc.RpcError) as cm:
+            result = call()
+            # A streaming call fails when read.
+            if hasattr(result, "__iter__") and not isinstance(result, (str, bytes)):
+                for _ in result:
+                    pass
+        err = cm.exception
+        message = err.details() or ""
+        self.assertEqual(err.code(), code, f"message: {message!r}")
+        for fragment in fragments:
+            self.assertIn(fragment, message)
+        for fragment in forbid:
+            self.assertNotIn(fragment, message)
+        return message
+
+    def assertVerified(self, stats, msg=""):
+        self.assertTrue(stats.conflict_free, f"{msg} not conflict-free: {stats}")
+        self.assertTrue(stats.maximal, f"{msg} not maximal: {stats}")
+        self.assertEqual(stats.conflict_count, 0, msg)
+        self.assertGreaterEqual(stats.min_distance_ratio, 1 - 1e-9, msg)
+        self.assertLessEqual(stats.max_gap_ratio, 1 + 1e-9, msg)
+        self.assertGreater(stats.disk_count, 0, msg)
+        self.assertGreater(stats.density, 0.25, msg)
+        self.assertLess(stats.density, 0.91, msg)
+
+
+class PackingServiceTest(ServiceTestCase):
+    """Against one server with default options. A base session is created first and must be
+    intact (same revision, verified) after the malformed requests."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server()
+        cls.stub = cls.server.stub
+        cls.base = cls.stub.CreateSession(
+            create_req(torus(), uniform(0.01), session_id="base", seed=7), timeout=LONG)
+
+    @classmethod
+    def tearDownClass(cls):
+        code = cls.server.stop()
+        if code != 0:
+            raise AssertionError(f"disktuned exited {code} on SIGTERM (expected 0)")
+
+    def setUp(self):
+        self.created = []
+
+    def tearDown(self):
+        for name in self.created:
+            try:
+                self.stub.DeleteSession(svc.DeleteSessionRequest(name=name), timeout=SHORT)
+            except grpc.RpcError:
+                pass
+
+    def create(self, req, timeout=LONG):
+        s = self.stub.CreateSession(req, timeout=timeout)
+        self.created.append(s.name)
+        return s
+
+    def assertBaseIntact(self):
+        got = self.stub.GetSession(svc.GetSessionRequest(name="sessions/base"), timeout=SHORT)
+        self.assertEqual(got.revision, self.base.revision)
+        stats = self.stub.GetStats(svc.GetStatsRequest(name="sessions/base"), timeout=SHORT)
+        self.assertEqual(stats.revision, self.base.revision)
+        self.assertEqual(stats.disk_count, self.base.stats.disk_count)
+        self.assertEqual(stats.density, self.base.stats.density)
+        self.assertVerified(stats, "base after malformed requests")
+
+    # ---- malformed input -------------------------------------------------------------------
+
+    def test_base_session(self):
+        self.assertEqual(self.base.name, "sessions/base")
+        self.assertEqual(self.base.revision, 1)
+        self.assertEqual(self.base.seed, 7)
+        self.assertVerified(self.base.stats, "base")
+
+    # (A digit first is a well-formed id in a name: server-chosen ids are 16 hex digits.)
+    BAD_NAMES = ["", "base", "sessions/", "sessions/Base", "sessions/-abc", "sessions/a/b",
+                 "session/base", "sessions/" + "a" * 64, "sessions/a_b", "sessions/a b",
+                 "sessions/a\x00z", "sessions/\x1b[2J"]
+
+    def test_bad_names_every_rpc(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+        calls = {
+            "GetSession": lambda n: self.stub.GetSession(svc.GetSessionRequest(name=n),
+                                                         timeout=SHORT),
+            "DeleteSession": lambda n: self.stub.DeleteSession(
+                svc.DeleteSessionRequest(name=n), timeout=SHORT),
+            "GetStats": lambda n: self.stub.GetStats(svc.GetStatsRequest(name=n), timeout=SHORT),
+            "StreamPoints": lambda n: self.stub.StreamPoints(svc.StreamPointsRequest(name=n),
+                                                             timeout=SHORT),
+            "Tune": lambda n: self.stub.Tune(svc.TuneRequest(name=n, target_density=0.6),
+                                             timeout=SHORT),
+            "GetMesh": lambda n: self.stub.GetMesh(svc.GetMeshRequest(name=n), timeout=SHORT),
+            "Analyze": lambda n: self.stub.Analyze(svc.AnalyzeRequest(name=n), timeout=SHORT),
+        }
+        for rpc, call in calls.items():
+            for name in self.BAD_NAMES:
+                with self.subTest(rpc=rpc, name=name):
+                    message = self.assertStatus(lambda: call(name), INVALID,
+                                                forbid=["\x00", "\x1b"])
+                    self.assertIn('name must be "sessions/{id}"', message)
+                    # The name is echoed, C-escaped (and cut when long).
+                    echo = name[:40].replace("\x00", "\\x00").replace("\x1b", "\\x1b")
+                    self.assertIn(f'got "{echo}', message)
+            with self.subTest(rpc=rpc, name="sessions/nope"):
+                self.assertStatus(lambda: call("sessions/nope"), grpc.StatusCode.NOT_FOUND,
+                                  "sessions/nope")
+        self.assertBaseIntact()
+
+    def test_bad_session_ids(self):
+        for sid in ["Base", "1abc", "a_b", "a" * 64, "-a", "a\x00b"]:
+            with self.subTest(session_id=sid):
+                message = self.assertStatus(
+                    lambda: self.stub.CreateSession(create_req(torus(), uniform(0.05), sid),
+                                                    timeout=SHORT),
+                    grpc.StatusCode.INVALID_ARGUMENT, "session_id", "[a-z][a-z0-9-]{0,62}",
+                    forbid=["\x00"])
+                if "\x00" in sid:
+                    # C-style hex escape; the b after \x00 is escaped too (\x62), as a hex
+                    # digit there would read as part of the escape.
+                    self.assertIn('"a\\x00\\x62"', message)
+        self.assertStatus(
+            lambda: self.stub.CreateSession(create_req(torus(), uniform(0.05), "base"),
+                                            timeout=SHORT),
+            grpc.StatusCode.ALREADY_EXISTS, "sessions/base")
+        self.assertBaseIntact()
+
+    def test_bad_radii_and_domains(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+        cases = [
+            ("radius nan", torus(), uniform(float("nan")), ["radius", "nan"]),
+            ("radius inf", torus(), uniform(float("inf")), ["radius", "inf"]),
+            ("radius -inf", torus(), uniform(float("-inf")), ["radius"]),
+            ("radius negative", torus(), uniform(-0.01), ["radius", "> 0", "-0.01"]),
+            ("radius zero", torus(), uniform(0.0), ["radius", "> 0"]),
+            ("side nan", torus(float("nan")), uniform(0.01), ["side", "nan"]),
+            ("side negative", torus(-1.0), uniform(0.01), ["side", "> 0"]),
+            ("side inf", torus(float("inf")), uniform(0.01), ["side", "inf"]),
+            ("no domain", pb.Domain(), uniform(0.01), ["domain"]),
+            ("no sizing", torus(), pb.Sizing(), ["sizing"]),
+            ("linear steeper than 1-Lipschitz", torus(),
+             pb.Sizing(linear=pb.LinearSizing(origin_x=0, origin_y=0, r0=0.02, gradient_x=1.5,
+                                              gradient_y=0, r_min=0.01, r_max=0.05)),
+             ["gradient", "1"]),
+            ("radial steeper than 1-Lipschitz", torus(),
+             pb.Sizing(radial=pb.RadialSizing(center_x=0.5, center_y=0.5, r_center=0.01,
+                                              slope=2.0, r_min=0.01, r_max=0.05)),
+             ["slope", "1"]),
+            ("radial r_min > r_max", torus(),
+             pb.Sizing(radial=pb.RadialSizing(center_x=0.5, center_y=0.5, r_center=0.01,
+                                              slope=0.1, r_min=0.05, r_max=0.01)),
+             ["r_min", "r_max"]),
+            ("grid steeper than 1-Lipschitz", polygon(SQUARE),
+             pb.Sizing(grid=pb.GridSizing(min_x=0, min_y=0, max_x=1, max_y=1, nx=2, ny=2,
+                                          values=[0.01, 2.0, 0.01, 2.0])),
+             ["1-Lipschitz"]),
+            ("grid wrong value count", polygon(SQUARE),
+             pb.Sizing(grid=pb.GridSizing(min_x=0, min_y=0, max_x=1, max_y=1, nx=2, ny=2,
+                                          values=[0.01, 0.01, 0.01])),
+             ["values", "4"]),
+        ]
+        for label, domain, sizing, fragments in cases:
+            with self.subTest(label):
+                self.assertStatus(
+                    lambda: self.stub.CreateSession(
+                        svc.CreateSessionRequest(session=session(domain, sizing, 1)),
+                        timeout=SHORT),
+                    INVALID, *fragments)
+        self.assertStatus(
+            lambda: self.stub.CreateSession(svc.CreateSessionRequest(), timeout=SHORT),
+            INVALID, "session is required")
+        self.assertStatus(
+            lambda: self.stub.CreateSession(
+                create_req(torus(), uniform(0.02), conforming=True), timeout=SHORT),
+            INVALID, "boundary_conforming", "torus")
+        self.assertBaseIntact()
+
+    def test_bad_wkt(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+        cases = [
+            ("unterminated", "POLYGON ((0 0, 1 0, 1 1",
+             ["session.domain.polygon.wkt", "position 23", "end of text"]),
+            ("not a number", "POLYGON ((0 0, 1 x, 1 1, 0 1))",
+             ["session.domain.polygon.wkt", "position 17", "'x'", "y coordinate"]),
+            ("unknown keyword", "TRIANGLE ((0 0, 1 0, 1 1))", ["wkt", "POLYGON"]),
+            ("empty", "", ["wkt"]),
+            ("two vertices", "POLYGON ((0 0, 1 0, 0 0))", ["wkt", "ring", "3"]),
+            ("self-intersecting bowtie", "POLYGON ((0 0, 1 1, 1 0, 0 1, 0 0))",
+             ["wkt", "outer ring of polygon 0 intersects itself at (0.5, 0.5)",
+              "edges 0 and 2"]),
+            ("zero area", "POLYGON ((0 0, 1 0, 2 0, 0 0))",
+             ["wkt", "outer ring of polygon 0 has zero area"]),
+            ("hole outside", "POLYGON ((0 0, 1 0, 1 1, 0 1), (2 2, 3 2, 3 3, 2 3))",
+             ["wkt", "hole 1 of polygon 0 lies outside its outer ring"]),
+            ("crossing rings", "POLYGON ((0 0, 4 0, 4 4, 0 4), (1 1, 5 1, 5 2, 1 2))",
+             ["wkt", "polygon 0"]),
+            ("nan coordinate", "POLYGON ((0 0, 1 0, nan 1, 0 1))", ["wkt"]),
+            ("trailing garbage", SQUARE + " xyz", ["wkt"]),
+        ]
+        for label, wkt, fragments in cases:
+            with self.subTest(label):
+                self.assertStatus(
+                    lambda: self.stub.CreateSession(create_req(polygon(wkt), uniform(0.05)),
+                                                    timeout=SHORT),
+                    INVALID, *fragments)
+        self.assertBaseIntact()
+
+    def test_bad_list_requests(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+        self.assertStatus(
+            lambda: self.stub.ListSessions(svc.ListSessionsRequest(page_size=-1), timeout=SHORT),
+            INVALID, "page_size", "-1")
+        import base64
+        forged = base64.urlsafe_b64encode(b"sessions/zzz").decode()
+        for token in ["garbage", "!!!", forged, "a\x00b", "c2Vzc2lvbnM"]:
+            with self.subTest(token=token):
+                self.assertStatus(
+                    lambda: self.stub.ListSessions(svc.ListSessionsRequest(page_token=token),
+                                                   timeout=SHORT),
+                    INVALID, "page_token is not a token this server issued",
+                    "next_page_token", forbid=["\x00"])
+        self.assertBaseIntact()
+
+    def test_bad_tune_requests(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+
+        def tune(**kw):
+            kw.setdefault("name", "sessions/base")
+            kw.setdefault("target_density", 0.6)
+            return lambda: self.stub.Tune(svc.TuneRequest(**kw), timeout=SHORT)
+
+        self.assertStatus(tune(phase="inject_magic"), INVALID, "phase", "inject_magic",
+                          "inject_void_diameter", "eject_crystal_growth")
+        message = self.assertStatus(tune(phase="inject\x00void"), INVALID, "phase",
+                                    "inject\\x00void", forbid=["\x00"])
+        self.assertNotIn("\x00", message)
+        self.assertStatus(tune(phase="\x01\x7f\n"), INVALID, "phase", "\\x01",
+                          forbid=["\x01", "\x7f"])
+        self.assertStatus(tune(phase="x" * 1000), INVALID, "phase", "...",
+                          forbid=["x" * 200])
+        for target in [float("nan"), float("inf"), -0.5, 0.0, 0.1, 0.3, 0.95, 1.0]:
+            with self.subTest(target=target):
+                self.assertStatus(tune(target_density=target), INVALID, "target_density",
+                                  "0.3022", "0.9068")
+        self.assertStatus(tune(max_attempts=-1), INVALID, "max_attempts")
+        self.assertStatus(tune(max_changes=-5), INVALID, "max_changes")
+        for secs in [-1.0, float("nan"), float("inf"), 4e7]:
+            with self.subTest(max_seconds=secs):
+                self.assertStatus(tune(max_seconds=secs), INVALID, "max_seconds")
+        # A phase that moves the wrong way for the target (base is at ~0.547).
+        self.assertStatus(tune(target_density=0.8, phase="eject_void_diameter"), INVALID,
+                          "eject_void_diameter")
+        self.assertStatus(tune(target_density=0.35, phase="inject_void_diameter"), INVALID,
+                          "inject_void_diameter")
+        self.assertBaseIntact()
+
+    def test_bad_analyze_requests(self):
+        INVALID = grpc.StatusCode.INVALID_ARGUMENT
+
+        def analyze(**kw):
+            return lambda: self.stub.Analyze(svc.AnalyzeRequest(name="sessions/base", **kw),
+                                             timeout=SHORT)
+
+        self.assertStatus(analyze(max_frequency=-1), INVALID, "max_frequency")
+        self.assertStatus(analyze(rdf_bins=-1), INVALID, "rdf_bins")
+        self.assertStatus(analyze(rdf_bins=100001), INVALID, "rdf_bins", "100000")
+        for d in [float("nan"), -1.0, float("inf")]:
+            with self.subTest(rdf_max_distance=d):
+                self.assertStatus(analyze(rdf_max_distance=d), INVALID, "rdf_max_distance")
+        self.assertStatus(analyze(rdf_max_distance=1000.0), grpc.StatusCode.FAILED_PRECONDITION,
+                          "exceeds half the torus side", "at most")
+        self.assertBaseIntact()
+
+    # ---- round trip ------------------------------------------------------------------------
+
+    def test_create_get_list_delete_round_trip_with_paging(self):
+        ids = [f"rt-{i:02d}" for i in range(7)]
+        made = {}
+        for i, sid in enumerate(ids):
+            s = self.create(create_req(torus(), uniform(0.05), sid, seed=100 + i))
+            self.assertEqual(s.name, f"sessions/{sid}")
+            self.assertEqual(s.revision, 1)
+            self.assertEqual(s.seed, 100 + i)
+            self.assertVerified(s.stats, sid)
+            self.assertEqual(s.stats.revision, 1)
+            self.assertTrue(s.HasField("create_time"))
+            made[s.name] = s
+        # A server-chosen id: 16 hex digits.
+        auto = self.create(create_req(torus(), uniform(0.05)))
+        self.assertRegex(auto.name, r"^sessions/[0-9a-f]{16}$")
+        # Get: the same session.
+        for name, s in made.items():
+            got = self.stub.GetSession(svc.GetSessionRequest(name=name), timeout=SHORT)
+            self.assertEqual(got.name, name)
+            self.assertEqual(got.seed, s.seed)
+            self.assertEqual(got.stats.disk_count, s.stats.disk_count)
+            self.assertEqual(got.domain, s.domain)
+            self.assertEqual(got.sizing, s.sizing)
+        # Points: the count from stats, one consistent revision.
+        chunks = list(self.stub.StreamPoints(svc.StreamPointsRequest(name="sessions/rt-00"),
+                                             timeout=SHORT))
+        total = sum(len(c.xyr) for c in chunks) // 3
+        self.assertEqual(total, made["sessions/rt-00"].stats.disk_count)
+        self.assertEqual({c.revision for c in chunks}, {1})
+        # Same seed, same packing.
+        again = self.create(create_req(torus(), uniform(0.05), "rt-copy", seed=100))
+        chunks2 = list(self.stub.StreamPoints(svc.StreamPointsRequest(name=again.name),
+                                              timeout=SHORT))
+        self.assertEqual([list(c.xyr) for c in chunks], [list(c.xyr) for c in chunks2])
+        # List with page_size 3: every session once, in id order, tokens chain to the end.
+        names, token, pages = [], "", 0
+        while True:
+            page = self.stub.ListSessions(
+                svc.ListSessionsRequest(page_size=3, page_token=token), timeout=SHORT)
+            self.assertLessEqual(len(page.sessions), 3)
+            names += [s.name for s in page.sessions]
+            pages += 1
+            token = page.next_page_token
+            if not token:
+                break
+            self.assertLess(pages, 20, "paging does not end")
+        self.assertEqual(names, sorted(names))
+        self.assertEqual(len(names), len(set(names)))
+        for name in list(made) + [auto.name, again.name, "sessions/base"]:
+            self.assertIn(name, names)
+        self.assertGreaterEqual(pages, 4)
+        # Default page size holds all of them.
+        everything = self.stub.ListSessions(svc.ListSessionsRequest(), timeout=SHORT)
+        self.assertEqual([s.name for s in everything.sessions], names)
+        self.assertEqual(everything.next_page_token, "")
+        # Delete: gone from Get and List; a second delete is NOT_FOUND.
+        for name in made:
+            self.stub.DeleteSession(svc.DeleteSessionRequest(name=name), timeout=SHORT)
+            self.assertStatus(
+                lambda: self.stub.GetSession(svc.GetSessionRequest(name=name), timeout=SHORT),
+                grpc.StatusCode.NOT_FOUND, name)
+            self.assertStatus(
+                lambda: self.stub.DeleteSession(svc.DeleteSessionRequest(name=name),
+                                                timeout=SHORT),
+                grpc.StatusCode.NOT_FOUND, name)
+        left = self.stub.ListSessions(svc.ListSessionsRequest(page_size=1000), timeout=SHORT)
+        left_names = {s.name for s in left.sessions}
+        for name in made:
+            self.assertNotIn(name, left_names)
+        self.assertIn("sessions/base", left_names)
+        # The id is free again.
+        self.create(create_req(torus(), uniform(0.05), "rt-00", seed=1))
+
+    # ---- tuning ----------------------------------------------------------------------------
+
+    def test_tune_streams_progress_and_final_verified_stats(self):
+        # About 43,000 disks ejected down to 0.40: about a second, a dozen progress messages.
+        s = self.create(create_req(torus(), uniform(0.004), "tune-down", seed=3))
+        progress = list(self.stub.Tune(
+            svc.TuneRequest(name=s.name, target_density=0.40, max_seconds=8), timeout=LONG))
+        self.assertGreaterEqual(len(progress), 3, "too few progress messages")
+        revisions = [p.revision for p in progress]
+        self.assertEqual(revisions, sorted(revisions), "revisions must not decrease")
+        self.assertGreaterEqual(revisions[0], 1)
+        for p in progress[:-1]:
+            self.assertFalse(p.done)
+            self.assertEqual(p.stop_reason, svc.STOP_REASON_UNSPECIFIED)
+        attempts = [p.attempts for p in progress]
+        self.assertEqual(attempts, sorted(attempts))
+        final = progress[-1]
+        self.assertTrue(final.done)
+        self.assertIn(final.stop_reason, (svc.TARGET_REACHED, svc.SATURATED,
+                                          svc.BUDGET_EXHAUSTED))
+        self.assertTrue(final.HasField("stats"))
+        self.assertVerified(final.stats, "final tune stats")
+        self.assertEqual(final.stats.revision, final.revision)
+        self.assertEqual(final.stats.disk_count, final.disk_count)
+        self.assertAlmostEqual(final.stats.density, final.density, places=12)
+        self.assertLess(final.density, s.stats.density)
+        self.assertGreater(final.ejected, 0)
+        self.assertEqual(final.disk_count, s.stats.disk_count + final.injected - final.ejected)
+        self.assertGreater(final.revision, 1)
+        if final.stop_reason == svc.TARGET_REACHED:
+            one_disk = math.pi * 0.004 ** 2 / 4
+            self.assertLessEqual(abs(final.density - 0.40), one_disk + 1e-12)
+        stats = self.stub.GetStats(svc.GetStatsRequest(name=s.name), timeout=SHORT)
+        self.assertEqual(stats.revision, final.revision)
+        self.assertEqual(stats.disk_count, final.disk_count)
+        self.assertVerified(stats)
+
+    def test_get_stats_from_8_threads_during_tune(self):
+        s = self.create(create_req(torus(), uniform(0.004), "tune-readers", seed=5))
+        stop = threading.Event()
+        results = [[] for _ in range(8)]
+        errors = []
+
+        def reader(i):
+            try:
+                while not stop.is_set():
+                    st = self.stub.GetStats(svc.GetStatsRequest(name=s.name), timeout=SHORT)
+                    results[i].append(st)
+            except Exception as e:  # noqa: BLE001 (reported below)
+                errors.append(f"reader {i}: {e!r}")
+
+        threads = [threading.Thread(target=reader, args=(i,)) for i in range(8)]
+        for t in threads:
+            t.start()
+        try:
+            progress = list(self.stub.Tune(
+                svc.TuneRequest(name=s.name, target_density=0.40, max_seconds=5), timeout=LONG))
+        finally:
+            time.sleep(0.1)
+            stop.set()
+            for t in threads:
+                t.join(timeout=SHORT + 2)
+        self.assertEqual(errors, [])
+        final = progress[-1]
+        self.assertTrue(final.done)
+        self.assertVerified(final.stats)
+        self.assertGreater(final.revision, 1)
+        seen = set()
+        for i, answers in enumerate(results):
+            self.assertGreater(len(answers), 0, f"reader {i} got no answer")
+            revs = [a.revision for a in answers]
+            self.assertEqual(revs, sorted(revs), f"reader {i}: revisions decreased")
+            for a in answers:
+                self.assertVerified(a, f"reader {i} revision {a.revision}")
+                self.assertLessEqual(a.revision, final.revision)
+                seen.add(a.revision)
+        print(f"\n  8 readers: {[len(a) for a in results]} answers, {len(seen)} revisions seen "
+              f"of {final.revision}; tune {final.elapsed_seconds:.2f} s", file=sys.stderr)
+        # The readers saw the tune move (more than the initial revision).
+        self.assertGreater(len(seen), 1, f"readers saw only revisions {sorted(seen)}")
+        self.assertIn(final.revision, seen)
+
+    def test_cancel_tune_midway(self):
+        s = self.create(create_req(torus(), uniform(0.004), "tune-cancel", seed=11))
+        call = self.stub.Tune(svc.TuneRequest(name=s.name, target_density=0.85, max_seconds=60),
+                              timeout=LONG)
+        got = []
+        for p in call:
+            got.append(p)
+            if len(got) == 3:
+                break
+        self.assertEqual(len(got), 3, "the tune ended before three progress messages")
+        self.assertFalse(got[-1].done)
+        t0 = time.monotonic()
+        call.cancel()
+        with self.assertRaises(grpc.RpcError) as cm:
+            for _ in call:
+                pass
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.CANCELLED)
+        self.assertLess(time.monotonic() - t0, 1.0)
+        # The server stops within tens of milliseconds: another Tune is soon accepted (it is
+        # ABORTED only while the first one runs).
+        t0 = time.monotonic()
+        while True:
+            try:
+                again = list(self.stub.Tune(
+                    svc.TuneRequest(name=s.name, target_density=0.85, max_attempts=1),
+                    timeout=SHORT))
+                break
+            except grpc.RpcError as e:
+                self.assertEqual(e.code(), grpc.StatusCode.ABORTED, e.details())
+                self.assertLess(time.monotonic() - t0, 1.0, "the cancelled tune still runs")
+                time.sleep(0.02)
+        stopped_after = time.monotonic() - t0
+        self.assertLess(stopped_after, 1.0)
+        self.assertTrue(again[-1].done)
+        stats = self.stub.GetStats(svc.GetStatsRequest(name=s.name), timeout=SHORT)
+        self.assertVerified(stats, "after cancel")
+        self.assertGreaterEqual(stats.revision, got[-1].revision)
+        self.assertGreaterEqual(stats.revision, 1)
+        self.assertEqual(stats.revision, again[-1].revision)
+
+    def test_tune_deadline(self):
+        s = self.create(create_req(torus(), uniform(0.004), "tune-deadline", seed=12))
+        t0 = time.monotonic()
+        self.assertStatus(
+            lambda: self.stub.Tune(svc.TuneRequest(name=s.name, target_density=0.85),
+                                   timeout=0.8),
+            grpc.StatusCode.DEADLINE_EXCEEDED)
+        self.assertLess(time.monotonic() - t0, 1.5)
+        stats = self.stub.GetStats(svc.GetStatsRequest(name=s.name), timeout=SHORT)
+        self.assertVerified(stats, "after deadline")
+        self.assertGreaterEqual(stats.revision, 1)
+
+    def test_second_tune_aborted_and_delete_aborted(self):
+        s = self.create(create_req(torus(), uniform(0.004), "tune-twice", seed=13))
+        call = self.stub.Tune(svc.TuneRequest(name=s.name, target_density=0.85, max_seconds=20),
+                              timeout=LONG)
+        next(call)
+        try:
+            self.assertStatus(
+                lambda: self.stub.Tune(svc.TuneRequest(name=s.name, target_density=0.85),
+                                       timeout=SHORT),
+                grpc.StatusCode.ABORTED, s.name)
+            self.assertStatus(
+                lambda: self.stub.DeleteSession(svc.DeleteSessionRequest(name=s.name),
+                                                timeout=SHORT),
+                grpc.StatusCode.ABORTED, s.name)
+        finally:
+            call.cancel()
+
+    # ---- deadlines on create -------------------------------------------------------------
+
+    def test_create_deadline_leaves_no_session(self):
+        # About 7 * 10^5 disks: seconds of work, far over the 0.3 s deadline.
+        r = radius_for(7e5)
+        t0 = time.monotonic()
+        self.assertStatus(
+            lambda: self.stub.CreateSession(create_req(torus(), uniform(r), "too-slow"),
+                                            timeout=0.3),
+            grpc.StatusCode.DEADLINE_EXCEEDED)
+        self.assertLess(time.monotonic() - t0, 1.0)
+
+        def listed():
+            page = self.stub.ListSessions(svc.ListSessionsRequest(page_size=1000), timeout=SHORT)
+            return "sessions/too-slow" in {x.name for x in page.sessions}
+
+        self.assertFalse(listed())
+        self.assertStatus(
+            lambda: self.stub.GetSession(svc.GetSessionRequest(name="sessions/too-slow"),
+                                         timeout=SHORT),
+            grpc.StatusCode.NOT_FOUND)
+        # The server gives up the work and the id: a create with it succeeds soon.
+        t0 = time.monotonic()
+        while True:
+            try:
+                self.create(create_req(torus(), uniform(0.05), "too-slow"), timeout=SHORT)
+                break
+            except grpc.RpcError as e:
+                self.assertEqual(e.code(), grpc.StatusCode.ALREADY_EXISTS, e.details())
+                self.assertLess(time.monotonic() - t0, 2.0, "the timed-out create holds its id")
+                time.sleep(0.05)
+        # Only the small session holds the id now.
+        got = self.stub.GetSession(svc.GetSessionRequest(name="sessions/too-slow"),
+                                   timeout=SHORT)
+        self.assertLess(got.stats.disk_count, 1000)
+
+    # ---- health and reflection -----------------------------------------------------------
+
+    def test_health(self):
+        for service in ["", "disktune.v1.PackingService"]:
+            with self.subTest(service=service):
+                r = self.server.health_check(health_pb2.HealthCheckRequest(service=service),
+                                             timeout=SHORT)
+                self.assertEqual(r.status, health_pb2.HealthCheckResponse.SERVING)
+        self.assertStatus(
+            lambda: self.server.health_check(
+                health_pb2.HealthCheckRequest(service="no.such.Service"), timeout=SHORT),
+            grpc.StatusCode.NOT_FOUND)
+
+    def test_reflection_lists_the_service(self):
+        try:
+            from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
+        except ImportError:
+            self.skipTest("python3-grpcio (Debian) ships no grpc_reflection protos "
+                          "(grpc_reflection.v1alpha) and none are built here")
+        stub = reflection_pb2_grpc.ServerReflectionStub(self.server.channel)
+        responses = stub.ServerReflectionInfo(
+            iter([reflection_pb2.ServerReflectionRequest(list_services="")]), timeout=SHORT)
+        names = [s.name for r in responses for s in r.list_services_response.service]
+        self.assertIn("disktune.v1.PackingService", names)
+
+
+    def test_reflection_lists_the_service_raw_wire(self):
+        """The same question without reflection stubs: grpc.reflection.v1alpha's
+        ServerReflectionRequest{list_services = ""} (field 7) encoded by hand, the answer's
+        list_services_response (field 6) -> service (1) -> name (1) decoded by hand."""
+        call = self.server.channel.stream_stream(
+            "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        answers = list(call(iter([b"\x3a\x00"]), timeout=SHORT))
+        self.assertEqual(len(answers), 1)
+        services = [f[6] for f in wire_fields(answers[0]) if 6 in f]
+        self.assertEqual(len(services), 1, f"no list_services_response in {answers[0]!r}")
+        names = []
+        for entry in wire_fields(services[0]):
+            if 1 in entry:
+                names += [f[1].decode() for f in wire_fields(entry[1]) if 1 in f]
+        self.assertIn("disktune.v1.PackingService", names)
+        self.assertIn("grpc.health.v1.Health", names)
+
+
+def wire_fields(data):
+    """The length-delimited and varint fields of a protobuf message, as one {number: value} a
+    field (enough for the reflection check; other wire types end the scan)."""
+    out, i = [], 0
+
+    def varint():
+        nonlocal i
+        shift = value = 0
+        while True:
+            b = data[i]
+            i += 1
+            value |= (b & 0x7F) << shift
+            shift += 7
+            if b < 0x80:
+                return value
+
+    while i < len(data):
+        key = varint()
+        number, wire_type = key >> 3, key & 7
+        if wire_type == 0:
+            out.append({number: varint()})
+        elif wire_type == 2:
+            n = varint()
+            out.append({number: data[i:i + n]})
+            i += n
+        else:
+            break
+    return out
+
+
+class MaxSessionsTest(ServiceTestCase):
+    """A server with --max-sessions 2: six concurrent creates of about 10^5 disks each."""
+
+    def test_concurrent_creates_beyond_max_sessions(self):
+        server = Server("--max-sessions", "2")
+        try:
+            r = radius_for(1e5)
+            barrier = threading.Barrier(6)
+            outcomes = [None] * 6
+
+            def create(i):
+                barrier.wait()
+                t0 = time.monotonic()
+                try:
+                    s = server.stub.CreateSession(
+                        create_req(torus(), uniform(r), f"c{i}", seed=i + 1), timeout=LONG)
+                    outcomes[i] = ("OK", time.monotonic() - t0, s)
+                except grpc.RpcError as e:
+                    outcomes[i] = (e.code(), time.monotonic() - t0, e.details())
+
+            threads = [threading.Thread(target=create, args=(i,)) for i in range(6)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join(timeout=LONG + 5)
+            ok = [o for o in outcomes if o and o[0] == "OK"]
+            refused = [o for o in outcomes if o and o[0] == grpc.StatusCode.RESOURCE_EXHAUSTED]
+            summary = [(str(o[0]), round(o[1], 3), o[2] if isinstance(o[2], str) else o[2].name)
+                       for o in outcomes]
+            self.assertEqual(len(ok), 2, summary)
+            self.assertEqual(len(refused), 4, summary)
+            slowest_ok = min(o[1] for o in ok)
+            print(f"\n  6 creates of {ok[0][2].stats.disk_count} disks, --max-sessions 2: "
+                  f"{summary}", file=sys.stderr)
+            for code, secs, message in refused:
+                self.assertIn("its maximum being 2", message)
+                self.assertIn("delete one first or retry later", message)
+                # Refused at once, not after sampling: well under the time of a create.
+                self.assertLess(secs, 0.25, summary)
+                self.assertLess(secs, slowest_ok, summary)
+            for _, _, s in ok:
+                self.assertVerified(s.stats)
+                self.assertGreater(s.stats.disk_count, 8e4)
+            listed = server.stub.ListSessions(svc.ListSessionsRequest(), timeout=SHORT)
+            self.assertEqual(sorted(x.name for x in listed.sessions),
+                             sorted(s.name for _, _, s in ok))
+            # A slot is freed by a delete.
+            server.stub.DeleteSession(svc.DeleteSessionRequest(name=ok[0][2].name),
+                                      timeout=SHORT)
+            server.stub.CreateSession(create_req(torus(), uniform(0.05), "after"),
+                                      timeout=SHORT)
+        finally:
+            code = server.stop()
+        self.assertEqual(code, 0, "disktuned exit status on SIGTERM")
+
+
+def main():
+    global ARGS
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--server", required=True, help="path to disktuned")
+    parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
+    ARGS, rest = parser.parse_known_args()
+    load_stubs(ARGS.stubs)
+    start_watchdog()
+    t0 = time.monotonic()
+    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
+    print(f"black-box suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    sys.exit(0 if program.result.wasSuccessful() else 1)
+
+
+if __name__ == "__main__":
+    main()
