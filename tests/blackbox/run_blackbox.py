@@ -340,6 +340,35 @@ class PackingServiceTest(ServiceTestCase):
              pb.Sizing(grid=pb.GridSizing(min_x=0, min_y=0, max_x=1, max_y=1, nx=2, ny=2,
                                           values=[0.01, 2.0, 0.01, 2.0])),
              ["1-Lipschitz"]),
+            ("grid over 16,777,216 nodes", torus(),
+             pb.Sizing(grid=pb.GridSizing(nx=100000, ny=100000, values=[0.01])),
+             ["session.sizing.grid.nx * session.sizing.grid.ny must be <= 16777216",
+              "10000000000"]),
+            ("grid nx 0", torus(), pb.Sizing(grid=pb.GridSizing(nx=0, ny=1)),
+             ["session.sizing.grid.nx and session.sizing.grid.ny must be >= 1"]),
+            ("grid nan value", torus(),
+             pb.Sizing(grid=pb.GridSizing(nx=1, ny=1, values=[float("nan")])),
+             ["session.sizing.grid.values[0] must be a finite number, got nan"]),
+            ("grid negative value", torus(),
+             pb.Sizing(grid=pb.GridSizing(nx=1, ny=1, values=[-0.01])),
+             ["session.sizing.grid.values[0] must be > 0, got -0.01"]),
+            ("grid inverted extent", polygon(SQUARE),
+             pb.Sizing(grid=pb.GridSizing(min_x=1, max_x=0, min_y=0, max_y=1, nx=2, ny=2,
+                                          values=[0.01] * 4)),
+             ["max_x > min_x", "[1, 0] x [0, 1]"]),
+            ("linear r_min 0", torus(),
+             pb.Sizing(linear=pb.LinearSizing(r0=0.02, gradient_x=0.1, r_min=0, r_max=0.05)),
+             ["session.sizing.linear.r_min must be > 0, got 0"]),
+            ("radial nan centre", torus(),
+             pb.Sizing(radial=pb.RadialSizing(center_x=float("nan"), r_center=0.02, slope=0.1,
+                                              r_min=0.01, r_max=0.05)),
+             ["session.sizing.radial.center_x must be a finite number, got nan"]),
+            ("torus radius over side / 4", torus(), uniform(0.3),
+             ["largest radius 0.3 exceeds 0.25 * torus side"]),
+            ("polygon radius over its diagonal", polygon(SQUARE), uniform(10.0),
+             ["largest radius 10 exceeds the diagonal"]),
+            ("over the disk cap", torus(), uniform(1e-5),
+             ["about 69", "disks", "cap of 5000000"]),
             ("grid wrong value count", polygon(SQUARE),
              pb.Sizing(grid=pb.GridSizing(min_x=0, min_y=0, max_x=1, max_y=1, nx=2, ny=2,
                                           values=[0.01, 0.01, 0.01])),
@@ -347,11 +376,13 @@ class PackingServiceTest(ServiceTestCase):
         ]
         for label, domain, sizing, fragments in cases:
             with self.subTest(label):
+                code = (grpc.StatusCode.RESOURCE_EXHAUSTED if label == "over the disk cap"
+                        else INVALID)
                 self.assertStatus(
                     lambda: self.stub.CreateSession(
                         svc.CreateSessionRequest(session=session(domain, sizing, 1)),
                         timeout=SHORT),
-                    INVALID, *fragments)
+                    code, *fragments)
         self.assertStatus(
             lambda: self.stub.CreateSession(svc.CreateSessionRequest(), timeout=SHORT),
             INVALID, "session is required")
@@ -382,14 +413,44 @@ class PackingServiceTest(ServiceTestCase):
              ["wkt", "polygon 0"]),
             ("nan coordinate", "POLYGON ((0 0, 1 0, nan 1, 0 1))", ["wkt"]),
             ("trailing garbage", SQUARE + " xyz", ["wkt"]),
+            ("inf coordinate", "POLYGON ((0 0, 1 0, inf 1, 0 1))",
+             ["position 20", "finite number as x coordinate"]),
+            ("overflowing coordinate", "POLYGON ((0 0, 1 0, 1e400 1, 0 1))",
+             ["position 20", "'1e400' is not a finite double"]),
+            ("NUL byte", "POLYGON ((0 0, 1 0,\x00 1 1, 0 1))", ["position 19", "byte 0x0"]),
+            ("Z coordinates", "POLYGON Z ((0 0 0, 1 0 0, 1 1 0, 0 1 0))",
+             ["position 8", "only 2D"]),
+            ("EMPTY", "POLYGON EMPTY", ["position 8", "empty geometry"]),
+            ("one distinct vertex", "POLYGON ((0 0, 0 0, 0 0, 0 0))",
+             ["outer ring of polygon 0 has 1 distinct vertices; a ring needs at least 3"]),
+            ("hole touching the outer ring", "POLYGON ((0 0, 4 0, 4 4, 0 4), (0 1, 1 1, 1 2))",
+             ["outer ring of polygon 0 and hole 1 of polygon 0 meet at (0, 1)"]),
+            ("overlapping polygons",
+             "MULTIPOLYGON (((0 0, 2 0, 2 2, 0 2)), ((1 1, 3 1, 3 3, 1 3)))",
+             ["polygons 0 and 1 meet at (2, 1)", "must be disjoint"]),
         ]
         for label, wkt, fragments in cases:
             with self.subTest(label):
                 self.assertStatus(
                     lambda: self.stub.CreateSession(create_req(polygon(wkt), uniform(0.05)),
                                                     timeout=SHORT),
-                    INVALID, *fragments)
+                    INVALID, *fragments, forbid=["\x00"])
         self.assertBaseIntact()
+
+    @unittest.expectedFailure
+    def test_extreme_but_valid_torus_scales(self):
+        """Known defect (found by this suite): side 1e-300 with r 1e-301, or side 1e300 with r
+        1e299, is about 70 disks, but the disk estimate under- or overflows (area / r^2) and the
+        create is RESOURCE_EXHAUSTED with "the packing would hold about -nan disks". Expected:
+        created, or INVALID_ARGUMENT saying what is out of range, and never "nan" in a message."""
+        for side in [1e-300, 1e300]:
+            with self.subTest(side=side):
+                try:
+                    s = self.create(create_req(torus(side), uniform(side / 10)), timeout=SHORT)
+                    self.assertVerified(s.stats)
+                except grpc.RpcError as e:
+                    self.assertEqual(e.code(), grpc.StatusCode.INVALID_ARGUMENT, e.details())
+                    self.assertNotIn("nan", e.details())
 
     def test_bad_list_requests(self):
         INVALID = grpc.StatusCode.INVALID_ARGUMENT
