@@ -911,6 +911,50 @@ class MaxSessionsTest(ServiceTestCase):
         self.assertEqual(code, 0, "disktuned exit status on SIGTERM")
 
 
+class DrainTest(ServiceTestCase):
+    """SIGTERM: health turns NOT_SERVING, the call in flight finishes, the process exits 0."""
+
+    def test_sigterm_drains(self):
+        server = Server()
+        try:
+            s = server.stub.CreateSession(create_req(torus(), uniform(0.004), "drain", seed=2),
+                                          timeout=LONG)
+            call = server.stub.Tune(
+                svc.TuneRequest(name=s.name, target_density=0.85, max_seconds=1.5),
+                timeout=LONG)
+            first = next(call)
+            self.assertFalse(first.done)
+            server.proc.send_signal(signal.SIGTERM)
+            t0 = time.monotonic()
+            statuses = {}
+            while time.monotonic() - t0 < 1.0 and len(statuses) < 2:
+                for name in ["", "disktune.v1.PackingService"]:
+                    try:
+                        r = server.health_check(health_pb2.HealthCheckRequest(service=name),
+                                                timeout=1)
+                        if r.status == health_pb2.HealthCheckResponse.NOT_SERVING:
+                            statuses[name] = r.status
+                    except grpc.RpcError as e:
+                        statuses[name] = e.code()
+                time.sleep(0.02)
+            # The probes stop seeing SERVING within a second. NOT_SERVING shows for a few ms
+            # only: Shutdown begins at once, and new calls on an open connection are then
+            # CANCELLED by gRPC (not UNAVAILABLE as the proto says), later refused (UNAVAILABLE).
+            for name in ["", "disktune.v1.PackingService"]:
+                self.assertIn(statuses.get(name), (health_pb2.HealthCheckResponse.NOT_SERVING,
+                                                   grpc.StatusCode.UNAVAILABLE,
+                                                   grpc.StatusCode.CANCELLED), name)
+            rest = list(call)
+            self.assertTrue(rest and rest[-1].done, "the tune in flight did not finish")
+            self.assertEqual(rest[-1].stop_reason, svc.BUDGET_EXHAUSTED)
+            self.assertVerified(rest[-1].stats)
+            server.proc.wait(timeout=12)
+            self.assertEqual(server.proc.returncode, 0, server.output())
+        finally:
+            code = server.stop()
+        self.assertEqual(code, 0)
+
+
 def main():
     global ARGS
     parser = argparse.ArgumentParser(description=__doc__,
