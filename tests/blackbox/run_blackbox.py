@@ -35,12 +35,11 @@ def load_stubs(stub_dir):
     grpc.health... (the installed grpc package shadows the generated folder), so it is loaded from
     its file and called through a generic stub."""
     sys.path.insert(0, stub_dir)
-    global grpc, pb, svc, svc_grpc, health_pb2, empty_pb2
+    global grpc, pb, svc, svc_grpc, health_pb2
     import grpc  # noqa: F401
     from disktune.v1 import packing_pb2 as pb
     from disktune.v1 import packing_service_pb2 as svc
     from disktune.v1 import packing_service_pb2_grpc as svc_grpc
-    from google.protobuf import empty_pb2  # noqa: F401
     path = os.path.join(stub_dir, "grpc", "health", "v1", "health_pb2.py")
     spec = importlib.util.spec_from_file_location("disktune_blackbox_health_pb2", path)
     health_pb2 = importlib.util.module_from_spec(spec)
@@ -166,12 +165,8 @@ def create_req(domain, sizing, session_id="", seed=1, conforming=False):
                                     session_id=session_id)
 
 
-def disks_for(r, area=1.0):
-    """About how many MPS disks (density 0.547) of radius r fill the area."""
-    return 0.547 * area * 4 / (math.pi * r * r)
-
-
 def radius_for(n, area=1.0):
+    """The radius at which MPS (density about 0.547) puts about n disks in the area."""
     return math.sqrt(0.547 * area * 4 / (math.pi * n))
 
 
