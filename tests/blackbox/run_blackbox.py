@@ -34,6 +34,11 @@ def load_stubs(stub_dir):
     """Imports the generated modules. grpc/health/v1/health_pb2.py cannot be imported as
     grpc.health... (the installed grpc package shadows the generated folder), so it is loaded from
     its file and called through a generic stub."""
+    if not os.path.isfile(os.path.join(stub_dir, "disktune", "v1", "packing_service_pb2.py")):
+        sys.exit(f"run_blackbox: no generated stubs in {stub_dir}; build the CMake target "
+                 "disktune_proto_python (cmake --build BUILD --target disktune_proto_python)")
+    if not os.access(ARGS.server, os.X_OK):
+        sys.exit(f"run_blackbox: {ARGS.server} is not an executable; build the target disktuned")
     sys.path.insert(0, stub_dir)
     global grpc, pb, svc, svc_grpc, health_pb2
     import grpc  # noqa: F401
@@ -570,6 +575,14 @@ class PackingServiceTest(ServiceTestCase):
         everything = self.stub.ListSessions(svc.ListSessionsRequest(), timeout=SHORT)
         self.assertEqual([s.name for s in everything.sessions], names)
         self.assertEqual(everything.next_page_token, "")
+        # The token of the page ending at rt-00, to be used after rt-00..rt-06 are deleted.
+        token = ""
+        while True:
+            page = self.stub.ListSessions(svc.ListSessionsRequest(page_size=1, page_token=token),
+                                          timeout=SHORT)
+            token = page.next_page_token
+            if page.sessions[0].name == "sessions/rt-00":
+                break
         # Delete: gone from Get and List; a second delete is NOT_FOUND.
         for name in made:
             self.stub.DeleteSession(svc.DeleteSessionRequest(name=name), timeout=SHORT)
@@ -585,6 +598,10 @@ class PackingServiceTest(ServiceTestCase):
         for name in made:
             self.assertNotIn(name, left_names)
         self.assertIn("sessions/base", left_names)
+        # The token still leads on past the deleted sessions: next in id order is rt-copy.
+        page = self.stub.ListSessions(svc.ListSessionsRequest(page_size=1, page_token=token),
+                                      timeout=SHORT)
+        self.assertEqual([x.name for x in page.sessions], ["sessions/rt-copy"])
         # The id is free again.
         self.create(create_req(torus(), uniform(0.05), "rt-00", seed=1))
 
