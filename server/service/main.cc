@@ -63,6 +63,10 @@ int main(int argc, char** argv) {
                  "reserves its estimated peak; over it: RESOURCE_EXHAUSTED before any work); "
                  "default 75% of the cgroup memory limit, else of the physical memory")
       ->capture_default_str();
+  app.add_option("--max-boundary-work-per-session", options.max_boundary_work_per_session,
+                 "refuse polygon creates whose boundary would cost more edge visits (jagged "
+                 "boundaries: about 0.1 to 0.2 us a visit)")
+      ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 
