@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <ostream>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -24,6 +25,11 @@ struct PhaseCase {
   std::string domain;  // "torus" or a file of tests/data
   Sizing sizing;
 };
+
+// For ctest's names: the case, not its bytes.
+void PrintTo(const PhaseCase& c, std::ostream* os) {
+  *os << PhaseName(c.phase) << " on " << c.domain;
+}
 
 std::string Name(const ::testing::TestParamInfo<PhaseCase>& info) {
   std::string domain = info.param.domain;
