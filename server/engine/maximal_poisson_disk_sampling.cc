@@ -272,14 +272,7 @@ class Sampler {
         return absl::InvalidArgumentError(absl::StrCat("pinned disk ", i, " at (", p.x, ", ", p.y,
                                                        ") conflicts with an earlier one"));
       }
-      const auto lattice = [](double t) {
-        return static_cast<uint64_t>(std::clamp(std::nearbyint(t * 0x1.0p32), 0.0, 4294967295.0));
-      };
-      const uint64_t ox = lattice((p.x - origin_.x) / base_side_ - b.x);
-      uint64_t oy = lattice((p.y - origin_.y) / base_side_ - b.y);
-      if (((ox << 32) | oy) == kEmpty) --oy;  // the one lattice point reserved for empty cells
-      AddDisk(b, (ox << 32) | oy, p);
-      exact_cells_.emplace(b.index, ExactCenter{p, true});
+      AddExactDisk(b, p, /*pinned=*/true);
     }
     return absl::OkStatus();
   }
@@ -471,14 +464,20 @@ class Sampler {
     }
     const BaseCell b = BaseOf(q);
     if (AnyNeighbour(b, [&](const Neighbour& nb) { return Covers(nb, q); })) return;
+    AddExactDisk(b, q, /*pinned=*/false);
+  }
+
+  // A disk at p in base cell b whose exact position the packing keeps: the grid's code rounds it
+  // to 2^-32 of a cell.
+  void AddExactDisk(const BaseCell& b, Point2 p, bool pinned) {
     const auto lattice = [](double t) {
       return static_cast<uint64_t>(std::clamp(std::nearbyint(t * 0x1.0p32), 0.0, 4294967295.0));
     };
-    const uint64_t ox = lattice((q.x - origin_.x) / base_side_ - b.x);
-    uint64_t oy = lattice((q.y - origin_.y) / base_side_ - b.y);
+    const uint64_t ox = lattice((p.x - origin_.x) / base_side_ - b.x);
+    uint64_t oy = lattice((p.y - origin_.y) / base_side_ - b.y);
     if (((ox << 32) | oy) == kEmpty) --oy;  // the one lattice point reserved for empty cells
-    AddDisk(b, (ox << 32) | oy, q);
-    exact_cells_.emplace(b.index, ExactCenter{q, false});
+    AddDisk(b, (ox << 32) | oy, p);
+    exact_cells_.emplace(b.index, ExactCenter{p, pinned});
   }
 
   // As AnyNeighbour, over the cells that got their disk during the current block only: a bit map
