@@ -921,6 +921,88 @@ class MaxSessionsTest(ServiceTestCase):
         self.assertEqual(code, 0, "disktuned exit status on SIGTERM")
 
 
+def proc_status_kib(pid, field):
+    """A field of /proc/PID/status in KiB (VmRSS, VmHWM), or None where unreadable."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+class MemoryBudgetRssTest(ServiceTestCase):
+    """Issue 9: under a 64 MiB budget, the server process's own peak RSS grows by less than the
+    budget while six clients create, mesh and analyze sessions of 10^5 disks at once (retrying
+    what is refused), and a 5 x 10^6-disk create is refused at once, before it allocates. The
+    clients run in this process, so only the server is measured."""
+
+    BUDGET = 64 << 20
+
+    def test_server_rss_stays_under_the_budget(self):
+        server = Server("--max-memory-bytes", str(self.BUDGET))
+        try:
+            pid = server.proc.pid
+            baseline = proc_status_kib(pid, "VmRSS")
+            try:
+                with open(f"/proc/{pid}/clear_refs", "w") as f:
+                    f.write("5")  # resets VmHWM to the current RSS
+            except OSError:
+                self.skipTest("/proc/PID/clear_refs is not writable here")
+            t0 = time.monotonic()
+            with self.assertRaises(grpc.RpcError) as big:
+                server.stub.CreateSession(create_req(torus(), uniform(radius_for(5e6))),
+                                          timeout=LONG)
+            self.assertEqual(big.exception.code(), grpc.StatusCode.RESOURCE_EXHAUSTED)
+            self.assertIn("memory budget", big.exception.details())
+            self.assertLess(time.monotonic() - t0, 0.5)
+            refusals = [0]
+            errors = []
+
+            def retried(call):
+                give_up = time.monotonic() + 40
+                while True:
+                    try:
+                        return call()
+                    except grpc.RpcError as e:
+                        if (e.code() != grpc.StatusCode.RESOURCE_EXHAUSTED or
+                                time.monotonic() > give_up):
+                            raise
+                        refusals[0] += 1
+                        time.sleep(0.02)
+
+            def client(i):
+                try:
+                    s = retried(lambda: server.stub.CreateSession(
+                        create_req(torus(), uniform(radius_for(1e5)), seed=10 + i), timeout=LONG))
+                    retried(lambda: sum(1 for _ in server.stub.GetMesh(
+                        svc.GetMeshRequest(name=s.name), timeout=LONG)))
+                    retried(lambda: server.stub.Analyze(
+                        svc.AnalyzeRequest(name=s.name, max_frequency=32), timeout=LONG))
+                    server.stub.DeleteSession(svc.DeleteSessionRequest(name=s.name),
+                                              timeout=SHORT)
+                except grpc.RpcError as e:
+                    errors.append(f"{e.code()}: {e.details()}")
+
+            threads = [threading.Thread(target=client, args=(i,)) for i in range(6)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join(timeout=120)
+            self.assertEqual(errors, [])
+            peak = proc_status_kib(pid, "VmHWM")
+            growth = (peak - baseline) * 1024
+            print(f"\n  64 MiB budget: server RSS {baseline / 1024:.1f} MB at start, peak growth "
+                  f"{growth / 1e6:.1f} MB, {refusals[0]} refusals retried", file=sys.stderr)
+            self.assertGreater(refusals[0], 0, "the budget never had to refuse: not a test of it")
+            self.assertLess(growth, self.BUDGET)
+        finally:
+            code = server.stop()
+        self.assertEqual(code, 0, "disktuned exit status on SIGTERM")
+
+
 class DrainTest(ServiceTestCase):
     """SIGTERM: health turns NOT_SERVING, the call in flight finishes, the process exits 0."""
 
