@@ -17,8 +17,7 @@
 
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
-#include "server/service/packing_service_impl.h"
-#include "server/service/server_options.h"
+#include "tests/bench/loopback_server.h"
 
 namespace disktune {
 namespace {
@@ -50,8 +49,7 @@ double ProcessCpuSeconds() {
 
 // The server, one session and a client channel, set up once for every repetition.
 struct StreamSetup {
-  std::unique_ptr<PackingServiceImpl> service;
-  std::unique_ptr<grpc::Server> server;
+  std::unique_ptr<LoopbackServer> server;
   std::unique_ptr<v1::PackingService::Stub> stub;
   std::string session_name;
   int64_t disk_count = 0;
@@ -64,22 +62,9 @@ struct StreamSetup {
 
 // Empty string on success, else what went wrong.
 std::string SetUp(StreamSetup* setup) {
-  ServerOptions options;
-  options.address = "127.0.0.1:0";
-  setup->service = std::make_unique<PackingServiceImpl>(options);
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &port);
-  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
-  builder.SetMaxSendMessageSize(options.max_message_bytes);
-  builder.RegisterService(setup->service.get());
-  setup->server = builder.BuildAndStart();
-  if (setup->server == nullptr || port == 0) return "could not start the server on 127.0.0.1:0";
-
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(options.max_message_bytes);
-  setup->stub = v1::PackingService::NewStub(grpc::CreateCustomChannel(
-      "127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials(), args));
+  setup->server = std::make_unique<LoopbackServer>();
+  if (!setup->server->ok()) return "could not start the server on 127.0.0.1:0";
+  setup->stub = v1::PackingService::NewStub(setup->server->channel());
 
   v1::CreateSessionRequest request;
   request.set_session_id("stream-bench");
@@ -198,6 +183,6 @@ int main(int argc, char** argv) {
       ->UseRealTime();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  setup.server->Shutdown();
+  setup.server.reset();
   return 0;
 }

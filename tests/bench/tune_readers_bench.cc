@@ -17,8 +17,7 @@
 
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
-#include "server/service/packing_service_impl.h"
-#include "server/service/server_options.h"
+#include "tests/bench/loopback_server.h"
 
 namespace disktune {
 namespace {
@@ -26,38 +25,20 @@ namespace {
 // The radius whose MPS of the unit torus holds about n disks (density 0.547).
 double RadiusForCount(double n) { return std::sqrt(0.547 * 4 / (std::numbers::pi * n)); }
 
-struct Server {
-  std::unique_ptr<PackingServiceImpl> service;
-  std::unique_ptr<grpc::Server> server;
-  std::shared_ptr<grpc::Channel> channel;
-};
-
-Server* TheServer() {
-  static Server* const server = [] {
-    auto* s = new Server;
-    ServerOptions options;
-    options.address = "127.0.0.1:0";
-    s->service = std::make_unique<PackingServiceImpl>(options);
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &port);
-    builder.SetMaxReceiveMessageSize(options.max_message_bytes);
-    builder.SetMaxSendMessageSize(options.max_message_bytes);
-    builder.RegisterService(s->service.get());
-    s->server = builder.BuildAndStart();
-    grpc::ChannelArguments args;
-    args.SetMaxReceiveMessageSize(options.max_message_bytes);
-    s->channel = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
-                                           grpc::InsecureChannelCredentials(), args);
-    return s;
-  }();
-  return server;
+// One server for every case of the run.
+LoopbackServer& TheServer() {
+  static LoopbackServer* const server = new LoopbackServer;
+  return *server;
 }
 
 // range(0): disks; range(1): readers; range(2): 0 GetStats, 1 StreamPoints.
 void BM_TuneWithReaders(benchmark::State& state) {
-  Server* const server = TheServer();
-  const auto stub = v1::PackingService::NewStub(server->channel);
+  LoopbackServer& server = TheServer();
+  if (!server.ok()) {
+    state.SkipWithError("could not start the server on 127.0.0.1:0");
+    return;
+  }
+  const auto stub = v1::PackingService::NewStub(server.channel());
   const int readers = static_cast<int>(state.range(1));
   const bool stream = state.range(2) != 0;
   int64_t reads = 0, read_errors = 0, disks = 0, stale_reads = 0;
@@ -101,7 +82,7 @@ void BM_TuneWithReaders(benchmark::State& state) {
       std::vector<std::jthread> threads;
       for (int k = 0; k < readers; ++k) {
         threads.emplace_back([&] {
-          const auto reader_stub = v1::PackingService::NewStub(server->channel);
+          const auto reader_stub = v1::PackingService::NewStub(server.channel());
           while (tuning.load()) {
             grpc::ClientContext context;
             context.set_deadline(std::chrono::system_clock::now() + std::chrono::minutes(2));

@@ -1,5 +1,6 @@
-// The distance from a point to the boundary of a polygon domain, for tests that check where
-// pinned boundary disks lie (engine and service tests alike).
+// Brute-force references over every boundary edge of a polygon domain: the distance from a point
+// to the boundary (where pinned boundary disks lie; engine and service tests alike) and the
+// even-odd rule (what Domain::Contains must agree with away from the boundary).
 #ifndef DISKTUNE_TESTS_ENGINE_BOUNDARY_TEST_UTIL_H_
 #define DISKTUNE_TESTS_ENGINE_BOUNDARY_TEST_UTIL_H_
 
@@ -19,6 +20,18 @@ inline double DistanceToBoundary(const Domain& domain, Point2 p) {
     best = std::min(best, Distance(p, e.a + t * ab));
   }
   return best;
+}
+
+// Crossing-number parity over every edge.
+inline bool BruteInside(const Domain& domain, Point2 p) {
+  bool inside = false;
+  for (const Segment2& s : domain.boundary()) {
+    if ((s.a.y > p.y) != (s.b.y > p.y)) {
+      const double x = s.a.x + (p.y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
+      if (x > p.x) inside = !inside;
+    }
+  }
+  return inside;
 }
 
 }  // namespace disktune

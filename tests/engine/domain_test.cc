@@ -11,6 +11,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/engine/sizing_function.h"
+#include "tests/engine/boundary_test_util.h"
 
 namespace disktune {
 namespace {
@@ -38,28 +39,6 @@ void ExpectInvalid(const std::string& wkt, const std::string& substring) {
   ASSERT_FALSE(d.ok()) << wkt;
   EXPECT_EQ(d.status().code(), absl::StatusCode::kInvalidArgument) << wkt;
   EXPECT_THAT(std::string(d.status().message()), HasSubstr(substring)) << wkt;
-}
-
-// Brute force over every edge: even-odd rule and the distance to the boundary.
-bool BruteInside(const Domain& d, Point2 p) {
-  bool inside = false;
-  for (const Segment2& s : d.boundary()) {
-    if ((s.a.y > p.y) != (s.b.y > p.y)) {
-      const double x = s.a.x + (p.y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
-      if (x > p.x) inside = !inside;
-    }
-  }
-  return inside;
-}
-
-double BruteBoundaryDistance(const Domain& d, Point2 p) {
-  double best = INFINITY;
-  for (const Segment2& s : d.boundary()) {
-    const Vector2 ab = s.b - s.a;
-    const double t = std::clamp(Dot(p - s.a, ab) / SquaredLength(ab), 0.0, 1.0);
-    best = std::min(best, Distance(p, s.a + t * ab));
-  }
-  return best;
 }
 
 bool SegmentMeetsBox(const Segment2& s, const Box2& b) {
@@ -341,7 +320,7 @@ TEST(DomainShapesTest, ContainsMatchesBruteForce) {
       std::uniform_real_distribution<double> u(-0.1, 1.1);
       for (int k = 0; k < 20000; ++k) {
         const Point2 p{u(rng), u(rng)};
-        if (BruteBoundaryDistance(d, p) < 1e-9) continue;
+        if (DistanceToBoundary(d, p) < 1e-9) continue;
         ASSERT_EQ(d.Contains(p), BruteInside(d, p))
             << name << " seed " << seed << " at " << p.x << " " << p.y;
       }
@@ -406,7 +385,7 @@ TEST(DomainShapesTest, ClipVerticesHullCoversBoxIntersection) {
       for (const Point2& q : out) {
         ASSERT_TRUE(q.x >= box.lo.x - tol && q.x <= box.hi.x + tol && q.y >= box.lo.y - tol &&
                     q.y <= box.hi.y + tol);
-        ASSERT_TRUE(BruteInside(d, q) || BruteBoundaryDistance(d, q) < 1e-12)
+        ASSERT_TRUE(BruteInside(d, q) || DistanceToBoundary(d, q) < 1e-12)
             << name << " " << q.x << " " << q.y;
       }
       const std::vector<Point2> hull = ConvexHull(out);

@@ -57,18 +57,6 @@ Domain MakeDomain(Ring ring) {
   return *std::move(d);
 }
 
-// Crossing-number parity over every edge.
-bool BruteInside(const Domain& d, Point2 p) {
-  bool inside = false;
-  for (const Segment2& s : d.boundary()) {
-    if ((s.a.y > p.y) != (s.b.y > p.y)) {
-      const double x = s.a.x + (p.y - s.a.y) * (s.b.x - s.a.x) / (s.b.y - s.a.y);
-      if (x > p.x) inside = !inside;
-    }
-  }
-  return inside;
-}
-
 struct Shape {
   const char* name;
   Ring ring;
