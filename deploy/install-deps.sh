@@ -15,11 +15,14 @@ case "$mode" in
       libcgal-dev libgmp-dev libmpfr-dev libboost-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       libcli11-dev libcairo2-dev
-      python3-grpcio python3-protobuf
+      python3-grpcio python3-protobuf python3-grpc-tools
+      libsqlite3-dev sqlite3 openssl
+      clang libfuzzer-14-dev libclang-rt-14-dev
+      gmsh libgmsh-dev
     )
     ;;
   runtime)
-    pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2)
+    pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2 libsqlite3-0)
     ;;
   *)
     echo "usage: $0 [build|runtime]" >&2
