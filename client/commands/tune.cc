@@ -3,12 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include "client/args.h"
@@ -26,19 +28,43 @@ constexpr double kDefaultTuneTimeoutSeconds = 600;
 
 const char* StopReasonText(v1::StopReason reason) {
   switch (reason) {
-    case v1::TARGET_REACHED:
+    case v1::STOP_REASON_TARGET_REACHED:
       return "target reached (within one disk's density)";
-    case v1::SATURATED:
+    case v1::STOP_REASON_SATURATED:
       return "saturated (no phase makes progress towards the target any more)";
-    case v1::BUDGET_EXHAUSTED:
+    case v1::STOP_REASON_BUDGET_EXHAUSTED:
       return "budget used up (--max-ops, --max-changes or --max-seconds)";
-    case v1::CANCELLED:
-      return "cancelled";
-    case v1::DEADLINE_EXCEEDED:
-      return "deadline exceeded";
     default:
       return "unknown";
   }
+}
+
+constexpr std::string_view kPhasePrefix = "TUNE_PHASE_";
+
+// The CLI's name of a phase: the enum value's name without its prefix, in lower case.
+std::string PhaseName(v1::TunePhase phase) {
+  std::string name = v1::TunePhase_Name(phase);
+  if (name.empty()) return "phase " + std::to_string(static_cast<int>(phase));
+  name.erase(0, kPhasePrefix.size());
+  std::transform(name.begin(), name.end(), name.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return name;
+}
+
+// "auto" is TUNE_PHASE_UNSPECIFIED; other names are PhaseName's.
+v1::TunePhase ParsePhaseName(const std::string& text) {
+  if (text == "auto") return v1::TUNE_PHASE_UNSPECIFIED;
+  std::string upper(kPhasePrefix);
+  for (const unsigned char c : text) upper.push_back(static_cast<char>(std::toupper(c)));
+  v1::TunePhase phase = v1::TUNE_PHASE_UNSPECIFIED;
+  if (text.empty() || !v1::TunePhase_Parse(upper, &phase) || phase == v1::TUNE_PHASE_UNSPECIFIED) {
+    throw UsageError{
+        "--phase must be auto or one of inject_void_diameter, "
+        "inject_neighbor_repeller, inject_crystal_growth, eject_void_diameter, "
+        "eject_neighbor_attractor, eject_crystal_growth; got \"" +
+        text + "\""};
+  }
+  return phase;
 }
 
 // The live one-line progress bar (stderr on a terminal only).
@@ -53,7 +79,7 @@ void DrawTuneProgress(const v1::TuneProgress& p, double start_density, double ta
   std::fprintf(stderr,
                "\r\033[K[%s] %s  density %.4f -> %.4f  %lld disks  %lld attempts  %.0f applied/s"
                "  %.1f s",
-               bar.c_str(), p.phase().c_str(), p.density(), target,
+               bar.c_str(), PhaseName(p.phase()).c_str(), p.density(), target,
                static_cast<long long>(p.disk_count()), static_cast<long long>(p.attempts()), rate,
                p.elapsed_seconds());
   std::fflush(stderr);
@@ -62,7 +88,7 @@ void DrawTuneProgress(const v1::TuneProgress& p, double start_density, double ta
 void PrintTuneSummary(const v1::TuneProgress& p, double target) {
   PrintField("stopped", StopReasonText(p.stop_reason()));
   PrintField("target", Format("%.6f", target));
-  PrintField("last phase", p.phase());
+  PrintField("last phase", PhaseName(p.phase()));
   PrintField("attempts",
              Format("%lld (%lld applied: %lld injected, %lld ejected, %lld moved)",
                     static_cast<long long>(p.attempts()), static_cast<long long>(p.applied()),
@@ -138,7 +164,7 @@ class TuneCommand final : public Command {
     v1::TuneRequest request;
     request.set_name(SessionName(name_));
     request.set_target_density(ParseDouble(target_text_, "--target"));
-    request.set_phase(phase_);
+    request.set_phase(ParsePhaseName(phase_));
     request.set_max_attempts(max_ops_);
     request.set_max_changes(max_changes_);
     request.set_max_seconds(max_seconds_);

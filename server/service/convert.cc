@@ -130,6 +130,62 @@ absl::StatusOr<SizingFunction> GridFromProto(const v1::GridSizing& p, const Doma
 
 }  // namespace
 
+absl::StatusOr<TuningPhase> PhaseFromProto(v1::TunePhase phase) {
+  switch (phase) {
+    case v1::TUNE_PHASE_INJECT_VOID_DIAMETER:
+      return TuningPhase::kInjectVoidDiameter;
+    case v1::TUNE_PHASE_INJECT_NEIGHBOR_REPELLER:
+      return TuningPhase::kInjectNeighborRepeller;
+    case v1::TUNE_PHASE_INJECT_CRYSTAL_GROWTH:
+      return TuningPhase::kInjectCrystalGrowth;
+    case v1::TUNE_PHASE_EJECT_VOID_DIAMETER:
+      return TuningPhase::kEjectVoidDiameter;
+    case v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR:
+      return TuningPhase::kEjectNeighborAttractor;
+    case v1::TUNE_PHASE_EJECT_CRYSTAL_GROWTH:
+      return TuningPhase::kEjectCrystalGrowth;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("phase must be TUNE_PHASE_UNSPECIFIED (automatic) or one of the six "
+                       "phases of TunePhase (1 to 6), got ",
+                       static_cast<int>(phase)));
+  }
+}
+
+v1::TunePhase PhaseToProto(TuningPhase phase) {
+  switch (phase) {
+    case TuningPhase::kInjectVoidDiameter:
+      return v1::TUNE_PHASE_INJECT_VOID_DIAMETER;
+    case TuningPhase::kInjectNeighborRepeller:
+      return v1::TUNE_PHASE_INJECT_NEIGHBOR_REPELLER;
+    case TuningPhase::kInjectCrystalGrowth:
+      return v1::TUNE_PHASE_INJECT_CRYSTAL_GROWTH;
+    case TuningPhase::kEjectVoidDiameter:
+      return v1::TUNE_PHASE_EJECT_VOID_DIAMETER;
+    case TuningPhase::kEjectNeighborAttractor:
+      return v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR;
+    case TuningPhase::kEjectCrystalGrowth:
+      return v1::TUNE_PHASE_EJECT_CRYSTAL_GROWTH;
+  }
+  return v1::TUNE_PHASE_UNSPECIFIED;
+}
+
+v1::StopReason StopReasonToProto(TuningStop stop) {
+  switch (stop) {
+    case TuningStop::kTargetReached:
+      return v1::STOP_REASON_TARGET_REACHED;
+    case TuningStop::kSaturated:
+      return v1::STOP_REASON_SATURATED;
+    case TuningStop::kBudgetExhausted:
+      return v1::STOP_REASON_BUDGET_EXHAUSTED;
+    case TuningStop::kCancelled:
+    case TuningStop::kDeadlineExceeded:
+      // These end the call with a status instead of a final message.
+      break;
+  }
+  return v1::STOP_REASON_UNSPECIFIED;
+}
+
 absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_view path) {
   switch (proto.kind_case()) {
     case v1::Domain::kPeriodicSquare: {
@@ -200,21 +256,9 @@ absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& requ
         kSparsestDensity, kDensestDensity, target));
   }
   options.target_density = target;
-  if (!request.phase().empty() && request.phase() != "auto") {
-    absl::StatusOr<TuningPhase> phase = ParsePhase(request.phase());
-    if (!phase.ok()) {
-      // The message is built here, not taken from the engine's, so that the caller's text is
-      // echoed escaped and cut (64 bytes is longer than any name).
-      std::string names;
-      for (const auto& phases : {kInjectionPhases, kEjectionPhases}) {
-        for (const TuningPhase p : phases) {
-          absl::StrAppend(&names, names.empty() ? "" : ", ", std::string(PhaseName(p)));
-        }
-      }
-      return absl::InvalidArgumentError(
-          absl::StrCat("phase must be \"\" or \"auto\" (automatic) or a phase name, got \"",
-                       EscapeForMessage(request.phase(), 64), "\"; use one of: ", names));
-    }
+  if (request.phase() != v1::TUNE_PHASE_UNSPECIFIED) {
+    absl::StatusOr<TuningPhase> phase = PhaseFromProto(request.phase());
+    if (!phase.ok()) return phase.status();
     options.phase = *phase;
   }
   if (request.max_attempts() < 0) {
@@ -286,7 +330,7 @@ void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out) {
 }
 
 void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out) {
-  out->set_phase(std::string(PhaseName(progress.phase)));
+  out->set_phase(PhaseToProto(progress.phase));
   out->set_attempts(progress.attempts);
   out->set_applied(progress.applied);
   out->set_injected(progress.injected);

@@ -38,7 +38,7 @@ inline constexpr double kMaxTuneSeconds = 365.0 * 24 * 3600;
 
 // The tuner's options for a Tune request (all but the seed, which the service derives from the
 // session). INVALID_ARGUMENT for a target that is not finite or outside
-// [kSparsestDensity, kDensestDensity], an unknown phase (the message lists the names), negative
+// [kSparsestDensity, kDensestDensity], a phase outside the enum, negative
 // budgets, or max_seconds not finite or over kMaxTuneSeconds.
 absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request);
 
@@ -46,6 +46,13 @@ void StatsToProto(const PackingStats& stats, int64_t revision, double verify_sec
                   v1::PackingStats* out);
 
 void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out);
+
+// INVALID_ARGUMENT for TUNE_PHASE_UNSPECIFIED (the caller's "automatic") or a value outside the
+// enum.
+absl::StatusOr<TuningPhase> PhaseFromProto(v1::TunePhase phase);
+v1::TunePhase PhaseToProto(TuningPhase phase);
+// UNSPECIFIED for the stops that end a call with a status (cancelled, deadline).
+v1::StopReason StopReasonToProto(TuningStop stop);
 
 // A Tune's progress at `revision` (its stats and stop reason are the caller's).
 void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out);

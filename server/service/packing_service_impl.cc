@@ -181,22 +181,6 @@ class TuningClaim {
   SessionEntry* const entry_;
 };
 
-v1::StopReason StopReasonToProto(TuningStop stop) {
-  switch (stop) {
-    case TuningStop::kTargetReached:
-      return v1::TARGET_REACHED;
-    case TuningStop::kSaturated:
-      return v1::SATURATED;
-    case TuningStop::kBudgetExhausted:
-      return v1::BUDGET_EXHAUSTED;
-    case TuningStop::kCancelled:
-      return v1::CANCELLED;
-    case TuningStop::kDeadlineExceeded:
-      return v1::DEADLINE_EXCEEDED;
-  }
-  return v1::STOP_REASON_UNSPECIFIED;
-}
-
 uint64_t RandomSeed() {
   std::random_device device;
   return (uint64_t{device()} << 32) ^ device();

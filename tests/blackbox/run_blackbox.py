@@ -474,15 +474,10 @@ class PackingServiceTest(ServiceTestCase):
             kw.setdefault("target_density", 0.6)
             return lambda: self.stub.Tune(svc.TuneRequest(**kw), timeout=SHORT)
 
-        self.assertStatus(tune(phase="inject_magic"), INVALID, "phase", "inject_magic",
-                          "inject_void_diameter", "eject_crystal_growth")
-        message = self.assertStatus(tune(phase="inject\x00void"), INVALID, "phase",
-                                    "inject\\x00void", forbid=["\x00"])
-        self.assertNotIn("\x00", message)
-        self.assertStatus(tune(phase="\x01\x7f\n"), INVALID, "phase", "\\x01",
-                          forbid=["\x01", "\x7f"])
-        self.assertStatus(tune(phase="x" * 1000), INVALID, "phase", "...",
-                          forbid=["x" * 200])
+        # A value outside the enum (a newer client's, or a raw number on the wire).
+        for phase in (7, 99):
+            self.assertStatus(tune(phase=phase), INVALID, "phase", "TunePhase",
+                              "got %d" % phase)
         for target in [float("nan"), float("inf"), -0.5, 0.0, 0.1, 0.3, 0.95, 1.0]:
             with self.subTest(target=target):
                 self.assertStatus(tune(target_density=target), INVALID, "target_density",
@@ -493,9 +488,9 @@ class PackingServiceTest(ServiceTestCase):
             with self.subTest(max_seconds=secs):
                 self.assertStatus(tune(max_seconds=secs), INVALID, "max_seconds")
         # A phase that moves the wrong way for the target (base is at ~0.547).
-        self.assertStatus(tune(target_density=0.8, phase="eject_void_diameter"), INVALID,
+        self.assertStatus(tune(target_density=0.8, phase=svc.TUNE_PHASE_EJECT_VOID_DIAMETER), INVALID,
                           "eject_void_diameter")
-        self.assertStatus(tune(target_density=0.35, phase="inject_void_diameter"), INVALID,
+        self.assertStatus(tune(target_density=0.35, phase=svc.TUNE_PHASE_INJECT_VOID_DIAMETER), INVALID,
                           "inject_void_diameter")
         self.assertBaseIntact()
 
@@ -621,8 +616,8 @@ class PackingServiceTest(ServiceTestCase):
         self.assertEqual(attempts, sorted(attempts))
         final = progress[-1]
         self.assertTrue(final.done)
-        self.assertIn(final.stop_reason, (svc.TARGET_REACHED, svc.SATURATED,
-                                          svc.BUDGET_EXHAUSTED))
+        self.assertIn(final.stop_reason, (svc.STOP_REASON_TARGET_REACHED, svc.STOP_REASON_SATURATED,
+                                          svc.STOP_REASON_BUDGET_EXHAUSTED))
         self.assertTrue(final.HasField("stats"))
         self.assertVerified(final.stats, "final tune stats")
         self.assertEqual(final.stats.revision, final.revision)
@@ -632,7 +627,7 @@ class PackingServiceTest(ServiceTestCase):
         self.assertGreater(final.ejected, 0)
         self.assertEqual(final.disk_count, s.stats.disk_count + final.injected - final.ejected)
         self.assertGreater(final.revision, 1)
-        if final.stop_reason == svc.TARGET_REACHED:
+        if final.stop_reason == svc.STOP_REASON_TARGET_REACHED:
             one_disk = math.pi * 0.004 ** 2 / 4
             self.assertLessEqual(abs(final.density - 0.40), one_disk + 1e-12)
         stats = self.stub.GetStats(svc.GetStatsRequest(name=s.name), timeout=SHORT)
@@ -1038,7 +1033,7 @@ class DrainTest(ServiceTestCase):
                                                    grpc.StatusCode.CANCELLED), name)
             rest = list(call)
             self.assertTrue(rest and rest[-1].done, "the tune in flight did not finish")
-            self.assertEqual(rest[-1].stop_reason, svc.BUDGET_EXHAUSTED)
+            self.assertEqual(rest[-1].stop_reason, svc.STOP_REASON_BUDGET_EXHAUSTED)
             self.assertVerified(rest[-1].stats)
             server.proc.wait(timeout=12)
             self.assertEqual(server.proc.returncode, 0, server.output())

@@ -768,14 +768,14 @@ TEST_F(DisktuneTest, TuneToATargetThenStatsAreVerified) {
   const RunResult json = Run({"tune", "sessions/tune-up", "--target", "0.45", "--json"});
   ASSERT_EQ(json.exit_code, 0) << json.err;
   EXPECT_THAT(json.out, HasSubstr("\"done\": true"));
-  EXPECT_THAT(json.out, HasSubstr("\"stop_reason\": \"TARGET_REACHED\""));
+  EXPECT_THAT(json.out, HasSubstr("\"stop_reason\": \"STOP_REASON_TARGET_REACHED\""));
   for (const char* field : {"phase", "attempts", "applied", "injected", "ejected", "moved",
                             "disk_count", "density", "elapsed_seconds", "revision", "stats"}) {
     EXPECT_THAT(json.out, HasSubstr(std::string("\"") + field + "\": ")) << field;
   }
   ExpectVerifiedStatsJson(json.out);
   EXPECT_NEAR(JsonNumber(json.out, "density"), 0.45, M_PI * 0.01 * 0.01 / 4);
-  EXPECT_THAT(json.out, HasSubstr("\"phase\": \"eject_"));
+  EXPECT_THAT(json.out, HasSubstr("\"phase\": \"TUNE_PHASE_EJECT_"));
   ASSERT_EQ(Run({"delete", "tune-up"}).exit_code, 0);
 }
 
@@ -789,9 +789,10 @@ TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {
   EXPECT_THAT(high.err, HasSubstr("error: INVALID_ARGUMENT: target_density must be a density in "
                                   "[0.30229989403903629, 0.90689968211710892]"));
   const RunResult phase = Run({"tune", "tune-bad", "--target", "0.6", "--phase", "fastest"});
-  EXPECT_EQ(phase.exit_code, 1);
-  EXPECT_THAT(phase.err, HasSubstr("error: INVALID_ARGUMENT: "));
+  EXPECT_EQ(phase.exit_code, 2);
+  EXPECT_THAT(phase.err, HasSubstr("--phase must be auto or one of"));
   EXPECT_THAT(phase.err, HasSubstr("inject_neighbor_repeller"));
+  EXPECT_THAT(phase.err, HasSubstr("\"fastest\""));
   const RunResult budget = Run({"tune", "tune-bad", "--target", "0.6", "--max-ops", "-3"});
   EXPECT_EQ(budget.exit_code, 1);
   EXPECT_THAT(budget.err, HasSubstr("error: INVALID_ARGUMENT: max_attempts must be >= 0"));
@@ -838,7 +839,7 @@ TEST_F(DisktuneTest, SigintCancelsATuneAndLeavesTheSessionValid) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_EQ(again.exit_code, 0) << again.err;
-  EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"BUDGET_EXHAUSTED\""));
+  EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"STOP_REASON_BUDGET_EXHAUSTED\""));
   ASSERT_EQ(Run({"delete", "tune-int"}).exit_code, 0);
 }
 

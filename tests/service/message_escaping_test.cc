@@ -36,20 +36,6 @@ TEST(EscapeForMessageTest, TheServiceNeverEchoesRawControlCharacters) {
   TestServer server;
   v1::Session session;
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.05, "keep"), &session).ok());
-  const std::string nul_phase("inject\0_void_diameter", 21);
-
-  std::vector<v1::TuneProgress> messages;
-  const grpc::Status tune = server.Tune(TuneRequestFor(session.name(), 0.7, nul_phase), &messages);
-  EXPECT_STATUS(tune, grpc::StatusCode::INVALID_ARGUMENT,
-                "got \"inject\\x00_void_diameter\"; use one of: inject_void_diameter, ");
-  EXPECT_TRUE(Printable(tune.error_message())) << tune.error_message();
-
-  const grpc::Status long_phase =
-      server.Tune(TuneRequestFor(session.name(), 0.7, std::string(100000, '\n')), &messages);
-  EXPECT_STATUS(long_phase, grpc::StatusCode::INVALID_ARGUMENT, "phase must be");
-  EXPECT_TRUE(Printable(long_phase.error_message()));
-  EXPECT_LT(long_phase.error_message().size(), 1000u);
-
   const grpc::Status id = server.Create(TorusRequest(1, 0.05, std::string("a\0\r\n", 4)), &session);
   EXPECT_STATUS(id, grpc::StatusCode::INVALID_ARGUMENT, "got \"a\\x00\\r\\n\"");
   EXPECT_TRUE(Printable(id.error_message()));

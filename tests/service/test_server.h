@@ -125,7 +125,7 @@ inline v1::CreateSessionRequest TorusRequest(double side, double radius, const s
 }
 
 inline v1::TuneRequest TuneRequestFor(const std::string& name, double target,
-                                      const std::string& phase = "") {
+                                      v1::TunePhase phase = v1::TUNE_PHASE_UNSPECIFIED) {
   v1::TuneRequest request;
   request.set_name(name);
   request.set_target_density(target);

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "grpcpp/grpcpp.h"
@@ -141,7 +142,7 @@ TEST(TuneTest, ReachesTargetsUpAndDownWithVerifiedFinalState) {
     ASSERT_FALSE(messages.empty());
     const v1::TuneProgress& last = messages.back();
     EXPECT_TRUE(last.done());
-    EXPECT_EQ(last.stop_reason(), v1::TARGET_REACHED);
+    EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_TARGET_REACHED);
     ExpectValid(last.stats());
     EXPECT_LE(std::abs(last.stats().density() - target), OneDisk(0.02));
     EXPECT_EQ(last.density(), last.stats().density());
@@ -186,7 +187,7 @@ TEST(TuneTest, ProgressMessagesArriveAndAreMonotone) {
     // Injection only: the count never falls.
     EXPECT_GE(messages[k].disk_count(), messages[k - 1].disk_count());
   }
-  EXPECT_FALSE(messages.front().phase().empty());
+  EXPECT_NE(messages.front().phase(), v1::TUNE_PHASE_UNSPECIFIED);
   EXPECT_TRUE(messages.back().done());
   EXPECT_LE(std::abs(messages.back().stats().density() - 0.75), OneDisk(0.005));
   ExpectValid(messages.back().stats());
@@ -204,11 +205,16 @@ TEST(TuneTest, BadRequestsAreInvalidArgumentAndLeaveTheSessionIntact) {
   for (const double target : {kNan, 0.1, 0.95, 0.30, 0.91, 2.0, -0.5}) {
     cases.push_back({TuneRequestFor("sessions/keep", target), "target_density must be"});
   }
-  cases.push_back({TuneRequestFor("sessions/keep", 0.7, "bogus"), "inject_void_diameter"});
-  cases.push_back({TuneRequestFor("sessions/keep", 0.7, std::string(1000, 'x')), "phase must be"});
+  // Values outside the enum (a newer client's, or a raw number on the wire).
+  for (const int phase : {7, 99, -1}) {
+    cases.push_back({TuneRequestFor("sessions/keep", 0.7, static_cast<v1::TunePhase>(phase)),
+                     absl::StrCat("one of the six phases of TunePhase (1 to 6), got ", phase)});
+  }
   // A phase that moves the density the wrong way for the target.
-  cases.push_back({TuneRequestFor("sessions/keep", 0.7, "eject_void_diameter"), "lowers"});
-  cases.push_back({TuneRequestFor("sessions/keep", 0.4, "inject_void_diameter"), "raises"});
+  cases.push_back(
+      {TuneRequestFor("sessions/keep", 0.7, v1::TUNE_PHASE_EJECT_VOID_DIAMETER), "lowers"});
+  cases.push_back(
+      {TuneRequestFor("sessions/keep", 0.4, v1::TUNE_PHASE_INJECT_VOID_DIAMETER), "raises"});
   v1::TuneRequest r = TuneRequestFor("sessions/keep", 0.7);
   r.set_max_attempts(-1);
   cases.push_back({r, "max_attempts must be >= 0"});
@@ -247,7 +253,7 @@ TEST(TuneTest, BudgetsStopExactly) {
   std::vector<v1::TuneProgress> messages;
   ASSERT_TRUE(server.Tune(request, &messages).ok());
   ASSERT_FALSE(messages.empty());
-  EXPECT_EQ(messages.back().stop_reason(), v1::BUDGET_EXHAUSTED);
+  EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
   EXPECT_EQ(messages.back().attempts(), 1000);
   ExpectValid(messages.back().stats());
 
@@ -256,7 +262,7 @@ TEST(TuneTest, BudgetsStopExactly) {
   messages.clear();
   ASSERT_TRUE(server.Tune(request, &messages).ok());
   const v1::TuneProgress& last = messages.back();
-  EXPECT_EQ(last.stop_reason(), v1::BUDGET_EXHAUSTED);
+  EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
   // Stops at the first attempt that reaches the budget; one attempt changes a few disks at most.
   EXPECT_GE(last.injected() + last.ejected() + last.moved(), 300);
   EXPECT_LE(last.injected() + last.ejected() + last.moved(), 320);
@@ -268,12 +274,15 @@ TEST(TuneTest, OnePhaseAloneSaturates) {
   v1::Session session;
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.02, "one", 9), &session).ok());
   std::vector<v1::TuneProgress> messages;
-  ASSERT_TRUE(
-      server.Tune(TuneRequestFor(session.name(), 0.89, "inject_void_diameter"), &messages).ok());
+  ASSERT_TRUE(server
+                  .Tune(TuneRequestFor(session.name(), 0.89, v1::TUNE_PHASE_INJECT_VOID_DIAMETER),
+                        &messages)
+                  .ok());
   const v1::TuneProgress& last = messages.back();
-  EXPECT_EQ(last.stop_reason(), v1::SATURATED);
-  EXPECT_EQ(last.phase(), "inject_void_diameter");
-  for (const v1::TuneProgress& m : messages) EXPECT_EQ(m.phase(), "inject_void_diameter");
+  EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_SATURATED);
+  EXPECT_EQ(last.phase(), v1::TUNE_PHASE_INJECT_VOID_DIAMETER);
+  for (const v1::TuneProgress& m : messages)
+    EXPECT_EQ(m.phase(), v1::TUNE_PHASE_INJECT_VOID_DIAMETER);
   // Phase I saturates near 0.75 (paper Table 2), well short of 0.89.
   EXPECT_GT(last.stats().density(), 0.70);
   EXPECT_LT(last.stats().density(), 0.80);
@@ -419,7 +428,7 @@ TEST(TuneTest, MaxSecondsIsABudgetWithAFinalMessage) {
   std::vector<v1::TuneProgress> messages;
   ASSERT_TRUE(server.Tune(request, &messages).ok());
   const v1::TuneProgress& last = messages.back();
-  EXPECT_EQ(last.stop_reason(), v1::BUDGET_EXHAUSTED);
+  EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
   EXPECT_GE(last.elapsed_seconds(), 0.3);
   EXPECT_LT(last.elapsed_seconds(), 0.5);
   ExpectValid(last.stats());
@@ -458,7 +467,7 @@ TEST(TuneTest, SameSeedAndRequestGiveIdenticalPoints) {
   EXPECT_EQ(finals[0].attempts(), finals[1].attempts());
   EXPECT_EQ(finals[0].applied(), finals[1].applied());
   EXPECT_EQ(finals[0].stats().density(), finals[1].stats().density());
-  EXPECT_EQ(finals[0].stop_reason(), v1::TARGET_REACHED);
+  EXPECT_EQ(finals[0].stop_reason(), v1::STOP_REASON_TARGET_REACHED);
   EXPECT_FALSE(points[0].empty());
 }
 
@@ -481,12 +490,12 @@ TEST(TuneTest, TiledSessionsGiveTheSamePointsWithReadsMeanwhile) {
       ASSERT_TRUE(tune.Finish().ok());
       const std::vector<v1::TuneProgress> messages = tune.messages();
       ASSERT_FALSE(messages.empty());
-      EXPECT_EQ(messages.back().stop_reason(), v1::TARGET_REACHED);
+      EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_TARGET_REACHED);
       ExpectValid(messages.back().stats());
     } else {
       std::vector<v1::TuneProgress> messages;
       ASSERT_TRUE(server.Tune(TuneRequestFor(session.name(), 0.75), &messages).ok());
-      EXPECT_EQ(messages.back().stop_reason(), v1::TARGET_REACHED);
+      EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_TARGET_REACHED);
       ExpectValid(messages.back().stats());
     }
     std::vector<v1::PointsChunk> chunks;
