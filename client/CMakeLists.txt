@@ -2,7 +2,7 @@
 # subcommand is one file in commands/; the pieces they share are libraries, testable without a
 # server (tests/client). The mesh writers and the pictures are plain C++ (the pictures through
 # cairo); the WKT reading and the obtuse rule come from the engine's CGAL-free
-# disktune_engine_shared, the same code as the server's.
+# disktune_wkt and disktune_geometry (obtuse.h), the same code as the server's.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
@@ -10,7 +10,7 @@ add_library(disktune_mesh_export STATIC mesh_export.cc)
 target_include_directories(disktune_mesh_export PUBLIC ${PROJECT_SOURCE_DIR})
 add_library(disktune_render STATIC render.cc)
 target_include_directories(disktune_render PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_render PUBLIC disktune_engine_shared PkgConfig::CAIRO)
+target_link_libraries(disktune_render PUBLIC disktune_wkt disktune_geometry PkgConfig::CAIRO)
 # One home each: the connection, deadline and error printing; the StreamPoints and GetMesh
 # readers; the CSV writer; the revision retry; argument and sizing reading; printing.
 add_library(disktune_client_core STATIC

@@ -12,9 +12,9 @@
 #include <utility>
 
 #include "absl/status/statusor.h"
-#include "server/engine/geometry.h"
-#include "server/engine/obtuse.h"
-#include "server/engine/wkt_reader.h"
+#include "server/engine/domain/wkt_reader.h"
+#include "server/engine/geometry/geometry.h"
+#include "server/engine/geometry/obtuse.h"
 
 namespace disktune {
 namespace {

@@ -1,41 +1,20 @@
-# The pieces the client shares with the server, so that both read WKT and judge obtuse triangles
-# by one definition: the WKT reader, and obtuse.h (header-only). No CGAL, no gRPC.
-add_library(disktune_engine_shared STATIC wkt_reader.cc)
-target_include_directories(disktune_engine_shared PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_engine_shared PUBLIC absl::status absl::statusor absl::strings)
+# The geometry library: plain C++20, no gRPC or protobuf. One library per folder, in the order of
+# the data flow; a folder links (and includes) only the folders before it:
+#   base -> geometry -> domain -> packing -> sampling -> phases -> tuning -> mesh, analysis
+# CGAL is confined to packing/packing_verifier.cc and mesh/delaunay_mesh.cc, so that only they
+# pay for its headers. tests/engine/engine_layering_test.py checks the include order.
+add_subdirectory(base)
+add_subdirectory(geometry)
+add_subdirectory(domain)
+add_subdirectory(packing)
+add_subdirectory(sampling)
+add_subdirectory(phases)
+add_subdirectory(tuning)
+add_subdirectory(mesh)
+add_subdirectory(analysis)
 
-# The geometry library: plain C++20, no gRPC or protobuf. CGAL is confined to the .cc files
-# listed under CGAL_SOURCES so that only they pay for its headers.
-set(CGAL_SOURCES
-  delaunay_mesh.cc
-  packing_verifier.cc
-)
-add_library(disktune_engine STATIC
-  background_grid.cc
-  boundary_sampling.cc
-  density_tuner.cc
-  domain.cc
-  eject_crystal_growth.cc
-  eject_neighbor_attractor.cc
-  eject_void_diameter.cc
-  inject_crystal_growth.cc
-  inject_neighbor_repeller.cc
-  inject_void_diameter.cc
-  maximal_poisson_disk_sampling.cc
-  mesh_quality.cc
-  packing.cc
-  peak_memory.cc
-  point_set_distance.cc
-  radial_distribution.cc
-  run_parts.cc
-  sizing_function.cc
-  spectral_analysis.cc
-  tiled_phase_runner.cc
-  tuning_phase.cc
-  void_corners.cc
-  ${CGAL_SOURCES}
-)
-target_include_directories(disktune_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune_engine PUBLIC disktune_engine_shared absl::status absl::statusor
-                      absl::strings absl::function_ref Threads::Threads
-                      PRIVATE CGAL::CGAL)
+# Everything, for the service, the tests and the benchmarks.
+add_library(disktune_engine INTERFACE)
+target_link_libraries(disktune_engine INTERFACE disktune_base disktune_geometry disktune_domain
+                      disktune_packing disktune_sampling disktune_phases disktune_tuning
+                      disktune_mesh disktune_analysis)

@@ -10,7 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "server/engine/tuning_phase.h"
+#include "server/engine/tuning/tuning_phase.h"
 #include "server/service/status_util.h"
 
 namespace disktune {

@@ -11,11 +11,11 @@
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing.pb.h"
 #include "disktune/v1/packing_service.pb.h"
-#include "server/engine/density_tuner.h"
-#include "server/engine/domain.h"
-#include "server/engine/mesh_quality.h"
-#include "server/engine/packing_stats.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/packing/packing_stats.h"
+#include "server/engine/tuning/density_tuner.h"
 
 namespace disktune {
 

@@ -5,7 +5,7 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "server/engine/peak_memory.h"
+#include "server/engine/sampling/peak_memory.h"
 #include "server/service/status_util.h"
 
 namespace disktune {

@@ -14,7 +14,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "server/engine/packing_stats.h"
+#include "server/engine/packing/packing_stats.h"
 
 namespace disktune {
 

@@ -8,11 +8,11 @@
 #include <memory>
 #include <numbers>
 
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/radial_distribution.h"
-#include "server/engine/sizing_function.h"
-#include "server/engine/spectral_analysis.h"
+#include "server/engine/analysis/radial_distribution.h"
+#include "server/engine/analysis/spectral_analysis.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/service/packing_service_impl.h"
 
 namespace disktune {

@@ -5,11 +5,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "server/engine/delaunay_mesh.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/mesh_quality.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/mesh/delaunay_mesh.h"
+#include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
 namespace {

@@ -19,10 +19,10 @@
 #include <sstream>
 #include <string>
 
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
 namespace {

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "server/engine/density_tuner.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
 
 namespace disktune {
 namespace {

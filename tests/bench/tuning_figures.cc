@@ -13,13 +13,13 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/density_tuner.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
-#include "server/engine/spectral_analysis.h"
-#include "server/engine/tuning_phase.h"
+#include "server/engine/analysis/spectral_analysis.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
+#include "server/engine/tuning/tuning_phase.h"
 
 namespace disktune {
 namespace {

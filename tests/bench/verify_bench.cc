@@ -9,11 +9,11 @@
 #include <string>
 
 #include "absl/status/statusor.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
 namespace {

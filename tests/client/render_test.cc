@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "gtest/gtest.h"
-#include "server/engine/obtuse.h"
+#include "server/engine/geometry/obtuse.h"
 
 namespace disktune {
 namespace {

@@ -4,3 +4,9 @@ add_executable(engine_tests ${ENGINE_TEST_SOURCES})
 target_link_libraries(engine_tests PRIVATE disktune_engine GTest::gtest_main GTest::gmock)
 target_compile_definitions(engine_tests PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 gtest_discover_tests(engine_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS engine)
+
+# The folders' include order (a lower folder never includes a higher one), checked on the tree.
+add_test(NAME EngineLayering
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/engine_layering_test.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(EngineLayering PROPERTIES LABELS engine)

@@ -1,4 +1,4 @@
-#include "server/engine/boundary_sampling.h"
+#include "server/engine/sampling/boundary_sampling.h"
 
 #include <gtest/gtest.h>
 

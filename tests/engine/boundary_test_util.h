@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "server/engine/domain.h"
-#include "server/engine/geometry.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/geometry/geometry.h"
 
 namespace disktune {
 

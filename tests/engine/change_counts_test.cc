@@ -1,4 +1,4 @@
-#include "server/engine/change_counts.h"
+#include "server/engine/phases/change_counts.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "server/engine/delaunay_mesh.h"
+#include "server/engine/mesh/delaunay_mesh.h"
 
 #include <algorithm>
 #include <atomic>
@@ -14,15 +14,15 @@
 #include <vector>
 
 #include "gtest/gtest.h"
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/density_tuner.h"
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/mesh_quality.h"
-#include "server/engine/packing.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/point_set_distance.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/analysis/point_set_distance.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/packing/packing.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

@@ -1,4 +1,4 @@
-#include "server/engine/density_tuner.h"
+#include "server/engine/tuning/density_tuner.h"
 
 #include <gtest/gtest.h>
 
@@ -6,10 +6,10 @@
 #include <chrono>
 #include <optional>
 
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
 namespace {

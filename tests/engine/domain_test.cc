@@ -1,4 +1,4 @@
-#include "server/engine/domain.h"
+#include "server/engine/domain/domain.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/sizing_function.h"
 #include "tests/engine/boundary_test_util.h"
 
 namespace disktune {

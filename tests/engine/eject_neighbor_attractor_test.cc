@@ -1,4 +1,4 @@
-#include "server/engine/eject_neighbor_attractor.h"
+#include "server/engine/phases/eject_neighbor_attractor.h"
 
 #include <gtest/gtest.h>
 
@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/density_tuner.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
-#include "server/engine/tuning_phase.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
+#include "server/engine/tuning/tuning_phase.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

@@ -12,8 +12,8 @@
 #include <tuple>
 #include <utility>
 
-#include "server/engine/density_tuner.h"
-#include "server/engine/tuning_phase.h"
+#include "server/engine/tuning/density_tuner.h"
+#include "server/engine/tuning/tuning_phase.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

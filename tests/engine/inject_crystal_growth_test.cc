@@ -1,4 +1,4 @@
-#include "server/engine/inject_crystal_growth.h"
+#include "server/engine/phases/inject_crystal_growth.h"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/density_tuner.h"
-#include "server/engine/inject_neighbor_repeller.h"
-#include "server/engine/inject_void_diameter.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/phases/inject_neighbor_repeller.h"
+#include "server/engine/phases/inject_void_diameter.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

@@ -1,4 +1,4 @@
-#include "server/engine/inject_void_diameter.h"
+#include "server/engine/phases/inject_void_diameter.h"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

@@ -1,4 +1,4 @@
-#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 #include <gtest/gtest.h>
 
@@ -16,10 +16,10 @@
 #include <utility>
 #include <vector>
 
-#include "server/engine/domain.h"
-#include "server/engine/packing_verifier.h"
-#include "server/engine/sizing_function.h"
-#include "server/engine/status_macros.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing_verifier.h"
 
 namespace disktune {
 namespace {

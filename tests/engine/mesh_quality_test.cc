@@ -1,11 +1,11 @@
-#include "server/engine/mesh_quality.h"
+#include "server/engine/mesh/mesh_quality.h"
 
 #include <cmath>
 #include <numeric>
 #include <vector>
 
 #include "gtest/gtest.h"
-#include "server/engine/delaunay_mesh.h"
+#include "server/engine/mesh/delaunay_mesh.h"
 
 namespace disktune {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/engine/packing.h"
+#include "server/engine/packing/packing.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "server/engine/packing_verifier.h"
+#include "server/engine/packing/packing_verifier.h"
 
 #include <atomic>
 #include <chrono>
@@ -12,9 +12,9 @@
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "server/engine/domain.h"
-#include "server/engine/packing.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing.h"
 
 namespace disktune {
 namespace {

@@ -11,8 +11,8 @@
 #include <tuple>
 #include <vector>
 
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/tuning_phase.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "server/engine/tuning/tuning_phase.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

@@ -1,4 +1,4 @@
-#include "server/engine/point_set_distance.h"
+#include "server/engine/analysis/point_set_distance.h"
 
 #include <atomic>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "gtest/gtest.h"
-#include "server/engine/domain.h"
+#include "server/engine/domain/domain.h"
 
 namespace disktune {
 namespace {

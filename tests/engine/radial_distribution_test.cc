@@ -1,7 +1,7 @@
 // g(r): exact delta peaks of lattices (against the lattice's own shells), the ideal-gas
 // normalisation, MPS's exclusion zone and its approach to 1, the polygon border estimator, and
 // bad input.
-#include "server/engine/radial_distribution.h"
+#include "server/engine/analysis/radial_distribution.h"
 
 #include <gtest/gtest.h>
 

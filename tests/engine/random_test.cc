@@ -1,4 +1,4 @@
-#include "server/engine/random.h"
+#include "server/engine/base/random.h"
 
 #include <gtest/gtest.h>
 

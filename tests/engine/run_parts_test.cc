@@ -1,4 +1,4 @@
-#include "server/engine/run_parts.h"
+#include "server/engine/base/run_parts.h"
 
 #include <gtest/gtest.h>
 

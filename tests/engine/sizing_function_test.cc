@@ -1,4 +1,4 @@
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/sizing_function.h"
 
 #include <cmath>
 #include <random>

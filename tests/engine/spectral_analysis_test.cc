@@ -1,4 +1,4 @@
-#include "server/engine/spectral_analysis.h"
+#include "server/engine/analysis/spectral_analysis.h"
 
 #include <gtest/gtest.h>
 
@@ -7,9 +7,9 @@
 #include <chrono>
 #include <cmath>
 
-#include "server/engine/domain.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
 namespace {

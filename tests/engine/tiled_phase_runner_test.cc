@@ -1,4 +1,4 @@
-#include "server/engine/tiled_phase_runner.h"
+#include "server/engine/tuning/tiled_phase_runner.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/density_tuner.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "server/engine/tuning/density_tuner.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

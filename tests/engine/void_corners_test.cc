@@ -1,4 +1,4 @@
-#include "server/engine/void_corners.h"
+#include "server/engine/phases/void_corners.h"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "server/engine/maximal_poisson_disk_sampling.h"
-#include "server/engine/packing.h"
-#include "server/engine/sizing_function.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/packing/packing.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {

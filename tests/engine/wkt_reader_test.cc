@@ -1,4 +1,4 @@
-#include "server/engine/wkt_reader.h"
+#include "server/engine/domain/wkt_reader.h"
 
 #include <string>
 

@@ -13,8 +13,8 @@
 #include "gmock/gmock.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/domain.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/sampling/boundary_sampling.h"
 #include "tests/engine/boundary_test_util.h"
 #include "tests/service/test_server.h"
 

@@ -4,7 +4,7 @@
 // boundary-conforming sessions. Every estimate must cover its measured peak and, when calibrating,
 // not exceed it so much that the budget would refuse work it could do. DISKTUNE_PEAK_DISKS=N
 // (default 1e5) sets the size; the README's figures are from 10^6 and 5 x 10^6, each run alone.
-#include "server/engine/peak_memory.h"
+#include "server/engine/sampling/peak_memory.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,8 +12,8 @@
 #include <string>
 
 #include "absl/status/statusor.h"
-#include "server/engine/boundary_sampling.h"
-#include "server/engine/maximal_poisson_disk_sampling.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/service/convert.h"
 #include "tests/service/process_memory.h"
 #include "tests/service/test_server.h"

@@ -1,0 +1,484 @@
+#include "server/engine/phases/void_corners.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace disktune {
+namespace {
+
+// Segment parameters this close outside [0, 1] still count as on the segment (round-off of the
+// crossing at a vertex; the vertex is a candidate corner of its own as well).
+constexpr double kSegmentSlack = 1e-12;
+
+// The crossings of two circles. Circles that touch within eps (their centres (r1 + r2)(1 + eps)
+// apart or closer) give their touching point, so that a sliver the tolerance hides is not lost.
+inline int CircleCrossings(Point2 c1, double r1, Point2 c2, double r2, Point2 out[2]) {
+  const Vector2 d = c2 - c1;
+  const double d2 = SquaredLength(d);
+  if (d2 == 0) return 0;
+  const double sum = (r1 + r2) * (1 + kEps);
+  if (d2 > sum * sum) return 0;
+  const double diff = std::abs(r1 - r2) * (1 - kEps);
+  if (d2 < diff * diff) return 0;  // one circle inside the other
+  const double dist = std::sqrt(d2);
+  const double a = (d2 + r1 * r1 - r2 * r2) / (2 * dist);
+  const double h2 = r1 * r1 - a * a;
+  const Vector2 u = (1 / dist) * d;
+  const Point2 m = c1 + a * u;
+  if (h2 <= 0) {
+    out[0] = m;
+    return 1;
+  }
+  const double h = std::sqrt(h2);
+  const Vector2 perp{-u.y, u.x};
+  out[0] = m + h * perp;
+  out[1] = m - h * perp;
+  return 2;
+}
+
+// The crossings of a circle with a closed segment; a segment touching the circle within eps
+// gives its touching point.
+int SegmentCrossings(const Segment2& s, Point2 c, double r, Point2 out[2]) {
+  const Vector2 dv = s.b - s.a;
+  const double len2 = SquaredLength(dv);
+  if (len2 == 0) return 0;
+  const double t0 = Dot(c - s.a, dv) / len2;
+  const Point2 q = s.a + t0 * dv;
+  const double h2 = SquaredDistance(q, c);
+  const double reach = r * (1 + kEps);
+  if (h2 > reach * reach) return 0;
+  const double half = std::sqrt(std::max(r * r - h2, 0.0) / len2);
+  int n = 0;
+  const double ts[2] = {t0 - half, t0 + half};
+  for (int k = 0; k < (half > 0 ? 2 : 1); ++k) {
+    double t = ts[k];
+    if (t < -kSegmentSlack || t > 1 + kSegmentSlack) continue;
+    t = std::clamp(t, 0.0, 1.0);
+    out[n++] = s.a + t * dv;
+  }
+  return n;
+}
+
+}  // namespace
+
+// A bucket grid of the boundary edges and vertices, cells of side >= 2 r_max: a void touches the
+// few cells under its disks.
+struct VoidCornerFinder::BoundaryIndex {
+  Box2 extent;
+  int nx = 1, ny = 1;
+  double cw = 1, ch = 1;
+  std::vector<Segment2> segments;
+  std::vector<uint32_t> segment_start;  // CSR over cells
+  std::vector<int32_t> segment_ids;
+  std::vector<uint32_t> vertex_start;
+  std::vector<Point2> vertices;  // sorted by cell
+
+  int CellX(double x) const {
+    return std::clamp(static_cast<int>(std::floor((x - extent.lo.x) / cw)), 0, nx - 1);
+  }
+  int CellY(double y) const {
+    return std::clamp(static_cast<int>(std::floor((y - extent.lo.y) / ch)), 0, ny - 1);
+  }
+};
+
+absl::StatusOr<VoidCornerFinder> VoidCornerFinder::Create(const Domain& domain, double max_radius) {
+  if (!std::isfinite(max_radius) || max_radius <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_radius must be finite and > 0, got ", max_radius));
+  }
+  if (domain.periodic()) {
+    if (domain.side() < 8 * max_radius) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "the torus side (", domain.side(), ") must be at least 8 times the largest radius (",
+          max_radius, ") for voids to be local; use a smaller radius or a larger torus"));
+    }
+    return VoidCornerFinder(domain, max_radius, nullptr);
+  }
+  auto index = std::make_shared<BoundaryIndex>();
+  const Box2& box = domain.bounding_box();
+  const double pad = 1e-9 * std::max(box.width(), box.height());
+  index->extent = Box2{{box.lo.x - pad, box.lo.y - pad}, {box.hi.x + pad, box.hi.y + pad}};
+  // Cells of side >= 2 r_max, at most about 2^20 of them.
+  const double min_side = std::max(
+      2 * max_radius, std::sqrt(index->extent.width() * index->extent.height() / 1048576.0));
+  index->nx = std::max(1, static_cast<int>(index->extent.width() / min_side));
+  index->ny = std::max(1, static_cast<int>(index->extent.height() / min_side));
+  index->cw = index->extent.width() / index->nx;
+  index->ch = index->extent.height() / index->ny;
+  index->segments = domain.boundary();
+  const size_t cells = static_cast<size_t>(index->nx) * index->ny;
+
+  // Cells each segment passes: per row of its y-range, the x-range it spans within the row.
+  std::vector<std::pair<uint32_t, int32_t>> cell_segment;
+  for (size_t k = 0; k < index->segments.size(); ++k) {
+    const Segment2& s = index->segments[k];
+    const int j0 = index->CellY(std::min(s.a.y, s.b.y)), j1 = index->CellY(std::max(s.a.y, s.b.y));
+    for (int j = j0; j <= j1; ++j) {
+      const double y0 = index->extent.lo.y + j * index->ch, y1 = y0 + index->ch;
+      double x_lo = std::min(s.a.x, s.b.x), x_hi = std::max(s.a.x, s.b.x);
+      if (s.a.y != s.b.y) {
+        const auto x_at = [&](double y) {
+          return s.a.x + (y - s.a.y) / (s.b.y - s.a.y) * (s.b.x - s.a.x);
+        };
+        const double ya = std::clamp(y0, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
+        const double yb = std::clamp(y1, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
+        x_lo = std::min(x_at(ya), x_at(yb));
+        x_hi = std::max(x_at(ya), x_at(yb));
+      }
+      // One cell of slack each way against round-off at cell edges.
+      const int i0 = std::max(index->CellX(x_lo) - 1, 0);
+      const int i1 = std::min(index->CellX(x_hi) + 1, index->nx - 1);
+      for (int i = i0; i <= i1; ++i) {
+        cell_segment.emplace_back(static_cast<uint32_t>(j) * index->nx + i,
+                                  static_cast<int32_t>(k));
+      }
+    }
+  }
+  std::sort(cell_segment.begin(), cell_segment.end());
+  index->segment_start.assign(cells + 1, 0);
+  for (const auto& [cell, id] : cell_segment) ++index->segment_start[cell + 1];
+  for (size_t c = 0; c < cells; ++c) index->segment_start[c + 1] += index->segment_start[c];
+  index->segment_ids.reserve(cell_segment.size());
+  for (const auto& [cell, id] : cell_segment) index->segment_ids.push_back(id);
+
+  std::vector<std::pair<uint32_t, Point2>> cell_vertex;
+  for (const Point2& v : domain.vertices()) {
+    cell_vertex.emplace_back(
+        static_cast<uint32_t>(index->CellY(v.y)) * index->nx + index->CellX(v.x), v);
+  }
+  std::stable_sort(cell_vertex.begin(), cell_vertex.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  index->vertex_start.assign(cells + 1, 0);
+  for (const auto& [cell, v] : cell_vertex) ++index->vertex_start[cell + 1];
+  for (size_t c = 0; c < cells; ++c) index->vertex_start[c + 1] += index->vertex_start[c];
+  for (const auto& [cell, v] : cell_vertex) index->vertices.push_back(v);
+  return VoidCornerFinder(domain, max_radius, std::move(index));
+}
+
+VoidCornerFinder::VoidCornerFinder(Domain domain, double max_radius,
+                                   std::shared_ptr<const BoundaryIndex> boundary)
+    : domain_(std::move(domain)), max_radius_(max_radius), boundary_(std::move(boundary)) {}
+
+LocalVoid VoidCornerFinder::Find(const Packing& packing, std::span<const int32_t> removed) const {
+  LocalVoid v;
+  Find(packing, removed, &v);
+  return v;
+}
+
+void VoidCornerFinder::Find(const Packing& packing, std::span<const int32_t> removed,
+                            LocalVoid* out) const {
+  out->removed.clear();
+  out->remaining.clear();
+  out->corners.clear();
+  if (removed.empty()) return;
+  const Point2 ref = packing.center(removed[0]);
+  out->reference = ref;
+  for (const int32_t s : removed) {
+    out->removed.push_back({s, ToLocal(ref, packing.center(s)), packing.radius(s)});
+  }
+  const bool single = removed.size() == 1;
+  for (const LocalDisk& s : out->removed) {
+    packing.ForEachWithin(packing.center(s.index), s.radius + max_radius_,
+                          [&](int32_t j, Vector2 d) {
+                            if (std::find(removed.begin(), removed.end(), j) != removed.end()) {
+                              return;
+                            }
+                            const double rj = packing.radius(j);
+                            // Only a disk whose circle meets S's disk can hold a point of it.
+                            const double reach = (s.radius + rj) * (1 + kEps);
+                            if (SquaredLength(d) >= reach * reach) return;
+                            if (!single) {
+                              for (const LocalDisk& q : out->remaining) {
+                                if (q.index == j) return;
+                              }
+                            }
+                            const Point2 c = domain_.periodic() ? s.center + d : packing.center(j);
+                            out->remaining.push_back({j, c, rj});
+                          });
+  }
+  ComputeCorners(out);
+}
+
+void VoidCornerFinder::PrepareTests(const LocalVoid& v) const {
+  const auto test_disk = [](const LocalDisk& d) {
+    const double strict = d.radius * (1 - kEps), cover = d.radius * (1 + kEps);
+    return TestDisk{d.center.x, d.center.y, strict * strict, cover * cover};
+  };
+  removed_tests_.resize(v.removed.size());
+  for (size_t k = 0; k < v.removed.size(); ++k) removed_tests_[k] = test_disk(v.removed[k]);
+  const size_t n = v.remaining.size();
+  const size_t padded = (n + kLanes - 1) / kLanes * kLanes;
+  // Padding: a disk of squared radius -1 contains no point.
+  remaining_x_.assign(padded, 0.0);
+  remaining_y_.assign(padded, 0.0);
+  remaining_strict2_.assign(padded, -1.0);
+  for (size_t k = 0; k < n; ++k) {
+    const TestDisk t = test_disk(v.remaining[k]);
+    remaining_x_[k] = t.x;
+    remaining_y_[k] = t.y;
+    remaining_strict2_[k] = t.strict2;
+  }
+}
+
+bool VoidCornerFinder::StrictlyInsideRemaining(Point2 x) const {
+  const double* px = remaining_x_.data();
+  const double* py = remaining_y_.data();
+  const double* ps = remaining_strict2_.data();
+  const size_t n = remaining_x_.size();
+  for (size_t k = 0; k < n; k += kLanes) {
+    bool inside = false;
+    for (size_t l = 0; l < kLanes; ++l) {
+      const double dx = x.x - px[k + l], dy = x.y - py[k + l];
+      inside |= dx * dx + dy * dy < ps[k + l];
+    }
+    if (inside) return true;
+  }
+  return false;
+}
+
+// x is a corner when it lies in the closure of S's union, strictly inside no remaining disk,
+// (for a point on S's own circles s1, s2) strictly inside no other disk of S, and in D. The
+// tests read the scratch PrepareTests filled for v.
+void VoidCornerFinder::Consider(const LocalVoid& v, Point2 x, int s1, int s2, bool check_domain,
+                                std::vector<Point2>* corners) const {
+  bool in_union = false;
+  for (const TestDisk& s : removed_tests_) {
+    const double dx = x.x - s.x, dy = x.y - s.y;
+    if (dx * dx + dy * dy <= s.cover2) {
+      in_union = true;
+      break;
+    }
+  }
+  if (!in_union) return;
+  if (s1 >= 0) {
+    for (int k = 0; k < static_cast<int>(removed_tests_.size()); ++k) {
+      const TestDisk& s = removed_tests_[k];
+      const double dx = x.x - s.x, dy = x.y - s.y;
+      if (k != s1 && k != s2 && dx * dx + dy * dy < s.strict2) return;
+    }
+  }
+  if (StrictlyInsideRemaining(x)) return;
+  if (check_domain && !domain_.periodic() && !domain_.Contains(x)) return;
+  const double merge = v.removed[0].radius * kEps;
+  for (const Point2& c : *corners) {
+    if (SquaredDistance(c, x) <= merge * merge) return;
+  }
+  corners->push_back(x);
+}
+
+void VoidCornerFinder::GatherBoundary(const std::vector<LocalDisk>& removed) const {
+  segment_scratch_.clear();
+  vertex_scratch_.clear();
+  if (domain_.periodic() || boundary_ == nullptr || removed.empty()) return;
+  const BoundaryIndex& index = *boundary_;
+  Box2 box{removed[0].center, removed[0].center};
+  for (const LocalDisk& s : removed) {
+    const double r = s.radius * (1 + kEps);
+    box.lo.x = std::min(box.lo.x, s.center.x - r);
+    box.lo.y = std::min(box.lo.y, s.center.y - r);
+    box.hi.x = std::max(box.hi.x, s.center.x + r);
+    box.hi.y = std::max(box.hi.y, s.center.y + r);
+  }
+  const int i0 = index.CellX(box.lo.x), i1 = index.CellX(box.hi.x);
+  const int j0 = index.CellY(box.lo.y), j1 = index.CellY(box.hi.y);
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      const size_t c = static_cast<size_t>(j) * index.nx + i;
+      for (uint32_t k = index.segment_start[c]; k < index.segment_start[c + 1]; ++k) {
+        segment_scratch_.push_back(index.segment_ids[k]);
+      }
+      for (uint32_t k = index.vertex_start[c]; k < index.vertex_start[c + 1]; ++k) {
+        if (box.Contains(index.vertices[k])) vertex_scratch_.push_back(index.vertices[k]);
+      }
+    }
+  }
+  std::sort(segment_scratch_.begin(), segment_scratch_.end());
+  segment_scratch_.erase(std::unique(segment_scratch_.begin(), segment_scratch_.end()),
+                         segment_scratch_.end());
+}
+
+void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
+  const std::vector<LocalDisk>& removed = v->removed;
+  const std::vector<LocalDisk>& remaining = v->remaining;
+  std::vector<Point2>* corners = &v->corners;
+  corners->clear();
+  v->circle_points = false;
+  if (removed.empty()) return;
+  PrepareTests(*v);
+
+  Point2 xs[2];
+  std::vector<int>& s_crossings = crossing_counts_;
+  s_crossings.assign(removed.size(), 0);
+  if (removed.size() == 1) {
+    // The common case (every phase's single-disk void), written out: a candidate must lie in S's
+    // one disk, and no other disk of S can hide it. Same corners as the general loops below.
+    const LocalDisk& s = removed[0];
+    const double cover2 = s.radius * (1 + kEps) * (s.radius * (1 + kEps));
+    const double merge2 = s.radius * kEps * (s.radius * kEps);
+    const bool check_domain = !domain_.periodic();
+    const auto accept = [&](Point2 x) {
+      if (StrictlyInsideRemaining(x)) return;
+      if (check_domain && !domain_.Contains(x)) return;
+      for (const Point2& c : *corners) {
+        if (SquaredDistance(c, x) <= merge2) return;
+      }
+      corners->push_back(x);
+    };
+    // Whether two circles cross is a coin toss for the branch predictor: the pairs that do, and
+    // then their crossings inside S, are gathered without branches first.
+    const size_t n_remaining = remaining.size();
+    pair_scratch_.resize(n_remaining);
+    point_scratch_.resize(2 * n_remaining);
+    for (size_t i = 0; i < n_remaining; ++i) {
+      const double xi = remaining[i].center.x, yi = remaining[i].center.y;
+      const double ri = remaining[i].radius;
+      size_t crossing = 0;
+      for (size_t j = i + 1; j < n_remaining; ++j) {
+        const double dx = remaining[j].center.x - xi, dy = remaining[j].center.y - yi;
+        const double d2 = dx * dx + dy * dy;
+        const double sum = (ri + remaining[j].radius) * (1 + kEps);
+        pair_scratch_[crossing] = static_cast<int32_t>(j);
+        crossing += d2 <= sum * sum;
+      }
+      size_t inside = 0;
+      for (size_t c = 0; c < crossing; ++c) {
+        const LocalDisk& q = remaining[pair_scratch_[c]];
+        const int n = CircleCrossings(remaining[i].center, ri, q.center, q.radius, xs);
+        for (int k = 0; k < n; ++k) {
+          point_scratch_[inside] = xs[k];
+          inside += SquaredDistance(xs[k], s.center) <= cover2;
+        }
+      }
+      for (size_t k = 0; k < inside; ++k) accept(point_scratch_[k]);
+    }
+    for (const LocalDisk& q : remaining) {
+      const int n = CircleCrossings(s.center, s.radius, q.center, q.radius, xs);
+      s_crossings[0] += n;
+      for (int k = 0; k < n; ++k) accept(xs[k]);
+    }
+  } else {
+    // (a) crossings of two remaining circles.
+    for (size_t i = 0; i < remaining.size(); ++i) {
+      for (size_t j = i + 1; j < remaining.size(); ++j) {
+        const int n = CircleCrossings(remaining[i].center, remaining[i].radius, remaining[j].center,
+                                      remaining[j].radius, xs);
+        for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, corners);
+      }
+    }
+  }
+  // (d) crossings on S's own circles; a circle without any crossing is wholly void or wholly
+  // covered, and four points of it stand for it (the corner-free void of an isolated disk).
+  for (size_t s = 0; s < removed.size() && removed.size() > 1; ++s) {
+    for (const LocalDisk& q : remaining) {
+      const int n = CircleCrossings(removed[s].center, removed[s].radius, q.center, q.radius, xs);
+      s_crossings[s] += n;
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, true, corners);
+    }
+    for (size_t t = s + 1; t < removed.size(); ++t) {
+      const int n = CircleCrossings(removed[s].center, removed[s].radius, removed[t].center,
+                                    removed[t].radius, xs);
+      s_crossings[s] += n;
+      s_crossings[t] += n;
+      for (int k = 0; k < n; ++k) {
+        Consider(*v, xs[k], static_cast<int>(s), static_cast<int>(t), true, corners);
+      }
+    }
+  }
+
+  // (b), (c) and the boundary part of (d): only polygon edges and vertices near S.
+  GatherBoundary(removed);
+  for (const int32_t id : segment_scratch_) {
+    const Segment2& seg = boundary_->segments[id];
+    for (const LocalDisk& q : remaining) {
+      const int n = SegmentCrossings(seg, q.center, q.radius, xs);
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, corners);
+    }
+    for (size_t s = 0; s < removed.size(); ++s) {
+      const int n = SegmentCrossings(seg, removed[s].center, removed[s].radius, xs);
+      s_crossings[s] += n;
+      for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, false, corners);
+    }
+  }
+  for (const Point2& p : vertex_scratch_) Consider(*v, p, -1, -1, false, corners);
+
+  for (size_t s = 0; s < removed.size(); ++s) {
+    if (s_crossings[s] != 0) continue;
+    v->circle_points = true;
+    const LocalDisk& d = removed[s];
+    const Point2 ring[4] = {{d.center.x + d.radius, d.center.y},
+                            {d.center.x, d.center.y + d.radius},
+                            {d.center.x - d.radius, d.center.y},
+                            {d.center.x, d.center.y - d.radius}};
+    for (const Point2& x : ring) Consider(*v, x, static_cast<int>(s), -1, true, corners);
+  }
+}
+
+void VoidCornerFinder::AddRemaining(LocalVoid* v, const LocalDisk& disk) const {
+  v->remaining.push_back(disk);
+  // Circle points of a crossing-free S circle may stop standing for it: start over.
+  if (v->circle_points || v->removed.empty()) {
+    ComputeCorners(v);
+    return;
+  }
+  // A new disk only filters the old corners and adds the crossings on its own circle.
+  PrepareTests(*v);
+  std::vector<Point2>& corners = v->corners;
+  corners.erase(std::remove_if(corners.begin(), corners.end(),
+                               [&](Point2 c) { return StrictlyInside(c, disk); }),
+                corners.end());
+  Point2 xs[2];
+  const size_t last = v->remaining.size() - 1;
+  // The remaining circles the new one crosses, gathered without a branch (as in ComputeCorners).
+  pair_scratch_.resize(last + 1);
+  size_t crossing = 0;
+  for (size_t i = 0; i < last; ++i) {
+    const LocalDisk& q = v->remaining[i];
+    const double dx = q.center.x - disk.center.x, dy = q.center.y - disk.center.y;
+    const double sum = (q.radius + disk.radius) * (1 + kEps);
+    pair_scratch_[crossing] = static_cast<int32_t>(i);
+    crossing += dx * dx + dy * dy <= sum * sum;
+  }
+  for (size_t c = 0; c < crossing; ++c) {
+    const LocalDisk& q = v->remaining[pair_scratch_[c]];
+    const int n = CircleCrossings(q.center, q.radius, disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, true, &corners);
+  }
+  for (size_t s = 0; s < v->removed.size(); ++s) {
+    const LocalDisk& d = v->removed[s];
+    const int n = CircleCrossings(d.center, d.radius, disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], static_cast<int>(s), -1, true, &corners);
+  }
+  GatherBoundary(v->removed);
+  for (const int32_t id : segment_scratch_) {
+    const int n = SegmentCrossings(boundary_->segments[id], disk.center, disk.radius, xs);
+    for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, &corners);
+  }
+}
+
+bool VoidCornerFinder::CoversVoid(const LocalVoid& v, std::span<const LocalDisk> candidates,
+                                  bool uniform) const {
+  for (const Point2& c : v.corners) {
+    bool covered = false;
+    for (const LocalDisk& d : candidates) {
+      if (StrictlyInside(c, d)) {
+        covered = true;
+        break;
+      }
+    }
+    if (!covered) return false;
+  }
+  // One disk of the common radius covers a void component iff it covers its corners.
+  if (uniform && candidates.size() == 1) return true;
+  LocalVoid& rest = rest_scratch_;
+  rest.reference = v.reference;
+  rest.removed.assign(v.removed.begin(), v.removed.end());
+  rest.remaining.assign(v.remaining.begin(), v.remaining.end());
+  rest.remaining.insert(rest.remaining.end(), candidates.begin(), candidates.end());
+  ComputeCorners(&rest);
+  return rest.corners.empty();
+}
+
+}  // namespace disktune
