@@ -6,12 +6,14 @@ add_library(disktune_service STATIC
   convert.cc
   memory_budget.cc
   handler_guard.cc
+  call_control.cc
   packing_service_impl.cc
   server_options.cc
   session_mutex.cc
   session_store.cc
   shared_verification.cc
   status_util.cc
+  tune_driver.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++

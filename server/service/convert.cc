@@ -329,6 +329,20 @@ void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out) {
   HistogramToProto(quality.voronoi_aspects, out->mutable_voronoi_aspect_histogram());
 }
 
+void ReferenceComparisonToProto(const ReferenceComparison& comparison,
+                                v1::ReferenceComparison* out) {
+  out->set_initial_vertex_count(comparison.initial_vertex_count);
+  out->set_vertex_count(comparison.vertex_count);
+  out->set_vertex_count_change_percent(comparison.vertex_count_change_percent);
+  if (comparison.distance.has_value()) {
+    const PointSetDistance& d = *comparison.distance;
+    out->set_hausdorff_percent(d.percent(d.hausdorff));
+    out->set_rms_percent(d.percent(d.rms));
+    out->set_directed_hausdorff_percent(d.percent(d.a_to_b.max));
+    out->set_directed_rms_percent(d.percent(d.a_to_b.rms));
+  }
+}
+
 void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out) {
   out->set_phase(PhaseToProto(progress.phase));
   out->set_attempts(progress.attempts);

@@ -11,6 +11,7 @@
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing.pb.h"
 #include "disktune/v1/packing_service.pb.h"
+#include "server/engine/analysis/reference_comparison.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/mesh/mesh_quality.h"
@@ -46,6 +47,9 @@ void StatsToProto(const PackingStats& stats, int64_t revision, double verify_sec
                   v1::PackingStats* out);
 
 void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out);
+
+void ReferenceComparisonToProto(const ReferenceComparison& comparison,
+                                v1::ReferenceComparison* out);
 
 // INVALID_ARGUMENT for TUNE_PHASE_UNSPECIFIED (the caller's "automatic") or a value outside the
 // enum.

@@ -1,5 +1,7 @@
 #include "server/service/memory_budget.h"
 
+#include <malloc.h>
+
 #include <cmath>
 #include <utility>
 
@@ -69,5 +71,7 @@ std::string FormatBytes(double bytes) {
   if (bytes < 1e12) return absl::StrFormat("%.3g GB", bytes / 1e9);
   return absl::StrFormat("%.3g TB", bytes / 1e12);
 }
+
+void ReleaseFreedMemory() { malloc_trim(0); }
 
 }  // namespace disktune

@@ -63,6 +63,11 @@ class MemoryBudget {
 // Bytes as a short human figure: "1.13 GB" (powers of 1000, as the README and issue quote them).
 std::string FormatBytes(double bytes);
 
+// Hands freed pages back to the kernel after a call freed large temporary work (a triangulation,
+// a snapshot, a tuner's buffers): glibc would keep them, in as many arenas as calls ran at once,
+// and the RSS would drift above what the budget counts.
+void ReleaseFreedMemory();
+
 }  // namespace disktune
 
 #endif  // DISKTUNE_SERVER_SERVICE_MEMORY_BUDGET_H_

@@ -1,7 +1,5 @@
 #include "server/service/packing_service_impl.h"
 
-#include <malloc.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -21,8 +19,8 @@
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
 #include "grpcpp/health_check_service_interface.h"
-#include "server/engine/analysis/point_set_distance.h"
 #include "server/engine/analysis/radial_distribution.h"
+#include "server/engine/analysis/reference_comparison.h"
 #include "server/engine/analysis/spectral_analysis.h"
 #include "server/engine/base/random.h"
 #include "server/engine/base/run_control.h"
@@ -35,9 +33,11 @@
 #include "server/engine/sampling/peak_memory.h"
 #include "server/engine/tuning/density_tuner.h"
 #include "server/engine/tuning/tuning_phase.h"
+#include "server/service/call_control.h"
 #include "server/service/convert.h"
 #include "server/service/handler_guard.h"
 #include "server/service/status_util.h"
+#include "server/service/tune_driver.h"
 
 namespace disktune {
 namespace {
@@ -48,81 +48,6 @@ constexpr int kMaxPageSize = 1000;
 // Sampler grid cells allowed per disk of the cap: uniform sizing needs about 2.9 a disk on the
 // torus, more on polygons that fill little of their bounding box.
 constexpr double kGridCellsPerDisk = 16;
-
-using SteadyClock = std::chrono::steady_clock;
-
-// The call's deadline on the engine's clock (the engine compares against steady_clock).
-SteadyClock::time_point SteadyDeadline(const grpc::ServerContext& context) {
-  const auto deadline = context.deadline();
-  const auto now = std::chrono::system_clock::now();
-  // Infinite or absurdly far deadlines mean "none"; this also avoids overflow below.
-  if (deadline >= now + std::chrono::hours(24 * 365)) return SteadyClock::time_point::max();
-  return SteadyClock::now() +
-         std::chrono::duration_cast<SteadyClock::duration>(std::max(deadline - now, {}));
-}
-
-// The engine polls an atomic flag; gRPC's sync API exposes cancellation only as
-// ServerContext::IsCancelled(). A watcher thread copies one into the other while the engine
-// works, so even engine loops that never report progress stop promptly. `aborting` (the
-// server's second stop signal) stops the work the same way.
-class CallControl {
- public:
-  CallControl(grpc::ServerContext* context, const std::atomic<bool>* aborting)
-      : context_(context),
-        aborting_(aborting),
-        control_(SteadyDeadline(*context), &cancelled_, [this](const Progress&) { Poll(); }),
-        watcher_([this] { Watch(); }) {}
-  CallControl(const CallControl&) = delete;
-  CallControl& operator=(const CallControl&) = delete;
-  ~CallControl() {
-    {
-      const std::lock_guard<std::mutex> lock(mu_);
-      done_ = true;
-    }
-    cv_.notify_one();
-    watcher_.join();
-  }
-
-  const RunControl& control() const { return control_; }
-
-  // The engine's CANCELLED, told apart when the server, not the caller, stopped the call.
-  absl::Status Explain(const absl::Status& status) const {
-    if (status.code() == absl::StatusCode::kCancelled &&
-        aborting_->load(std::memory_order_relaxed)) {
-      return absl::UnavailableError(
-          "the server is shutting down and stopped this call; nothing was stored; retry against a "
-          "running server");
-    }
-    return status;
-  }
-
- private:
-  void Poll() {
-    if (context_->IsCancelled() || aborting_->load(std::memory_order_relaxed)) {
-      cancelled_.store(true, std::memory_order_relaxed);
-    }
-  }
-  void Watch() {
-    std::unique_lock<std::mutex> lock(mu_);
-    while (!done_) {
-      Poll();
-      cv_.wait_for(lock, std::chrono::milliseconds(10));
-    }
-  }
-
-  grpc::ServerContext* const context_;
-  const std::atomic<bool>* const aborting_;
-  std::atomic<bool> cancelled_{false};
-  const RunControl control_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool done_ = false;    // guarded by mu_
-  std::thread watcher_;  // last: starts after everything it uses
-};
-
-double SecondsSince(SteadyClock::time_point start) {
-  return std::chrono::duration<double>(SteadyClock::now() - start).count();
-}
 
 // Verified figures of the entry's current revision or a later one; the caller must not hold the
 // entry's lock. The verification is shared with the session's other readers, and runs on a
@@ -347,7 +272,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   absl::StatusOr<PackingStats> verified = VerifyPacking(packing, call.control());
   // The verifier's triangulation is several times the packing's size and glibc keeps freed
   // memory mapped; hand it back once per create so RSS tracks the sessions actually held.
-  malloc_trim(0);
+  ReleaseFreedMemory();
   if (!verified.ok()) return call.Explain(verified.status());
   const PackingStats& stats = *verified;
   // Every stored session must be a maximal, conflict-free packing; anything else is a sampler
@@ -447,7 +372,7 @@ grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
     ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
     RETURN_IF_ERROR(store_.Erase(id));
     // A large packing was just freed (unless a reader still holds it); return it to the system.
-    malloc_trim(0);
+    ReleaseFreedMemory();
     return absl::OkStatus();
   }));
 }
@@ -511,7 +436,7 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               const v1::StreamPointsRequest* request,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
-  // No malloc_trim here: measured, trimming after every stream tripled its cost while the
+  // No ReleaseFreedMemory here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
   return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
 }
@@ -539,7 +464,6 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
 
   const CallControl call(context, &aborting_);
-  const auto start = SteadyClock::now();
   std::optional<DensityTuner> tuner;
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
@@ -561,79 +485,28 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     entry->count_tune_started();
   }
 
-  std::optional<TuningResult> result;
-  bool client_gone = false;
-  auto last_sent = SteadyClock::now() - kTuneProgressInterval;
-  while (!result.has_value()) {
-    bool prepared = false;
-    {
-      // A tile group of a large session (up to about 0.5 s at 10^6 disks) only reads the packing
-      // while its tiles are tuned: readers go on meanwhile, and the exclusive lock below only
-      // writes the group back. This call alone writes the packing (the claim).
-      const std::shared_lock<SessionMutex> lock(entry->mutex());
-      prepared = tuner->PrepareTiledGroup(entry->packing(), call.control());
-    }
-    {
-      // Each slice ends with a valid packing; readers in between see it whole.
-      const std::unique_lock<SessionMutex> lock(entry->mutex());
-      const int64_t applied_before = tuner->progress().applied;
-      // Sub-slices that end at once return at the tuner's next check, a fixed number of attempts
-      // in: the work is cut at the same attempts whatever the timing, which keeps it
-      // deterministic (the tuner re-reads N for its stall windows at each Run call, so slices
-      // cut by the clock would change its phase switches). A tile group ends the slice, so that
-      // the next one is prepared under the shared lock.
-      const auto slice_end = SteadyClock::now() + kTuneSlice;
-      do {
-        result =
-            tuner->Run(entry->mutable_packing(), call.control(), SteadyClock::time_point::min());
-      } while (!result.has_value() && !prepared && SteadyClock::now() < slice_end &&
-               !tuner->NextStepIsTiledGroup(entry->packing()));
-      if (tuner->progress().applied != applied_before) entry->set_revision(++revision);
-    }
-    if (result.has_value()) break;
-    const auto now = SteadyClock::now();
-    if (now - last_sent >= kTuneProgressInterval) {
-      last_sent = now;
-      v1::TuneProgress message;
-      TuneProgressToProto(tuner->progress(), revision, &message);
-      if (!writer->Write(message)) {
-        client_gone = true;
-        break;
-      }
-    }
-  }
+  absl::StatusOr<DrivenTune> driven =
+      DriveTune(*entry, *tuner, revision, call, *context,
+                [writer](const TuningProgress& progress, int64_t at) {
+                  v1::TuneProgress message;
+                  TuneProgressToProto(progress, at, &message);
+                  return writer->Write(message);
+                });
   // The tuner's work (void and corner buffers) is freed here, not at the next create.
   tuner.reset();
-  malloc_trim(0);
+  ReleaseFreedMemory();
   {
     const std::unique_lock<SessionMutex> lock(entry->mutex());
     entry->UpdateMemory();
   }
-  const auto stopped_at = [&] {
-    return absl::StrFormat("the session was left valid at revision %d", revision);
-  };
-  const bool stopped = client_gone || result->stop == TuningStop::kCancelled ||
-                       result->stop == TuningStop::kDeadlineExceeded;
-  if (stopped) {
-    if (aborting_.load(std::memory_order_relaxed)) {
-      return absl::UnavailableError(
-          absl::StrCat("the server is shutting down and stopped this Tune; ", stopped_at()));
-    }
-    // gRPC reports a passed deadline as a cancelled context too; tell the two apart by the clock.
-    if (!client_gone && (result->stop == TuningStop::kDeadlineExceeded ||
-                         context->deadline() <= std::chrono::system_clock::now())) {
-      return absl::DeadlineExceededError(
-          absl::StrCat("the deadline passed after ", absl::StrFormat("%.3f", SecondsSince(start)),
-                       " s of tuning; ", stopped_at(),
-                       "; give a longer deadline (disktune --timeout) or a max_seconds budget"));
-    }
-    return absl::CancelledError(absl::StrCat("the call was cancelled; ", stopped_at()));
-  }
+  if (!driven.ok()) return driven.status();
+  const TuningResult& result = driven->result;
+  revision = driven->revision;
 
   v1::TuneProgress last;
-  TuneProgressToProto(result->progress, revision, &last);
+  TuneProgressToProto(result.progress, revision, &last);
   last.set_done(true);
-  last.set_stop_reason(StopReasonToProto(result->stop));
+  last.set_stop_reason(StopReasonToProto(result.stop));
   {
     // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats,
@@ -689,30 +562,15 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
     options.edge_length_unit = packing.max_radius();
     ASSIGN_OR_RETURN(const MeshQuality quality, ComputeMeshQuality(mesh, options));
     MeshQualityToProto(quality, first.mutable_quality());
-    v1::ReferenceComparison* reference = first.mutable_reference();
-    reference->set_initial_vertex_count(static_cast<int64_t>(initial.size()));
-    reference->set_vertex_count(packing.size());
-    if (!initial.empty()) {
-      reference->set_vertex_count_change_percent(
-          100.0 * static_cast<double>(packing.size() - static_cast<int64_t>(initial.size())) /
-          static_cast<double>(initial.size()));
-    }
-    if (!initial.empty() && !packing.empty()) {
-      absl::StatusOr<PointSetDistance> distance =
-          ComputePointSetDistance(packing.domain(), packing.centers(), initial, call.control());
-      if (!distance.ok()) return call.Explain(distance.status());
-      reference->set_hausdorff_percent(distance->percent(distance->hausdorff));
-      reference->set_rms_percent(distance->percent(distance->rms));
-      reference->set_directed_hausdorff_percent(distance->percent(distance->a_to_b.max));
-      reference->set_directed_rms_percent(distance->percent(distance->a_to_b.rms));
-    }
+    absl::StatusOr<ReferenceComparison> reference =
+        CompareWithInitial(packing.domain(), packing.centers(), initial, call.control());
+    if (!reference.ok()) return call.Explain(reference.status());
+    ReferenceComparisonToProto(*reference, first.mutable_reference());
     first.set_revision(snapshot_revision);
   }
   snapshot.reset();
-  // The triangulation (about 200 bytes a disk) and the snapshot are freed by now, and glibc would
-  // keep their pages, in as many arenas as calls ran at once: hand them back, so that the RSS
-  // stays near what the memory budget counts.
-  malloc_trim(0);
+  // The triangulation (about 200 bytes a disk) and the snapshot are freed by now.
+  ReleaseFreedMemory();
   first.set_triangle_count(mesh.triangle_count());
   first.set_vertex_count(static_cast<int64_t>(mesh.vertices.size()));
   first.set_period(mesh.period);
@@ -856,12 +714,9 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
   response->mutable_anisotropy_db()->Add(spectrum.anisotropy_db.begin(),
                                          spectrum.anisotropy_db.end());
   response->set_low_frequency_power(LowFrequencyPower(spectrum));
-  for (size_t k = 0; k < spectrum.power.size(); ++k) {
-    if (k == 0 || spectrum.power[k] > response->peak_power()) {
-      response->set_peak_power(spectrum.power[k]);
-      response->set_peak_frequency(spectrum.frequency[k]);
-    }
-  }
+  const SpectrumPeak peak = PeakOf(spectrum);
+  response->set_peak_power(peak.power);
+  response->set_peak_frequency(peak.frequency);
   if (request.include_spectrum_image()) {
     response->set_spectrum_image_side(periodogram->width());
     google::protobuf::RepeatedField<float>* image = response->mutable_spectrum_image();

@@ -18,11 +18,6 @@
 
 namespace disktune {
 
-// A Tune holds the session's write lock for one slice of this long at a time, so reads
-// interleave; progress messages go out at most every kTuneProgressInterval.
-inline constexpr std::chrono::milliseconds kTuneSlice{50};
-inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
-
 // Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
 inline constexpr int kDisksPerChunk = 32768;
 // Triangles per MeshChunk: at worst 15 bytes of indices and 30 of offsets a triangle (varints of

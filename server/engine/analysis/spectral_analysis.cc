@@ -240,4 +240,15 @@ double LowFrequencyPower(const RadialSpectrum& spectrum, double below) {
   return count > 0 ? sum / count : 0;
 }
 
+SpectrumPeak PeakOf(const RadialSpectrum& spectrum) {
+  SpectrumPeak peak;
+  for (size_t k = 0; k < spectrum.power.size(); ++k) {
+    if (k == 0 || spectrum.power[k] > peak.power) {
+      peak.power = spectrum.power[k];
+      peak.frequency = spectrum.frequency[k];
+    }
+  }
+  return peak;
+}
+
 }  // namespace disktune

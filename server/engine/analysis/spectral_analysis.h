@@ -61,6 +61,13 @@ absl::StatusOr<RadialSpectrum> RadialPeriodogram(const Packing& packing, int max
 // The mean radial power over normalised frequencies in (0, below]: small for blue noise.
 double LowFrequencyPower(const RadialSpectrum& spectrum, double below = 0.5);
 
+// The annulus of largest power (the first of equals); zeros for an empty spectrum.
+struct SpectrumPeak {
+  double frequency = 0;
+  double power = 0;
+};
+SpectrumPeak PeakOf(const RadialSpectrum& spectrum);
+
 }  // namespace disktune
 
 #endif  // DISKTUNE_SERVER_ENGINE_ANALYSIS_SPECTRAL_ANALYSIS_H_
