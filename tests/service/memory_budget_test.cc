@@ -263,9 +263,10 @@ TEST(MemoryBudgetTest, RssStaysUnderTheBudget) {
   constexpr int kClients = 6;
   std::atomic<int> refusals{0};
   std::vector<grpc::Status> statuses(kClients);
-  // Runs `call` until it is not RESOURCE_EXHAUSTED (or 20 s have passed).
+  // Runs `call` until it is not RESOURCE_EXHAUSTED (or 120 s have passed: on a loaded 2-core
+  // machine six clients' creates, meshes and analyses queue for minutes; 20 s was seen to fail).
   const auto retried = [&](const auto& call) {
-    const auto give_up = Clock::now() + std::chrono::seconds(20);
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
     grpc::Status status = call();
     while (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED && Clock::now() < give_up) {
       ++refusals;
