@@ -13,6 +13,7 @@
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/boundary_sampling.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "tests/bench/baselines.h"
 
 namespace disktune {
 namespace {
@@ -153,6 +154,10 @@ BENCHMARK(BM_MpsLargeTorusVerified)
     ->Args({60000, 3})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
+
+// The same run's baselines (tests/bench/baselines.h): report ratios to them.
+BENCHMARK(BM_BaselineGridDarts)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BaselineMemoryCopy)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace disktune

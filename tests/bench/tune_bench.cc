@@ -10,6 +10,7 @@
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/engine/tuning/density_tuner.h"
+#include "tests/bench/baselines.h"
 
 namespace disktune {
 namespace {
@@ -65,6 +66,10 @@ BENCHMARK(BM_TuneUniformTorus)
     ->Args({1'000'000, 400})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// The same run's baselines (tests/bench/baselines.h): report ratios to them.
+BENCHMARK(BM_BaselineGridDarts)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BaselineMemoryCopy)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace disktune

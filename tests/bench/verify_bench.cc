@@ -14,6 +14,7 @@
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "tests/bench/baselines.h"
 
 namespace disktune {
 namespace {
@@ -110,6 +111,10 @@ void BM_VerifyUniformLShape(benchmark::State& state) {
   RunVerify(state, SamplePacking(*domain, sizing));
 }
 BENCHMARK(BM_VerifyUniformLShape)->Arg(100'000)->Unit(benchmark::kMillisecond);
+
+// The same run's baselines (tests/bench/baselines.h): report ratios to them.
+BENCHMARK(BM_BaselineGridDarts)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BaselineMemoryCopy)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace disktune

@@ -23,7 +23,7 @@ class NearestGrid {
     const double n = static_cast<double>(points.size());
     const double w = box.width(), h = box.height();
     // About two points a cell; a flat box (collinear points) still gets a row of cells.
-    double cell = std::max({std::sqrt(2 * w * h / n), 2 * std::max(w, h) / n, 1e-300});
+    double cell = std::max({std::sqrt(2 * w * h / n), 2 * std::max(w, h) / n, kTinyLength});
     if (domain.periodic()) cell = std::max(cell, w / 4096);
     nx_ = std::clamp(static_cast<int>(std::ceil(w / cell)), 1, 1 << 16);
     ny_ = std::clamp(static_cast<int>(std::ceil(h / cell)), 1, 1 << 16);

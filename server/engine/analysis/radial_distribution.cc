@@ -38,7 +38,7 @@ absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
   }
   const double reach = max_distance * d_hex;
   // (A hair of slack so that a shrunk reach passes despite rounding.)
-  if (domain.periodic() && reach > domain.side() / 2 * (1 + 1e-12)) {
+  if (domain.periodic() && reach > domain.side() / 2 * (1 + kRoundOff)) {
     return absl::FailedPreconditionError(absl::StrCat(
         "the radial distribution up to ", options.max_distance, " d_hex = ", reach,
         " exceeds half the torus side (", domain.side() / 2, ") with ", n,

@@ -21,7 +21,7 @@ constexpr size_t kMaxVertices = 1'000'000;
 // Larger coordinates overflow the squared quantities used in the predicates.
 constexpr double kMaxCoordinate = kMaxLength;
 // Relative tolerance of Contains() for points on the boundary (header contract).
-constexpr double kBoundaryTolerance = 1e-12;
+constexpr double kBoundaryTolerance = kRoundOff;
 
 std::string FormatPoint(Point2 p) {
   char buffer[80];
@@ -192,7 +192,7 @@ EdgeBuckets BucketEdges(const std::vector<Segment2>& edges, const Box2& bbox, do
   f.ny = static_cast<int>(std::clamp(std::ceil(h / ch), 1.0, target));
   f.cw = w / f.nx;
   f.ch = h / f.ny;
-  b.pad = 1e-9 * std::max(f.cw, f.ch) + 2 * tol;
+  b.pad = kBoxPad * std::max(f.cw, f.ch) + 2 * tol;
   const size_t cells = static_cast<size_t>(f.nx) * f.ny;
   b.start.assign(cells + 1, 0);
   for (const Segment2& s : edges) ForEachCell(f, b.pad, s, [&b](int c) { ++b.start[c + 1]; });
@@ -367,7 +367,8 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
       // All vertices on one line: no area, whatever the order.
       bool collinear = true;
       for (const Point2& v : ring) {
-        collinear = collinear && std::abs(Orient(ring[0], ring[far], v)) <= 1e-14 * ext * ext;
+        collinear =
+            collinear && std::abs(Orient(ring[0], ring[far], v)) <= kCollinearSlack * ext * ext;
       }
       if (collinear) {
         return absl::InvalidArgumentError(
@@ -377,7 +378,7 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
       const double a = SignedArea(ring);
       // A near-zero area with non-collinear vertices means a self-intersecting ring (a
       // symmetric bow-tie): the crossing found below is reported first.
-      if (std::abs(a) <= 1e-13 * ext * ext && zero_area_ring.empty()) {
+      if (std::abs(a) <= kZeroAreaSlack * ext * ext && zero_area_ring.empty()) {
         zero_area_ring = RingName(p, r);
       }
       // Outer rings counter-clockwise, holes clockwise; the area is taken in the final order

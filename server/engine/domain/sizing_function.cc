@@ -15,7 +15,7 @@ namespace {
 
 constexpr size_t kMaxGridNodes = 4'000'000;
 // Slack for round-off in the Lipschitz checks of user-given numbers.
-constexpr double kLipschitzSlack = 1e-12;
+constexpr double kLipschitzSlack = kRoundOff;
 // Midpoint-rule resolution of InverseSquareIntegral.
 constexpr int kIntegralCells = 256;
 
@@ -229,7 +229,7 @@ absl::StatusOr<SizingFunction> SizingFunction::BindTo(const Domain& domain) cons
     case Kind::kGrid: {
       if (domain.periodic()) {
         const double side = domain.side();
-        const double tol = 1e-12 * side;
+        const double tol = kRoundOff * side;
         if (std::abs(extent_.lo.x) > tol || std::abs(extent_.lo.y) > tol ||
             std::abs(extent_.hi.x - side) > tol || std::abs(extent_.hi.y - side) > tol) {
           return absl::InvalidArgumentError(absl::StrCat(

@@ -8,9 +8,9 @@ namespace disktune {
 BackgroundGrid::BackgroundGrid(const Box2& extent, double min_cell_side, bool periodic,
                                int64_t max_cells)
     : extent_(extent), periodic_(periodic) {
-  const double w = std::max(extent.width(), 1e-300);
-  const double h = std::max(extent.height(), 1e-300);
-  double side = std::max(min_cell_side, 1e-300);
+  const double w = std::max(extent.width(), kTinyLength);
+  const double h = std::max(extent.height(), kTinyLength);
+  double side = std::max(min_cell_side, kTinyLength);
   // Grow the cells until the grid fits its budget.
   while ((w / side) * (h / side) > static_cast<double>(std::max<int64_t>(max_cells, 1))) {
     side *= 1.25;

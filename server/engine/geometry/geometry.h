@@ -7,10 +7,10 @@
 #include <cmath>
 #include <vector>
 
+#include "server/engine/geometry/tolerance.h"
+
 namespace disktune {
 
-// The relative tolerance of every predicate (guide section 2).
-inline constexpr double kEps = 1e-9;
 // The scales the predicates handle: squared lengths from 1e-200 to 1e200 neither underflow nor
 // overflow a double (a torus of side 1e-300 has an area of 0). Sides, coordinates and radii must
 // lie within them.

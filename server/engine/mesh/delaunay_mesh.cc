@@ -196,9 +196,9 @@ absl::StatusOr<BandResult> TorusByGhostBand(const Packing& packing, double band,
   // Every point of a kept circle lies within 2R of its first vertex, which is in the square.
   const double reach = 2 * std::sqrt(max_r2);
   *wanted_band = std::max(2 * band, 1.05 * reach);
-  if (!(reach < band * (1 - 1e-9)) || mesh->triangle_count() != 2 * n) {
+  if (!(reach < band * (1 - kEps)) || mesh->triangle_count() != 2 * n) {
     // Too narrow a band can only lose true triangles or keep false ones whose circle leaves it.
-    return degenerate && reach < band * (1 - 1e-9) ? BandResult::kDegenerate : BandResult::kWiden;
+    return degenerate && reach < band * (1 - kEps) ? BandResult::kDegenerate : BandResult::kWiden;
   }
   return degenerate ? BandResult::kDegenerate : BandResult::kDone;
 }

@@ -179,7 +179,7 @@ absl::StatusOr<Gap> Coverage(const Packing& packing, Mode mode, double r_max, do
     if (ratio > gap.ratio) gap.ratio = ratio, gap.point = x;
   };
   // Margin that keeps Voronoi vertices on the square's edges despite round-off.
-  const double slack = 1e-9 * std::max(band, r_max);
+  const double slack = kEps * std::max(band, r_max);
   const auto in_square = [&](Point2 c) {
     return c.x >= -slack && c.x <= side + slack && c.y >= -slack && c.y <= side + slack;
   };
@@ -264,7 +264,7 @@ class PairScan {
     const Box2& box = domain.bounding_box();
     const int64_t n = packing_.size();
     // At most about 2 cells a disk, so a sparse packing does not pay for empty cells.
-    double side = std::max(reach_, 1e-300);
+    double side = std::max(reach_, kTinyLength);
     while ((box.width() / side) * (box.height() / side) > 2.0 * static_cast<double>(n) + 16) {
       side *= 1.25;
     }

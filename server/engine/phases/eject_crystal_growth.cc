@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/circle_crossing.h"
 
 namespace disktune {
 namespace {
@@ -241,16 +242,12 @@ bool CrystalGrowthEjection::BestCandidate(const Packing& packing, Point2 a_local
   const double rho = r_ * kCoverShrink;
   for (size_t i = 0; i < corners.size(); ++i) {
     for (size_t j = i + 1; j < corners.size(); ++j) {
-      const Vector2 d = corners[j] - corners[i];
-      const double d2 = SquaredLength(d);
-      if (d2 >= 4 * rho * rho || d2 == 0) continue;
-      const double h = std::sqrt(rho * rho - d2 / 4) / std::sqrt(d2);
-      const Point2 mid = corners[i] + 0.5 * d;
-      const Vector2 perp{-d.y * h, d.x * h};
-      candidates_.push_back(mid + perp);
-      candidates_.push_back(mid - perp);
-      candidate_lattice_.push_back(0);
-      candidate_lattice_.push_back(0);
+      Point2 xs[2];
+      const int n = EqualCircleCrossings(corners[i], corners[j] - corners[i], rho, xs);
+      for (int k = 0; k < n; ++k) {
+        candidates_.push_back(xs[k]);
+        candidate_lattice_.push_back(0);
+      }
     }
   }
   // Around each corner, so that a lone corner has candidates too.

@@ -16,7 +16,7 @@ constexpr double kCoverShrink = 1 - 4 * kEps;
 constexpr double kExcludeGrow = 1 + 2 * kEps;
 
 bool InCircle(const Circle& c, Point2 x) {
-  const double reach = c.radius * (1 + 1e-12) + 1e-300;
+  const double reach = c.radius * (1 + kRoundOff) + kTinyLength;
   return SquaredDistance(c.center, x) <= reach * reach;
 }
 
@@ -28,7 +28,7 @@ Circle CircleOf2(Point2 a, Point2 b) {
 Circle CircleOf3(Point2 a, Point2 b, Point2 c) {
   const Vector2 ab = b - a, ac = c - a;
   const double d = 2 * Cross(ab, ac);
-  if (std::abs(d) <= 1e-14 * (SquaredLength(ab) + SquaredLength(ac))) {
+  if (std::abs(d) <= kCollinearSlack * (SquaredLength(ab) + SquaredLength(ac))) {
     // Collinear: the circle on the farthest pair.
     Circle best = CircleOf2(a, b);
     for (const Circle& c2 : {CircleOf2(a, c), CircleOf2(b, c)}) {
@@ -158,7 +158,7 @@ bool NeighborAttractorEjection::AttractedPosition(const Packing& packing, int32_
     }
   }
   // No room, or no closer to p than q already is.
-  if (t > hi || t >= 1 - 1e-12) return false;
+  if (t > hi || t >= 1 - kRoundOff) return false;
 
   const Point2 x = p_local + t * u;
   const Point2 stored = domain.Wrap(x);

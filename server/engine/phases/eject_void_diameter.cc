@@ -5,13 +5,14 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/circle_crossing.h"
 
 namespace disktune {
 
 bool DiskIntersectionBox(const std::vector<Point2>& centers, double radius, Box2* box) {
   if (centers.empty()) return false;
   // Crossings sit on two circles exactly; round-off must not drop them.
-  const double reach = radius * (1 + 1e-12);
+  const double reach = radius * (1 + kRoundOff);
   const double reach2 = reach * reach;
   bool any = false;
   const auto keep = [&](Point2 q) {
@@ -36,16 +37,13 @@ bool DiskIntersectionBox(const std::vector<Point2>& centers, double radius, Box2
   }
   for (size_t i = 0; i < centers.size(); ++i) {
     for (size_t j = i + 1; j < centers.size(); ++j) {
-      const Vector2 d = centers[j] - centers[i];
-      const double d2 = SquaredLength(d);
-      if (d2 == 0) continue;
-      if (d2 > 4 * radius * radius) return false;  // two disks apart: empty intersection
-      const double h = std::sqrt(std::max(radius * radius - d2 / 4, 0.0));
-      const double dist = std::sqrt(d2);
-      const Point2 m = centers[i] + 0.5 * d;
-      const Vector2 perp{-d.y / dist, d.x / dist};
-      keep(m + h * perp);
-      keep(m - h * perp);
+      Point2 xs[2];
+      if (EqualCircleCrossings(centers[i], centers[j] - centers[i], radius, xs) == 0) {
+        if (centers[i] == centers[j]) continue;
+        return false;  // two disks apart: empty intersection
+      }
+      keep(xs[0]);
+      keep(xs[1]);
     }
   }
   return any;

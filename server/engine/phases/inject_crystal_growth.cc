@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/circle_crossing.h"
 
 namespace disktune {
 namespace {
@@ -75,15 +76,7 @@ void CrystalGrowthInjection::AddAttractors(const Packing& packing, int32_t i) {
   const double pair = options_.attractor_pair_ratio * r;
   packing.ForEachWithin(c, pair, [&](int32_t j, Vector2 d) {
     if (j == i || n + 2 > 32 || !IsFrozen(packing, j)) return;
-    const double d2 = SquaredLength(d);
-    if (d2 == 0) return;
-    // Equal radii: the crossings lie on the perpendicular bisector, r from both centres.
-    const double h = std::sqrt(std::max(r * r - d2 / 4, 0.0));
-    const double dist = std::sqrt(d2);
-    const Vector2 perp{-d.y * h / dist, d.x * h / dist};
-    const Point2 mid = c + 0.5 * d;
-    found[n++] = mid + perp;
-    found[n++] = mid - perp;
+    n += EqualCircleCrossings(c, d, r, found + n);
   });
   for (int k = 0; k < n; ++k) {
     const Point2 x = domain.Wrap(found[k]);

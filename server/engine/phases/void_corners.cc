@@ -5,64 +5,10 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/geometry/circle_crossing.h"
 
 namespace disktune {
-namespace {
-
-// Segment parameters this close outside [0, 1] still count as on the segment (round-off of the
-// crossing at a vertex; the vertex is a candidate corner of its own as well).
-constexpr double kSegmentSlack = 1e-12;
-
-// The crossings of two circles. Circles that touch within eps (their centres (r1 + r2)(1 + eps)
-// apart or closer) give their touching point, so that a sliver the tolerance hides is not lost.
-inline int CircleCrossings(Point2 c1, double r1, Point2 c2, double r2, Point2 out[2]) {
-  const Vector2 d = c2 - c1;
-  const double d2 = SquaredLength(d);
-  if (d2 == 0) return 0;
-  const double sum = (r1 + r2) * (1 + kEps);
-  if (d2 > sum * sum) return 0;
-  const double diff = std::abs(r1 - r2) * (1 - kEps);
-  if (d2 < diff * diff) return 0;  // one circle inside the other
-  const double dist = std::sqrt(d2);
-  const double a = (d2 + r1 * r1 - r2 * r2) / (2 * dist);
-  const double h2 = r1 * r1 - a * a;
-  const Vector2 u = (1 / dist) * d;
-  const Point2 m = c1 + a * u;
-  if (h2 <= 0) {
-    out[0] = m;
-    return 1;
-  }
-  const double h = std::sqrt(h2);
-  const Vector2 perp{-u.y, u.x};
-  out[0] = m + h * perp;
-  out[1] = m - h * perp;
-  return 2;
-}
-
-// The crossings of a circle with a closed segment; a segment touching the circle within eps
-// gives its touching point.
-int SegmentCrossings(const Segment2& s, Point2 c, double r, Point2 out[2]) {
-  const Vector2 dv = s.b - s.a;
-  const double len2 = SquaredLength(dv);
-  if (len2 == 0) return 0;
-  const double t0 = Dot(c - s.a, dv) / len2;
-  const Point2 q = s.a + t0 * dv;
-  const double h2 = SquaredDistance(q, c);
-  const double reach = r * (1 + kEps);
-  if (h2 > reach * reach) return 0;
-  const double half = std::sqrt(std::max(r * r - h2, 0.0) / len2);
-  int n = 0;
-  const double ts[2] = {t0 - half, t0 + half};
-  for (int k = 0; k < (half > 0 ? 2 : 1); ++k) {
-    double t = ts[k];
-    if (t < -kSegmentSlack || t > 1 + kSegmentSlack) continue;
-    t = std::clamp(t, 0.0, 1.0);
-    out[n++] = s.a + t * dv;
-  }
-  return n;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 // A bucket grid of the boundary edges and vertices, cells of side >= 2 r_max: a void touches the
 // few cells under its disks.
@@ -99,7 +45,7 @@ absl::StatusOr<VoidCornerFinder> VoidCornerFinder::Create(const Domain& domain, 
   }
   auto index = std::make_shared<BoundaryIndex>();
   const Box2& box = domain.bounding_box();
-  const double pad = 1e-9 * std::max(box.width(), box.height());
+  const double pad = kBoxPad * std::max(box.width(), box.height());
   index->extent = Box2{{box.lo.x - pad, box.lo.y - pad}, {box.hi.x + pad, box.hi.y + pad}};
   // Cells of side >= 2 r_max, at most about 2^20 of them.
   const double min_side = std::max(

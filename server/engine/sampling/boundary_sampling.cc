@@ -336,7 +336,7 @@ std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain&
   double perimeter = 0;
   for (const Segment2& e : domain.boundary()) perimeter += Distance(e.a, e.b);
   // Cells about the mean spacing of the pinned points: a few points a cell.
-  const double side = std::max(perimeter / static_cast<double>(pinned.size()), 1e-9 * size);
+  const double side = std::max(perimeter / static_cast<double>(pinned.size()), kBoxPad * size);
   Buckets buckets(side);
   for (size_t i = 0; i < pinned.size(); ++i) buckets.Insert(pinned[i], static_cast<int32_t>(i));
 
