@@ -8,10 +8,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/geometry/background_grid.h"
 #include "server/engine/geometry/geometry.h"
+#include "server/engine/packing/packing_changes.h"
 
 namespace disktune {
 
@@ -66,6 +68,23 @@ class Packing {
     });
   }
 
+  // Change tracking, so that a revision can be stored as the slots a slice changed rather than
+  // a copy (packing_changes.h): while on, Add, Remove, Move and Clear note the slots they change
+  // (a bit test each, and a slot's old disk at its first change). A copy does not track.
+  void StartTrackingChanges() { tracker_.Start(size(), radius_square_sum_); }
+  void StopTrackingChanges() { tracker_.Stop(); }
+  bool tracking_changes() const { return tracker_.on(); }
+  // The changes since tracking started or since the last TakeChanges; empty when not tracking.
+  PackingChanges TakeChanges();
+  // Applies changes taken from a packing equal to this one (or read back from a store), after
+  // which the two hold the same disks in the same slots, bit for bit, with the same density.
+  // INVALID_ARGUMENT, the packing unchanged, when they do not fit: another base size, a slot
+  // given twice or out of range, a new slot missing, a centre not finite or far outside D.
+  // Tracking, if on, starts anew from the result.
+  absl::Status ApplyChanges(const PackingChanges& changes);
+  // The running sum of r^2 behind density().
+  double radius_square_sum() const { return radius_square_sum_; }
+
   // x is covered when |x - p_j| <= r_j (1 + eps) for some j.
   bool Covers(Point2 x) const;
   // x may take a new or moved centre when |x - p_j| >= r_j (1 - eps) for every j != ignore.
@@ -76,6 +95,12 @@ class Packing {
   size_t MemoryBytes() const;
 
  private:
+  void Touch(int32_t i) {
+    if (tracker_.on())
+      tracker_.Touch(i, i < size() ? centers_[i] : Point2{}, i < size() && pinned(i));
+  }
+  void SetPinned(int32_t i, bool pinned);
+
   Domain domain_;
   SizingFunction sizing_;
   double uniform_radius_ = 0;
@@ -86,6 +111,7 @@ class Packing {
   std::vector<uint8_t> pinned_;
   int64_t pinned_count_ = 0;
   BackgroundGrid grid_;
+  PackingChangeTracker tracker_;
 };
 
 }  // namespace disktune
