@@ -1,23 +1,32 @@
-# The thin gRPC layer over the engine. Only convert.cc and packing_service_impl.cc include
-# generated headers (they compile slowly); the store and the status mapping do not.
+# The thin gRPC layer over the engine. Only convert.cc, packing_service_impl.cc and
+# session_recovery.cc include generated headers (they compile slowly); the stores, the record
+# format and the status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_library(disktune_service STATIC
   convert.cc
+  durable_store.cc
   memory_budget.cc
   handler_guard.cc
   call_control.cc
   packing_service_impl.cc
   server_options.cc
+  session_journal.cc
   session_mutex.cc
+  session_recovery.cc
   session_store.cc
   shared_verification.cc
+  sqlite_store.cc
   status_util.cc
+  stored_records.cc
   tune_driver.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++
-                      absl::status absl::statusor absl::strings absl::str_format Threads::Threads)
+                      absl::status absl::statusor absl::strings absl::str_format Threads::Threads
+                      PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
 
 add_executable(disktuned main.cc)
 target_link_libraries(disktuned PRIVATE disktune_service gRPC::grpc++_reflection CLI11::CLI11)

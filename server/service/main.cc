@@ -16,6 +16,7 @@
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/service/durable_store.h"
 #include "server/service/packing_service_impl.h"
 #include "server/service/server_options.h"
 
@@ -67,6 +68,17 @@ int main(int argc, char** argv) {
                  "refuse polygon creates whose boundary would cost more edge visits (jagged "
                  "boundaries: about 0.1 to 0.2 us a visit)")
       ->capture_default_str();
+  options.data_dir = disktune::DefaultDataDir();
+  app.add_option("--data-dir", options.data_dir,
+                 "folder of the session store (SQLite, DATA_DIR/sessions.db): sessions survive a "
+                 "restart; '' keeps them in memory only")
+      ->capture_default_str();
+  app.add_option("--fsync", options.fsync,
+                 "normal: a stored revision survives a crash of disktuned, a power loss may lose "
+                 "the last ones; always: every revision is on disk before any client is told of "
+                 "it (an fsync a Tune slice, create and delete)")
+      ->check(CLI::IsMember({"normal", "always"}))
+      ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 
@@ -75,9 +87,22 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // The store is opened and every stored session restored and verified before the server
+  // listens: nothing is served from a store that is not whole.
+  absl::StatusOr<std::unique_ptr<disktune::DurableStore>> store =
+      disktune::OpenDurableStore(options);
+  if (!store.ok()) {
+    std::cerr << "disktuned: " << store.status().message() << "\n";
+    return 1;
+  }
+  std::cout << "disktuned: sessions are kept in " << (*store)->Describe() << std::endl;
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  disktune::PackingServiceImpl service(options);
+  disktune::PackingServiceImpl service(options, *std::move(store));
+  if (const absl::Status restored = service.RestoreSessions(std::cout); !restored.ok()) {
+    std::cerr << "disktuned: could not restore the stored sessions: " << restored.message() << "\n";
+    return 1;
+  }
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &port);
@@ -126,10 +151,10 @@ int main(int argc, char** argv) {
   }
   drain.join();
   std::cout << "disktuned: drained, exiting" << std::endl;
-  // Every call is finished and the sessions live in memory only, so there is nothing left to
-  // save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins an executor thread that may be
-  // parked for up to 10 s in the TCP backup poller after a large StreamPoints, and freeing a
-  // multi-million-disk store is wasted work at exit.
+  // Every call is finished and every revision is already stored (or the sessions live in memory
+  // only), so there is nothing left to save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins
+  // an executor thread that may be parked for up to 10 s in the TCP backup poller after a large
+  // StreamPoints, and freeing a multi-million-disk store is wasted work at exit.
   std::cerr.flush();
   std::_Exit(0);
 }

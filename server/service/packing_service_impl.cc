@@ -36,6 +36,7 @@
 #include "server/service/call_control.h"
 #include "server/service/convert.h"
 #include "server/service/handler_guard.h"
+#include "server/service/session_recovery.h"
 #include "server/service/status_util.h"
 #include "server/service/tune_driver.h"
 
@@ -162,23 +163,78 @@ absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
       max_frequency, bytes(max_frequency), max_message_bytes, fit));
 }
 
-PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
-    : options_(options), budget_(options.max_memory_bytes), store_(options.max_sessions) {}
+PackingServiceImpl::PackingServiceImpl(const ServerOptions& options,
+                                       std::unique_ptr<DurableStore> durable)
+    : options_(options),
+      budget_(options.max_memory_bytes),
+      store_(options.max_sessions),
+      durable_(durable != nullptr ? std::move(durable) : std::make_unique<VolatileStore>()) {}
+
+absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
+  int restored = 0, damaged = 0;
+  RETURN_IF_ERROR(durable_->ForEachSession([&](StoredSession stored) -> absl::Status {
+    const RecoveredSession recovered = RecoverSession(stored, RunControl());
+    const std::string name = absl::StrCat(kNamePrefix, stored.id);
+    const SessionEntry& entry = *recovered.entry;
+    if (entry.damage().empty()) {
+      ++restored;
+      log << "disktuned: restored " << name << " at revision " << recovered.revision << " ("
+          << entry.packing().size() << " disks, rebuilt and verified in "
+          << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
+    } else {
+      ++damaged;
+      log << "disktuned: DAMAGED " << name << " (stored up to revision " << recovered.revision
+          << "): " << entry.damage() << "; it is not served (DATA_LOSS) until deleted\n";
+    }
+    // What it holds is counted, even over the budget: refusing would not free it.
+    absl::StatusOr<MemoryBudget::Reservation> memory = budget_.Reserve(0, "a restored session");
+    if (memory.ok()) {
+      memory->Resize(entry.MemoryBytes());
+      recovered.entry->set_memory(*std::move(memory));
+    }
+    return store_.Restore(stored.id, recovered.entry);
+  }));
+  log << "disktuned: sessions in " << durable_->Describe() << ": " << restored << " restored"
+      << (damaged > 0 ? absl::StrCat(", ", damaged, " DAMAGED") : "") << std::endl;
+  if (store_.size() > options_.max_sessions) {
+    log << "disktuned: " << store_.size() << " sessions are stored, over --max-sessions "
+        << options_.max_sessions << "; creates are refused until some are deleted" << std::endl;
+  }
+  return absl::OkStatus();
+}
 
 absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::string_view name,
-                                                                         std::string* id) const {
+                                                                         std::string* id,
+                                                                         bool allow_damaged) const {
   ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
   ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(parsed));
+  if (!allow_damaged && !entry->damage().empty()) {
+    return absl::DataLossError(absl::StrCat("session \"", kNamePrefix, parsed,
+                                            "\" could not be restored from the server's store at "
+                                            "its start (",
+                                            entry->damage(),
+                                            "); it is not served; delete it and create it again"));
+  }
   if (id != nullptr) *id = std::move(parsed);
   return entry;
 }
 
 absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl::string_view id,
                                              const SessionEntry& entry, v1::Session* out) const {
+  if (!entry.damage().empty()) {
+    // Whatever of its request could be read, and why it is not served.
+    if (!out->ParseFromString(entry.spec())) out->Clear();
+    out->set_name(absl::StrCat(kNamePrefix, id));
+    out->set_revision(entry.revision());
+    out->set_storage_state(v1::STORAGE_STATE_DAMAGED);
+    out->set_storage_error(entry.damage());
+    return absl::OkStatus();
+  }
   if (!out->ParseFromString(entry.spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
+  out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_));
   out->set_revision(stats.revision);
   {
@@ -303,10 +359,21 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   entry->verification().Put(cached);
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
-  ASSIGN_OR_RETURN(const std::string id, store_.Insert(std::move(slot), entry));
+  // Stored (all or nothing) before anyone can see it. The tenant is empty until tenants are
+  // stored. A kill from here on leaves a whole session that the caller was not told of.
+  const std::string id = slot.id();
+  RETURN_IF_ERROR(
+      entry->journal().Create(*durable_, id, /*tenant=*/"", entry->spec(), entry->packing()));
+  if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
+      !inserted.ok()) {
+    (void)durable_->DeleteSession(id);
+    return inserted.status();
+  }
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
+  response->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED
+                                                  : v1::STORAGE_STATE_MEMORY);
   response->set_pinned_disk_count(pinned_count);
   response->set_revision(cached.revision);
   StatsToProto(cached.stats, cached.revision, cached.verify_seconds, response->mutable_stats());
@@ -324,7 +391,8 @@ grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             v1::Session* response) {
   return ToGrpcStatus(Guarded([&]() -> absl::Status {
     std::string id;
-    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name(), &id));
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry,
+                     Lookup(request->name(), &id, /*allow_damaged=*/true));
     return FillSession(context, id, *entry, response);
   }));
 }
@@ -370,7 +438,11 @@ grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                google::protobuf::Empty* response) {
   return ToGrpcStatus(Guarded([&]() -> absl::Status {
     ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
-    RETURN_IF_ERROR(store_.Erase(id));
+    // Gone from the durable store first: an error there keeps the session whole in both.
+    RETURN_IF_ERROR(store_.Erase(id, [&] {
+      const absl::Status deleted = durable_->DeleteSession(id);
+      return absl::IsNotFound(deleted) ? absl::OkStatus() : deleted;
+    }));
     // A large packing was just freed (unless a reader still holds it); return it to the system.
     ReleaseFreedMemory();
     return absl::OkStatus();
@@ -482,11 +554,20 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
     if (!created.ok()) return created.status();
     tuner.emplace(*std::move(created));
-    entry->count_tune_started();
   }
+  // Stored first, so that a restart seeds the next Tune as this process would have; a store that
+  // cannot be written refuses the Tune here, before any work.
+  if (absl::Status stored = durable_->SetTunesStarted(id, entry->tunes_started() + 1);
+      !stored.ok()) {
+    return absl::Status(stored.code(), absl::StrCat(stored.message(),
+                                                    "; the session stays at "
+                                                    "revision ",
+                                                    revision));
+  }
+  entry->count_tune_started();
 
   absl::StatusOr<DrivenTune> driven =
-      DriveTune(*entry, *tuner, revision, call, *context,
+      DriveTune(*entry, id, *durable_, *tuner, revision, call, *context,
                 [writer](const TuningProgress& progress, int64_t at) {
                   v1::TuneProgress message;
                   TuneProgressToProto(progress, at, &message);

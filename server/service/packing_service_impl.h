@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "absl/status/status.h"
@@ -12,6 +13,7 @@
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
+#include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
 #include "server/service/server_options.h"
 #include "server/service/session_store.h"
@@ -35,8 +37,16 @@ inline constexpr int kMaxRdfBins = 100000;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:
-  // `options` must be valid (ServerOptions::Validate).
-  explicit PackingServiceImpl(const ServerOptions& options);
+  // `options` must be valid (ServerOptions::Validate). Sessions are kept in `durable` (null: in
+  // memory only, VolatileStore); RestoreSessions brings back what it holds.
+  explicit PackingServiceImpl(const ServerOptions& options,
+                              std::unique_ptr<DurableStore> durable = nullptr);
+
+  // Restores every session `durable` holds, verified, before the server serves: one line to
+  // `log` a session (and why, for one that is damaged: it is kept, shown as STORAGE_STATE_DAMAGED,
+  // and refused with DATA_LOSS by every other call). Non-OK when the store cannot be read.
+  absl::Status RestoreSessions(std::ostream& log);
+  const DurableStore& durable_store() const { return *durable_; }
 
   grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
@@ -84,14 +94,17 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;
   absl::Status DoAnalyze(grpc::ServerContext* context, const v1::AnalyzeRequest& request,
                          v1::Analysis* response) const;
-  // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND.
+  // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND, and DATA_LOSS
+  // for a damaged one unless `allow_damaged`.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(absl::string_view name,
-                                                       std::string* id = nullptr) const;
+                                                       std::string* id = nullptr,
+                                                       bool allow_damaged = false) const;
 
   const ServerOptions options_;
   // Before store_: the sessions' reservations are released into it when the store goes.
   mutable MemoryBudget budget_;
   SessionStore store_;
+  const std::unique_ptr<DurableStore> durable_;
   std::atomic<bool> aborting_{false};
 };
 

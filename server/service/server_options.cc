@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -55,6 +56,17 @@ int64_t DefaultMaxMemoryBytes() {
                                        static_cast<double>(MachineMemoryLimitBytes())));
 }
 
+std::string DefaultDataDir() {
+  const auto env = [](const char* name) -> std::string {
+    const char* value = std::getenv(name);
+    return value != nullptr ? value : "";
+  };
+  if (const std::string dir = env("DISKTUNE_DATA_DIR"); !dir.empty()) return dir;
+  if (const std::string state = env("XDG_STATE_HOME"); !state.empty()) return state + "/disktune";
+  if (const std::string home = env("HOME"); !home.empty()) return home + "/.local/state/disktune";
+  return "disktune-data";
+}
+
 absl::Status ServerOptions::Validate() const {
   const size_t colon = address.rfind(':');
   if (address.empty() || colon == std::string::npos || colon == 0 || colon + 1 == address.size()) {
@@ -82,6 +94,10 @@ absl::Status ServerOptions::Validate() const {
   if (max_message_bytes < kMinMessageBytes) {
     return absl::InvalidArgumentError(absl::StrCat(
         "max_message_bytes must be >= ", kMinMessageBytes, ", got ", max_message_bytes));
+  }
+  if (fsync != "normal" && fsync != "always") {
+    return absl::InvalidArgumentError(absl::StrCat("fsync must be \"normal\" or \"always\", got \"",
+                                                   EscapeForMessage(fsync), "\""));
   }
   return absl::OkStatus();
 }

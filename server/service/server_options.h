@@ -22,6 +22,9 @@ inline constexpr int64_t kMinMaxMemoryBytes = int64_t{16} << 20;
 // (sysconf), as a number of bytes; kDefaultMemoryFraction of it is the default budget.
 int64_t MachineMemoryLimitBytes();
 int64_t DefaultMaxMemoryBytes();
+// disktuned's default data folder: $DISKTUNE_DATA_DIR, else $XDG_STATE_HOME/disktune, else
+// $HOME/.local/state/disktune, else ./disktune-data.
+std::string DefaultDataDir();
 // A cgroup memory file's limit: "max" (v2) or a value near 2^63 (v1's "unlimited") mean none (0);
 // -1 when the text is not a number.
 int64_t ParseCgroupMemoryLimit(absl::string_view text);
@@ -47,6 +50,16 @@ struct ServerOptions {
   // Memory the sessions held and the calls in flight may use together, by the engine's estimates
   // of each call's peak; calls that would go over are RESOURCE_EXHAUSTED before they allocate.
   int64_t max_memory_bytes = DefaultMaxMemoryBytes();
+
+  // Where sessions are stored (SQLite, DATA_DIR/sessions.db) so that they survive a restart;
+  // empty: in memory only. disktuned's default is DefaultDataDir(); a default-constructed
+  // ServerOptions (tests, benchmarks) keeps sessions in memory.
+  std::string data_dir;
+  // "normal": a stored revision survives a crash of the process, and a power loss or kernel crash
+  // may lose the last second or so of them (the write-ahead log is synced at its checkpoints);
+  // "always": every revision is synced to the disk before any client is told of it, at the cost
+  // of an fsync each (one a Tune slice, at most every 50 ms, and one a create or delete).
+  std::string fsync = "normal";
 
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;

@@ -75,24 +75,31 @@ absl::Status SessionStore::CheckInsertable(absl::string_view requested_id) const
 absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(absl::string_view requested_id) {
   const std::lock_guard<std::mutex> lock(mu_);
   if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
+  // A server-chosen id is picked now, so that the session can be stored durably under it before
+  // it is inserted.
+  std::string id(requested_id);
+  while (id.empty() || sessions_.find(id) != sessions_.end() ||
+         pending_ids_.find(id) != pending_ids_.end()) {
+    id = absl::StrFormat("%016x", id_rng_());
+  }
   ++pending_creates_;
-  if (!requested_id.empty()) pending_ids_.emplace(requested_id);
-  return CreateSlot(this, std::string(requested_id));
+  pending_ids_.emplace(id);
+  return CreateSlot(this, std::move(id));
 }
 
-void SessionStore::EndCreateLocked(const std::string& requested_id) {
+void SessionStore::EndCreateLocked(const std::string& id) {
   --pending_creates_;
-  if (!requested_id.empty()) pending_ids_.erase(pending_ids_.find(requested_id));
+  pending_ids_.erase(pending_ids_.find(id));
 }
 
 SessionStore::CreateSlot::CreateSlot(CreateSlot&& other) noexcept
-    : store_(std::exchange(other.store_, nullptr)), requested_id_(std::move(other.requested_id_)) {}
+    : store_(std::exchange(other.store_, nullptr)), id_(std::move(other.id_)) {}
 
 SessionStore::CreateSlot& SessionStore::CreateSlot::operator=(CreateSlot&& other) noexcept {
   if (this != &other) {
     Release();
     store_ = std::exchange(other.store_, nullptr);
-    requested_id_ = std::move(other.requested_id_);
+    id_ = std::move(other.id_);
   }
   return *this;
 }
@@ -102,7 +109,7 @@ SessionStore::CreateSlot::~CreateSlot() { Release(); }
 void SessionStore::CreateSlot::Release() {
   if (store_ == nullptr) return;
   const std::lock_guard<std::mutex> lock(store_->mu_);
-  store_->EndCreateLocked(requested_id_);
+  store_->EndCreateLocked(id_);
   store_ = nullptr;
 }
 
@@ -110,9 +117,15 @@ absl::StatusOr<std::string> SessionStore::Insert(CreateSlot slot,
                                                  std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
   // The slot's place becomes the session's (or is given up when the insert fails).
-  EndCreateLocked(slot.requested_id_);
+  EndCreateLocked(slot.id_);
   slot.store_ = nullptr;
-  return InsertLocked(slot.requested_id_, std::move(entry));
+  if (absl::Status s = CheckInsertableLocked(""); !s.ok()) return s;
+  if (sessions_.find(slot.id_) != sessions_.end()) {
+    return absl::AlreadyExistsError(
+        absl::StrCat("session \"sessions/", slot.id_, "\" already exists"));
+  }
+  sessions_.emplace(slot.id_, std::move(entry));
+  return slot.id_;
 }
 
 absl::StatusOr<std::string> SessionStore::Insert(absl::string_view requested_id,
@@ -141,7 +154,20 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> SessionStore::Get(absl::string_vie
   return it->second;
 }
 
-absl::Status SessionStore::Erase(absl::string_view id) {
+absl::Status SessionStore::Restore(absl::string_view id, std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  if (!IsWellFormedId(id)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("a stored session has a malformed id \"", EscapeForMessage(id, 80), "\""));
+  }
+  if (!sessions_.emplace(std::string(id), std::move(entry)).second) {
+    return absl::AlreadyExistsError(absl::StrCat("session \"sessions/", id, "\" already exists"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SessionStore::Erase(absl::string_view id,
+                                 const std::function<absl::Status()>& before) {
   const std::lock_guard<std::mutex> lock(mu_);
   const auto it = sessions_.find(id);
   if (it == sessions_.end()) {
@@ -151,6 +177,9 @@ absl::Status SessionStore::Erase(absl::string_view id) {
     return absl::AbortedError(absl::StrCat("session \"sessions/", id,
                                            "\" is being tuned; wait for the Tune call to end or "
                                            "cancel it, then delete"));
+  }
+  if (before) {
+    if (absl::Status s = before(); !s.ok()) return s;
   }
   // In-flight readers keep their shared_ptr; the packing is freed when the last one is done.
   sessions_.erase(it);

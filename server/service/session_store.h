@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -24,6 +25,7 @@
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_stats.h"
 #include "server/service/memory_budget.h"
+#include "server/service/session_journal.h"
 #include "server/service/session_mutex.h"
 #include "server/service/shared_verification.h"
 
@@ -36,6 +38,11 @@ class SessionEntry {
       : spec_(std::move(spec)),
         packing_(std::move(packing)),
         initial_centers_(packing_.centers()) {}
+  // A session restored from the durable store, with its initial centres as stored.
+  SessionEntry(std::string spec, Packing packing, std::vector<Point2> initial_centers)
+      : spec_(std::move(spec)),
+        packing_(std::move(packing)),
+        initial_centers_(std::move(initial_centers)) {}
 
   // The create-time fields of the resource (serialized by the service layer); immutable.
   const std::string& spec() const { return spec_; }
@@ -63,6 +70,15 @@ class SessionEntry {
   // packings (the revision cannot: it counts time slices).
   int64_t tunes_started() const { return tunes_started_; }
   void count_tune_started() { ++tunes_started_; }
+  void set_tunes_started(int64_t tunes_started) { tunes_started_ = tunes_started; }
+
+  // How the packing reaches the durable store; used by the creating call, then by the call
+  // holding the tuning claim (under the exclusive lock to commit).
+  SessionJournal& journal() { return journal_; }
+  // Set (at the server's start) when the stored session could not be restored intact: why. Such an
+  // entry holds an empty placeholder packing and is never served, only shown and deleted.
+  const std::string& damage() const { return damage_; }
+  void set_damage(std::string damage) { damage_ = std::move(damage); }
 
   // What the session holds (packing, its domain and sizing copies, initial centres, spec), the
   // figure its memory reservation keeps; read under the lock, or by the creating call.
@@ -87,6 +103,8 @@ class SessionEntry {
   mutable SharedVerification verification_;
   std::atomic<bool> tuning_{false};
   int64_t tunes_started_ = 0;         // guarded by the tuning claim
+  SessionJournal journal_;            // guarded by the tuning claim
+  std::string damage_;                // set before the entry is shared
   MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 
@@ -110,13 +128,15 @@ class SessionStore {
     CreateSlot& operator=(const CreateSlot&) = delete;
     ~CreateSlot();
 
+    // The session's id: the requested one, or one the store picked, already taken for it.
+    const std::string& id() const { return id_; }
+
    private:
     friend class SessionStore;
     void Release();
-    CreateSlot(SessionStore* store, std::string requested_id)
-        : store_(store), requested_id_(std::move(requested_id)) {}
+    CreateSlot(SessionStore* store, std::string id) : store_(store), id_(std::move(id)) {}
     SessionStore* store_ = nullptr;  // null once inserted or moved from
-    std::string requested_id_;
+    std::string id_;
   };
 
   // Fails early, before expensive work, the way Insert would: malformed or taken requested id
@@ -126,7 +146,7 @@ class SessionStore {
   // CheckInsertable, and on success a slot that keeps the place until the create is inserted or
   // given up.
   absl::StatusOr<CreateSlot> StartCreate(absl::string_view requested_id);
-  // Stores `entry` under the slot's requested id (or a fresh one), releasing the slot either way.
+  // Stores `entry` under the slot's id, releasing the slot either way.
   absl::StatusOr<std::string> Insert(CreateSlot slot, std::shared_ptr<SessionEntry> entry);
   // Stores `entry` under `requested_id`, or a fresh random id when empty; returns the id.
   // INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
@@ -134,9 +154,14 @@ class SessionStore {
                                      std::shared_ptr<SessionEntry> entry);
   // NOT_FOUND when unknown.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view id) const;
+  // A session restored from the durable store at start, under its stored id (well-formed), past
+  // max_sessions if need be: a stored session is never dropped. ALREADY_EXISTS if held.
+  absl::Status Restore(absl::string_view id, std::shared_ptr<SessionEntry> entry);
   // NOT_FOUND when unknown; ABORTED while a Tune holds the session (checked under the store's
   // lock, so a Tune that claims the session and then finds it still stored cannot lose it).
-  absl::Status Erase(absl::string_view id);
+  // `before`, when given, runs under that lock just before the entry goes (deleting the session
+  // from the durable store); its error keeps the entry and is returned.
+  absl::Status Erase(absl::string_view id, const std::function<absl::Status()>& before = nullptr);
 
   struct Page {
     std::vector<std::pair<std::string, std::shared_ptr<SessionEntry>>> entries;
@@ -163,7 +188,7 @@ class SessionStore {
   std::map<std::string, std::shared_ptr<SessionEntry>, std::less<>> sessions_;  // guarded by mu_
   std::mt19937_64 id_rng_{std::random_device{}()};                              // guarded by mu_
   int pending_creates_ = 0;                                                     // guarded by mu_
-  std::multiset<std::string, std::less<>> pending_ids_;  // non-empty requested ids; guarded by mu_
+  std::multiset<std::string, std::less<>> pending_ids_;  // of the creates in flight; guarded by mu_
 };
 
 }  // namespace disktune

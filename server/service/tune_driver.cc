@@ -8,12 +8,40 @@
 #include "absl/strings/str_format.h"
 
 namespace disktune {
+namespace {
+
+// Tracks the packing's changes (Packing::StartTrackingChanges) while a Tune runs, however it
+// ends; nothing for a null entry (a store that keeps nothing). Started and stopped under the
+// exclusive lock, as readers read the tracker's size.
+class TrackedChanges {
+ public:
+  explicit TrackedChanges(SessionEntry* entry) : entry_(entry) {
+    if (entry_ == nullptr) return;
+    const std::unique_lock<SessionMutex> lock(entry_->mutex());
+    entry_->mutable_packing().StartTrackingChanges();
+  }
+  TrackedChanges(const TrackedChanges&) = delete;
+  TrackedChanges& operator=(const TrackedChanges&) = delete;
+  ~TrackedChanges() {
+    if (entry_ == nullptr) return;
+    const std::unique_lock<SessionMutex> lock(entry_->mutex());
+    entry_->mutable_packing().StopTrackingChanges();
+  }
+
+ private:
+  SessionEntry* const entry_;
+};
+
+}  // namespace
 
 absl::StatusOr<DrivenTune> DriveTune(
-    SessionEntry& entry, DensityTuner& tuner, int64_t revision, const CallControl& call,
-    const grpc::ServerContext& context,
+    SessionEntry& entry, absl::string_view id, DurableStore& durable, DensityTuner& tuner,
+    int64_t revision, const CallControl& call, const grpc::ServerContext& context,
     absl::FunctionRef<bool(const TuningProgress& progress, int64_t revision)> report) {
   const auto start = SteadyClock::now();
+  // The slices' changes, for the store's change logs (the claim: this call alone writes).
+  const TrackedChanges tracked(durable.durable() ? &entry : nullptr);
+  absl::Status store_error;
   std::optional<TuningResult> result;
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
@@ -40,7 +68,21 @@ absl::StatusOr<DrivenTune> DriveTune(
         result = tuner.Run(entry.mutable_packing(), call.control(), SteadyClock::time_point::min());
       } while (!result.has_value() && !prepared && SteadyClock::now() < slice_end &&
                !tuner.NextStepIsTiledGroup(entry.packing()));
-      if (tuner.progress().applied != applied_before) entry.set_revision(++revision);
+      // Stored before it is set, so no reader nor progress message sees a revision that is not.
+      const absl::StatusOr<bool> committed =
+          entry.journal().Commit(durable, id, entry.mutable_packing(), revision + 1,
+                                 tuner.progress().applied != applied_before);
+      if (!committed.ok()) {
+        store_error = committed.status();
+      } else if (*committed) {
+        entry.set_revision(++revision);
+      }
+    }
+    if (!store_error.ok()) return store_error;  // it names the revision the session stays at
+    if (entry.journal().CheckpointDue(entry.packing())) {
+      // Readers go on meanwhile; a checkpoint that fails loses nothing (the logs stay).
+      const std::shared_lock<SessionMutex> lock(entry.mutex());
+      (void)entry.journal().Checkpoint(durable, id, entry.packing(), revision);
     }
     if (result.has_value()) break;
     const auto now = SteadyClock::now();

@@ -81,7 +81,8 @@ class Server:
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file, *extra_args],
+            [ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file,
+             "--data-dir", os.path.join(self.tmp.name, "data"), *extra_args],
             stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         SERVERS.append(self)
         deadline = time.monotonic() + 15

@@ -106,7 +106,9 @@ class Server {
  public:
   explicit Server(const fs::path& dir) : dir_(dir) {
     const fs::path port_file = dir_ / "port";
-    pid_ = Spawn({DISKTUNED_PATH, "--address", "127.0.0.1:0", "--port-file", port_file.string()},
+    // A data folder of its own: the default one is the user's.
+    pid_ = Spawn({DISKTUNED_PATH, "--address", "127.0.0.1:0", "--port-file", port_file.string(),
+                  "--data-dir", (dir_ / "data").string()},
                  dir_ / "server.out", dir_ / "server.err");
     for (int i = 0; i < 200 && pid_ > 0 && !fs::exists(port_file); ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));

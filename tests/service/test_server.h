@@ -12,6 +12,7 @@
 #include "gmock/gmock.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "server/service/durable_store.h"
 #include "server/service/packing_service_impl.h"
 #include "server/service/server_options.h"
 
@@ -21,8 +22,10 @@ class TestServer {
  public:
   // `client_max_message_bytes` (0: the server's limit) lets a test send more than the server
   // accepts.
-  explicit TestServer(ServerOptions options = DefaultOptions(), int client_max_message_bytes = 0)
-      : service_(options) {
+  // `durable` keeps the sessions (null: in memory only).
+  explicit TestServer(ServerOptions options = DefaultOptions(), int client_max_message_bytes = 0,
+                      std::unique_ptr<DurableStore> durable = nullptr)
+      : service_(options, std::move(durable)) {
     grpc::ServerBuilder builder;
     builder.SetMaxReceiveMessageSize(options.max_message_bytes);
     builder.SetMaxSendMessageSize(options.max_message_bytes);

@@ -1,0 +1,95 @@
+// Where sessions outlive the process: a small interface over a database, so that the embedded
+// SQLite store (sqlite_store.h) can be replaced by a shared database later. It keeps bytes; what
+// the bytes mean (stored_records.h) and whether they verify is the service's. Every write is
+// durable when it returns OK (against a crash of the process; against power loss as the store's
+// fsync setting says) and all or nothing; its errors say what to fix (RESOURCE_EXHAUSTED when the
+// disk is full, UNAVAILABLE when the store cannot be written), and leave the stored state as it
+// was.
+#ifndef DISKTUNE_SERVER_SERVICE_DURABLE_STORE_H_
+#define DISKTUNE_SERVER_SERVICE_DURABLE_STORE_H_
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace disktune {
+
+// One stored packing state: a record (stored_records.h) at a revision, with the digest of the
+// packing it makes.
+struct StoredRecord {
+  int64_t revision = 0;
+  std::string bytes;
+  uint64_t digest = 0;
+};
+
+// A session as stored.
+struct StoredSession {
+  std::string id;
+  std::string tenant;  // empty until tenants are stored
+  std::string spec;    // the resource's create-time fields (request: domain, sizing, seed, flags)
+  int64_t tunes_started = 0;
+  StoredRecord initial;                    // revision 1: the sampled packing
+  std::optional<StoredRecord> checkpoint;  // a whole packing at a later revision
+  std::vector<StoredRecord> revisions;     // change logs after the checkpoint (or revision 1)
+};
+
+class DurableStore {
+ public:
+  virtual ~DurableStore() = default;
+
+  // Whether sessions outlive the process (false: VolatileStore).
+  virtual bool durable() const = 0;
+  // Where, for logs: "SQLite /var/lib/disktune/sessions.db (WAL, fsync normal)".
+  virtual std::string Describe() const = 0;
+
+  // A new session with its initial record (revisions and checkpoint empty). ALREADY_EXISTS when
+  // the id is stored.
+  virtual absl::Status CreateSession(const StoredSession& session) = 0;
+  // The change log of `record.revision`, which must follow the last one stored.
+  virtual absl::Status AppendRevision(absl::string_view id, const StoredRecord& record) = 0;
+  // A whole packing at `record.revision` (a revision already appended); the change logs up to it
+  // and any older checkpoint are dropped.
+  virtual absl::Status WriteCheckpoint(absl::string_view id, const StoredRecord& record) = 0;
+  virtual absl::Status SetTunesStarted(absl::string_view id, int64_t tunes_started) = 0;
+  // NOT_FOUND when not stored.
+  virtual absl::Status DeleteSession(absl::string_view id) = 0;
+  // Calls `visit` for every stored session, in id order, one at a time (only one session's records
+  // are held at once). A damaged session is still visited, with what could be read; a visit's
+  // non-OK status stops the walk and is returned.
+  virtual absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) = 0;
+};
+
+// Keeps nothing: sessions live in memory only and are gone when the process ends.
+class VolatileStore final : public DurableStore {
+ public:
+  bool durable() const override { return false; }
+  std::string Describe() const override { return "memory only (sessions end with the process)"; }
+  absl::Status CreateSession(const StoredSession&) override { return absl::OkStatus(); }
+  absl::Status AppendRevision(absl::string_view, const StoredRecord&) override {
+    return absl::OkStatus();
+  }
+  absl::Status WriteCheckpoint(absl::string_view, const StoredRecord&) override {
+    return absl::OkStatus();
+  }
+  absl::Status SetTunesStarted(absl::string_view, int64_t) override { return absl::OkStatus(); }
+  absl::Status DeleteSession(absl::string_view) override { return absl::OkStatus(); }
+  absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>&) override {
+    return absl::OkStatus();
+  }
+};
+
+struct ServerOptions;
+// The store `options` ask for: VolatileStore for an empty data_dir, else the SQLite store there
+// (SqliteStore::Open's errors).
+absl::StatusOr<std::unique_ptr<DurableStore>> OpenDurableStore(const ServerOptions& options);
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_DURABLE_STORE_H_

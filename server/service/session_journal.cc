@@ -1,0 +1,64 @@
+#include "server/service/session_journal.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
+#include "server/service/stored_records.h"
+
+namespace disktune {
+namespace {
+
+// A whole packing's record: what a checkpoint costs.
+int64_t PackingRecordBytes(const Packing& packing) { return 44 + 20 * packing.size(); }
+
+}  // namespace
+
+absl::Status SessionJournal::Create(DurableStore& store, absl::string_view id,
+                                    absl::string_view tenant, std::string spec,
+                                    const Packing& packing) {
+  digest_ = PackingDigest(packing);
+  log_bytes_ = 0;
+  if (!store.durable()) return absl::OkStatus();
+  StoredSession session;
+  session.id = std::string(id);
+  session.tenant = std::string(tenant);
+  session.spec = std::move(spec);
+  session.initial = {1, EncodePacking(packing), digest_};
+  return store.CreateSession(session);
+}
+
+absl::StatusOr<bool> SessionJournal::Commit(DurableStore& store, absl::string_view id,
+                                            Packing& packing, int64_t revision, bool changed) {
+  if (!packing.tracking_changes()) return changed;
+  PackingChanges changes = packing.TakeChanges();
+  // A failed attempt may leave disks in other slots (an ejection undone appends the disk again):
+  // a change to what readers see, hence a revision.
+  if (changes.empty() && !changed) return false;
+  const uint64_t digest = AdvanceDigest(digest_, changes);
+  StoredRecord record{revision, EncodePackingChanges(changes), digest};
+  if (absl::Status stored = store.AppendRevision(id, record); !stored.ok()) {
+    // Nobody has seen these changes: undo them, so that what readers see stays what is stored.
+    const absl::Status undone = packing.ApplyChanges(Inverse(changes));
+    return absl::Status(stored.code(),
+                        absl::StrCat(stored.message(), "; the session stays at revision ",
+                                     revision - 1, undone.ok() ? "" : " (undo failed)"));
+  }
+  digest_ = digest;
+  log_bytes_ += static_cast<int64_t>(record.bytes.size());
+  return true;
+}
+
+bool SessionJournal::CheckpointDue(const Packing& packing) const {
+  return log_bytes_ > PackingRecordBytes(packing);
+}
+
+absl::Status SessionJournal::Checkpoint(DurableStore& store, absl::string_view id,
+                                        const Packing& packing, int64_t revision) {
+  if (!store.durable()) return absl::OkStatus();
+  RETURN_IF_ERROR(store.WriteCheckpoint(id, {revision, EncodePacking(packing), digest_}));
+  log_bytes_ = 0;
+  return absl::OkStatus();
+}
+
+}  // namespace disktune

@@ -1,0 +1,54 @@
+// How a session's packing reaches the durable store: its request and initial points when it is
+// created, then each revision as the change log of the slice that made it (a Tune), and a whole
+// packing (a checkpoint) whenever the logs since the last one outweigh it, so that a restart
+// replays at most about one packing's worth of logs. A revision is stored before any reader can
+// see it: the Tune commits it under the session's exclusive lock, before it sets the revision.
+#ifndef DISKTUNE_SERVER_SERVICE_SESSION_JOURNAL_H_
+#define DISKTUNE_SERVER_SERVICE_SESSION_JOURNAL_H_
+
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "server/engine/packing/packing.h"
+#include "server/service/durable_store.h"
+
+namespace disktune {
+
+class SessionJournal {
+ public:
+  SessionJournal() = default;
+  // A journal that goes on from a restored session: `digest` of its packing, `log_bytes` of
+  // change logs stored since its last checkpoint (or its initial points).
+  SessionJournal(uint64_t digest, int64_t log_bytes) : digest_(digest), log_bytes_(log_bytes) {}
+
+  // Stores a new session at revision 1 (all or nothing).
+  absl::Status Create(DurableStore& store, absl::string_view id, absl::string_view tenant,
+                      std::string spec, const Packing& packing);
+  // Stores the changes `packing` tracked since the last commit as revision `revision`, if there
+  // are any or `changed` says the slice changed the packing (true then: a revision was made).
+  // When the store fails, the changes are undone (the packing is back at the last stored
+  // revision) and the store's error is returned, naming that revision. By the session's one
+  // writer, under its exclusive lock. A packing not tracked (the store keeps nothing) makes a
+  // revision exactly when `changed`.
+  absl::StatusOr<bool> Commit(DurableStore& store, absl::string_view id, Packing& packing,
+                              int64_t revision, bool changed);
+  // Whether the logs since the last checkpoint outweigh a whole packing of `packing`'s size.
+  bool CheckpointDue(const Packing& packing) const;
+  // Stores `packing` (at `revision`, already committed) as the session's checkpoint. A failure
+  // loses nothing (the logs stay); the caller may go on and try again later.
+  absl::Status Checkpoint(DurableStore& store, absl::string_view id, const Packing& packing,
+                          int64_t revision);
+
+  uint64_t digest() const { return digest_; }
+
+ private:
+  uint64_t digest_ = 0;    // of the packing at the last stored revision
+  int64_t log_bytes_ = 0;  // change logs stored since the last checkpoint
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_SERVICE_SESSION_JOURNAL_H_

@@ -1,0 +1,147 @@
+#include "server/service/session_recovery.h"
+
+#include <chrono>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "disktune/v1/packing.pb.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/packing/packing_verifier.h"
+#include "server/service/convert.h"
+#include "server/service/stored_records.h"
+
+namespace disktune {
+namespace {
+
+// The packing of a damaged entry: empty, and never served.
+Packing Placeholder() {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  return Packing(domain, *SizingFunction::Uniform(1.0)->BindTo(domain));
+}
+
+// The stored `record` applied to `packing`; `what` names it in the error.
+absl::Status Apply(const StoredRecord& record, absl::string_view what, Packing& packing) {
+  absl::StatusOr<PackingChanges> changes = DecodePackingChanges(record.bytes);
+  if (!changes.ok())
+    return absl::DataLossError(absl::StrCat(what, ": ", changes.status().message()));
+  if (absl::Status applied = packing.ApplyChanges(*changes); !applied.ok()) {
+    return absl::DataLossError(
+        absl::StrCat(what, " does not fit the packing before it: ", applied.message()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckDigest(const Packing& packing, const StoredRecord& record,
+                         absl::string_view what) {
+  if (PackingDigest(packing) != record.digest) {
+    return absl::DataLossError(absl::StrCat(what,
+                                            ": the rebuilt packing's digest differs from the "
+                                            "stored one"));
+  }
+  return absl::OkStatus();
+}
+
+struct Rebuilt {
+  Packing packing;
+  std::vector<Point2> initial_centers;
+  int64_t revision = 1;
+  int64_t log_bytes = 0;
+  uint64_t digest = 0;
+};
+
+absl::StatusOr<Rebuilt> Rebuild(const StoredSession& stored) {
+  v1::Session spec;
+  if (!spec.ParseFromString(stored.spec)) {
+    return absl::DataLossError("its request (domain, sizing, seed) could not be decoded");
+  }
+  absl::StatusOr<Domain> domain = DomainFromProto(spec.domain(), "domain");
+  if (!domain.ok())
+    return absl::DataLossError(absl::StrCat("its domain: ", domain.status().message()));
+  absl::StatusOr<SizingFunction> sizing = SizingFromProto(spec.sizing(), *domain, "sizing");
+  absl::StatusOr<SizingFunction> bound =
+      sizing.ok() ? sizing->BindTo(*domain) : absl::StatusOr<SizingFunction>(sizing.status());
+  if (!bound.ok())
+    return absl::DataLossError(absl::StrCat("its sizing: ", bound.status().message()));
+
+  Packing packing(*domain, *bound);
+  RETURN_IF_ERROR(Apply(stored.initial, "its initial points", packing));
+  RETURN_IF_ERROR(CheckDigest(packing, stored.initial, "its initial points"));
+  Rebuilt rebuilt{std::move(packing), {}, 1, 0, stored.initial.digest};
+  rebuilt.initial_centers = rebuilt.packing.centers();
+  if (stored.checkpoint.has_value()) {
+    const StoredRecord& checkpoint = *stored.checkpoint;
+    const std::string what = absl::StrCat("its checkpoint at revision ", checkpoint.revision);
+    rebuilt.packing = Packing(*domain, *bound);
+    RETURN_IF_ERROR(Apply(checkpoint, what, rebuilt.packing));
+    RETURN_IF_ERROR(CheckDigest(rebuilt.packing, checkpoint, what));
+    rebuilt.revision = checkpoint.revision;
+    rebuilt.digest = checkpoint.digest;
+  }
+  for (const StoredRecord& record : stored.revisions) {
+    if (record.revision <= rebuilt.revision) continue;  // before the checkpoint
+    if (record.revision != rebuilt.revision + 1) {
+      return absl::DataLossError(absl::StrCat("its change log of revision ", rebuilt.revision + 1,
+                                              " is missing (the next stored is ", record.revision,
+                                              ")"));
+    }
+    RETURN_IF_ERROR(Apply(record, absl::StrCat("its change log of revision ", record.revision),
+                          rebuilt.packing));
+    rebuilt.revision = record.revision;
+    rebuilt.digest = record.digest;
+    rebuilt.log_bytes += static_cast<int64_t>(record.bytes.size());
+  }
+  // Once at the end: the digest of every slot, bit for bit.
+  if (PackingDigest(rebuilt.packing) != rebuilt.digest) {
+    return absl::DataLossError(absl::StrCat("its packing rebuilt at revision ", rebuilt.revision,
+                                            " differs from the stored digest"));
+  }
+  return rebuilt;
+}
+
+}  // namespace
+
+RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& control) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  RecoveredSession out;
+  out.revision = stored.checkpoint.has_value() ? stored.checkpoint->revision : 1;
+  if (!stored.revisions.empty())
+    out.revision = std::max(out.revision, stored.revisions.back().revision);
+  const auto damaged = [&](const absl::Status& status) {
+    out.entry = std::make_shared<SessionEntry>(stored.spec, Placeholder());
+    out.entry->set_damage(std::string(status.message()));
+    out.entry->set_revision(out.revision);
+    out.seconds = seconds();
+    return out;
+  };
+  absl::StatusOr<Rebuilt> rebuilt = Rebuild(stored);
+  if (!rebuilt.ok()) return damaged(rebuilt.status());
+  const auto verify_start = std::chrono::steady_clock::now();
+  absl::StatusOr<PackingStats> stats = VerifyPacking(rebuilt->packing, control);
+  if (!stats.ok()) return damaged(stats.status());
+  if (!stats->conflict_free || !stats->maximal) {
+    return damaged(absl::DataLossError(absl::StrFormat(
+        "its packing at revision %d fails verification (conflict_free = %s, maximal = %s, "
+        "min_distance_ratio = %.17g, max_gap_ratio = %.17g)",
+        rebuilt->revision, stats->conflict_free ? "true" : "false",
+        stats->maximal ? "true" : "false", stats->min_distance_ratio, stats->max_gap_ratio)));
+  }
+  const double verify_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - verify_start).count();
+  out.revision = rebuilt->revision;
+  out.entry = std::make_shared<SessionEntry>(stored.spec, std::move(rebuilt->packing),
+                                             std::move(rebuilt->initial_centers));
+  out.entry->set_revision(rebuilt->revision);
+  out.entry->set_tunes_started(stored.tunes_started);
+  out.entry->journal() = SessionJournal(rebuilt->digest, rebuilt->log_bytes);
+  out.entry->verification().Put({rebuilt->revision, *stats, verify_seconds});
+  out.seconds = seconds();
+  return out;
+}
+
+}  // namespace disktune

@@ -1,0 +1,161 @@
+#include "server/service/stored_records.h"
+
+#include <zlib.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+#include "server/engine/base/random.h"
+
+namespace disktune {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the stored record format is little-endian; add byte swaps for this machine");
+
+constexpr char kMagic[4] = {'D', 'T', 'P', 'C'};
+constexpr uint32_t kVersion = 1;
+constexpr size_t kHeaderBytes = 4 + 4 + 8 + 8 + 8 + 8;
+constexpr size_t kSlotBytes = 4 + 8 + 8;
+constexpr size_t kTrailerBytes = 4;
+constexpr uint32_t kPinnedBit = uint32_t{1} << 31;
+
+template <typename T>
+void Put(char*& out, T value) {
+  std::memcpy(out, &value, sizeof(T));
+  out += sizeof(T);
+}
+
+template <typename T>
+T Get(const char*& in) {
+  T value;
+  std::memcpy(&value, in, sizeof(T));
+  in += sizeof(T);
+  return value;
+}
+
+uint32_t Crc32(const char* data, size_t size) {
+  return static_cast<uint32_t>(
+      crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(data), size));
+}
+
+template <typename SlotFn>
+std::string Encode(int64_t base_size, int64_t size, double radius_square_sum, size_t count,
+                   SlotFn slot) {
+  std::string bytes(kHeaderBytes + count * kSlotBytes + kTrailerBytes, '\0');
+  char* out = bytes.data();
+  std::memcpy(out, kMagic, 4);
+  out += 4;
+  Put(out, kVersion);
+  Put(out, base_size);
+  Put(out, size);
+  Put(out, radius_square_sum);
+  Put(out, static_cast<uint64_t>(count));
+  for (size_t k = 0; k < count; ++k) {
+    const DiskSlot s = slot(k);
+    Put(out, static_cast<uint32_t>(s.index) | (s.pinned ? kPinnedBit : 0));
+    Put(out, s.center.x);
+    Put(out, s.center.y);
+  }
+  Put(out, Crc32(bytes.data(), bytes.size() - kTrailerBytes));
+  return bytes;
+}
+
+uint64_t SlotHash(int32_t index, Point2 center, bool pinned) {
+  uint64_t h = SplitMix64Hash(static_cast<uint64_t>(index) * 2 + (pinned ? 1 : 0));
+  h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(center.x));
+  return SplitMix64Hash(h ^ std::bit_cast<uint64_t>(center.y));
+}
+
+}  // namespace
+
+std::string EncodePackingChanges(const PackingChanges& changes) {
+  return Encode(changes.base_size, changes.size, changes.radius_square_sum, changes.after.size(),
+                [&](size_t k) { return changes.after[k]; });
+}
+
+std::string EncodePacking(const Packing& packing) {
+  return Encode(0, packing.size(), packing.radius_square_sum(), static_cast<size_t>(packing.size()),
+                [&](size_t k) {
+                  const auto i = static_cast<int32_t>(k);
+                  return DiskSlot{i, packing.center(i), packing.pinned(i)};
+                });
+}
+
+absl::StatusOr<PackingChanges> DecodePackingChanges(absl::string_view bytes) {
+  if (bytes.size() < kHeaderBytes + kTrailerBytes) {
+    return absl::DataLossError(absl::StrCat("a packing record of ", bytes.size(),
+                                            " bytes is shorter than its header (",
+                                            kHeaderBytes + kTrailerBytes, ")"));
+  }
+  const char* in = bytes.data();
+  if (std::memcmp(in, kMagic, 4) != 0) {
+    return absl::DataLossError("not a packing record (wrong magic bytes)");
+  }
+  in += 4;
+  const auto version = Get<uint32_t>(in);
+  if (version != kVersion) {
+    return absl::DataLossError(absl::StrCat("a packing record of version ", version,
+                                            "; this server reads version ", kVersion));
+  }
+  uint32_t stored_crc;
+  std::memcpy(&stored_crc, bytes.data() + bytes.size() - kTrailerBytes, sizeof stored_crc);
+  if (Crc32(bytes.data(), bytes.size() - kTrailerBytes) != stored_crc) {
+    return absl::DataLossError("a packing record fails its checksum (CRC-32)");
+  }
+  PackingChanges changes;
+  changes.base_size = Get<int64_t>(in);
+  changes.size = Get<int64_t>(in);
+  changes.radius_square_sum = Get<double>(in);
+  const auto count = Get<uint64_t>(in);
+  constexpr int64_t kMaxSlots = std::numeric_limits<int32_t>::max();
+  if (changes.base_size < 0 || changes.base_size > kMaxSlots || changes.size < 0 ||
+      changes.size > kMaxSlots) {
+    return absl::DataLossError(absl::StrCat("a packing record with sizes ", changes.base_size,
+                                            " -> ", changes.size, " out of range"));
+  }
+  if (!std::isfinite(changes.radius_square_sum) || changes.radius_square_sum < 0) {
+    return absl::DataLossError("a packing record with a radius sum not finite or negative");
+  }
+  const size_t payload = bytes.size() - kHeaderBytes - kTrailerBytes;
+  if (count > static_cast<uint64_t>(changes.size) || payload != count * kSlotBytes) {
+    return absl::DataLossError(
+        absl::StrCat("a packing record of ", count, " slots holds ", payload, " bytes of them"));
+  }
+  changes.after.resize(count);
+  for (DiskSlot& slot : changes.after) {
+    const auto word = Get<uint32_t>(in);
+    slot.index = static_cast<int32_t>(word & ~kPinnedBit);
+    slot.pinned = (word & kPinnedBit) != 0;
+    slot.center.x = Get<double>(in);
+    slot.center.y = Get<double>(in);
+    if (slot.index >= changes.size) {
+      return absl::DataLossError(absl::StrCat("a packing record names slot ", slot.index,
+                                              " of a packing of ", changes.size, " disks"));
+    }
+    if (!std::isfinite(slot.center.x) || !std::isfinite(slot.center.y)) {
+      return absl::DataLossError(
+          absl::StrCat("a packing record has a centre not finite at slot ", slot.index));
+    }
+  }
+  return changes;
+}
+
+uint64_t PackingDigest(const Packing& packing) {
+  uint64_t digest = 0;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    digest += SlotHash(i, packing.center(i), packing.pinned(i));
+  }
+  return digest;
+}
+
+uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes) {
+  for (const DiskSlot& s : changes.before) digest -= SlotHash(s.index, s.center, s.pinned);
+  for (const DiskSlot& s : changes.after) digest += SlotHash(s.index, s.center, s.pinned);
+  return digest;
+}
+
+}  // namespace disktune
