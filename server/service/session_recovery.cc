@@ -19,7 +19,7 @@ namespace {
 // The packing of a damaged entry: empty, and never served.
 Packing Placeholder() {
   const Domain domain = *Domain::PeriodicSquare(1.0);
-  return Packing(domain, *SizingFunction::Uniform(1.0)->BindTo(domain));
+  return Packing(domain, *SizingFunction::Uniform(0.125)->BindTo(domain));
 }
 
 // The stored `record` applied to `packing`; `what` names it in the error.

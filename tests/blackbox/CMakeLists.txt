@@ -23,3 +23,12 @@ add_test(NAME blackbox
     --server $<TARGET_FILE:disktuned>
     --stubs ${DISKTUNE_PYTHON_STUB_DIR})
 set_tests_properties(blackbox PROPERTIES LABELS blackbox TIMEOUT 120)
+
+# The durable store's fault tests (issue 12): SIGKILL during Tune (20 times) and Create, each
+# followed by a restart on the same data folder; a corrupted page, a foreign file, a full and a
+# read-only folder (those two in a private mount namespace, skipped where not allowed).
+add_test(NAME blackbox_durability
+  COMMAND ${DISKTUNE_BLACKBOX_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_durability.py
+    --server $<TARGET_FILE:disktuned>
+    --stubs ${DISKTUNE_PYTHON_STUB_DIR})
+set_tests_properties(blackbox_durability PROPERTIES LABELS blackbox TIMEOUT 600)

@@ -1,0 +1,538 @@
+#!/usr/bin/python3
+"""Fault tests of disktuned's durable store (issue 12): the real server with --data-dir, killed
+with SIGKILL at random moments during Tune and Create calls and restarted on the same folder; a
+corrupted database page, a foreign file, a full and a read-only data folder.
+
+    /usr/bin/python3 run_durability.py --server build/server/service/disktuned \
+        --stubs build/proto/gen_py [unittest options, e.g. -v or a test name]
+
+Registered in ctest as `blackbox_durability` (ctest -L blackbox). DISKTUNE_KILL_SEED fixes the
+random kill moments (printed at the start otherwise). The full and read-only cases need a private
+mount namespace (`unshare -m`, root); they are skipped where that is not allowed.
+"""
+
+import argparse
+import os
+import random
+import shutil
+import signal
+import sqlite3
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import run_blackbox as bb  # noqa: E402
+
+ARGS = None
+RNG = random.Random()
+SHORT = 10.0
+LONG = 60.0
+SUITE_LIMIT = 420.0
+
+
+class Server:
+    """disktuned on a free loopback port with --data-dir `data_dir`; `prefix` runs it inside
+    another command (nsenter into a mount namespace)."""
+
+    def __init__(self, data_dir, *extra_args, prefix=(), expect_start=True):
+        self.tmp = tempfile.TemporaryDirectory(prefix="disktune-durable-")
+        port_file = os.path.join(self.tmp.name, "port")
+        self.log_path = os.path.join(self.tmp.name, "server.log")
+        self.log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(
+            [*prefix, ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file,
+             "--data-dir", data_dir, *extra_args],
+            stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=bb.die_with_parent)
+        bb.SERVERS.append(self)
+        self.address = None
+        if not expect_start:
+            return
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"disktuned exited with {self.proc.returncode}: "
+                                   f"{self.output()}")
+            try:
+                with open(port_file) as f:
+                    text = f.read().strip()
+                if text:
+                    self.address = f"127.0.0.1:{int(text)}"
+                    break
+            except (FileNotFoundError, ValueError):
+                pass
+            time.sleep(0.02)
+        if self.address is None:
+            self.kill()
+            raise RuntimeError("disktuned wrote no port within 60 s: " + self.output())
+        self.channel = bb.grpc.insecure_channel(self.address)
+        self.stub = bb.svc_grpc.PackingServiceStub(self.channel)
+
+    def output(self):
+        if not self.log.closed:
+            self.log.flush()
+        with open(self.log_path, "rb") as f:
+            return f.read().decode(errors="replace")
+
+    def wait_exit(self, timeout=30):
+        """For a server expected to refuse to start: its exit status and output."""
+        try:
+            self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise
+        return self.proc.returncode, self.output()
+
+    def stop(self):
+        if self.address is not None:
+            self.channel.close()
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        return self.proc.returncode
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        if self.address is not None:
+            self.channel.close()
+
+
+def points_of(stub, name):
+    """(revision, xyr as a tuple) of one StreamPoints call."""
+    revision, xyr = None, []
+    for chunk in stub.StreamPoints(bb.svc.StreamPointsRequest(name=name), timeout=LONG):
+        if revision is None:
+            revision = chunk.revision
+        assert chunk.revision == revision
+        xyr.extend(chunk.xyr)
+    return revision, tuple(xyr)
+
+
+def xyr_bytes(xyr):
+    """Bit for bit: the doubles' bytes, so that -0.0 and 0.0 or NaNs are not confused."""
+    return struct.pack(f"<{len(xyr)}d", *xyr)
+
+
+class Observer:
+    """What clients were told while a Tune ran: the newest revision any of TuneProgress,
+    GetStats, StreamPoints or GetSession reported, and the points of every revision streamed."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.told = 0
+        self.seen_points = {}
+
+    def tell(self, revision):
+        with self.lock:
+            self.told = max(self.told, revision)
+
+    def saw_points(self, revision, xyr):
+        with self.lock:
+            self.told = max(self.told, revision)
+            self.seen_points[revision] = xyr_bytes(xyr)
+
+
+class DurabilityTestCase(bb.ServiceTestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="disktune-data-")
+        self.data = os.path.join(self.dir, "data")
+
+    def tearDown(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def assertRestored(self, stub, name, told, seen_points=None, msg=""):
+        """The session is served again at or after `told`, stored, verified, and its points are
+        those streamed before at that revision (when one was streamed). Returns (revision,
+        points)."""
+        got = stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
+        self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED, f"{msg} {got}")
+        self.assertGreaterEqual(got.revision, told, msg)
+        self.assertVerified(got.stats, msg)
+        stats = stub.GetStats(bb.svc.GetStatsRequest(name=name), timeout=LONG)
+        self.assertEqual(stats.revision, got.revision, msg)
+        revision, xyr = points_of(stub, name)
+        self.assertEqual(revision, got.revision, msg)
+        if seen_points is not None and revision in seen_points:
+            self.assertEqual(xyr_bytes(xyr), seen_points[revision],
+                             f"{msg}: points at revision {revision} differ after the restart")
+        return revision, xyr
+
+
+class TuneKillTest(DurabilityTestCase):
+    """20 times: a Tune (with readers) is killed with SIGKILL at a random moment, the server is
+    restarted on the same folder, and every session must come back at or after the last revision
+    a client was told of, verified, and bit for bit equal to what was streamed at that revision."""
+
+    KILLS = 20
+
+    def test_kill_during_tune(self):
+        server = Server(self.data)
+        stub = server.stub
+        sessions = {}
+        # A torus of about 7000 disks, a radial-sizing torus, a boundary-conforming polygon:
+        # small enough that a reader streams most revisions (a slice is 50 ms), large enough that
+        # a Tune to 0.85 or 0.4 takes seconds.
+        requests = [
+            bb.create_req(bb.torus(), bb.uniform(0.01), "uniform", seed=3),
+            bb.create_req(bb.torus(), bb.pb.Sizing(radial=bb.pb.RadialSizing(
+                center_x=0.5, center_y=0.5, r_center=0.008, slope=0.02, r_min=0.008,
+                r_max=0.016)), "radial", seed=4),
+            bb.create_req(bb.polygon(bb.SQUARE), bb.uniform(0.01), "conforming", seed=5,
+                          conforming=True),
+        ]
+        for req in requests:
+            s = stub.CreateSession(req, timeout=LONG)
+            self.assertEqual(s.storage_state, bb.pb.STORAGE_STATE_STORED)
+            sessions[s.name] = {"told": s.revision, "points": {}}
+            revision, xyr = points_of(stub, s.name)
+            sessions[s.name]["points"][revision] = xyr_bytes(xyr)
+        names = list(sessions)
+        exact = 0
+        ahead = []  # restored revision minus the last one told, per kill
+        try:
+            for kill in range(self.KILLS):
+                name = names[kill % len(names)]
+                target = 0.85 if (kill // len(names)) % 2 == 0 else 0.4
+                observer = Observer()
+                stop = threading.Event()
+
+                def tune():
+                    try:
+                        for message in stub.Tune(bb.svc.TuneRequest(name=name,
+                                                                   target_density=target),
+                                                 timeout=LONG):
+                            observer.tell(message.revision)
+                            if message.done:
+                                observer.tell(message.stats.revision)
+                    except (bb.grpc.RpcError, ValueError):
+                        pass
+
+                def stream():
+                    reader = bb.svc_grpc.PackingServiceStub(server.channel)
+                    while not stop.is_set():
+                        try:
+                            revision, xyr = points_of(reader, name)
+                            observer.saw_points(revision, xyr)
+                        except (bb.grpc.RpcError, ValueError):
+                            return
+
+                def stats():
+                    reader = bb.svc_grpc.PackingServiceStub(server.channel)
+                    while not stop.is_set():
+                        try:
+                            observer.tell(reader.GetStats(bb.svc.GetStatsRequest(name=name),
+                                                          timeout=SHORT).revision)
+                            observer.tell(reader.GetSession(bb.svc.GetSessionRequest(name=name),
+                                                            timeout=SHORT).revision)
+                        except (bb.grpc.RpcError, ValueError):
+                            return
+
+                threads = [threading.Thread(target=f) for f in (tune, stream, stats)]
+                for t in threads:
+                    t.start()
+                delay = RNG.uniform(0.05, 2.5)
+                time.sleep(delay)
+                server.kill()  # SIGKILL
+                stop.set()
+                for t in threads:
+                    t.join(timeout=LONG)
+                state = sessions[name]
+                state["told"] = max(state["told"], observer.told)
+                state["points"].update(observer.seen_points)
+
+                server = Server(self.data)
+                stub = server.stub
+                for other, st in sessions.items():
+                    msg = f"kill {kill + 1} after {delay:.2f} s tuning {name}: {other}"
+                    revision, xyr = self.assertRestored(stub, other, st["told"], st["points"],
+                                                        msg)
+                    if other == name:
+                        ahead.append(revision - st["told"])
+                        exact += revision in st["points"]
+                    st["told"] = revision
+                    st["points"] = {revision: xyr_bytes(xyr)}
+                listed = stub.ListSessions(bb.svc.ListSessionsRequest(), timeout=SHORT)
+                self.assertEqual(sorted(s.name for s in listed.sessions), sorted(names))
+            print(f"\n  {self.KILLS} kills: restored revision minus the last one told {ahead}; "
+                  f"{exact} of them had been streamed before the kill and compared bit for bit "
+                  "(the others were committed after the last revision a client saw)",
+                  file=sys.stderr)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+
+
+class CreateKillTest(DurabilityTestCase):
+    """SIGKILL during a Create: after the restart the session is either absent or whole
+    (verified, stored), and the database holds no part of a session."""
+
+    def test_kill_during_create(self):
+        outcomes = []
+        server = Server(self.data)
+        for kill in range(5):
+            name = f"sessions/big{kill}"
+            req = bb.create_req(bb.torus(), bb.uniform(bb.radius_for(200000)), f"big{kill}",
+                                seed=kill)
+            call = server.stub.CreateSession.future(req, timeout=LONG)
+            # From the start of sampling to past the store's commit (about 1 s unloaded).
+            time.sleep(RNG.uniform(0.05, 3.0))
+            finished = call.done()
+            server.kill()
+            server = Server(self.data)
+            try:
+                got = server.stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
+                self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED)
+                self.assertEqual(got.revision, 1)
+                self.assertVerified(got.stats, name)
+                outcomes.append("whole")
+            except bb.grpc.RpcError as e:
+                self.assertEqual(e.code(), bb.grpc.StatusCode.NOT_FOUND, e.details())
+                self.assertFalse(finished and call.exception() is None,
+                                 f"{name} was acknowledged and is gone")
+                outcomes.append("absent")
+        self.assertEqual(server.stop(), 0)
+        db = sqlite3.connect(os.path.join(self.data, "sessions.db"))
+        try:
+            stored = {row[0] for row in db.execute("SELECT id FROM sessions")}
+            states = {row[0] for row in db.execute("SELECT session_id FROM states WHERE kind = 0")}
+            orphans = db.execute("SELECT count(*) FROM states WHERE session_id NOT IN "
+                                 "(SELECT id FROM sessions)").fetchone()[0]
+        finally:
+            db.close()
+        self.assertEqual(stored, states, "a session without its initial points")
+        self.assertEqual(orphans, 0)
+        print(f"\n  kills during Create: {outcomes}", file=sys.stderr)
+
+
+class DamagedDatabaseTest(DurabilityTestCase):
+    """A corrupted page, a changed record, a foreign file: clear errors, never a crash, and never
+    a damaged session served as if it were whole."""
+
+    def make_sessions(self):
+        server = Server(self.data)
+        for sid, seed in [("first", 1), ("second", 2)]:
+            server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.01), sid, seed=seed),
+                                      timeout=LONG)
+        list(server.stub.Tune(bb.svc.TuneRequest(name="sessions/first", target_density=0.6),
+                              timeout=LONG))
+        self.assertEqual(server.stop(), 0)
+        # Everything into the database file itself (the server leaves it in the WAL).
+        db = sqlite3.connect(os.path.join(self.data, "sessions.db"))
+        db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        blob = db.execute("SELECT data FROM states WHERE session_id = 'second'").fetchone()[0]
+        page_size = db.execute("PRAGMA page_size").fetchone()[0]
+        root = db.execute("SELECT rootpage FROM sqlite_schema WHERE name = 'sessions'").fetchone()[0]
+        db.close()
+        return blob, page_size, root
+
+    def assertRefusesToStart(self, *fragments):
+        code, output = Server(self.data, expect_start=False).wait_exit()
+        self.assertEqual(code, 1, output)  # an error exit, not a signal
+        for fragment in fragments:
+            self.assertIn(fragment, output)
+        return output
+
+    def test_corrupted_page_detected_at_start(self):
+        _, page_size, root = self.make_sessions()
+        path = os.path.join(self.data, "sessions.db")
+        with open(path, "r+b") as f:
+            f.seek((root - 1) * page_size)
+            f.write(b"\xa5" * page_size)  # the sessions table's root page
+        self.assertRefusesToStart("damaged", path)
+
+    def test_changed_record_reported_not_served(self):
+        blob, _, _ = self.make_sessions()
+        path = os.path.join(self.data, "sessions.db")
+        with open(path, "rb") as f:
+            content = f.read()
+        probe = blob[len(blob) // 2:len(blob) // 2 + 64]
+        at = content.find(probe)
+        self.assertGreater(at, 0)
+        with open(path, "r+b") as f:
+            f.seek(at + 10)
+            f.write(bytes([content[at + 10] ^ 0x01]))  # one bit of one centre
+        server = Server(self.data)
+        try:
+            got = server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/second"),
+                                         timeout=SHORT)
+            self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_DAMAGED)
+            self.assertIn("checksum", got.storage_error)
+            for call in [
+                lambda: server.stub.GetStats(bb.svc.GetStatsRequest(name="sessions/second"),
+                                             timeout=SHORT),
+                lambda: server.stub.StreamPoints(
+                    bb.svc.StreamPointsRequest(name="sessions/second"), timeout=SHORT),
+                lambda: server.stub.Tune(bb.svc.TuneRequest(name="sessions/second",
+                                                           target_density=0.6), timeout=SHORT),
+            ]:
+                self.assertStatus(call, bb.grpc.StatusCode.DATA_LOSS, "sessions/second")
+            self.assertIn("sessions/second", server.output())
+            self.assertIn("DAMAGED", server.output())
+            first = server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/first"),
+                                           timeout=SHORT)
+            self.assertEqual(first.storage_state, bb.pb.STORAGE_STATE_STORED)
+            self.assertVerified(first.stats)
+            listed = server.stub.ListSessions(bb.svc.ListSessionsRequest(), timeout=SHORT)
+            self.assertEqual(len(listed.sessions), 2)
+            server.stub.DeleteSession(bb.svc.DeleteSessionRequest(name="sessions/second"),
+                                      timeout=SHORT)
+        finally:
+            self.assertEqual(server.stop(), 0)
+
+    def test_garbage_file(self):
+        os.makedirs(self.data)
+        with open(os.path.join(self.data, "sessions.db"), "wb") as f:
+            f.write(os.urandom(20000))
+        self.assertRefusesToStart("not a SQLite database")
+
+    def test_foreign_database(self):
+        os.makedirs(self.data)
+        db = sqlite3.connect(os.path.join(self.data, "sessions.db"))
+        db.execute("CREATE TABLE accounts(id INTEGER PRIMARY KEY, owner TEXT)")
+        db.commit()
+        db.close()
+        self.assertRefusesToStart("another program's")
+
+    def test_second_server_on_the_same_folder(self):
+        server = Server(self.data)
+        try:
+            self.assertRefusesToStart("in use by another disktuned")
+        finally:
+            self.assertEqual(server.stop(), 0)
+
+
+class MountNamespace:
+    """A private mount namespace held by a sleeping process, with a small tmpfs at `path`."""
+
+    def __init__(self, path, size):
+        self.path = path
+        self.holder = subprocess.Popen(["unshare", "-m", "--propagation", "private", "sleep",
+                                        "600"], stderr=subprocess.DEVNULL,
+                                       preexec_fn=bb.die_with_parent)
+        time.sleep(0.2)
+        ok = self.holder.poll() is None and self.run("mount", "-t", "tmpfs", "-o",
+                                                     f"size={size}", "tmpfs", path) == 0
+        if not ok:
+            self.close()
+            raise unittest.SkipTest("no private mount namespace here (unshare -m needs root)")
+
+    def prefix(self):
+        return ["nsenter", "-t", str(self.holder.pid), "-m", "--"]
+
+    def run(self, *command):
+        return subprocess.call([*self.prefix(), *command], stderr=subprocess.DEVNULL)
+
+    def close(self):
+        if self.holder.poll() is None:
+            self.holder.kill()
+            self.holder.wait()
+
+
+class FullAndReadOnlyFolderTest(DurabilityTestCase):
+    def setUp(self):
+        super().setUp()
+        os.makedirs(self.data)
+        self.ns = MountNamespace(self.data, "8m")
+
+    def tearDown(self):
+        self.ns.close()
+        super().tearDown()
+
+    def test_full_folder(self):
+        ns = self.ns
+        server = Server(self.data, prefix=ns.prefix())
+        try:
+            s = server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.004), "full",
+                                                        seed=1), timeout=LONG)
+            # Fill the folder to a few hundred kB of free space.
+            ns.run("sh", "-c", f"dd if=/dev/zero of={self.data}/filler bs=64k 2>/dev/null; "
+                               f"rm -f {self.data}/filler; "
+                               f"dd if=/dev/zero of={self.data}/filler bs=64k count=$(( "
+                               f"$(stat -f -c %a {self.data}) * $(stat -f -c %S {self.data}) "
+                               f"/ 65536 - 4 )) 2>/dev/null")
+            told = s.revision
+            error = None
+            try:
+                for message in server.stub.Tune(bb.svc.TuneRequest(name=s.name,
+                                                                   target_density=0.85),
+                                                timeout=LONG):
+                    told = max(told, message.revision)
+            except bb.grpc.RpcError as e:
+                error = e
+            self.assertIsNotNone(error, "the Tune did not fill the folder")
+            self.assertEqual(error.code(), bb.grpc.StatusCode.RESOURCE_EXHAUSTED, error.details())
+            self.assertIn("full", error.details())
+            got = server.stub.GetSession(bb.svc.GetSessionRequest(name=s.name), timeout=LONG)
+            self.assertGreaterEqual(got.revision, told)
+            self.assertVerified(got.stats)
+            before = points_of(server.stub, s.name)
+            # Creates are refused clearly too.
+            self.assertStatus(lambda: server.stub.CreateSession(
+                bb.create_req(bb.torus(), bb.uniform(0.004), "more", seed=2), timeout=LONG),
+                bb.grpc.StatusCode.RESOURCE_EXHAUSTED, "full")
+            server.kill()
+            ns.run("rm", "-f", f"{self.data}/filler")
+            server = Server(self.data, prefix=ns.prefix())
+            revision, xyr = self.assertRestored(server.stub, s.name, got.revision,
+                                                {before[0]: xyr_bytes(before[1])})
+            self.assertEqual(revision, got.revision)
+            with self.assertRaises(bb.grpc.RpcError):
+                server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/more"),
+                                       timeout=SHORT)
+        finally:
+            server.stop()
+
+    def test_read_only_folder(self):
+        """A folder that cannot be written is refused at start (a read-only remount needs the
+        files closed, so it happens between two runs); the sessions in it are intact after."""
+        ns = self.ns
+        server = Server(self.data, prefix=ns.prefix())
+        s = server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.01), "ro", seed=1),
+                                      timeout=LONG)
+        before = points_of(server.stub, s.name)
+        self.assertEqual(server.stop(), 0)
+        self.assertEqual(ns.run("mount", "-o", "remount,ro", self.data), 0)
+        code, output = Server(self.data, prefix=ns.prefix(), expect_start=False).wait_exit()
+        self.assertEqual(code, 1, output)
+        self.assertIn("cannot be written", output)
+        self.assertIn("Read-only file system", output)
+        self.assertEqual(ns.run("mount", "-o", "remount,rw", self.data), 0)
+        server = Server(self.data, prefix=ns.prefix())
+        try:
+            self.assertRestored(server.stub, s.name, s.revision,
+                                {before[0]: xyr_bytes(before[1])})
+        finally:
+            self.assertEqual(server.stop(), 0)
+
+
+def main():
+    global ARGS
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--server", required=True, help="path to disktuned")
+    parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
+    ARGS, rest = parser.parse_known_args()
+    ARGS.server = os.path.abspath(ARGS.server)
+    bb.ARGS = ARGS
+    bb.SUITE_LIMIT = SUITE_LIMIT
+    bb.load_stubs(ARGS.stubs)
+    seed = int(os.environ.get("DISKTUNE_KILL_SEED", str(random.randrange(1 << 30))))
+    RNG.seed(seed)
+    print(f"durability suite: kill moments from DISKTUNE_KILL_SEED={seed}", file=sys.stderr)
+    bb.start_watchdog()
+    t0 = time.monotonic()
+    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
+    print(f"durability suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    sys.exit(0 if program.result.wasSuccessful() else 1)
+
+
+if __name__ == "__main__":
+    main()
