@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Quick start 1: install, build, and run disktuned on 127.0.0.1:50051 with its embedded
-# defaults. Extra arguments go to disktuned (see `disktuned --help`), e.g. --address 0.0.0.0:50051.
+# defaults: sessions are stored in ~/.local/state/disktune (SQLite; disktuned prints the folder at
+# start), so they survive a restart. Extra arguments go to disktuned (see `disktuned --help`),
+# e.g. --address 0.0.0.0:50051, --data-dir DIR, or --data-dir '' for memory only.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"

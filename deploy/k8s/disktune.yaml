@@ -1,5 +1,18 @@
-# A single stateful replica: sessions live in memory, so the Service must not spread one
-# client's calls over several pods. Scale by running more Deployments, one per tenant.
+# A single stateful replica: sessions are held in memory and stored in a SQLite database on the
+# volume below (one server a data folder), so the Service must not spread one client's calls over
+# several pods. Scale by running more Deployments, one per tenant. A rescheduled or restarted pod
+# restores every session from the volume, verified, before it reports SERVING.
+apiVersion: v1
+kind: PersistentVolumeClaim
+metadata:
+  name: disktune-data
+spec:
+  accessModes: [ReadWriteOnce]
+  resources:
+    # About 20 bytes a disk for a session's points and as much again for its change logs and
+    # checkpoint: 64 sessions of 10^6 disks take about 3 GB.
+    requests: {storage: 10Gi}
+---
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -7,6 +20,8 @@ metadata:
   labels: {app: disktune}
 spec:
   replicas: 1
+  # The old pod lets go of the data folder before the new one opens it.
+  strategy: {type: Recreate}
   selector:
     matchLabels: {app: disktune}
   template:
@@ -14,7 +29,10 @@ spec:
       labels: {app: disktune}
     spec:
       terminationGracePeriodSeconds: 15  # disktuned drains in-flight calls on SIGTERM
-      securityContext: {runAsNonRoot: true, runAsUser: 10001}
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, fsGroup: 10001}
+      volumes:
+        - name: data
+          persistentVolumeClaim: {claimName: disktune-data}
       containers:
         - name: disktuned
           image: disktune:latest
@@ -26,13 +44,20 @@ spec:
           # sessions count theirs (about 45 bytes a disk: 64 sessions of 5 M disks would be
           # 14 GB, so the budget, not --max-sessions, is what refuses the 30th or so). Work over
           # the budget is RESOURCE_EXHAUSTED instead of an OOM kill that loses every session.
+          # --fsync always: every revision is on the volume before a client is told of it, so a
+          # node's power loss loses nothing acknowledged (the default, normal, is safe against a
+          # crash of the process or an OOM kill, not against the node's).
           args: ["--max-disks-per-session", "5000000", "--max-sessions", "64",
-                 "--max-memory-bytes", "6442450944"]
+                 "--max-memory-bytes", "6442450944", "--fsync", "always"]
+          volumeMounts: [{name: data, mountPath: /var/lib/disktune}]
           ports: [{name: grpc, containerPort: 50051}]
           # NOT_SERVING for the service from the start of a drain (SIGTERM), so no new work comes.
           readinessProbe:
             grpc: {port: 50051, service: disktune.v1.PackingService}
             periodSeconds: 10
+          # The server listens once every stored session is restored and verified (about 2 s a
+          # 10^6-disk session): give a large store time before liveness counts.
+          startupProbe: {grpc: {port: 50051}, periodSeconds: 5, failureThreshold: 60}
           livenessProbe: {grpc: {port: 50051}, periodSeconds: 20}
           resources:
             # A request at the budget keeps the scheduler from overcommitting the node below it.

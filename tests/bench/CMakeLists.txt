@@ -36,3 +36,8 @@ target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::ben
 # paired with a baseline shape of the same vertex count and radius.
 add_executable(polygon_bench polygon_bench.cc)
 target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Issue 12: the durable store's cost, a 10^6-disk create and Tune with the in-memory store and
+# with SQLite (--fsync normal and always), alternating in one run.
+add_executable(durable_store_bench durable_store_bench.cc)
+target_link_libraries(durable_store_bench PRIVATE disktune_service benchmark::benchmark)

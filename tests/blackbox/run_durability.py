@@ -199,7 +199,9 @@ class TuneKillTest(DurabilityTestCase):
         exact = 0
         ahead = []  # restored revision minus the last one told, per kill
         try:
-            for kill in range(self.KILLS):
+            # The last round stops the server with SIGTERM instead (it drains the Tune).
+            for kill in range(self.KILLS + 1):
+                sigterm = kill == self.KILLS
                 name = names[kill % len(names)]
                 target = 0.85 if (kill // len(names)) % 2 == 0 else 0.4
                 observer = Observer()
@@ -241,7 +243,10 @@ class TuneKillTest(DurabilityTestCase):
                     t.start()
                 delay = RNG.uniform(0.05, 2.5)
                 time.sleep(delay)
-                server.kill()  # SIGKILL
+                if sigterm:
+                    self.assertEqual(server.stop(), 0, server.output())
+                else:
+                    server.kill()  # SIGKILL
                 stop.set()
                 for t in threads:
                     t.join(timeout=LONG)
@@ -252,10 +257,11 @@ class TuneKillTest(DurabilityTestCase):
                 server = Server(self.data)
                 stub = server.stub
                 for other, st in sessions.items():
-                    msg = f"kill {kill + 1} after {delay:.2f} s tuning {name}: {other}"
+                    how = "SIGTERM" if sigterm else f"kill {kill + 1}"
+                    msg = f"{how} after {delay:.2f} s tuning {name}: {other}"
                     revision, xyr = self.assertRestored(stub, other, st["told"], st["points"],
                                                         msg)
-                    if other == name:
+                    if other == name and not sigterm:
                         ahead.append(revision - st["told"])
                         exact += revision in st["points"]
                     st["told"] = revision
