@@ -1043,18 +1043,25 @@ class DrainTest(ServiceTestCase):
         self.assertEqual(code, 0)
 
 
-def main():
+def main(doc=__doc__, suite="black-box suite", module=None, before=None):
+    """Parses --server and --stubs, loads the stubs, runs the unittest cases of `module` (this
+    one by default) under the watchdog and exits with their verdict. `before(args)` runs once the
+    stubs are loaded (run_durability.py shares this)."""
     global ARGS
-    parser = argparse.ArgumentParser(description=__doc__,
+    parser = argparse.ArgumentParser(description=doc,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--server", required=True, help="path to disktuned")
     parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
     ARGS, rest = parser.parse_known_args()
+    ARGS.server = os.path.abspath(ARGS.server)
     load_stubs(ARGS.stubs)
+    if before is not None:
+        before(ARGS)
     start_watchdog()
     t0 = time.monotonic()
-    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
-    print(f"black-box suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    program = unittest.main(module=module or "__main__", argv=[sys.argv[0], *rest], exit=False,
+                            verbosity=2)
+    print(f"{suite}: {time.monotonic() - t0:.1f} s", file=sys.stderr)
     sys.exit(0 if program.result.wasSuccessful() else 1)
 
 

@@ -11,7 +11,6 @@ random kill moments (printed at the start otherwise). The full and read-only cas
 mount namespace (`unshare -m`, root); they are skipped where that is not allowed.
 """
 
-import argparse
 import os
 import random
 import shutil
@@ -288,8 +287,9 @@ class CreateKillTest(DurabilityTestCase):
             req = bb.create_req(bb.torus(), bb.uniform(bb.radius_for(200000)), f"big{kill}",
                                 seed=kill)
             call = server.stub.CreateSession.future(req, timeout=LONG)
-            # From the start of sampling to past the store's commit (about 1 s unloaded).
-            time.sleep(RNG.uniform(0.05, 3.0))
+            # From the start of sampling to past the store's commit (about 1 s unloaded, several
+            # on a loaded machine): some kills find it absent, some whole.
+            time.sleep(RNG.uniform(0.05, 1.0 + 1.5 * kill))
             finished = call.done()
             server.kill()
             server = Server(self.data)
@@ -519,26 +519,14 @@ class FullAndReadOnlyFolderTest(DurabilityTestCase):
             self.assertEqual(server.stop(), 0)
 
 
-def main():
+def setup(args):
     global ARGS
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--server", required=True, help="path to disktuned")
-    parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
-    ARGS, rest = parser.parse_known_args()
-    ARGS.server = os.path.abspath(ARGS.server)
-    bb.ARGS = ARGS
-    bb.SUITE_LIMIT = SUITE_LIMIT
-    bb.load_stubs(ARGS.stubs)
+    ARGS = args
     seed = int(os.environ.get("DISKTUNE_KILL_SEED", str(random.randrange(1 << 30))))
     RNG.seed(seed)
     print(f"durability suite: kill moments from DISKTUNE_KILL_SEED={seed}", file=sys.stderr)
-    bb.start_watchdog()
-    t0 = time.monotonic()
-    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
-    print(f"durability suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
-    sys.exit(0 if program.result.wasSuccessful() else 1)
 
 
 if __name__ == "__main__":
-    main()
+    bb.SUITE_LIMIT = SUITE_LIMIT
+    bb.main(__doc__, "durability suite", module=sys.modules[__name__], before=setup)
