@@ -24,6 +24,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/exception_status.h"
 #include "server/engine/base/status_macros.h"
 #include "server/engine/sampling/boundary_sampling.h"
 
@@ -402,14 +403,8 @@ absl::StatusOr<TriangleMesh> Mesh(const Packing& packing, const RunControl& cont
 }  // namespace
 
 absl::StatusOr<TriangleMesh> DelaunayMesh(const Packing& packing, const RunControl& control) {
-  try {
-    return Mesh(packing, control);
-  } catch (const std::bad_alloc&) {
-    return absl::ResourceExhaustedError(
-        "out of memory while triangulating the packing; mesh a smaller packing");
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat("CGAL failed while meshing the packing: ", e.what()));
-  }
+  return StatusOfThrowing("meshing the packing", "mesh a smaller packing",
+                          [&] { return Mesh(packing, control); });
 }
 
 }  // namespace disktune

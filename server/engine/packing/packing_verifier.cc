@@ -14,6 +14,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/exception_status.h"
 #include "server/engine/base/status_macros.h"
 
 namespace disktune {
@@ -423,14 +424,8 @@ absl::StatusOr<PackingStats> Verify(const Packing& packing, const RunControl& co
 // For variable radii, max_gap_ratio is the maximum of min_i |x - p_i| / r_i over the power-diagram
 // candidates, where the power function has its maximum; it exceeds 1 + eps iff D is not covered.
 absl::StatusOr<PackingStats> VerifyPacking(const Packing& packing, const RunControl& control) {
-  try {
-    return Verify(packing, control);
-  } catch (const std::bad_alloc&) {
-    return absl::ResourceExhaustedError(
-        "out of memory while triangulating the packing; verify a smaller packing");
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat("CGAL failed while verifying the packing: ", e.what()));
-  }
+  return StatusOfThrowing("verifying the packing", "verify a smaller packing",
+                          [&] { return Verify(packing, control); });
 }
 
 }  // namespace disktune
