@@ -3,16 +3,20 @@
 find_package(CLI11 CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
+  authenticator.cc
   convert.cc
   memory_budget.cc
   handler_guard.cc
   call_control.cc
   packing_service_impl.cc
+  reflection_guard.cc
   server_options.cc
   session_mutex.cc
   session_store.cc
   shared_verification.cc
   status_util.cc
+  tenant.cc
+  transport_security.cc
   tune_driver.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})

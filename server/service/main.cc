@@ -11,13 +11,17 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "CLI/CLI.hpp"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/service/authenticator.h"
 #include "server/service/packing_service_impl.h"
+#include "server/service/reflection_guard.h"
 #include "server/service/server_options.h"
+#include "server/service/transport_security.h"
 
 namespace {
 
@@ -42,7 +46,10 @@ int main(int argc, char** argv) {
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  // SIGHUP reloads the token file; blocked likewise, taken by sigwait below.
+  sigset_t wait_signals = stop_signals;
+  sigaddset(&wait_signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &wait_signals, nullptr);
 
   disktune::ServerOptions options;
   std::string port_file;
@@ -67,6 +74,28 @@ int main(int argc, char** argv) {
                  "refuse polygon creates whose boundary would cost more edge visits (jagged "
                  "boundaries: about 0.1 to 0.2 us a visit)")
       ->capture_default_str();
+  app.add_option("--auth-tokens", options.auth_tokens_file,
+                 "token file: one `TOKEN TENANT [max_sessions=N] [max_disks=N] "
+                 "[memory_share=F]` a line (# comments); clients send `authorization: Bearer "
+                 "TOKEN`, and each tenant sees only its own sessions; SIGHUP reloads it");
+  app.add_flag("--allow-unauthenticated", options.allow_unauthenticated,
+               "serve a non-loopback --address without a token file (every caller sees every "
+               "session)");
+  app.add_option("--tenant-max-sessions", options.tenant_quota.max_sessions,
+                 "sessions a tenant may hold, for tenants whose token line sets none (0: only "
+                 "--max-sessions)")
+      ->capture_default_str();
+  app.add_option("--tenant-max-disks", options.tenant_quota.max_disks,
+                 "disks a tenant's sessions may hold together, by the estimates of creates and "
+                 "tunes (0: no limit)")
+      ->capture_default_str();
+  app.add_option("--tenant-memory-share", options.tenant_quota.memory_share,
+                 "the share of --max-memory-bytes one tenant may use, in (0, 1]")
+      ->capture_default_str();
+  app.add_option("--tls-cert", options.tls_cert_file, "TLS: the server's certificate chain (PEM)");
+  app.add_option("--tls-key", options.tls_key_file, "TLS: the certificate's private key (PEM)");
+  app.add_option("--tls-client-ca", options.tls_client_ca_file,
+                 "mutual TLS: accept only clients with a certificate this CA (PEM) signed");
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 
@@ -75,25 +104,55 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  const auto authenticator = std::make_shared<disktune::Authenticator>(options.tenant_quota);
+  if (!options.auth_tokens_file.empty()) {
+    if (const absl::Status status = authenticator->LoadFile(options.auth_tokens_file);
+        !status.ok()) {
+      std::cerr << "disktuned: " << status.message() << "\n";
+      return 2;
+    }
+  }
+  const absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      disktune::ServerCredentialsFor(options);
+  if (!credentials.ok()) {
+    std::cerr << "disktuned: " << credentials.status().message() << "\n";
+    return 2;
+  }
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  disktune::PackingServiceImpl service(options);
+  disktune::PackingServiceImpl service(options, authenticator);
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(options.address, *credentials, &port);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<disktune::ReflectionGuardFactory>(authenticator.get()));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   builder.RegisterService(&service);
   const std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
     std::cerr << "disktuned: could not listen on " << options.address
-              << " (address in use or malformed?)\n";
+              << (options.tls_cert_file.empty()
+                      ? " (address in use or malformed?)"
+                      : " (address in use or malformed, or the TLS certificate and key do not "
+                        "match or parse?)")
+              << "\n";
     return 1;
   }
   disktune::SetServingStatus(*server, true);
   const std::string host = options.address.substr(0, options.address.rfind(':'));
   std::cout << "disktuned listening on " << host << ":" << port << " (memory budget "
-            << options.max_memory_bytes << " bytes)" << std::endl;
+            << options.max_memory_bytes << " bytes; "
+            << (options.tls_client_ca_file.empty()
+                    ? (options.tls_cert_file.empty() ? "plaintext" : "TLS")
+                    : "mutual TLS")
+            << "; "
+            << (authenticator->requires_tokens()
+                    ? std::to_string(authenticator->token_count()) + " tokens"
+                    : "without authentication")
+            << ")" << std::endl;
   if (!port_file.empty() && !WritePortFile(port_file, port)) {
     std::cerr << "disktuned: could not write the port file " << port_file << "\n";
     server->Shutdown();
@@ -101,7 +160,19 @@ int main(int argc, char** argv) {
   }
 
   int signal_number = 0;
-  while (sigwait(&stop_signals, &signal_number) != 0) {
+  while (true) {
+    if (sigwait(&wait_signals, &signal_number) != 0) continue;
+    if (signal_number != SIGHUP) break;
+    // A bad file keeps the tokens loaded before it: a typo must not lock every tenant out.
+    if (options.auth_tokens_file.empty()) {
+      std::cout << "disktuned: SIGHUP ignored (no --auth-tokens file)" << std::endl;
+    } else if (const absl::Status status = authenticator->Reload(); !status.ok()) {
+      std::cout << "disktuned: SIGHUP: " << status.message() << "; the tokens loaded before stay"
+                << std::endl;
+    } else {
+      std::cout << "disktuned: SIGHUP: token file reloaded, " << authenticator->token_count()
+                << " tokens" << std::endl;
+    }
   }
   std::cout << "disktuned: signal " << signal_number
             << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;

@@ -6,11 +6,13 @@
 #define DISKTUNE_SERVER_SERVICE_MEMORY_BUDGET_H_
 
 #include <cstdint>
+#include <map>
 #include <mutex>
 #include <string>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "server/service/tenant.h"
 
 namespace disktune {
 
@@ -34,8 +36,10 @@ class MemoryBudget {
 
    private:
     friend class MemoryBudget;
-    Reservation(MemoryBudget* budget, int64_t bytes) : budget_(budget), bytes_(bytes) {}
+    Reservation(MemoryBudget* budget, std::string tenant, int64_t bytes)
+        : budget_(budget), tenant_(std::move(tenant)), bytes_(bytes) {}
     MemoryBudget* budget_ = nullptr;
+    std::string tenant_;  // whose share it counts against
     int64_t bytes_ = 0;
   };
 
@@ -46,18 +50,24 @@ class MemoryBudget {
 
   // Reserves `estimated_bytes` (rounded up; NaN or infinite counts as over any limit) for `what`
   // ("a GetMesh of sessions/x"), or RESOURCE_EXHAUSTED with the estimate, the budget and what is
-  // in use when it would take the total over the limit.
-  absl::StatusOr<Reservation> Reserve(double estimated_bytes, absl::string_view what);
+  // in use when it would take the total over the limit. With a `tenant`, its reservations
+  // together must also stay within its quota.memory_share of the limit (RESOURCE_EXHAUSTED
+  // naming the share; what other tenants use is not told).
+  absl::StatusOr<Reservation> Reserve(double estimated_bytes, absl::string_view what,
+                                      const Tenant* tenant = nullptr);
 
   int64_t limit() const { return limit_; }
   int64_t in_use() const;
+  // What `tenant`'s reservations hold now.
+  int64_t tenant_in_use(absl::string_view tenant) const;
 
  private:
-  void Add(int64_t delta);
+  void Add(const std::string& tenant, int64_t delta);
 
   const int64_t limit_;
   mutable std::mutex mu_;
-  int64_t in_use_ = 0;  // guarded by mu_
+  int64_t in_use_ = 0;                                         // guarded by mu_
+  std::map<std::string, int64_t, std::less<>> tenant_in_use_;  // guarded by mu_; no zeros
 };
 
 // Bytes as a short human figure: "1.13 GB" (powers of 1000, as the README and issue quote them).

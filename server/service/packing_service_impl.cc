@@ -57,7 +57,8 @@ constexpr double kGridCellsPerDisk = 16;
 // reserves its snapshot and triangulation in `budget`; the Tune's own final one does neither (its
 // reservation covers it): `budget` is then null.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
-                                    const SessionEntry& entry, MemoryBudget* budget) {
+                                    const SessionEntry& entry, MemoryBudget* budget,
+                                    const Tenant* tenant = nullptr) {
   int64_t revision = 0;
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -77,7 +78,7 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
             memory, budget->Reserve(PackingBytes(packing) +
                                         EstimateVerifyPeakBytes(static_cast<double>(packing.size()),
                                                                 packing.sizing().uniform()),
-                                    "a verification of a session's current revision"));
+                                    "a verification of a session's current revision", tenant));
       }
       snapshot.emplace(packing);
       snapshot_revision = entry.revision();
@@ -162,24 +163,42 @@ absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
       max_frequency, bytes(max_frequency), max_message_bytes, fit));
 }
 
-PackingServiceImpl::PackingServiceImpl(const ServerOptions& options)
-    : options_(options), budget_(options.max_memory_bytes), store_(options.max_sessions) {}
+PackingServiceImpl::PackingServiceImpl(const ServerOptions& options,
+                                       std::shared_ptr<const Authenticator> authenticator)
+    : options_(options),
+      authenticator_(authenticator != nullptr
+                         ? std::move(authenticator)
+                         : std::make_shared<const Authenticator>(options.tenant_quota)),
+      budget_(options.max_memory_bytes),
+      store_(options.max_sessions) {}
 
-absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::string_view name,
+grpc::Status PackingServiceImpl::Serve(const grpc::ServerContext& context,
+                                       absl::FunctionRef<absl::Status(const Tenant&)> body) const {
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    // Held for the call: a reload (SIGHUP) that drops the token does not stop a call begun.
+    ASSIGN_OR_RETURN(const std::shared_ptr<const Tenant> tenant,
+                     authenticator_->Authenticate(context.client_metadata()));
+    return body(*tenant);
+  }));
+}
+
+absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(const Tenant& tenant,
+                                                                         absl::string_view name,
                                                                          std::string* id) const {
   ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
-  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(parsed));
+  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(tenant.name, parsed));
   if (id != nullptr) *id = std::move(parsed);
   return entry;
 }
 
-absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl::string_view id,
-                                             const SessionEntry& entry, v1::Session* out) const {
+absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const Tenant& tenant,
+                                             absl::string_view id, const SessionEntry& entry,
+                                             v1::Session* out) const {
   if (!out->ParseFromString(entry.spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_));
+  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_, &tenant));
   out->set_revision(stats.revision);
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -189,7 +208,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   return absl::OkStatus();
 }
 
-absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, const Tenant& tenant,
                                                  const v1::CreateSessionRequest& request,
                                                  v1::Session* response) {
   if (!request.has_session()) {
@@ -198,7 +217,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   const v1::Session& session = request.session();
   // Cheap refusals first, so a full store or taken id costs no sampling. The slot counts this
   // create against max_sessions until it is stored or fails.
-  ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(request.session_id()));
+  ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(tenant, request.session_id()));
   ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
   ASSIGN_OR_RETURN(const SizingFunction sizing,
                    SizingFromProto(session.sizing(), domain, "session.sizing"));
@@ -219,6 +238,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         "radius or a smaller domain",
         estimate, options_.max_disks_per_session));
   }
+  RETURN_IF_ERROR(store_.ClaimDisks(slot, tenant, estimate));
   // The sampler's time and memory follow its base grid, cells of side r_min / sqrt(2) over the
   // bounding box, not the disk count: a variable sizing with a tiny r_min yields few disks but a
   // huge grid (e.g. r from 1e-4 to 0.1 on the unit torus: 2e8 cells, 1.6 GB, for ~2000 disks).
@@ -256,7 +276,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   ASSIGN_OR_RETURN(
       MemoryBudget::Reservation memory,
       budget_.Reserve(EstimateCreatePeakBytes(domain, *bound, session.boundary_conforming()),
-                      absl::StrFormat("a create of about %.0f disks", estimate)));
+                      absl::StrFormat("a create of about %.0f disks", estimate), &tenant));
 
   const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
@@ -299,7 +319,8 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   // find a session it was told failed.
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
-  auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
+  auto entry =
+      std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), std::move(packing));
   entry->verification().Put(cached);
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
@@ -316,20 +337,23 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
-  return ToGrpcStatus(Guarded([&] { return DoCreateSession(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoCreateSession(context, tenant, *request, response);
+  });
 }
 
 grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             const v1::GetSessionRequest* request,
                                             v1::Session* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     std::string id;
-    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name(), &id));
-    return FillSession(context, id, *entry, response);
-  }));
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry,
+                     Lookup(tenant, request->name(), &id));
+    return FillSession(context, tenant, id, *entry, response);
+  });
 }
 
-absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context, const Tenant& tenant,
                                                 const v1::ListSessionsRequest& request,
                                                 v1::ListSessionsResponse* response) const {
   if (request.page_size() < 0) {
@@ -338,14 +362,15 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
   }
   const int page_size =
       request.page_size() == 0 ? kDefaultPageSize : std::min(request.page_size(), kMaxPageSize);
-  ASSIGN_OR_RETURN(const SessionStore::Page page, store_.List(page_size, request.page_token()));
+  ASSIGN_OR_RETURN(const SessionStore::Page page,
+                   store_.List(tenant.name, page_size, request.page_token()));
   // Sessions carry their WKT (up to 16 MiB each): a page stops short, with a token, before it
   // would outgrow half the message limit, so every session stays listable.
   const size_t budget = static_cast<size_t>(options_.max_message_bytes) / 2;
   size_t bytes = 0;
   for (const auto& [id, entry] : page.entries) {
     v1::Session session;
-    RETURN_IF_ERROR(FillSession(context, id, *entry, &session));
+    RETURN_IF_ERROR(FillSession(context, tenant, id, *entry, &session));
     const size_t size = session.ByteSizeLong() + 8;  // + tag and length
     if (response->sessions_size() > 0 && bytes + size > budget) {
       response->set_next_page_token(SessionStore::PageTokenAfter(
@@ -362,36 +387,39 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
                                               const v1::ListSessionsRequest* request,
                                               v1::ListSessionsResponse* response) {
-  return ToGrpcStatus(Guarded([&] { return DoListSessions(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoListSessions(context, tenant, *request, response);
+  });
 }
 
 grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
-    RETURN_IF_ERROR(store_.Erase(id));
+    RETURN_IF_ERROR(store_.Erase(tenant.name, id));
     // A large packing was just freed (unless a reader still holds it); return it to the system.
     ReleaseFreedMemory();
     return absl::OkStatus();
-  }));
+  });
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           const v1::GetStatsRequest* request,
                                           v1::PackingStats* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
-    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
-    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry, &budget_));
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request->name()));
+    ASSIGN_OR_RETURN(const CachedStats stats,
+                     StatsOf(context, &aborting_, *entry, &budget_, &tenant));
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
     return absl::OkStatus();
-  }));
+  });
 }
 
-absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, const Tenant& tenant,
                                                 const v1::StreamPointsRequest& request,
                                                 grpc::ServerWriter<v1::PointsChunk>* writer) const {
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // One snapshot copied under the shared lock: the chunks agree on the revision, and a slow
   // client never holds the lock against writers.
   std::vector<double> xyr;
@@ -401,8 +429,9 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
     const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     // The snapshot's 24 bytes a disk, and a chunk in flight.
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
-                                             absl::StrCat("a StreamPoints of ", request.name())));
+    ASSIGN_OR_RETURN(memory,
+                     budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
+                                     absl::StrCat("a StreamPoints of ", request.name()), &tenant));
     revision = entry->revision();
     xyr.resize(static_cast<size_t>(packing.size()) * 3);
     for (int32_t i = 0; i < packing.size(); ++i) {
@@ -438,15 +467,17 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
   // No ReleaseFreedMemory here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
-  return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoStreamPoints(context, tenant, *request, writer);
+  });
 }
 
-absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tenant& tenant,
                                         const v1::TuneRequest& request,
                                         grpc::ServerWriter<v1::TuneProgress>* writer) {
   ASSIGN_OR_RETURN(TuningOptions options, TuningOptionsFromProto(request));
   std::string id;
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name(), &id));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
                                            " is being tuned by another call; wait for it or "
@@ -454,13 +485,34 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
   const TuningClaim claim(entry.get());
   // A DeleteSession between Lookup and the claim has won: do not tune a session nobody can see.
-  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(id);
+  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(tenant.name, id);
   if (!stored.ok() || *stored != entry) {
     return absl::NotFoundError(absl::StrCat("session \"", request.name(), "\" was deleted"));
   }
   v1::Session spec;
   if (!spec.ParseFromString(entry->spec())) {
     return absl::InternalError("a stored session could not be decoded");
+  }
+  if (tenant.quota.max_disks > 0) {
+    // Upwards the session grows to about n target / density (as EstimateTunePeakBytes assumes).
+    double n = 0;
+    double grown = 0;
+    {
+      const std::shared_lock<SessionMutex> lock(entry->mutex());
+      n = static_cast<double>(entry->packing().size());
+      const double density = entry->packing().density();
+      grown = density > 0 && options.target_density > density
+                  ? n * (options.target_density / density - 1)
+                  : 0.0;
+    }
+    const auto held = static_cast<double>(store_.TenantDisks(tenant.name));
+    if (!(held + grown <= static_cast<double>(tenant.quota.max_disks))) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "tuning %s to density %.4g would add about %.0f disks to the %.0f tenant %s holds, over "
+          "its quota of max_disks %d; aim lower or delete sessions",
+          request.name(), options.target_density, grown, held, tenant.name,
+          tenant.quota.max_disks));
+    }
   }
 
   const CallControl call(context, &aborting_);
@@ -473,7 +525,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
     // Reserved before the tuner allocates; the session's own share is re-sized at the end.
     ASSIGN_OR_RETURN(
         memory, budget_.Reserve(EstimateTunePeakBytes(entry->packing(), options.target_density),
-                                absl::StrCat("a Tune of ", request.name())));
+                                absl::StrCat("a Tune of ", request.name()), &tenant));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
@@ -528,13 +580,14 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
-  return ToGrpcStatus(Guarded([&] { return DoTune(context, *request, writer); }));
+  return Serve(*context,
+               [&](const Tenant& tenant) { return DoTune(context, tenant, *request, writer); });
 }
 
-absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
   // for the call's duration), so a Tune is not held up while the mesh is built.
   std::optional<Packing> snapshot;
@@ -543,8 +596,9 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   {
     const std::shared_lock<SessionMutex> lock(entry->mutex());
     // Reserved before the snapshot and the mesh allocate, held until the last chunk is sent.
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
-                                             absl::StrCat("a GetMesh of ", request.name())));
+    ASSIGN_OR_RETURN(memory,
+                     budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
+                                     absl::StrCat("a GetMesh of ", request.name()), &tenant));
     snapshot.emplace(entry->packing());
     snapshot_revision = entry->revision();
   }
@@ -614,10 +668,11 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
                                          const v1::GetMeshRequest* request,
                                          grpc::ServerWriter<v1::MeshChunk>* writer) {
-  return ToGrpcStatus(Guarded([&] { return DoGetMesh(context, *request, writer); }));
+  return Serve(*context,
+               [&](const Tenant& tenant) { return DoGetMesh(context, tenant, *request, writer); });
 }
 
-absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
                                            const v1::AnalyzeRequest& request,
                                            v1::Analysis* response) const {
   if (request.max_frequency() < 0) {
@@ -635,7 +690,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
         "got ",
         rdf_max));
   }
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
   int64_t revision = 0;
@@ -649,9 +704,10 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
     if (held.domain().periodic()) {
       ASSIGN_OR_RETURN(m, PeriodogramMaxFrequency(held.size(), request.max_frequency()));
     }
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateAnalysisPeakBytes(
-                                                 held, m, request.include_spectrum_image()),
-                                             absl::StrCat("an Analyze of ", request.name())));
+    ASSIGN_OR_RETURN(
+        memory,
+        budget_.Reserve(EstimateAnalysisPeakBytes(held, m, request.include_spectrum_image()),
+                        absl::StrCat("an Analyze of ", request.name()), &tenant));
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }
@@ -729,7 +785,9 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
                                          const v1::AnalyzeRequest* request,
                                          v1::Analysis* response) {
-  return ToGrpcStatus(Guarded([&] { return DoAnalyze(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoAnalyze(context, tenant, *request, response);
+  });
 }
 
 void SetServingStatus(grpc::Server& server, bool serving) {

@@ -7,14 +7,17 @@
 #include <memory>
 #include <string>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
+#include "server/service/authenticator.h"
 #include "server/service/memory_budget.h"
 #include "server/service/server_options.h"
 #include "server/service/session_store.h"
+#include "server/service/tenant.h"
 
 namespace disktune {
 
@@ -35,8 +38,11 @@ inline constexpr int kMaxRdfBins = 100000;
 
 class PackingServiceImpl final : public v1::PackingService::Service {
  public:
-  // `options` must be valid (ServerOptions::Validate).
-  explicit PackingServiceImpl(const ServerOptions& options);
+  // `options` must be valid (ServerOptions::Validate). Callers are authenticated by
+  // `authenticator` (null: an open one, every caller the anonymous tenant with
+  // options.tenant_quota); every session belongs to its creator's tenant.
+  explicit PackingServiceImpl(const ServerOptions& options,
+                              std::shared_ptr<const Authenticator> authenticator = nullptr);
 
   grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
@@ -69,26 +75,36 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   void AbortCalls() { aborting_.store(true, std::memory_order_relaxed); }
 
  private:
-  absl::Status DoCreateSession(grpc::ServerContext* context,
+  // What every handler does first: the caller's tenant (UNAUTHENTICATED without a valid token),
+  // then `body` for it, guarded (handler_guard.h), as a gRPC status.
+  grpc::Status Serve(const grpc::ServerContext& context,
+                     absl::FunctionRef<absl::Status(const Tenant&)> body) const;
+
+  absl::Status DoCreateSession(grpc::ServerContext* context, const Tenant& tenant,
                                const v1::CreateSessionRequest& request, v1::Session* response);
   // The Session resource of `entry` at its current revision (verifying it if not yet cached).
-  absl::Status FillSession(grpc::ServerContext* context, absl::string_view id,
+  absl::Status FillSession(grpc::ServerContext* context, const Tenant& tenant, absl::string_view id,
                            const SessionEntry& entry, v1::Session* out) const;
-  absl::Status DoListSessions(grpc::ServerContext* context, const v1::ListSessionsRequest& request,
+  absl::Status DoListSessions(grpc::ServerContext* context, const Tenant& tenant,
+                              const v1::ListSessionsRequest& request,
                               v1::ListSessionsResponse* response) const;
-  absl::Status DoStreamPoints(grpc::ServerContext* context, const v1::StreamPointsRequest& request,
+  absl::Status DoStreamPoints(grpc::ServerContext* context, const Tenant& tenant,
+                              const v1::StreamPointsRequest& request,
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
-  absl::Status DoTune(grpc::ServerContext* context, const v1::TuneRequest& request,
-                      grpc::ServerWriter<v1::TuneProgress>* writer);
-  absl::Status DoGetMesh(grpc::ServerContext* context, const v1::GetMeshRequest& request,
+  absl::Status DoTune(grpc::ServerContext* context, const Tenant& tenant,
+                      const v1::TuneRequest& request, grpc::ServerWriter<v1::TuneProgress>* writer);
+  absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
+                         const v1::GetMeshRequest& request,
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;
-  absl::Status DoAnalyze(grpc::ServerContext* context, const v1::AnalyzeRequest& request,
-                         v1::Analysis* response) const;
-  // The entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND.
-  absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(absl::string_view name,
+  absl::Status DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
+                         const v1::AnalyzeRequest& request, v1::Analysis* response) const;
+  // The tenant's entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND (also
+  // for another tenant's session, with the same message as for an unknown id).
+  absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(const Tenant& tenant, absl::string_view name,
                                                        std::string* id = nullptr) const;
 
   const ServerOptions options_;
+  const std::shared_ptr<const Authenticator> authenticator_;
   // Before store_: the sessions' reservations are released into it when the store goes.
   mutable MemoryBudget budget_;
   SessionStore store_;

@@ -6,10 +6,13 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "server/service/status_util.h"
 
 namespace disktune {
@@ -55,12 +58,50 @@ int64_t DefaultMaxMemoryBytes() {
                                        static_cast<double>(MachineMemoryLimitBytes())));
 }
 
+bool IsLoopbackAddress(absl::string_view address) {
+  if (absl::StartsWith(address, "unix:")) return true;
+  absl::string_view host = address.substr(0, address.rfind(':'));
+  if (absl::ConsumePrefix(&host, "[")) absl::ConsumeSuffix(&host, "]");
+  if (host == "localhost" || host == "::1") return true;
+  // 127.0.0.0/8: "127." then three numbers.
+  const std::vector<absl::string_view> parts = absl::StrSplit(host, '.');
+  if (parts.size() != 4 || parts[0] != "127") return false;
+  for (const absl::string_view part : parts) {
+    int value = 0;
+    if (!absl::SimpleAtoi(part, &value) || value < 0 || value > 255) return false;
+  }
+  return true;
+}
+
 absl::Status ServerOptions::Validate() const {
   const size_t colon = address.rfind(':');
   if (address.empty() || colon == std::string::npos || colon == 0 || colon + 1 == address.size()) {
     return absl::InvalidArgumentError(
         absl::StrCat("address must be HOST:PORT (e.g. 127.0.0.1:50051), got \"",
                      EscapeForMessage(address), "\""));
+  }
+  if (auth_tokens_file.empty() && !allow_unauthenticated && !IsLoopbackAddress(address)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "address \"", EscapeForMessage(address),
+        "\" is reachable from other machines and no token file is given: anyone could read, tune "
+        "and delete every session; give --auth-tokens FILE (see disktuned --help), or "
+        "--allow-unauthenticated to serve without authentication anyway, or a loopback address "
+        "(127.0.0.1:PORT)"));
+  }
+  if (!auth_tokens_file.empty() && allow_unauthenticated) {
+    return absl::InvalidArgumentError(
+        "--auth-tokens and --allow-unauthenticated contradict each other; give one");
+  }
+  if (absl::Status s = tenant_quota.Validate("the default tenant quota (--tenant-*)"); !s.ok()) {
+    return s;
+  }
+  if (tls_cert_file.empty() != tls_key_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--tls-cert and --tls-key go together (the certificate chain and its private key)");
+  }
+  if (!tls_client_ca_file.empty() && tls_cert_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--tls-client-ca needs --tls-cert and --tls-key (mutual TLS is TLS first)");
   }
   if (max_disks_per_session <= 0) {
     return absl::InvalidArgumentError(

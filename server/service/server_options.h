@@ -8,6 +8,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
+#include "server/service/tenant.h"
 
 namespace disktune {
 
@@ -25,6 +26,10 @@ int64_t DefaultMaxMemoryBytes();
 // A cgroup memory file's limit: "max" (v2) or a value near 2^63 (v1's "unlimited") mean none (0);
 // -1 when the text is not a number.
 int64_t ParseCgroupMemoryLimit(absl::string_view text);
+
+// True for HOST:PORT addresses only this machine can reach: 127.0.0.0/8, [::1], localhost, and
+// unix: sockets.
+bool IsLoopbackAddress(absl::string_view address);
 
 struct ServerOptions {
   // HOST:PORT to listen on; port 0 picks a free port. 0.0.0.0 only in deployments.
@@ -47,6 +52,19 @@ struct ServerOptions {
   // Memory the sessions held and the calls in flight may use together, by the engine's estimates
   // of each call's peak; calls that would go over are RESOURCE_EXHAUSTED before they allocate.
   int64_t max_memory_bytes = DefaultMaxMemoryBytes();
+
+  // The token file (Authenticator: `TOKEN TENANT [quotas]` lines, reloaded on SIGHUP); empty:
+  // every caller is one anonymous tenant, and then only a loopback `address` is accepted unless
+  // `allow_unauthenticated`.
+  std::string auth_tokens_file;
+  bool allow_unauthenticated = false;
+  // The quotas of tenants whose token lines give none (and of the anonymous tenant).
+  TenantQuota tenant_quota;
+  // TLS (PEM files): certificate chain and key together; a client CA asks every client for a
+  // certificate it signed (mutual TLS). Empty: plaintext.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  std::string tls_client_ca_file;
 
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;

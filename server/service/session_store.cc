@@ -1,6 +1,10 @@
 #include "server/service/session_store.h"
 
+#include <algorithm>
+#include <cmath>
+#include <shared_mutex>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
@@ -44,22 +48,50 @@ bool SessionStore::IsWellFormedId(absl::string_view id) {
   return true;
 }
 
-absl::Status SessionStore::CheckInsertableLocked(absl::string_view requested_id) const {
+int SessionStore::TenantSessionsLocked(const std::string& tenant) const {
+  int count = 0;
+  for (auto it = sessions_.lower_bound(Key(tenant, ""));
+       it != sessions_.end() && it->first.first == tenant; ++it) {
+    ++count;
+  }
+  return count;
+}
+
+absl::Status SessionStore::CheckInsertableLocked(const Tenant& tenant,
+                                                 absl::string_view requested_id) const {
   if (!requested_id.empty()) {
     if (absl::Status s = ValidateRequestedId(requested_id); !s.ok()) return s;
-    if (sessions_.find(requested_id) != sessions_.end()) {
+    const Key key(tenant.name, std::string(requested_id));
+    if (sessions_.find(key) != sessions_.end()) {
       return absl::AlreadyExistsError(
           absl::StrCat("session \"sessions/", requested_id,
                        "\" already exists; choose another session_id or delete it first"));
     }
-    if (pending_ids_.find(requested_id) != pending_ids_.end()) {
+    if (pending_ids_.find(key) != pending_ids_.end()) {
       return absl::AlreadyExistsError(
           absl::StrCat("session \"sessions/", requested_id,
                        "\" is being created by another call; choose another session_id"));
     }
   }
+  const auto counts = tenant_counts_.find(tenant.name);
+  const int tenant_pending = counts == tenant_counts_.end() ? 0 : counts->second.pending_creates;
+  if (tenant.quota.max_sessions > 0) {
+    const int held = TenantSessionsLocked(tenant.name);
+    if (held + tenant_pending >= tenant.quota.max_sessions) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "tenant ", tenant.name, " already holds ", held, " sessions and is creating ",
+          tenant_pending, ", its quota being max_sessions ", tenant.quota.max_sessions,
+          "; delete one first or retry later"));
+    }
+  }
   const int held = static_cast<int>(sessions_.size());
   if (held + pending_creates_ >= max_sessions_) {
+    // Other tenants' counts are theirs: a tenant is told only that the server is full.
+    if (!tenant.name.empty()) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("this server holds its maximum of ", max_sessions_,
+                       " sessions (every tenant's, creates in flight included); retry later"));
+    }
     return absl::ResourceExhaustedError(absl::StrCat(
         "this server already holds ", held, " sessions and is creating ", pending_creates_,
         ", its maximum being ", max_sessions_, "; delete one first or retry later"));
@@ -67,32 +99,87 @@ absl::Status SessionStore::CheckInsertableLocked(absl::string_view requested_id)
   return absl::OkStatus();
 }
 
-absl::Status SessionStore::CheckInsertable(absl::string_view requested_id) const {
+absl::Status SessionStore::CheckInsertable(const Tenant& tenant,
+                                           absl::string_view requested_id) const {
   const std::lock_guard<std::mutex> lock(mu_);
-  return CheckInsertableLocked(requested_id);
+  return CheckInsertableLocked(tenant, requested_id);
 }
 
-absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(absl::string_view requested_id) {
+absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(const Tenant& tenant,
+                                                                   absl::string_view requested_id) {
   const std::lock_guard<std::mutex> lock(mu_);
-  if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
+  if (absl::Status s = CheckInsertableLocked(tenant, requested_id); !s.ok()) return s;
   ++pending_creates_;
-  if (!requested_id.empty()) pending_ids_.emplace(requested_id);
-  return CreateSlot(this, std::string(requested_id));
+  ++tenant_counts_[tenant.name].pending_creates;
+  if (!requested_id.empty()) pending_ids_.emplace(tenant.name, std::string(requested_id));
+  return CreateSlot(this, tenant.name, std::string(requested_id));
 }
 
-void SessionStore::EndCreateLocked(const std::string& requested_id) {
+int64_t SessionStore::TenantDisks(absl::string_view tenant) const {
+  std::vector<std::shared_ptr<SessionEntry>> entries;
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    const std::string name(tenant);
+    for (auto it = sessions_.lower_bound(Key(name, ""));
+         it != sessions_.end() && it->first.first == name; ++it) {
+      entries.push_back(it->second);
+    }
+  }
+  // Outside the store's lock: a Tune holds an entry's lock for a slice at a time.
+  int64_t disks = 0;
+  for (const std::shared_ptr<SessionEntry>& entry : entries) {
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
+    disks += entry->packing().size();
+  }
+  return disks;
+}
+
+absl::Status SessionStore::ClaimDisks(CreateSlot& slot, const Tenant& tenant,
+                                      double estimated_disks) {
+  if (tenant.quota.max_disks <= 0) return absl::OkStatus();
+  const int64_t held = TenantDisks(tenant.name);
+  const std::lock_guard<std::mutex> lock(mu_);
+  TenantCounts& counts = tenant_counts_[tenant.name];
+  const double total = static_cast<double>(held + counts.claimed_disks) + estimated_disks;
+  if (!(total <= static_cast<double>(tenant.quota.max_disks))) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "the packing would hold about %.0f disks, and tenant %s already holds %d (creates in "
+        "flight included), over its quota of max_disks %d; delete sessions or use a larger "
+        "radius",
+        estimated_disks, tenant.name, held + counts.claimed_disks, tenant.quota.max_disks));
+  }
+  const auto claim = static_cast<int64_t>(std::ceil(std::max(estimated_disks, 0.0)));
+  counts.claimed_disks += claim;
+  slot.claimed_disks_ += claim;
+  return absl::OkStatus();
+}
+
+void SessionStore::EndCreateLocked(const CreateSlot& slot) {
   --pending_creates_;
-  if (!requested_id.empty()) pending_ids_.erase(pending_ids_.find(requested_id));
+  const auto counts = tenant_counts_.find(slot.tenant_);
+  if (counts != tenant_counts_.end()) {
+    --counts->second.pending_creates;
+    counts->second.claimed_disks -= slot.claimed_disks_;
+    if (counts->second.pending_creates == 0) tenant_counts_.erase(counts);
+  }
+  if (!slot.requested_id_.empty()) {
+    pending_ids_.erase(pending_ids_.find(Key(slot.tenant_, slot.requested_id_)));
+  }
 }
 
 SessionStore::CreateSlot::CreateSlot(CreateSlot&& other) noexcept
-    : store_(std::exchange(other.store_, nullptr)), requested_id_(std::move(other.requested_id_)) {}
+    : store_(std::exchange(other.store_, nullptr)),
+      tenant_(std::move(other.tenant_)),
+      requested_id_(std::move(other.requested_id_)),
+      claimed_disks_(std::exchange(other.claimed_disks_, 0)) {}
 
 SessionStore::CreateSlot& SessionStore::CreateSlot::operator=(CreateSlot&& other) noexcept {
   if (this != &other) {
     Release();
     store_ = std::exchange(other.store_, nullptr);
+    tenant_ = std::move(other.tenant_);
     requested_id_ = std::move(other.requested_id_);
+    claimed_disks_ = std::exchange(other.claimed_disks_, 0);
   }
   return *this;
 }
@@ -102,48 +189,53 @@ SessionStore::CreateSlot::~CreateSlot() { Release(); }
 void SessionStore::CreateSlot::Release() {
   if (store_ == nullptr) return;
   const std::lock_guard<std::mutex> lock(store_->mu_);
-  store_->EndCreateLocked(requested_id_);
+  store_->EndCreateLocked(*this);
   store_ = nullptr;
 }
 
 absl::StatusOr<std::string> SessionStore::Insert(CreateSlot slot,
                                                  std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
-  // The slot's place becomes the session's (or is given up when the insert fails).
-  EndCreateLocked(slot.requested_id_);
+  // The slot's place becomes the session's (or is given up when the insert fails). Its quota
+  // checks were made at StartCreate; only the id and the server's limit are checked again.
+  EndCreateLocked(slot);
   slot.store_ = nullptr;
-  return InsertLocked(slot.requested_id_, std::move(entry));
+  return InsertLocked(Tenant{slot.tenant_, {}}, slot.requested_id_, std::move(entry));
 }
 
-absl::StatusOr<std::string> SessionStore::Insert(absl::string_view requested_id,
+absl::StatusOr<std::string> SessionStore::Insert(const Tenant& tenant,
+                                                 absl::string_view requested_id,
                                                  std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
-  return InsertLocked(requested_id, std::move(entry));
+  return InsertLocked(tenant, requested_id, std::move(entry));
 }
 
-absl::StatusOr<std::string> SessionStore::InsertLocked(absl::string_view requested_id,
+absl::StatusOr<std::string> SessionStore::InsertLocked(const Tenant& tenant,
+                                                       absl::string_view requested_id,
                                                        std::shared_ptr<SessionEntry> entry) {
-  if (absl::Status s = CheckInsertableLocked(requested_id); !s.ok()) return s;
-  std::string id(requested_id);
-  while (id.empty() || sessions_.find(id) != sessions_.end()) {
-    id = absl::StrFormat("%016x", id_rng_());
+  if (absl::Status s = CheckInsertableLocked(tenant, requested_id); !s.ok()) return s;
+  Key key(tenant.name, std::string(requested_id));
+  while (key.second.empty() || sessions_.find(key) != sessions_.end()) {
+    key.second = absl::StrFormat("%016x", id_rng_());
   }
-  sessions_.emplace(id, std::move(entry));
+  std::string id = key.second;
+  sessions_.emplace(std::move(key), std::move(entry));
   return id;
 }
 
-absl::StatusOr<std::shared_ptr<SessionEntry>> SessionStore::Get(absl::string_view id) const {
+absl::StatusOr<std::shared_ptr<SessionEntry>> SessionStore::Get(absl::string_view tenant,
+                                                                absl::string_view id) const {
   const std::lock_guard<std::mutex> lock(mu_);
-  const auto it = sessions_.find(id);
+  const auto it = sessions_.find(Key(tenant, id));
   if (it == sessions_.end()) {
     return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
   }
   return it->second;
 }
 
-absl::Status SessionStore::Erase(absl::string_view id) {
+absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id) {
   const std::lock_guard<std::mutex> lock(mu_);
-  const auto it = sessions_.find(id);
+  const auto it = sessions_.find(Key(tenant, id));
   if (it == sessions_.end()) {
     return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
   }
@@ -161,7 +253,7 @@ std::string SessionStore::PageTokenAfter(absl::string_view id) {
   return absl::WebSafeBase64Escape(absl::StrCat(kTokenPrefix, id));
 }
 
-absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
+absl::StatusOr<SessionStore::Page> SessionStore::List(absl::string_view tenant, int page_size,
                                                       absl::string_view page_token) const {
   std::string after;
   if (!page_token.empty()) {
@@ -177,12 +269,16 @@ absl::StatusOr<SessionStore::Page> SessionStore::List(int page_size,
   }
   Page page;
   const std::lock_guard<std::mutex> lock(mu_);
-  // upper_bound: a token stays valid when its session was deleted meanwhile.
-  auto it = after.empty() ? sessions_.begin() : sessions_.upper_bound(after);
-  for (; it != sessions_.end() && static_cast<int>(page.entries.size()) < page_size; ++it) {
-    page.entries.emplace_back(it->first, it->second);
+  // upper_bound: a token stays valid when its session was deleted meanwhile. The empty id sorts
+  // before every other, so it starts the tenant's range.
+  const std::string name(tenant);
+  auto it = sessions_.upper_bound(Key(name, after));
+  if (after.empty()) it = sessions_.lower_bound(Key(name, ""));
+  const auto in_tenant = [&] { return it != sessions_.end() && it->first.first == name; };
+  for (; in_tenant() && static_cast<int>(page.entries.size()) < page_size; ++it) {
+    page.entries.emplace_back(it->first.second, it->second);
   }
-  if (it != sessions_.end() && !page.entries.empty()) {
+  if (in_tenant() && !page.entries.empty()) {
     page.next_page_token = PageTokenAfter(page.entries.back().first);
   }
   return page;

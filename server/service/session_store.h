@@ -1,7 +1,9 @@
-// The server's sessions: a thread-safe, in-memory map of id -> entry. Each entry guards its
-// packing with its own reader/writer lock so reads see one consistent revision while later
-// tuning calls write. No protobuf here: the service layer keeps the resource's create-time fields
-// as serialized bytes.
+// The server's sessions: a thread-safe, in-memory map of (tenant, id) -> entry. Each tenant has
+// its own namespace of ids: another tenant's session is not there at all (NOT_FOUND, and an id
+// taken by another tenant is free), so that nothing tells one tenant of another's sessions. Each
+// entry guards its packing with its own reader/writer lock so reads see one consistent revision
+// while later tuning calls write. No protobuf here: the service layer keeps the resource's
+// create-time fields as serialized bytes.
 #ifndef DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
 #define DISKTUNE_SERVER_SERVICE_SESSION_STORE_H_
 
@@ -26,17 +28,22 @@
 #include "server/service/memory_budget.h"
 #include "server/service/session_mutex.h"
 #include "server/service/shared_verification.h"
+#include "server/service/tenant.h"
 
 namespace disktune {
 
 class SessionEntry {
  public:
-  // The initial centres are copied as the session's reference state.
-  SessionEntry(std::string spec, Packing packing)
-      : spec_(std::move(spec)),
+  // The initial centres are copied as the session's reference state. `tenant` is the creator's
+  // (Tenant::name; empty on an open server).
+  SessionEntry(std::string tenant, std::string spec, Packing packing)
+      : tenant_(std::move(tenant)),
+        spec_(std::move(spec)),
         packing_(std::move(packing)),
         initial_centers_(packing_.centers()) {}
 
+  // The tenant that owns the session; immutable.
+  const std::string& tenant() const { return tenant_; }
   // The create-time fields of the resource (serialized by the service layer); immutable.
   const std::string& spec() const { return spec_; }
 
@@ -79,6 +86,7 @@ class SessionEntry {
   SharedVerification& verification() const { return verification_; }
 
  private:
+  const std::string tenant_;
   const std::string spec_;
   mutable SessionMutex mu_;
   Packing packing_;
@@ -100,8 +108,10 @@ class SessionStore {
   static bool IsWellFormedId(absl::string_view id);
 
   // A create in flight: from StartCreate until Insert or its destruction it counts against
-  // max_sessions, and its requested id (if any) is taken, so that concurrent creates over the
-  // limit are refused at once rather than after their work. Move-only.
+  // max_sessions (the server's and its tenant's), its requested id (if any) is taken in its
+  // tenant's namespace, and its estimated disks (ClaimDisks) count against the tenant's
+  // max_disks, so that concurrent creates over a limit are refused at once rather than after
+  // their work. Move-only.
   class CreateSlot {
    public:
     CreateSlot(CreateSlot&& other) noexcept;
@@ -113,30 +123,42 @@ class SessionStore {
    private:
     friend class SessionStore;
     void Release();
-    CreateSlot(SessionStore* store, std::string requested_id)
-        : store_(store), requested_id_(std::move(requested_id)) {}
+    CreateSlot(SessionStore* store, std::string tenant, std::string requested_id)
+        : store_(store), tenant_(std::move(tenant)), requested_id_(std::move(requested_id)) {}
     SessionStore* store_ = nullptr;  // null once inserted or moved from
+    std::string tenant_;
     std::string requested_id_;
+    int64_t claimed_disks_ = 0;
   };
 
   // Fails early, before expensive work, the way Insert would: malformed or taken requested id
-  // (stored, or requested by a create in flight), or the store is full counting the creates in
-  // flight. Empty `requested_id` means the server picks one.
-  absl::Status CheckInsertable(absl::string_view requested_id) const;
+  // (stored, or requested by a create in flight, of this tenant), or the store or the tenant's
+  // quota.max_sessions is full counting the creates in flight. Empty `requested_id` means the
+  // server picks one.
+  absl::Status CheckInsertable(const Tenant& tenant, absl::string_view requested_id) const;
   // CheckInsertable, and on success a slot that keeps the place until the create is inserted or
   // given up.
-  absl::StatusOr<CreateSlot> StartCreate(absl::string_view requested_id);
-  // Stores `entry` under the slot's requested id (or a fresh one), releasing the slot either way.
+  absl::StatusOr<CreateSlot> StartCreate(const Tenant& tenant, absl::string_view requested_id);
+  // The tenant's quota.max_disks (0: none) for the slot's create of about `estimated_disks`:
+  // RESOURCE_EXHAUSTED when what its sessions hold now, with the claims of its other creates in
+  // flight, would go over; else the estimate stays claimed until the slot is inserted or dropped.
+  absl::Status ClaimDisks(CreateSlot& slot, const Tenant& tenant, double estimated_disks);
+  // The disks the tenant's sessions hold now (each counted under its entry's shared lock).
+  int64_t TenantDisks(absl::string_view tenant) const;
+  // Stores `entry` under the slot's tenant and requested id (or a fresh one), releasing the slot
+  // either way.
   absl::StatusOr<std::string> Insert(CreateSlot slot, std::shared_ptr<SessionEntry> entry);
-  // Stores `entry` under `requested_id`, or a fresh random id when empty; returns the id.
-  // INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
-  absl::StatusOr<std::string> Insert(absl::string_view requested_id,
+  // Stores `entry` for `tenant` under `requested_id`, or a fresh random id when empty; returns
+  // the id. INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
+  absl::StatusOr<std::string> Insert(const Tenant& tenant, absl::string_view requested_id,
                                      std::shared_ptr<SessionEntry> entry);
-  // NOT_FOUND when unknown.
-  absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view id) const;
-  // NOT_FOUND when unknown; ABORTED while a Tune holds the session (checked under the store's
-  // lock, so a Tune that claims the session and then finds it still stored cannot lose it).
-  absl::Status Erase(absl::string_view id);
+  // NOT_FOUND when the tenant has no session `id` (whether or not another tenant has one: the
+  // message is the same).
+  absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view tenant,
+                                                    absl::string_view id) const;
+  // NOT_FOUND as Get; ABORTED while a Tune holds the session (checked under the store's lock, so
+  // a Tune that claims the session and then finds it still stored cannot lose it).
+  absl::Status Erase(absl::string_view tenant, absl::string_view id);
 
   struct Page {
     std::vector<std::pair<std::string, std::shared_ptr<SessionEntry>>> entries;
@@ -144,26 +166,37 @@ class SessionStore {
   };
   // The token that makes List continue after `id` (a page the caller cut short).
   static std::string PageTokenAfter(absl::string_view id);
-  // Up to page_size (> 0) entries in id order after the position `page_token` encodes.
-  // INVALID_ARGUMENT for a token this store did not issue.
-  absl::StatusOr<Page> List(int page_size, absl::string_view page_token) const;
+  // Up to page_size (> 0) of the tenant's entries in id order after the position `page_token`
+  // encodes. INVALID_ARGUMENT for a token this store did not issue.
+  absl::StatusOr<Page> List(absl::string_view tenant, int page_size,
+                            absl::string_view page_token) const;
 
+  // Sessions held, every tenant's.
   int size() const;
   // Creates in flight (StartCreate slots not yet inserted nor dropped).
   int pending_creates() const;
 
  private:
-  absl::Status CheckInsertableLocked(absl::string_view requested_id) const;
-  absl::StatusOr<std::string> InsertLocked(absl::string_view requested_id,
+  // (tenant, id).
+  using Key = std::pair<std::string, std::string>;
+  struct TenantCounts {
+    int pending_creates = 0;
+    int64_t claimed_disks = 0;
+  };
+
+  absl::Status CheckInsertableLocked(const Tenant& tenant, absl::string_view requested_id) const;
+  absl::StatusOr<std::string> InsertLocked(const Tenant& tenant, absl::string_view requested_id,
                                            std::shared_ptr<SessionEntry> entry);
-  void EndCreateLocked(const std::string& requested_id);
+  void EndCreateLocked(const CreateSlot& slot);
+  int TenantSessionsLocked(const std::string& tenant) const;
 
   const int max_sessions_;
   mutable std::mutex mu_;
-  std::map<std::string, std::shared_ptr<SessionEntry>, std::less<>> sessions_;  // guarded by mu_
-  std::mt19937_64 id_rng_{std::random_device{}()};                              // guarded by mu_
-  int pending_creates_ = 0;                                                     // guarded by mu_
-  std::multiset<std::string, std::less<>> pending_ids_;  // non-empty requested ids; guarded by mu_
+  std::map<Key, std::shared_ptr<SessionEntry>> sessions_;  // guarded by mu_
+  std::mt19937_64 id_rng_{std::random_device{}()};         // guarded by mu_
+  int pending_creates_ = 0;                                // guarded by mu_
+  std::multiset<Key> pending_ids_;  // non-empty requested ids; guarded by mu_
+  std::map<std::string, TenantCounts, std::less<>> tenant_counts_;  // guarded by mu_
 };
 
 }  // namespace disktune

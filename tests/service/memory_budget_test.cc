@@ -61,6 +61,33 @@ TEST(MemoryBudgetTest, ReservesReleasesAndRefusesWithTheFigures) {
   EXPECT_EQ(budget.in_use(), 0);
 }
 
+TEST(MemoryBudgetTest, ATenantStaysWithinItsShare) {
+  MemoryBudget budget(1000);
+  const Tenant alice{"alice", {.memory_share = 0.3}};
+  const Tenant bob{"bob", {}};
+  absl::StatusOr<MemoryBudget::Reservation> a = budget.Reserve(200, "a", &alice);
+  ASSERT_TRUE(a.ok());
+  const absl::Status over = budget.Reserve(200, "a GetMesh of sessions/x", &alice).status();
+  EXPECT_EQ(over.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(over.message(), HasSubstr("tenant alice may use 300 B"));
+  EXPECT_THAT(over.message(), HasSubstr("memory_share 0.3"));
+  EXPECT_THAT(over.message(), HasSubstr("200 B of it is in use"));
+  EXPECT_THAT(budget.Reserve(400, "x", &alice).status().message(),
+              HasSubstr("more than the whole share"));
+  // bob's share is the whole budget: what alice does not use.
+  absl::StatusOr<MemoryBudget::Reservation> b = budget.Reserve(800, "b", &bob);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(budget.tenant_in_use("alice"), 200);
+  EXPECT_EQ(budget.tenant_in_use("bob"), 800);
+  a->Resize(100);  // a session's actual size
+  EXPECT_EQ(budget.tenant_in_use("alice"), 100);
+  MemoryBudget::Reservation moved = *std::move(a);
+  moved.Release();
+  EXPECT_EQ(budget.tenant_in_use("alice"), 0);
+  EXPECT_EQ(budget.in_use(), 800);
+  EXPECT_TRUE(budget.Reserve(200, "a", &alice).ok());
+}
+
 TEST(MemoryBudgetTest, DefaultComesFromTheCgroupOrPhysicalMemory) {
   EXPECT_EQ(ParseCgroupMemoryLimit("max\n"), 0);
   EXPECT_EQ(ParseCgroupMemoryLimit("9223372036854771712\n"), 0);  // v1's "unlimited"
