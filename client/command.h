@@ -19,6 +19,13 @@ struct GlobalOptions {
   std::string server = "127.0.0.1:50051";
   double timeout_seconds = kDefaultTimeoutSeconds;
   bool json = false;
+  // TLS (--tls, --tls-ca, --tls-cert, --tls-key) and the token (--token-file, else
+  // $DISKTUNE_TOKEN): see LoadConnectionSecurity.
+  bool tls = false;
+  std::string tls_ca_file;
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  std::string token_file;
 };
 
 class Command {

@@ -1,7 +1,12 @@
 #include "client/connection.h"
 
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <sstream>
+
+#include "absl/strings/ascii.h"
 
 namespace disktune::cli {
 
@@ -60,12 +65,57 @@ std::string SessionName(const std::string& name_or_id) {
   return name_or_id.rfind("sessions/", 0) == 0 ? name_or_id : "sessions/" + name_or_id;
 }
 
-Client::Client(const std::string& server, double timeout_seconds)
-    : server_(server), timeout_(timeout_seconds) {
+namespace {
+
+// The whole file; UsageError naming the flag when it cannot be read.
+std::string ReadFileFor(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in.is_open()) throw UsageError{flag + " " + path + ": cannot be read"};
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+ConnectionSecurity LoadConnectionSecurity(bool tls, const std::string& ca_file,
+                                          const std::string& cert_file, const std::string& key_file,
+                                          const std::string& token_file) {
+  ConnectionSecurity security;
+  if (cert_file.empty() != key_file.empty()) {
+    throw UsageError{"--tls-cert and --tls-key go together (mutual TLS needs both)"};
+  }
+  security.tls = tls || !ca_file.empty() || !cert_file.empty();
+  if (!ca_file.empty()) security.ca_pem = ReadFileFor("--tls-ca", ca_file);
+  if (!cert_file.empty()) {
+    security.cert_pem = ReadFileFor("--tls-cert", cert_file);
+    security.key_pem = ReadFileFor("--tls-key", key_file);
+  }
+  if (!token_file.empty()) {
+    const std::string text = ReadFileFor("--token-file", token_file);
+    security.token = std::string(absl::StripAsciiWhitespace(text.substr(0, text.find('\n'))));
+    if (security.token.empty()) throw UsageError{"--token-file " + token_file + " is empty"};
+  } else if (const char* token = std::getenv(kTokenEnvironmentVariable); token != nullptr) {
+    security.token = std::string(absl::StripAsciiWhitespace(token));
+  }
+  return security;
+}
+
+Client::Client(const std::string& server, double timeout_seconds,
+               const ConnectionSecurity& security)
+    : server_(server), timeout_(timeout_seconds), token_(security.token) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
   args.SetMaxSendMessageSize(256 << 20);
-  channel_ = grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (security.tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = security.ca_pem;
+    ssl.pem_cert_chain = security.cert_pem;
+    ssl.pem_private_key = security.key_pem;
+    credentials = grpc::SslCredentials(ssl);
+  }
+  channel_ = grpc::CreateCustomChannel(server, credentials, args);
   stub_ = disktune::v1::PackingService::NewStub(channel_);
 }
 
@@ -73,6 +123,11 @@ void Client::Prepare(grpc::ClientContext* context) const {
   context->set_deadline(std::chrono::system_clock::now() +
                         std::chrono::duration_cast<std::chrono::system_clock::duration>(
                             std::chrono::duration<double>(timeout_)));
+  Authorize(context);
+}
+
+void Client::Authorize(grpc::ClientContext* context) const {
+  if (!token_.empty()) context->AddMetadata("authorization", "Bearer " + token_);
 }
 
 }  // namespace disktune::cli

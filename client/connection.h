@@ -1,5 +1,6 @@
-// The one place where the client talks to disktuned: the channel, the deadline every call carries
-// (--timeout), and how a failure is told ("error: CODE_NAME: message" on stderr, exit 1; usage
+// The one place where the client talks to disktuned: the channel (plaintext or TLS), the token and
+// the deadline every call carries (--token-file or DISKTUNE_TOKEN, --timeout), and how a failure
+// is told ("error: CODE_NAME: message" on stderr, exit 1; usage
 // mistakes exit 2).
 #ifndef DISKTUNE_CLIENT_CONNECTION_H_
 #define DISKTUNE_CLIENT_CONNECTION_H_
@@ -33,13 +34,38 @@ int Fail(const grpc::Status& status, const std::string& server = "");
 // "sessions/ID" from "sessions/ID" or "ID".
 std::string SessionName(const std::string& name_or_id);
 
+// The environment variable that holds the token when --token-file is not given.
+inline constexpr char kTokenEnvironmentVariable[] = "DISKTUNE_TOKEN";
+
+// How the client proves what it talks to, and who it is.
+struct ConnectionSecurity {
+  // TLS; the CA that signed the server's certificate (PEM; empty: the system's roots) and, for
+  // mutual TLS, the client's certificate chain and key (PEM).
+  bool tls = false;
+  std::string ca_pem;
+  std::string cert_pem;
+  std::string key_pem;
+  // Sent as "authorization: Bearer TOKEN" on every call when not empty.
+  std::string token;
+};
+
+// The files of --tls-ca, --tls-cert, --tls-key (TLS when `tls` or any is given) and the token of
+// --token-file (its first line), else of $DISKTUNE_TOKEN; UsageError when a file cannot be read
+// or a certificate comes without its key.
+ConnectionSecurity LoadConnectionSecurity(bool tls, const std::string& ca_file,
+                                          const std::string& cert_file, const std::string& key_file,
+                                          const std::string& token_file);
+
 class Client {
  public:
   // Nothing is sent until the first call.
-  Client(const std::string& server, double timeout_seconds);
+  Client(const std::string& server, double timeout_seconds,
+         const ConnectionSecurity& security = {});
 
-  // Sets the deadline, the same relative one for every call.
+  // Sets the deadline, the same relative one for every call, and the token.
   void Prepare(grpc::ClientContext* context) const;
+  // The token only, for a call with a deadline of its own.
+  void Authorize(grpc::ClientContext* context) const;
 
   // One unary call of PackingService under the deadline.
   template <typename Request, typename Response>
@@ -62,6 +88,7 @@ class Client {
  private:
   std::string server_;
   double timeout_;
+  std::string token_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<disktune::v1::PackingService::Stub> stub_;
 };

@@ -30,6 +30,15 @@ int main(int argc, char** argv) {
           ->capture_default_str()
           ->check(CLI::Range(0.001, 86400.0));
   app.add_flag("--json", global.json, "print results as JSON (protobuf's JSON mapping)");
+  app.add_flag("--tls", global.tls, "TLS with the system's root certificates");
+  app.add_option("--tls-ca", global.tls_ca_file,
+                 "TLS: the CA certificate (PEM) that signed the server's");
+  app.add_option("--tls-cert", global.tls_cert_file,
+                 "mutual TLS: this client's certificate chain (PEM)");
+  app.add_option("--tls-key", global.tls_key_file, "mutual TLS: this client's private key (PEM)");
+  app.add_option("--token-file", global.token_file,
+                 std::string("file whose first line is the bearer token (default: $") +
+                     cli::kTokenEnvironmentVariable + ")");
 
   // In the order of `disktune --help`.
   std::vector<std::unique_ptr<cli::Command>> commands;
@@ -61,7 +70,10 @@ int main(int argc, char** argv) {
       // Before the channel starts gRPC's threads, so that they all inherit the mask and only the
       // command's watcher thread takes SIGINT.
       if (command->watches_interrupts()) cli::InterruptWatcher::BlockInterrupts();
-      cli::Client client(global.server, global.timeout_seconds);
+      cli::Client client(
+          global.server, global.timeout_seconds,
+          cli::LoadConnectionSecurity(global.tls, global.tls_ca_file, global.tls_cert_file,
+                                      global.tls_key_file, global.token_file));
       return command->Run(client, global);
     } catch (const cli::UsageError& e) {
       std::cerr << "error: usage: " << e.message << "\n";

@@ -107,6 +107,7 @@ int ReportInterrupted(Client& client, const std::string& name) {
   grpc::ClientContext context;
   // Its own deadline: the tune's may be spent.
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  client.Authorize(&context);
   v1::GetStatsRequest request;
   request.set_name(name);
   v1::PackingStats stats;

@@ -23,3 +23,17 @@ add_test(NAME blackbox
     --server $<TARGET_FILE:disktuned>
     --stubs ${DISKTUNE_PYTHON_STUB_DIR})
 set_tests_properties(blackbox PROPERTIES LABELS blackbox TIMEOUT 120)
+
+# Tenants, tokens and TLS: two tenants and a wrong token over every RPC, TLS and mutual TLS with
+# grpcio and with the CLI, certificates made at test time with the `openssl` command.
+find_program(DISKTUNE_OPENSSL openssl)
+if(DISKTUNE_OPENSSL)
+  add_test(NAME blackbox_auth_tls
+    COMMAND ${DISKTUNE_BLACKBOX_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_auth_tls.py
+      --server $<TARGET_FILE:disktuned>
+      --client $<TARGET_FILE:disktune>
+      --stubs ${DISKTUNE_PYTHON_STUB_DIR})
+  set_tests_properties(blackbox_auth_tls PROPERTIES LABELS blackbox TIMEOUT 120)
+else()
+  message(STATUS "blackbox_auth_tls: no openssl command (deploy/install-deps.sh); not registered")
+endif()

@@ -75,13 +75,14 @@ class Server:
     """One disktuned process on 127.0.0.1, its port picked by the server itself (port 0, reported
     through --port-file: no race with other processes for the port)."""
 
-    def __init__(self, *extra_args):
+    def __init__(self, *extra_args, address="127.0.0.1:0", credentials=None):
+        """`credentials`: grpc channel credentials for a TLS server (None: plaintext)."""
         self.tmp = tempfile.TemporaryDirectory(prefix="disktune-blackbox-")
         port_file = os.path.join(self.tmp.name, "port")
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file, *extra_args],
+            [ARGS.server, "--address", address, "--port-file", port_file, *extra_args],
             stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         SERVERS.append(self)
         deadline = time.monotonic() + 15
@@ -102,7 +103,8 @@ class Server:
             self.kill()
             raise RuntimeError("disktuned wrote no port within 15 s")
         self.address = f"127.0.0.1:{port}"
-        self.channel = grpc.insecure_channel(self.address)
+        self.channel = (grpc.insecure_channel(self.address) if credentials is None
+                        else grpc.secure_channel(self.address, credentials))
         self.stub = svc_grpc.PackingServiceStub(self.channel)
         self.health_check = self.channel.unary_unary(
             "/grpc.health.v1.Health/Check",
