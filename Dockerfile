@@ -1,6 +1,10 @@
 # Multi-stage: build on debian:bookworm, run on debian:bookworm-slim as a non-root user.
 #   docker build -t disktune .
-#   docker run --rm -p 50051:50051 disktune
+#   docker run --rm -p 50051:50051 -v "$PWD/tokens:/etc/disktune/tokens:ro" disktune
+# The server listens on every interface, so it needs a token file (`TOKEN TENANT` lines, see
+# README "Tenants and tokens"), mounted at /etc/disktune/tokens; for a trial without one, replace
+# the default arguments: `docker run ... disktune --allow-unauthenticated`. TLS: mount the PEM
+# files too and add --tls-cert/--tls-key (the HEALTHCHECK below then needs --tls-ca).
 FROM debian:bookworm AS build
 COPY deploy/install-deps.sh /src/deploy/install-deps.sh
 RUN /src/deploy/install-deps.sh build
@@ -19,5 +23,7 @@ USER disktune
 EXPOSE 50051
 HEALTHCHECK --interval=15s --timeout=5s --start-period=5s \
   CMD ["disktune", "--server", "127.0.0.1:50051", "--timeout", "3", "health"]
-# Inside a container the service must listen on every interface to be reachable.
+# Inside a container the service must listen on every interface to be reachable; disktuned
+# refuses that without a token file (or --allow-unauthenticated, given instead of this CMD).
 ENTRYPOINT ["disktuned", "--address", "0.0.0.0:50051"]
+CMD ["--auth-tokens", "/etc/disktune/tokens"]

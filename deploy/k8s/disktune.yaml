@@ -26,8 +26,18 @@ spec:
           # sessions count theirs (about 45 bytes a disk: 64 sessions of 5 M disks would be
           # 14 GB, so the budget, not --max-sessions, is what refuses the 30th or so). Work over
           # the budget is RESOURCE_EXHAUSTED instead of an OOM kill that loses every session.
+          # Tenants: the token file comes from the Secret below (create it first:
+          #   kubectl create secret generic disktune-tokens --from-file=tokens=./tokens
+          # with one `TOKEN TENANT [max_sessions=N] [max_disks=N] [memory_share=F]` a line).
+          # Each tenant sees only its own sessions and gets at most half the budget unless its
+          # line says otherwise. Kubernetes updates a mounted Secret in place; send SIGHUP
+          # (kubectl exec ... -- kill -HUP 1) to reload it. TLS is best terminated in front of
+          # the pod here: the gRPC probes below speak plaintext.
           args: ["--max-disks-per-session", "5000000", "--max-sessions", "64",
-                 "--max-memory-bytes", "6442450944"]
+                 "--max-memory-bytes", "6442450944",
+                 "--auth-tokens", "/etc/disktune/tokens", "--tenant-memory-share", "0.5"]
+          volumeMounts:
+            - {name: tokens, mountPath: /etc/disktune, readOnly: true}
           ports: [{name: grpc, containerPort: 50051}]
           # NOT_SERVING for the service from the start of a drain (SIGTERM), so no new work comes.
           readinessProbe:
@@ -38,6 +48,9 @@ spec:
             # A request at the budget keeps the scheduler from overcommitting the node below it.
             requests: {cpu: "1", memory: 6Gi}
             limits: {memory: 8Gi}
+      volumes:
+        - name: tokens
+          secret: {secretName: disktune-tokens, items: [{key: tokens, path: tokens}]}
 ---
 apiVersion: v1
 kind: Service
