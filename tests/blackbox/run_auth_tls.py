@@ -9,7 +9,6 @@ the real disktuned, with a CA, server and client certificates made here by the `
 Registered in ctest as `blackbox_auth_tls` (ctest -L blackbox). Reuses run_blackbox's Server.
 """
 
-import argparse
 import os
 import signal
 import subprocess
@@ -420,21 +419,15 @@ class TlsTest(bb.ServiceTestCase):
 
 
 def main():
-    global CLIENT, PKI
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--server", required=True, help="path to disktuned")
-    parser.add_argument("--client", required=True, help="path to the disktune CLI")
-    parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
-    bb.ARGS, rest = parser.parse_known_args()
-    CLIENT = bb.ARGS.client
-    bb.load_stubs(bb.ARGS.stubs)
-    PKI = Pki()
-    bb.start_watchdog()
-    t0 = time.monotonic()
-    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
-    print(f"auth/TLS suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
-    sys.exit(0 if program.result.wasSuccessful() else 1)
+    def before():
+        global CLIENT, PKI
+        CLIENT = bb.ARGS.client
+        PKI = Pki()
+
+    bb.run_suite(__doc__, "auth/TLS suite",
+                 add_arguments=lambda p: p.add_argument("--client", required=True,
+                                                        help="path to the disktune CLI"),
+                 before=before)
 
 
 if __name__ == "__main__":

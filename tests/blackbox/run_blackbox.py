@@ -1045,17 +1045,29 @@ class DrainTest(ServiceTestCase):
 
 
 def main():
+    run_suite(__doc__, "black-box suite")
+
+
+def run_suite(doc, label, add_arguments=None, before=None, module=None):
+    """Parses --server and --stubs (and what add_arguments(parser) adds), loads the stubs, runs
+    before() then the unittest cases of `module` (default: the caller's __main__) under the
+    watchdog, and exits with their verdict."""
     global ARGS
-    parser = argparse.ArgumentParser(description=__doc__,
+    parser = argparse.ArgumentParser(description=doc,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--server", required=True, help="path to disktuned")
     parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
+    if add_arguments is not None:
+        add_arguments(parser)
     ARGS, rest = parser.parse_known_args()
     load_stubs(ARGS.stubs)
+    if before is not None:
+        before()
     start_watchdog()
     t0 = time.monotonic()
-    program = unittest.main(argv=[sys.argv[0], *rest], exit=False, verbosity=2)
-    print(f"black-box suite: {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    program = unittest.main(module=module or "__main__", argv=[sys.argv[0], *rest], exit=False,
+                            verbosity=2)
+    print(f"{label}: {time.monotonic() - t0:.1f} s", file=sys.stderr)
     sys.exit(0 if program.result.wasSuccessful() else 1)
 
 

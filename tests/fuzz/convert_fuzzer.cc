@@ -7,9 +7,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "disktune/v1/packing.pb.h"
 #include "disktune/v1/packing_service.pb.h"
+#include "google/protobuf/stubs/logging.h"
 #include "server/engine/sampling/boundary_sampling.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/engine/sampling/peak_memory.h"
@@ -45,7 +47,16 @@ void CheckSession(const disktune::v1::Session& session) {
   }
 }
 
+void Quiet(google::protobuf::LogLevel, const char*, int, const std::string&) {}
+
 }  // namespace
+
+// Protobuf logs every string field with invalid UTF-8 it parses; at thousands of inputs a second
+// that logging, not the conversion, would be what is measured.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  google::protobuf::SetLogHandler(&Quiet);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
