@@ -30,8 +30,10 @@ void SaturatePhaseI(Packing& packing, TuningRng& rng) {
   }
 }
 
-// Runs `attempts` attempts, verifying after every one and checking the bookkeeping.
-void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::string& name) {
+// Runs `attempts` attempts, verifying after every one and checking the bookkeeping; more than
+// `min_applied` of them must change the packing.
+void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::string& name,
+                 double min_applied = 0.5) {
   auto phase = NeighborRepellerInjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
   TuningRng rng(seed);
@@ -40,7 +42,10 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::strin
   for (int k = 0; k < attempts; ++k) {
     const int64_t before = packing.size();
     const std::vector<Point2> centers = packing.centers();
+    const double density = packing.density();
     const PhaseAttempt a = phase->Attempt(packing, rng);
+    // Variable radii too: moved disks change radius, but an attempt never lowers the density.
+    ASSERT_GE(packing.density(), density - 1e-12) << name << " attempt " << k;
     ASSERT_EQ(packing.size(), before + a.injected) << name << " attempt " << k;
     ASSERT_EQ(a.ejected, 0);
     ASSERT_GE(a.injected, 0);
@@ -53,25 +58,39 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::strin
     ExpectValid(packing, name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k));
     if (::testing::Test::HasFatalFailure()) return;
   }
-  EXPECT_GT(applied, attempts / 2) << name;
+  EXPECT_GT(applied, min_applied * attempts) << name;
   EXPECT_GT(injected, 0) << name;
   EXPECT_GT(packing.density(), start);
 }
 
-TEST(NeighborRepellerInjectionTest, RejectsBadOptionsAndVariableRadii) {
+TEST(NeighborRepellerInjectionTest, RejectsBadOptions) {
   Packing packing = Mps(Torus(), 0.05, 1);
   NeighborRepellerInjectionOptions options;
   options.max_new_disks = 0;
   EXPECT_EQ(NeighborRepellerInjection::Create(packing, options).status().code(),
             absl::StatusCode::kInvalidArgument);
+  options = {};
+  options.loose_preference = 0.5;
+  EXPECT_EQ(NeighborRepellerInjection::Create(packing, options).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+// Paper section 5: neighbours go to the void corner of largest power distance from p, gaps are
+// filled at the corner of largest weighted diameter; every state conflict-free and maximal.
+TEST(NeighborRepellerInjectionTest, InvariantsWithVariableRadii) {
+  for (const uint64_t seed : {41u, 42u}) {
+    Packing packing = RadialTorusMps(seed);
+    RunAndCheck(packing, seed, 400, "radial torus", 0.1);
+    if (HasFatalFailure()) return;
+  }
   const Domain domain = FromWktFile("l_shape_holes.wkt");
   auto linear = SizingFunction::Linear({0, 0}, 0.02, {0.01, 0}, 0.015, 0.03);
   ASSERT_TRUE(linear.ok()) << linear.status();
   auto bound = linear->BindTo(domain);
   ASSERT_TRUE(bound.ok()) << bound.status();
-  Packing variable(domain, *bound);
-  EXPECT_EQ(NeighborRepellerInjection::Create(variable).status().code(),
-            absl::StatusCode::kFailedPrecondition);
+  auto packing = SampleMaximalPoissonDisks(domain, *bound, 7);
+  ASSERT_TRUE(packing.ok()) << packing.status();
+  RunAndCheck(*packing, 7, 400, "linear sizing, L with holes", 0.1);
 }
 
 TEST(NeighborRepellerInjectionTest, OutOfRangeDiskChangesNothing) {

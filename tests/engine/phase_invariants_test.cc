@@ -1,8 +1,10 @@
 // One driver for every tuning phase (issue 10): each phase runs on every domain of tests/data and
-// on the torus, with uniform and radial sizing, over three seeds, and after every single attempt
-// the packing is checked against guide section 4 (the verifier: conflict-free and maximal) and
-// the attempt's own bookkeeping (disk count, the direction of the density, an attempt that
-// reports no change leaves the packing exactly as it was; pinned disks are never moved).
+// on the torus, with uniform and variable sizing (radial, r_max / r_min = 2 and a steeper 4), over
+// three seeds, and after every single attempt the packing is checked against guide section 4 (the
+// verifier: conflict-free and maximal), against section 5's conflict rule (a moved or new centre
+// lies in no earlier disk) and against the attempt's own bookkeeping (disk count, the direction
+// of the density, an attempt that reports no change leaves the packing exactly as it was; pinned
+// disks are never moved).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,7 +20,7 @@
 namespace disktune {
 namespace {
 
-enum class Sizing { kUniform, kRadial, kConforming };
+enum class Sizing { kUniform, kRadial, kRadialWide, kConforming };
 
 struct PhaseCase {
   TuningPhase phase;
@@ -34,14 +36,16 @@ void PrintTo(const PhaseCase& c, std::ostream* os) {
 std::string Name(const ::testing::TestParamInfo<PhaseCase>& info) {
   std::string domain = info.param.domain;
   for (char& c : domain) c = (c == '.' ? '_' : c);
-  const char* sizing = info.param.sizing == Sizing::kUniform  ? "uniform"
-                       : info.param.sizing == Sizing::kRadial ? "radial"
-                                                              : "conforming";
+  const char* sizing = info.param.sizing == Sizing::kUniform      ? "uniform"
+                       : info.param.sizing == Sizing::kRadial     ? "radial"
+                       : info.param.sizing == Sizing::kRadialWide ? "radial_wide"
+                                                                  : "conforming";
   return std::string(PhaseName(info.param.phase)) + "_" + domain + "_" + sizing;
 }
 
 // An MPS start: r = 0.04 (about 450 disks on the unit torus), radial sizing from 0.03 at the
-// centre to 0.06, or uniform and boundary-conforming (pinned boundary disks).
+// centre to 0.06, radial from 0.015 to 0.06 at slope 0.5 (radii change by half their size across
+// a disk), or uniform and boundary-conforming (pinned boundary disks).
 Packing Start(const PhaseCase& c, uint64_t seed) {
   const Domain domain = c.domain == "torus" ? Torus() : FromWktFile(c.domain);
   if (c.sizing == Sizing::kRadial) {
@@ -49,11 +53,40 @@ Packing Start(const PhaseCase& c, uint64_t seed) {
         *SizingFunction::Radial({0.5, 0.5}, 0.03, 0.3, 0.03, 0.06)->BindTo(domain);
     return *SampleMaximalPoissonDisks(domain, sizing, seed);
   }
+  if (c.sizing == Sizing::kRadialWide) {
+    const SizingFunction sizing =
+        *SizingFunction::Radial({0.5, 0.5}, 0.015, 0.5, 0.015, 0.06)->BindTo(domain);
+    return *SampleMaximalPoissonDisks(domain, sizing, seed);
+  }
   const SizingFunction sizing = *SizingFunction::Uniform(0.04)->BindTo(domain);
   if (c.sizing == Sizing::kConforming) {
     return *SampleBoundaryConformingPacking(domain, sizing, seed);
   }
   return *SampleMaximalPoissonDisks(domain, sizing, seed);
+}
+
+// The conflict rule of paper section 5, beyond the pair rule the verifier checks: a moved or new
+// centre lies in no disk that was there before (it arrives last), though it may cover their
+// centres. The new and moved disks are those whose centre is not among `before`; among
+// themselves the pair rule holds (they arrived in some order within the attempt).
+void ExpectArrivalsOutsideEarlierDisks(const Packing& packing, const std::vector<Point2>& before,
+                                       const std::string& where) {
+  const auto less = [](Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); };
+  std::vector<Point2> old = before;
+  std::sort(old.begin(), old.end(), less);
+  const auto was_there = [&](Point2 x) {
+    const auto it = std::lower_bound(old.begin(), old.end(), x, less);
+    return it != old.end() && it->x == x.x && it->y == x.y;
+  };
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (was_there(packing.center(i))) continue;
+    packing.ForEachWithin(packing.center(i), packing.max_radius(), [&](int32_t j, Vector2 d) {
+      if (j == i || !was_there(packing.center(j))) return;
+      const double rj = packing.radius(j) * (1 - kEps);
+      EXPECT_GE(SquaredLength(d), rj * rj)
+          << where << ": the new centre of disk " << i << " lies inside the earlier disk " << j;
+    });
+  }
 }
 
 class PhaseInvariantsTest : public ::testing::TestWithParam<PhaseCase> {};
@@ -66,11 +99,13 @@ TEST_P(PhaseInvariantsTest, EveryAttemptLeavesAConflictFreeMaximalPacking) {
     Packing packing = Start(c, seed);
     ExpectValid(packing, "the start");
     auto operation = MakePhaseOperation(c.phase, packing);
+    const bool crystal =
+        c.phase == TuningPhase::kInjectCrystalGrowth || c.phase == TuningPhase::kEjectCrystalGrowth;
     if (!operation.ok()) {
-      // Phases that do not suit the packing (variable radii for crystal growth and the
-      // repeller) say so instead of running.
-      EXPECT_TRUE(operation.status().code() == absl::StatusCode::kFailedPrecondition ||
-                  operation.status().code() == absl::StatusCode::kUnimplemented)
+      // Only crystal growth refuses variable radii (its crystal is a lattice of one side; paper
+      // section 5 has two phases each way for them), and says so instead of running.
+      EXPECT_TRUE(crystal && !packing.sizing().uniform()) << operation.status();
+      EXPECT_EQ(operation.status().code(), absl::StatusCode::kFailedPrecondition)
           << operation.status();
       GTEST_SKIP() << operation.status();
     }
@@ -92,16 +127,16 @@ TEST_P(PhaseInvariantsTest, EveryAttemptLeavesAConflictFreeMaximalPacking) {
         ASSERT_EQ(packing.centers(), before) << where;
       }
       // Crystal growth may lose disks on the way (those in conflict with a disk pulled to an
-      // attractor go before the void is filled again); the other phases move one way only.
-      const bool crystal = c.phase == TuningPhase::kInjectCrystalGrowth ||
-                           c.phase == TuningPhase::kEjectCrystalGrowth;
+      // attractor go before the void is filled again); the other phases move one way only, with
+      // variable radii too (where a moved disk's radius changes).
       if (!crystal && Injects(c.phase)) {
         ASSERT_GE(packing.density(), density - 1e-12) << where;
       } else if (!crystal) {
         ASSERT_LE(packing.density(), density + 1e-12) << where;
       }
       ExpectValid(packing, where);
-      if (::testing::Test::HasFatalFailure()) return;
+      ExpectArrivalsOutsideEarlierDisks(packing, before, where);
+      if (::testing::Test::HasFatalFailure() || ::testing::Test::HasFailure()) return;
       changes += a.changes();
     }
     // Pinned disks keep their exact places.
@@ -129,6 +164,7 @@ std::vector<PhaseCase> AllCases() {
     for (const std::string& domain : domains) {
       cases.push_back({phase, domain, Sizing::kUniform});
       cases.push_back({phase, domain, Sizing::kRadial});
+      cases.push_back({phase, domain, Sizing::kRadialWide});
       if (domain != "torus") cases.push_back({phase, domain, Sizing::kConforming});
     }
   }

@@ -18,11 +18,6 @@ absl::StatusOr<NeighborRepellerInjection> NeighborRepellerInjection::Create(
     return absl::InvalidArgumentError(
         absl::StrCat("max_new_disks must be >= 1, got ", options.max_new_disks));
   }
-  if (!packing.sizing().uniform()) {
-    return absl::FailedPreconditionError(
-        "neighbour-repeller injection needs a uniform sizing function; use void-diameter "
-        "injection for variable radii");
-  }
   ASSIGN_OR_RETURN(VoidCornerFinder finder,
                    VoidCornerFinder::Create(packing.domain(), packing.max_radius()));
   ASSIGN_OR_RETURN(VoidDiameterInjection fallback, VoidDiameterInjection::Create(packing));
@@ -63,12 +58,15 @@ void NeighborRepellerInjection::Undo(Packing& packing) {
 PhaseAttempt NeighborRepellerInjection::AttemptAt(Packing& packing, int32_t p, TuningRng& rng) {
   if (p < 0 || p >= packing.size()) return {};
   const Domain& domain = packing.domain();
+  const SizingFunction& sizing = packing.sizing();
+  const bool uniform = sizing.uniform();
   const double r = packing.radius(p);
   const Point2 pc = packing.center(p);
+  const double density_before = packing.density();
   // Neighbours: circles meeting p's, in a random order.
   neighbours_.clear();
-  const double reach = 2 * r * (1 + kEps);
-  packing.ForEachWithin(pc, reach, [&](int32_t j, Vector2 d) {
+  packing.ForEachWithin(pc, (r + packing.max_radius()) * (1 + kEps), [&](int32_t j, Vector2 d) {
+    const double reach = (r + packing.radius(j)) * (1 + kEps);
     // Pinned disks are not pushed; they stay as obstacles.
     if (j != p && !packing.pinned(j) && SquaredLength(d) < reach * reach) {
       neighbours_.push_back(j);
@@ -78,7 +76,15 @@ PhaseAttempt NeighborRepellerInjection::AttemptAt(Packing& packing, int32_t p, T
   for (size_t k = neighbours_.size(); k > 1; --k) {
     std::swap(neighbours_[k - 1], neighbours_[UniformIndex(rng, k)]);
   }
-  const auto radius_at = [r](Point2) { return r; };
+  const auto radius_at = [&](Point2 x) { return uniform ? r : sizing.Radius(domain.Wrap(x)); };
+  // The power distance w(c, p) = |c - p|^2 - r(c)^2 (paper section 5; uniform radii: the farthest
+  // corner, as r(c) is the same everywhere).
+  const auto power_from = [&](Point2 c, Point2 p_local) {
+    const double d2 = SquaredDistance(c, p_local);
+    if (uniform) return d2;
+    const double rc = radius_at(c);
+    return d2 - rc * rc;
+  };
   moves_.clear();
   added_.clear();
   for (const int32_t q : neighbours_) {
@@ -88,28 +94,37 @@ PhaseAttempt NeighborRepellerInjection::AttemptAt(Packing& packing, int32_t p, T
     if (void_.corners.empty()) continue;
     const Point2 p_local = finder_.ToLocal(void_.reference, pc);
     int far = 0;
+    double far_power = power_from(void_.corners[0], p_local);
     for (int k = 1; k < static_cast<int>(void_.corners.size()); ++k) {
-      if (SquaredDistance(void_.corners[k], p_local) >
-          SquaredDistance(void_.corners[far], p_local)) {
-        far = k;
-      }
+      const double w = power_from(void_.corners[k], p_local);
+      if (w > far_power) far = k, far_power = w;
     }
     const Point2 x = void_.corners[far];
+    const double rq = packing.radius(q);
     // Already there (a pinned disk): no move.
-    if (SquaredDistance(x, void_.removed[0].center) <= (r * kEps) * (r * kEps)) continue;
+    if (SquaredDistance(x, void_.removed[0].center) <= (rq * kEps) * (rq * kEps)) continue;
     const Point2 stored = domain.Wrap(x);
     if (!packing.AcceptsCenter(stored, q)) continue;  // round-off of the wrapped position
     moves_.emplace_back(q, packing.center(q));
     packing.Move(q, stored);
-    // The corners left of q's old void, with q's new disk among the remaining: the gap.
-    finder_.AddRemaining(&void_, {q, x, r});
-    if (void_.corners.empty()) continue;
+    // The corners left of q's old void, with q's new disk (its own radius) among the remaining:
+    // the gap.
+    finder_.AddRemaining(&void_, {q, x, packing.radius(q)});
+    if (void_.corners.empty()) {
+      // Variable radii: a move that opened no gap stays only if it lowered no density (a smaller
+      // disk at x), so that the attempt never lowers it.
+      if (!uniform && packing.radius(q) < rq) {
+        packing.Move(q, moves_.back().second);
+        moves_.pop_back();
+      }
+      continue;
+    }
     while (!void_.corners.empty()) {
       if (static_cast<int>(added_.size()) >= options_.max_new_disks) {
         Undo(packing);
         return {};
       }
-      const Point2 c = void_.corners[DiameterCorner(void_.corners, true, radius_at, rng)];
+      const Point2 c = void_.corners[DiameterCorner(void_.corners, uniform, radius_at, rng)];
       const Point2 c_stored = domain.Wrap(c);
       if (!packing.AcceptsCenter(c_stored)) {
         Undo(packing);
@@ -117,7 +132,12 @@ PhaseAttempt NeighborRepellerInjection::AttemptAt(Packing& packing, int32_t p, T
       }
       const int32_t id = packing.Add(c_stored);
       added_.push_back(id);
-      finder_.AddRemaining(&void_, {id, c, r});
+      finder_.AddRemaining(&void_, {id, c, packing.radius(id)});
+    }
+    // Variable radii: the moved disk may have shrunk by more than the new disks add.
+    if (!uniform && packing.density() <= density_before) {
+      Undo(packing);
+      return {};
     }
     PhaseAttempt outcome;
     outcome.applied = true;

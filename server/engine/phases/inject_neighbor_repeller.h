@@ -1,12 +1,17 @@
-// Phase II of density-increasing tuning: neighbour-repeller injection (paper section 2). Around a
-// disk p chosen uniformly at random, p's neighbours q (disks whose circles meet p's) are visited in
-// random order and each is moved to the corner of its own void farthest from p, pushing the
-// neighbourhood away from p. A corner of q's void lies strictly inside no other disk, so the move
-// keeps the packing conflict-free. If the moved disk no longer covers all of q's old void (the
-// void of q's old disk, with q's new disk among the remaining ones, still has corners), the gap is
-// filled as in void-diameter injection, one disk at a diameter corner at a time, and the attempt
-// succeeds. When no neighbour opened a gap, void-diameter injection is applied to p itself (the
-// moves stay, see keep_moves_without_gap). Uniform radii only (the paper's section 2).
+// Phase II of density-increasing tuning: neighbour-repeller injection (paper section 2; section 5
+// for variable radii). Around a disk p chosen uniformly at random, p's neighbours q (disks whose
+// circles meet p's) are visited in random order and each is moved to the corner c of its own void
+// farthest from p: largest |c - p|^2, with variable radii the largest power distance
+// w(c, p) = |c - p|^2 - r(c)^2, pushing the neighbourhood away from p. A corner of q's void lies
+// strictly inside no other disk, so the move keeps the packing conflict-free (section 5's rule: a
+// moved or new centre lies in no other disk, so no two disks cover each other's centres). If the
+// moved disk (with its radius at c) no longer covers all of q's old void (the void of q's old
+// disk, with q's new disk among the remaining ones, still has corners), the gap is filled as in
+// void-diameter injection, one disk at a diameter corner (variable radii: the largest weighted
+// diameter) at a time, and the attempt succeeds. When no neighbour opened a gap, void-diameter
+// injection is applied to p itself (the moves stay, see keep_moves_without_gap). With variable
+// radii an attempt never lowers the density: a move that opens no gap stays only when q's disk
+// does not shrink, and an injection that adds less than the moves took is undone.
 #ifndef DISKTUNE_SERVER_ENGINE_PHASES_INJECT_NEIGHBOR_REPELLER_H_
 #define DISKTUNE_SERVER_ENGINE_PHASES_INJECT_NEIGHBOR_REPELLER_H_
 
@@ -40,8 +45,8 @@ struct NeighborRepellerInjectionOptions {
 
 class NeighborRepellerInjection {
  public:
-  // For packings on `packing`'s domain and sizing. FAILED_PRECONDITION for a non-uniform sizing
-  // or a torus smaller than 8 r (see VoidCornerFinder::Create); INVALID_ARGUMENT for bad options.
+  // For packings on `packing`'s domain and sizing. FAILED_PRECONDITION on a torus smaller than
+  // 8 r_max (see VoidCornerFinder::Create); INVALID_ARGUMENT for bad options.
   static absl::StatusOr<NeighborRepellerInjection> Create(
       const Packing& packing, const NeighborRepellerInjectionOptions& options = {});
 
