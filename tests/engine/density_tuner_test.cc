@@ -165,6 +165,35 @@ TEST(DensityTunerTest, ANamedPhaseSaturatesAlone) {
   ExpectValid(packing);
 }
 
+// Variable sizing (paper section 5): two phases each way, void-diameter then neighbour-repeller
+// injection and void-diameter then neighbour-attractor ejection, each to its stall; crystal
+// growth refuses variable radii. Void-diameter injection alone saturates near 0.67 here.
+TEST(DensityTunerTest, VariableSizingRunsTwoPhasesEachWay) {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  const SizingFunction sizing =
+      *SizingFunction::Radial({0.5, 0.5}, 0.01, 0.05, 0.01, 0.03)->BindTo(domain);
+  for (const uint64_t seed : {1u, 2u}) {
+    for (const double target : {kDensestDensity, kSparsestDensity}) {
+      Packing packing = *SampleMaximalPoissonDisks(domain, sizing, seed);
+      TuningOptions options;
+      options.target_density = target;
+      options.seed = seed;
+      auto tuner = DensityTuner::Create(packing, options);
+      ASSERT_TRUE(tuner.ok()) << tuner.status();
+      const TuningResult r = tuner->RunToStop(packing, RunControl());
+      EXPECT_EQ(r.stop, TuningStop::kSaturated) << TuningStopName(r.stop);
+      if (target > 0.5) {
+        EXPECT_EQ(r.progress.phase, TuningPhase::kInjectNeighborRepeller);
+        EXPECT_GE(packing.density(), 0.72) << "seed " << seed;
+      } else {
+        EXPECT_EQ(r.progress.phase, TuningPhase::kEjectNeighborAttractor);
+        EXPECT_LE(packing.density(), 0.36) << "seed " << seed;
+      }
+      ExpectValid(packing);
+    }
+  }
+}
+
 TEST(DensityTunerTest, RejectsBadRequests) {
   Packing packing = TorusMps(0.03, 7);
   TuningOptions options;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/status_macros.h"
@@ -71,6 +72,11 @@ int32_t Blocker(const Packing& packing, Point2 x, int32_t ignore1, int32_t ignor
   return blocker;
 }
 
+// The density one disk of radius r adds: pi (r / 2)^2 / area.
+double DiskDensity(const Packing& packing, double r) {
+  return std::numbers::pi * r * r / 4 / packing.domain().area();
+}
+
 }  // namespace
 
 Circle MinimumEnclosingCircle(std::span<const Point2> points) {
@@ -123,15 +129,20 @@ bool NeighborAttractorEjection::AttractedPosition(const Packing& packing, int32_
   if (u2 == 0) return false;
   const double rq = packing.radius(q);
 
-  // Where q still covers every corner of its void.
-  double lo = 0, hi = 1;
-  for (const Point2& c : void_.corners) {
-    double a, b;
-    if (!InsideInterval(p_local, u, u2, c, rq * kCoverShrink, &a, &b)) return false;
-    lo = std::max(lo, a);
-    hi = std::min(hi, b);
-    if (lo > hi) return false;
-  }
+  // Where a disk of radius `radius` on the segment covers every corner of q's void: [lo, hi].
+  const auto covering = [&](double radius, double* lo, double* hi) {
+    *lo = 0, *hi = 1;
+    for (const Point2& c : void_.corners) {
+      double a, b;
+      if (!InsideInterval(p_local, u, u2, c, radius * kCoverShrink, &a, &b)) return false;
+      *lo = std::max(*lo, a);
+      *hi = std::min(*hi, b);
+      if (*lo > *hi) return false;
+    }
+    return true;
+  };
+  double lo, hi;
+  if (!covering(rq, &lo, &hi)) return false;
   // Minus where the centre would lie inside another disk (p's excepted).
   excluded_.clear();
   const double length = std::sqrt(u2);
@@ -142,37 +153,81 @@ bool NeighborAttractorEjection::AttractedPosition(const Packing& packing, int32_
     double rj = packing.radius(j);
     if (Frozen(constraints, j)) rj = std::max(rj, frozen_exclusion);
     double a, b;
-    if (InsideInterval(p_local, u, u2, q_local + d, rj * kExcludeGrow, &a, &b) && b > lo &&
-        a < hi) {
+    // Variable radii search the whole segment below (the radius at q' changes its interval).
+    if (InsideInterval(p_local, u, u2, q_local + d, rj * kExcludeGrow, &a, &b) &&
+        b > (uniform ? lo : 0) && a < (uniform ? hi : 1)) {
       excluded_.emplace_back(a, b);
     }
   });
-  double t = lo;
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (const auto& [a, b] : excluded_) {
-      if (a < t && t < b) {
-        t = b;
-        changed = true;
+  // The first parameter >= t outside every forbidden interval.
+  const auto allowed_from = [&](double t) {
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (const auto& [a, b] : excluded_) {
+        if (a < t && t < b) {
+          t = b;
+          changed = true;
+        }
       }
     }
-  }
+    return t;
+  };
+  // The exact predicates at x(t), with the radius there.
+  const auto accepted_at = [&](double t, Point2* stored_out) {
+    const Point2 x = p_local + t * u;
+    const Point2 stored = domain.Wrap(x);
+    if (!domain.periodic() && !domain.Contains(stored)) return false;
+    const LocalDisk candidate{-1, x, uniform ? rq : packing.sizing().Radius(stored)};
+    for (const Point2& c : void_.corners) {
+      if (!StrictlyInside(c, candidate)) return false;
+    }
+    if (Blocker(packing, stored, p, q) >= 0) return false;
+    if (!uniform && !finder_.CoversVoid(void_, std::span<const LocalDisk>(&candidate, 1), false)) {
+      return false;
+    }
+    *stored_out = stored;
+    return true;
+  };
+  double t = allowed_from(lo);
   // No room, or no closer to p than q already is.
   if (t > hi || t >= 1 - 1e-12) return false;
-
-  const Point2 x = p_local + t * u;
-  const Point2 stored = domain.Wrap(x);
-  if (!domain.periodic() && !domain.Contains(stored)) return false;
-  // The exact predicates at the chosen point, with its own radius.
-  const LocalDisk candidate{-1, x, uniform ? rq : packing.sizing().Radius(stored)};
-  for (const Point2& c : void_.corners) {
-    if (!StrictlyInside(c, candidate)) return false;
+  if (accepted_at(t, out)) return true;
+  if (uniform) return false;
+  // Variable radii: q' was found with q's present radius, but the radius at q' differs (paper
+  // section 5). First follow the radius: the covering interval for the radius at the point found
+  // gives the next point, a few times (towards p where r grows, towards q where it shrinks).
+  double tried = t;
+  for (int round = 0; round < 3; ++round) {
+    const double r_here = packing.sizing().Radius(domain.Wrap(p_local + tried * u));
+    double lo_here, hi_here;
+    if (!covering(r_here, &lo_here, &hi_here)) break;
+    const double next = allowed_from(lo_here);
+    if (next > hi_here || next >= 1 - 1e-12 || std::abs(next - tried) <= 1e-9) break;
+    if (accepted_at(next, out)) return true;
+    tried = next;
   }
-  if (Blocker(packing, stored, p, q) >= 0) return false;
-  if (!uniform && !finder_.CoversVoid(void_, std::span<const LocalDisk>(&candidate, 1), false)) {
-    return false;
+  // Then the paper's search along q'q (q'' = q + 0.9 (q' - q), there up to three times, which
+  // stops at most 0.73 of the way from q'), as a bisection between the closest point that failed
+  // and q itself, which covers its own void: six halvings come within 1/64 of segment q'q of the
+  // closest accepted point.
+  double bad = t, good = 1;
+  Point2 best;
+  bool found = false;
+  for (int k = 0; k < 6; ++k) {
+    const double mid = allowed_from((bad + good) / 2);
+    if (mid >= good) {
+      good = (bad + good) / 2;  // inside a disk up to `good`: nothing to find in between
+      continue;
+    }
+    Point2 stored;
+    if (accepted_at(mid, &stored)) {
+      good = mid, best = stored, found = true;
+    } else {
+      bad = mid;
+    }
   }
-  *out = stored;
+  if (!found) return false;
+  *out = best;
   return true;
 }
 
@@ -254,6 +309,7 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
   }
   const Point2 p_old = packing.center(p);
   const double density_before = packing.density();
+  const bool uniform = packing.sizing().uniform();
   undo_.clear();
   // AttractedPosition computes q's void in void_; after a move void_ is p's remaining void again.
   bool p_void = true;
@@ -266,6 +322,8 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
     finder_.Find(packing, single, &void_);
     p_void = true;
     if (void_.corners.empty() && !void_.circle_points) {
+      // Variable radii: the attracted disks may have grown by more than p's removal takes.
+      if (!uniform && packing.density() - DiskDensity(packing, rp) > density_before) break;
       packing.Remove(p);
       PhaseAttempt outcome;
       outcome.applied = true;
@@ -277,9 +335,9 @@ PhaseAttempt NeighborAttractorEjection::AttemptAt(Packing& packing, int32_t p, T
   if (undo_.empty()) return {};
   // When the last neighbours could not move, void_ holds the last one's void: p's again.
   if (!p_void) finder_.Find(packing, single, &void_);
-  // void_ is p's remaining void: at least some geometric progress by moving p into it.
+  // void_ is p's remaining void (or empty after the break above, which no relocation suits): at
+  // least some geometric progress by moving p into it.
   Point2 target;
-  const bool uniform = packing.sizing().uniform();
   if (RelocateTarget(packing, p, rng, &target)) {
     packing.Move(p, target);
     if (uniform || packing.density() <= density_before) {

@@ -9,6 +9,12 @@
 // out of a disk that holds it, or else sampled in the region that covers the corners); when no
 // such position exists, p and its neighbours are put back.
 //
+// Variable radii (paper section 5): q's radius at q' differs from its radius now, so q' may not
+// cover q's void. The search then follows the radius (the covering interval for the radius at the
+// point found, a few times) and then bisects between q' and q, where the paper tries
+// q'' = q + 0.9 (q' - q) up to three times; an ejection whose attracted disks grew by more than
+// p's removal takes is undone, so the density never rises.
+//
 // Every move keeps the packing maximal (the moved disk covers its own void) and conflict-free
 // apart from p, whose conflicts are resolved by its removal, its move, or the rollback.
 #ifndef DISKTUNE_SERVER_ENGINE_PHASES_EJECT_NEIGHBOR_ATTRACTOR_H_
