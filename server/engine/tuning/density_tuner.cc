@@ -255,7 +255,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
       const double yield = static_cast<double>(packing.size() - yield_start_disks_) /
                            static_cast<double>(yield_attempts_);
       // Only from void-diameter to neighbour-repeller (or -attractor), which keep randomness;
-      // never straight to crystal growth (variable radii may have no phase II).
+      // never straight to crystal growth (variable radii have phases I and II only).
       const bool to_phase_two =
           stage_ == 0 && !options_.phase.has_value() && list.size() > 1 &&
           ((direction_ > 0 && list[0].first == TuningPhase::kInjectVoidDiameter &&
