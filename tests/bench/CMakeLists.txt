@@ -36,3 +36,7 @@ target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::ben
 # paired with a baseline shape of the same vertex count and radius.
 add_executable(polygon_bench polygon_bench.cc)
 target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Not a Google Benchmark: the density range the tuner reaches for variable sizing (issue 11).
+add_executable(variable_density_range variable_density_range.cc)
+target_link_libraries(variable_density_range PRIVATE disktune_engine)
