@@ -27,18 +27,26 @@ void ExpectValid(const Packing& packing) {
   EXPECT_TRUE(stats->maximal) << "gap " << stats->max_gap_ratio;
 }
 
+// The automatic policy towards `target` until it stops; its tolerance in *tolerance.
+TuningResult TuneToStop(Packing& packing, double target, uint64_t seed, double* tolerance) {
+  TuningOptions options;
+  options.target_density = target;
+  options.seed = seed;
+  auto tuner = DensityTuner::Create(packing, options);
+  EXPECT_TRUE(tuner.ok()) << tuner.status();
+  if (!tuner.ok()) return {};
+  *tolerance = tuner->tolerance();
+  return tuner->RunToStop(packing, RunControl());
+}
+
 TEST(DensityTunerTest, ReachesTargetsUpAndDownWithinOneDisk) {
   for (const double target : {0.45, 0.62}) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
       Packing packing = TorusMps(0.02, seed);
-      TuningOptions options;
-      options.target_density = target;
-      options.seed = seed;
-      auto tuner = DensityTuner::Create(packing, options);
-      ASSERT_TRUE(tuner.ok()) << tuner.status();
-      const TuningResult result = tuner->RunToStop(packing, RunControl());
+      double tolerance = 0;
+      const TuningResult result = TuneToStop(packing, target, seed, &tolerance);
       EXPECT_EQ(result.stop, TuningStop::kTargetReached) << TuningStopName(result.stop);
-      EXPECT_LE(std::abs(packing.density() - target), tuner->tolerance()) << packing.density();
+      EXPECT_LE(std::abs(packing.density() - target), tolerance) << packing.density();
       EXPECT_EQ(result.progress.disk_count, packing.size());
       EXPECT_GT(result.progress.applied, 0);
       ExpectValid(packing);
@@ -175,12 +183,8 @@ TEST(DensityTunerTest, VariableSizingRunsTwoPhasesEachWay) {
   for (const uint64_t seed : {1u, 2u}) {
     for (const double target : {kDensestDensity, kSparsestDensity}) {
       Packing packing = *SampleMaximalPoissonDisks(domain, sizing, seed);
-      TuningOptions options;
-      options.target_density = target;
-      options.seed = seed;
-      auto tuner = DensityTuner::Create(packing, options);
-      ASSERT_TRUE(tuner.ok()) << tuner.status();
-      const TuningResult r = tuner->RunToStop(packing, RunControl());
+      double tolerance = 0;
+      const TuningResult r = TuneToStop(packing, target, seed, &tolerance);
       EXPECT_EQ(r.stop, TuningStop::kSaturated) << TuningStopName(r.stop);
       if (target > 0.5) {
         EXPECT_EQ(r.progress.phase, TuningPhase::kInjectNeighborRepeller);

@@ -783,28 +783,30 @@ TEST_F(DisktuneTest, TuneToATargetThenStatsAreVerified) {
 // the radial torus of the issue goes from MPS (about 0.55) to 0.72 or more and down to 0.36 or
 // less (0.666 and 0.378 when neighbour-repeller injection refused variable radii).
 TEST_F(DisktuneTest, VariableSizingTunesWithTwoPhasesEachWay) {
-  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--sizing",
-                 "radial:0.5,0.5,0.004,0.03,0.004,0.016", "--seed", "24", "--id", "radial-up"})
-                .exit_code,
-            0);
-  const RunResult up = Run({"tune", "radial-up", "--target", "0.9", "--json"});
-  ASSERT_EQ(up.exit_code, 0) << up.err;
-  EXPECT_THAT(up.out, HasSubstr("\"stop_reason\": \"STOP_REASON_SATURATED\""));
-  EXPECT_THAT(up.out, HasSubstr("\"phase\": \"TUNE_PHASE_INJECT_NEIGHBOR_REPELLER\""));
-  ExpectVerifiedStatsJson(up.out);
-  EXPECT_GE(JsonNumber(up.out, "density"), 0.72);
-
-  ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--sizing",
-                 "radial:0.5,0.5,0.004,0.03,0.004,0.016", "--seed", "24", "--id", "radial-down"})
-                .exit_code,
-            0);
-  const RunResult down = Run({"tune", "radial-down", "--target", "0.3023", "--json"});
-  ASSERT_EQ(down.exit_code, 0) << down.err;
-  EXPECT_THAT(down.out, HasSubstr("\"phase\": \"TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR\""));
-  ExpectVerifiedStatsJson(down.out);
-  EXPECT_LE(JsonNumber(down.out, "density"), 0.36);
-  ASSERT_EQ(Run({"delete", "radial-up"}).exit_code, 0);
-  ASSERT_EQ(Run({"delete", "radial-down"}).exit_code, 0);
+  struct Way {
+    const char* id;
+    const char* target;
+    const char* last_phase;
+  };
+  for (const Way& way : {Way{"radial-up", "0.9", "TUNE_PHASE_INJECT_NEIGHBOR_REPELLER"},
+                         Way{"radial-down", "0.3023", "TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR"}}) {
+    ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--sizing",
+                   "radial:0.5,0.5,0.004,0.03,0.004,0.016", "--seed", "24", "--id", way.id})
+                  .exit_code,
+              0);
+    const RunResult tune = Run({"tune", way.id, "--target", way.target, "--json"});
+    ASSERT_EQ(tune.exit_code, 0) << tune.err;
+    EXPECT_THAT(tune.out, HasSubstr("\"stop_reason\": \"STOP_REASON_SATURATED\""));
+    EXPECT_THAT(tune.out, HasSubstr(std::string("\"phase\": \"") + way.last_phase + "\""));
+    ExpectVerifiedStatsJson(tune.out);
+    const double density = JsonNumber(tune.out, "density");
+    if (std::string(way.target) == "0.9") {
+      EXPECT_GE(density, 0.72);
+    } else {
+      EXPECT_LE(density, 0.36);
+    }
+    ASSERT_EQ(Run({"delete", way.id}).exit_code, 0);
+  }
 }
 
 TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {
