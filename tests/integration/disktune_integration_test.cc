@@ -779,6 +779,36 @@ TEST_F(DisktuneTest, TuneToATargetThenStatsAreVerified) {
   ASSERT_EQ(Run({"delete", "tune-up"}).exit_code, 0);
 }
 
+// Issue 11: variable sizing has two phases each way (paper section 5); through the real server
+// the radial torus of the issue goes from MPS (about 0.55) to 0.72 or more and down to 0.36 or
+// less (0.666 and 0.378 when neighbour-repeller injection refused variable radii).
+TEST_F(DisktuneTest, VariableSizingTunesWithTwoPhasesEachWay) {
+  struct Way {
+    const char* id;
+    const char* target;
+    const char* last_phase;
+  };
+  for (const Way& way : {Way{"radial-up", "0.9", "TUNE_PHASE_INJECT_NEIGHBOR_REPELLER"},
+                         Way{"radial-down", "0.3023", "TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR"}}) {
+    ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--sizing",
+                   "radial:0.5,0.5,0.004,0.03,0.004,0.016", "--seed", "24", "--id", way.id})
+                  .exit_code,
+              0);
+    const RunResult tune = Run({"tune", way.id, "--target", way.target, "--json"});
+    ASSERT_EQ(tune.exit_code, 0) << tune.err;
+    EXPECT_THAT(tune.out, HasSubstr("\"stop_reason\": \"STOP_REASON_SATURATED\""));
+    EXPECT_THAT(tune.out, HasSubstr(std::string("\"phase\": \"") + way.last_phase + "\""));
+    ExpectVerifiedStatsJson(tune.out);
+    const double density = JsonNumber(tune.out, "density");
+    if (std::string(way.target) == "0.9") {
+      EXPECT_GE(density, 0.72);
+    } else {
+      EXPECT_LE(density, 0.36);
+    }
+    ASSERT_EQ(Run({"delete", way.id}).exit_code, 0);
+  }
+}
+
 TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {
   ASSERT_EQ(
       Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.05", "--id", "tune-bad"})
