@@ -36,3 +36,8 @@ target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::ben
 # paired with a baseline shape of the same vertex count and radius.
 add_executable(polygon_bench polygon_bench.cc)
 target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Not a Google Benchmark: issue 11's Table 3 for non-obtuse tuning, one row per case and seed.
+add_executable(nonobtuse_figures nonobtuse_figures.cc)
+target_link_libraries(nonobtuse_figures PRIVATE disktune_engine)
+target_compile_definitions(nonobtuse_figures PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

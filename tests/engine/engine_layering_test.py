@@ -7,8 +7,9 @@ import re
 import sys
 
 ORDER = ["base", "geometry", "domain", "packing", "sampling", "phases", "tuning", "mesh",
-         "analysis"]
-CGAL_FILES = {"packing/packing_verifier.cc", "mesh/delaunay_mesh.cc"}
+         "analysis", "nonobtuse"]
+CGAL_FILES = {"packing/packing_verifier.cc", "mesh/delaunay_mesh.cc",
+              "nonobtuse/live_triangulation.cc"}
 FORBIDDEN = re.compile(r'#include [<"](grpc|grpcpp|google/protobuf|disktune/v1|server/service)/')
 
 

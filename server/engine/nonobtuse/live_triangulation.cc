@@ -1,0 +1,338 @@
+#include "server/engine/nonobtuse/live_triangulation.h"
+
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Periodic_2_Delaunay_triangulation_2.h>
+#include <CGAL/Periodic_2_Delaunay_triangulation_traits_2.h>
+#include <CGAL/Spatial_sort_traits_adapter_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/property_map.h>
+#include <CGAL/spatial_sort.h>
+
+#include <algorithm>
+#include <exception>
+#include <new>
+#include <numeric>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "server/engine/sampling/boundary_sampling.h"
+
+namespace disktune {
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+using PeriodicTraits = CGAL::Periodic_2_Delaunay_triangulation_traits_2<Kernel>;
+using PeriodicVb = CGAL::Triangulation_vertex_base_with_info_2<
+    int32_t, PeriodicTraits, CGAL::Periodic_2_triangulation_vertex_base_2<PeriodicTraits>>;
+using PeriodicTds = CGAL::Triangulation_data_structure_2<
+    PeriodicVb, CGAL::Periodic_2_triangulation_face_base_2<PeriodicTraits>>;
+using PeriodicDelaunay = CGAL::Periodic_2_Delaunay_triangulation_2<PeriodicTraits, PeriodicTds>;
+
+using ConstrainedVb = CGAL::Triangulation_vertex_base_with_info_2<int32_t, Kernel>;
+using ConstrainedTds =
+    CGAL::Triangulation_data_structure_2<ConstrainedVb,
+                                         CGAL::Constrained_triangulation_face_base_2<Kernel>>;
+using ConstrainedDelaunay =
+    CGAL::Constrained_Delaunay_triangulation_2<Kernel, ConstrainedTds, CGAL::Exact_predicates_tag>;
+
+constexpr int64_t kPollMask = (1 << 14) - 1;
+
+// The insertion order: spatially sorted, so that each insertion starts next to the last one.
+std::vector<int32_t> SortedOrder(const Packing& packing) {
+  using Site = std::pair<Kernel::Point_2, int32_t>;
+  std::vector<Site> sites;
+  sites.reserve(packing.size());
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    sites.emplace_back(Kernel::Point_2(packing.center(i).x, packing.center(i).y), i);
+  }
+  CGAL::spatial_sort(
+      sites.begin(), sites.end(),
+      CGAL::Spatial_sort_traits_adapter_2<Kernel, CGAL::First_of_pair_property_map<Site>>());
+  std::vector<int32_t> order;
+  order.reserve(sites.size());
+  for (const Site& s : sites) order.push_back(s.second);
+  return order;
+}
+
+absl::Status CoincidentError() {
+  return absl::InvalidArgumentError(
+      "two disks have the same centre; a mesh needs distinct centres");
+}
+
+}  // namespace
+
+struct LiveTriangulation::Impl {
+  virtual ~Impl() = default;
+  virtual bool CanPlace(Point2 p) const = 0;
+  virtual bool Mobile(int32_t i) const = 0;
+  virtual bool valid() const = 0;
+  virtual void Added(const Packing& packing, int32_t i, int32_t hint) = 0;
+  virtual void Moved(const Packing& packing, int32_t i) = 0;
+  virtual void Removing(const Packing& packing, int32_t i) = 0;
+  virtual void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
+                                 absl::FunctionRef<void(const MeshFace&)> f) const = 0;
+  virtual void ForEachFace(const Packing& packing,
+                           absl::FunctionRef<void(const MeshFace&)> f) const = 0;
+};
+
+namespace {
+
+// What the two triangulations share: the disk index -> vertex map and the local face walk.
+template <typename T>
+class TriangulationImpl : public LiveTriangulation::Impl {
+ public:
+  using Vertex_handle = typename T::Vertex_handle;
+  using Face_handle = typename T::Face_handle;
+
+  bool Mobile(int32_t i) const override {
+    if constexpr (std::is_same_v<T, ConstrainedDelaunay>) {
+      return !t_.are_there_incident_constraints(handles_[i]);
+    }
+    return true;
+  }
+
+  void Added(const Packing& packing, int32_t i, int32_t hint) override {
+    const Point2 p = packing.center(i);
+    const Face_handle start = hint >= 0 && hint < static_cast<int32_t>(handles_.size())
+                                  ? handles_[hint]->face()
+                                  : Face_handle();
+    const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), start);
+    v->info() = i;
+    if (static_cast<size_t>(i) >= handles_.size()) handles_.resize(i + 1);
+    handles_[i] = v;
+  }
+
+  void Moved(const Packing& packing, int32_t i) override {
+    const Vertex_handle v = handles_[i];
+    const Face_handle f = v->face();
+    const Vertex_handle near = f->vertex((f->index(v) + 1) % 3);
+    t_.remove(v);
+    const Point2 p = packing.center(i);
+    Face_handle start;
+    if constexpr (std::is_same_v<T, ConstrainedDelaunay>) {
+      if (!t_.is_infinite(near)) start = near->face();
+    } else {
+      start = near->face();
+    }
+    const Vertex_handle w = t_.insert(typename T::Point(p.x, p.y), start);
+    w->info() = i;
+    handles_[i] = w;
+  }
+
+  void Removing(const Packing& packing, int32_t i) override {
+    t_.remove(handles_[i]);
+    const auto last = static_cast<int32_t>(packing.size()) - 1;
+    if (i != last) {
+      handles_[i] = handles_[last];
+      handles_[i]->info() = i;
+    }
+    handles_.resize(last);
+  }
+
+  void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
+                         absl::FunctionRef<void(const MeshFace&)> f) const override {
+    faces_.clear();
+    for (const int32_t i : vertices) {
+      auto c = t_.incident_faces(handles_[i]), done = c;
+      if (c == nullptr) continue;
+      do {
+        faces_.push_back(c);
+      } while (++c != done);
+    }
+    std::sort(faces_.begin(), faces_.end());
+    faces_.erase(std::unique(faces_.begin(), faces_.end()), faces_.end());
+    MeshFace face;
+    for (const Face_handle h : faces_) {
+      if (Face(packing, h, &face)) f(face);
+    }
+  }
+
+ protected:
+  // The face as a MeshFace; false when it is not a face of the mesh (infinite, outside D).
+  virtual bool Face(const Packing& packing, Face_handle h, MeshFace* out) const = 0;
+
+  T t_;
+  std::vector<Vertex_handle> handles_;  // by disk index
+  mutable std::vector<Face_handle> faces_;
+};
+
+class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
+ public:
+  explicit PeriodicImpl(double side) {
+    t_ = PeriodicDelaunay(PeriodicTraits::Iso_rectangle_2(0, 0, side, side));
+  }
+
+  absl::Status Build(const Packing& packing, const RunControl& control) {
+    handles_.resize(packing.size());
+    Face_handle hint;
+    int64_t count = 0;
+    for (const int32_t i : SortedOrder(packing)) {
+      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      const Point2 p = packing.center(i);
+      const size_t before = t_.number_of_vertices();
+      const Vertex_handle v = t_.insert(PeriodicDelaunay::Point(p.x, p.y), hint);
+      if (t_.number_of_vertices() == before) return CoincidentError();
+      v->info() = i;
+      handles_[i] = v;
+      hint = v->face();
+    }
+    if (!t_.is_1_cover()) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "the ", packing.size(),
+          " disks are too few or too sparse for a periodic Delaunay triangulation of the torus; "
+          "use a maximal packing"));
+    }
+    return absl::OkStatus();
+  }
+
+  bool CanPlace(Point2 p) const override {
+    PeriodicDelaunay::Locate_type lt;
+    int li;
+    t_.locate(PeriodicDelaunay::Point(p.x, p.y), lt, li);
+    return lt != PeriodicDelaunay::VERTEX;
+  }
+  bool valid() const override { return t_.is_1_cover(); }
+
+  void ForEachFace(const Packing& packing,
+                   absl::FunctionRef<void(const MeshFace&)> f) const override {
+    MeshFace face;
+    for (auto h = t_.faces_begin(); h != t_.faces_end(); ++h) {
+      if (Face(packing, h, &face)) f(face);
+    }
+  }
+
+ private:
+  bool Face(const Packing&, Face_handle h, MeshFace* out) const override {
+    const auto tri = t_.triangle(h);
+    for (int k = 0; k < 3; ++k) {
+      out->vertex[k] = h->vertex(k)->info();
+      out->corner[k] = {tri.vertex(k).x(), tri.vertex(k).y()};
+    }
+    return true;
+  }
+};
+
+class ConstrainedImpl final : public TriangulationImpl<ConstrainedDelaunay> {
+ public:
+  absl::Status Build(const Packing& packing, const RunControl& control) {
+    handles_.resize(packing.size());
+    Face_handle hint;
+    int64_t count = 0;
+    for (const int32_t i : SortedOrder(packing)) {
+      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      const Point2 p = packing.center(i);
+      const size_t before = t_.number_of_vertices();
+      const Vertex_handle v = t_.insert(ConstrainedDelaunay::Point(p.x, p.y), hint);
+      if (t_.number_of_vertices() == before) return CoincidentError();
+      v->info() = i;
+      handles_[i] = v;
+      hint = v->face();
+    }
+    std::vector<Point2> pinned;
+    std::vector<int32_t> disk;  // pinned index -> disk index
+    for (int32_t i = 0; i < packing.size(); ++i) {
+      if (!packing.pinned(i)) continue;
+      pinned.push_back(packing.center(i));
+      disk.push_back(i);
+    }
+    for (const auto& [a, b] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
+      t_.insert_constraint(handles_[disk[a]], handles_[disk[b]]);
+    }
+    if (t_.number_of_vertices() != static_cast<size_t>(packing.size())) {
+      return absl::FailedPreconditionError(
+          "the boundary sub-segments between pinned disks cross each other (a radius too large "
+          "for the polygon's features); use a smaller radius");
+    }
+    return absl::OkStatus();
+  }
+
+  bool CanPlace(Point2 p) const override {
+    ConstrainedDelaunay::Locate_type lt;
+    int li;
+    const Face_handle f = t_.locate(ConstrainedDelaunay::Point(p.x, p.y), lt, li);
+    if (lt == ConstrainedDelaunay::VERTEX) return false;
+    return !(lt == ConstrainedDelaunay::EDGE && t_.is_constrained({f, li}));
+  }
+  bool valid() const override { return true; }
+
+  void ForEachFace(const Packing& packing,
+                   absl::FunctionRef<void(const MeshFace&)> f) const override {
+    MeshFace face;
+    for (const Face_handle h : t_.finite_face_handles()) {
+      if (Face(packing, h, &face)) f(face);
+    }
+  }
+
+ private:
+  // The faces inside D: as DelaunayMesh keeps them for a conforming packing (inside the boundary
+  // chain), judged here by the centroid, which agrees away from chords that cut off a skipped
+  // polygon vertex.
+  bool Face(const Packing& packing, Face_handle h, MeshFace* out) const override {
+    if (t_.is_infinite(h)) return false;
+    for (int k = 0; k < 3; ++k) {
+      const auto& p = h->vertex(k)->point();
+      out->vertex[k] = h->vertex(k)->info();
+      out->corner[k] = {p.x(), p.y()};
+    }
+    const Point2 centroid{(out->corner[0].x + out->corner[1].x + out->corner[2].x) / 3,
+                          (out->corner[0].y + out->corner[1].y + out->corner[2].y) / 3};
+    return packing.domain().Contains(centroid);
+  }
+};
+
+}  // namespace
+
+absl::StatusOr<LiveTriangulation> LiveTriangulation::Build(const Packing& packing,
+                                                           const RunControl& control) {
+  try {
+    if (packing.domain().periodic()) {
+      auto impl = std::make_unique<PeriodicImpl>(packing.domain().side());
+      if (absl::Status s = impl->Build(packing, control); !s.ok()) return s;
+      return LiveTriangulation(std::move(impl));
+    }
+    if (packing.pinned_count() == 0) {
+      return absl::FailedPreconditionError(
+          "non-obtuse tuning of a polygon needs a boundary-conforming session (create it with "
+          "conform_boundary, CLI --conform-boundary): without pinned boundary disks its mesh has "
+          "no boundary edges, and triangles reaching across the boundary cannot be judged");
+    }
+    auto impl = std::make_unique<ConstrainedImpl>();
+    if (absl::Status s = impl->Build(packing, control); !s.ok()) return s;
+    return LiveTriangulation(std::move(impl));
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError(
+        "out of memory while triangulating the packing; tune a smaller packing");
+  } catch (const std::exception& e) {
+    return absl::InternalError(
+        absl::StrCat("CGAL failed while triangulating the packing: ", e.what()));
+  }
+}
+
+LiveTriangulation::LiveTriangulation(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+LiveTriangulation::LiveTriangulation(LiveTriangulation&&) noexcept = default;
+LiveTriangulation& LiveTriangulation::operator=(LiveTriangulation&&) noexcept = default;
+LiveTriangulation::~LiveTriangulation() = default;
+
+bool LiveTriangulation::CanPlace(Point2 p) const { return impl_->CanPlace(p); }
+bool LiveTriangulation::Mobile(int32_t i) const { return impl_->Mobile(i); }
+bool LiveTriangulation::valid() const { return impl_->valid(); }
+void LiveTriangulation::Added(const Packing& packing, int32_t i, int32_t hint) {
+  impl_->Added(packing, i, hint);
+}
+void LiveTriangulation::Moved(const Packing& packing, int32_t i) { impl_->Moved(packing, i); }
+void LiveTriangulation::Removing(const Packing& packing, int32_t i) { impl_->Removing(packing, i); }
+void LiveTriangulation::ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
+                                          absl::FunctionRef<void(const MeshFace&)> f) const {
+  impl_->ForEachFaceAround(packing, vertices, f);
+}
+void LiveTriangulation::ForEachFace(const Packing& packing,
+                                    absl::FunctionRef<void(const MeshFace&)> f) const {
+  impl_->ForEachFace(packing, f);
+}
+
+}  // namespace disktune

@@ -1,0 +1,345 @@
+#include "server/engine/nonobtuse/non_obtuse_tuner.h"
+
+#include <algorithm>
+#include <exception>
+#include <new>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/obtuse.h"
+#include "server/engine/mesh/delaunay_mesh.h"
+#include "server/engine/nonobtuse/live_triangulation.h"
+#include "server/engine/nonobtuse/obtuse_repair.h"
+#include "server/engine/phases/tuning_random.h"
+
+namespace disktune {
+namespace {
+
+// Attempts between looks at the clock and the control.
+constexpr int kCheckEvery = 16;
+
+// A vertex at an obtuse angle, as found at a pass's start; stale once the disk has moved.
+struct Target {
+  int32_t vertex = -1;
+  Point2 position;
+};
+
+MeshQualityOptions QualityOptions(const Packing& packing) {
+  MeshQualityOptions options;
+  options.edge_length_unit = packing.max_radius();  // as GetMesh: MPS edges in [1, 2]
+  return options;
+}
+
+absl::StatusOr<MeshQuality> QualityOf(const Packing& packing, const RunControl& control,
+                                      TriangleMesh* mesh_out = nullptr) {
+  ASSIGN_OR_RETURN(TriangleMesh mesh, DelaunayMesh(packing, control));
+  ASSIGN_OR_RETURN(MeshQuality quality, ComputeMeshQuality(mesh, QualityOptions(packing)));
+  if (mesh_out != nullptr) *mesh_out = std::move(mesh);
+  return quality;
+}
+
+bool IsPolygonVertex(const Domain& domain, Point2 p) {
+  for (const Polygon& polygon : domain.polygons()) {
+    for (const Ring& ring : polygon.rings) {
+      for (const Point2& v : ring) {
+        if (v == p) return true;
+      }
+    }
+  }
+  return false;
+}
+
+// Why the triangles left could not be repaired, for the stop reason.
+std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle>& left,
+                        int64_t total, double max_angle) {
+  int64_t pinned_only = 0, at_pinned = 0, resisted = 0;
+  const ObtuseTriangle* pinned_example = nullptr;
+  const ObtuseTriangle* corner_example = nullptr;
+  const ObtuseTriangle* resisted_example = nullptr;
+  bool pinned_at_corner = false;
+  for (const ObtuseTriangle& t : left) {
+    int obtuse = 0;
+    double largest = -1;
+    for (int k = 0; k < 3; ++k) {
+      const double a = CornerAngleDeg(t.corner[k], t.corner[(k + 1) % 3], t.corner[(k + 2) % 3]);
+      if (a > largest) largest = a, obtuse = k;
+    }
+    const bool all_pinned =
+        packing.pinned(t.vertex[0]) && packing.pinned(t.vertex[1]) && packing.pinned(t.vertex[2]);
+    if (all_pinned) {
+      ++pinned_only;
+      if (pinned_example == nullptr || t.max_angle_deg > pinned_example->max_angle_deg) {
+        pinned_example = &t;
+        pinned_at_corner = IsPolygonVertex(packing.domain(), packing.center(t.vertex[obtuse]));
+      }
+    } else if (packing.pinned(t.vertex[obtuse])) {
+      ++at_pinned;
+      if (corner_example == nullptr) corner_example = &t;
+    } else {
+      ++resisted;
+      if (resisted_example == nullptr) resisted_example = &t;
+    }
+  }
+  const auto where = [](const ObtuseTriangle& t) {
+    return absl::StrFormat("(%.6g, %.6g), (%.6g, %.6g), (%.6g, %.6g), %.2f degrees", t.corner[0].x,
+                           t.corner[0].y, t.corner[1].x, t.corner[1].y, t.corner[2].x,
+                           t.corner[2].y, t.max_angle_deg);
+  };
+  std::string reason = absl::StrFormat("%d obtuse triangle%s left (largest angle %.2f degrees)",
+                                       total, total == 1 ? " is" : "s are", max_angle);
+  if (static_cast<int64_t>(left.size()) < total) {
+    absl::StrAppend(&reason, "; of the first ", left.size(), ":");
+  } else {
+    absl::StrAppend(&reason, ":");
+  }
+  std::string sep = " ";
+  if (pinned_only > 0) {
+    absl::StrAppend(&reason, sep, pinned_only,
+                    " have only pinned boundary disks as vertices, which tuning may not move (",
+                    pinned_at_corner ? "a polygon corner too sharp for the sub-segments beside it"
+                                     : "boundary sub-segments close together",
+                    "), e.g. ", where(*pinned_example));
+    sep = "; ";
+  }
+  if (at_pinned > 0) {
+    absl::StrAppend(&reason, sep, at_pinned,
+                    " have their obtuse angle at a pinned boundary disk, with no room for a disk "
+                    "that would split it, e.g. ",
+                    where(*corner_example));
+    sep = "; ";
+  }
+  if (resisted > 0) {
+    absl::StrAppend(&reason, sep, resisted,
+                    " resisted relocation, ejection and injection of their vertices, e.g. ",
+                    where(*resisted_example));
+  }
+  return reason;
+}
+
+}  // namespace
+
+std::string_view NonObtuseStopName(NonObtuseStop stop) {
+  switch (stop) {
+    case NonObtuseStop::kNonObtuse:
+      return "non_obtuse";
+    case NonObtuseStop::kObtuseLeft:
+      return "obtuse_left";
+    case NonObtuseStop::kBudgetExhausted:
+      return "budget";
+    case NonObtuseStop::kCancelled:
+      return "cancelled";
+    case NonObtuseStop::kDeadlineExceeded:
+      return "deadline";
+  }
+  return "unknown";
+}
+
+struct NonObtuseTuner::State {
+  NonObtuseOptions options;
+  LiveTriangulation mesh;
+  ObtuseRepair repair;
+  TuningRng rng;
+  MeshQuality initial_quality;
+  std::vector<Target> targets;
+  size_t next = 0;
+  int64_t pass_repairs = 0;
+  bool started = false;
+  RunControl::Clock::time_point start;
+};
+
+NonObtuseTuner::NonObtuseTuner(std::unique_ptr<State> state) : state_(std::move(state)) {}
+NonObtuseTuner::NonObtuseTuner(NonObtuseTuner&&) noexcept = default;
+NonObtuseTuner& NonObtuseTuner::operator=(NonObtuseTuner&&) noexcept = default;
+NonObtuseTuner::~NonObtuseTuner() = default;
+
+absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
+                                                      const NonObtuseOptions& options,
+                                                      const RunControl& control) {
+  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
+    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
+  }
+  if (options.max_passes < 1) return absl::InvalidArgumentError("max_passes must be >= 1");
+  if (packing.size() < 3) {
+    return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
+  }
+  ASSIGN_OR_RETURN(ObtuseRepair repair, ObtuseRepair::Create(packing));
+  ASSIGN_OR_RETURN(LiveTriangulation mesh, LiveTriangulation::Build(packing, control));
+  ASSIGN_OR_RETURN(MeshQuality initial, QualityOf(packing, control));
+  auto state = std::unique_ptr<State>(new State{options, std::move(mesh), std::move(repair),
+                                                TuningRng(options.seed), std::move(initial)});
+  NonObtuseTuner tuner(std::move(state));
+  tuner.progress_.disk_count = packing.size();
+  tuner.progress_.density = packing.density();
+  tuner.progress_.obtuse_count = tuner.state_->initial_quality.obtuse_count;
+  tuner.progress_.max_angle_deg = tuner.state_->initial_quality.max_angle_deg;
+  return tuner;
+}
+
+bool NonObtuseTuner::StartPass(const Packing& packing) {
+  State& s = *state_;
+  s.targets.clear();
+  s.next = 0;
+  s.pass_repairs = 0;
+  double max_angle = 0;
+  s.mesh.ForEachFace(packing, [&](const MeshFace& face) {
+    double largest;
+    const int k = ObtuseCorner(face, &largest);
+    max_angle = std::max(max_angle, largest);
+    if (k >= 0) s.targets.push_back({face.vertex[k], packing.center(face.vertex[k])});
+  });
+  progress_.obtuse_count = static_cast<int64_t>(s.targets.size());
+  progress_.max_angle_deg = max_angle;
+  // A vertex at several obtuse angles is worked on once a pass.
+  std::sort(s.targets.begin(), s.targets.end(),
+            [](const Target& a, const Target& b) { return a.vertex < b.vertex; });
+  s.targets.erase(
+      std::unique(s.targets.begin(), s.targets.end(),
+                  [](const Target& a, const Target& b) { return a.vertex == b.vertex; }),
+      s.targets.end());
+  for (size_t i = s.targets.size(); i > 1; --i) {
+    std::swap(s.targets[i - 1], s.targets[UniformIndex(s.rng, i)]);
+  }
+  ++progress_.passes;
+  return !s.targets.empty();
+}
+
+absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, NonObtuseStop stop,
+                                                       const RunControl& control) {
+  State& s = *state_;
+  NonObtuseResult result;
+  progress_.disk_count = packing.size();
+  progress_.density = packing.density();
+  progress_.elapsed_seconds =
+      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  result.initial_quality = s.initial_quality;
+  if (stop == NonObtuseStop::kCancelled || stop == NonObtuseStop::kDeadlineExceeded) {
+    result.stop = stop;
+    result.progress = progress_;
+    return result;
+  }
+  // The figures of the mesh GetMesh would build, not of the live one: they are what is reported.
+  TriangleMesh mesh;
+  ASSIGN_OR_RETURN(result.final_quality, QualityOf(packing, RunControl(), &mesh));
+  for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+    const Point2 a = mesh.corner(t, 0), b = mesh.corner(t, 1), c = mesh.corner(t, 2);
+    if (!IsObtuseTriangle(a, b, c)) continue;
+    if (result.obtuse_left.size() >= kMaxTrianglesReported) break;
+    result.obtuse_left.push_back(
+        {mesh.triangles[t],
+         {a, b, c},
+         std::max({CornerAngleDeg(a, b, c), CornerAngleDeg(b, c, a), CornerAngleDeg(c, a, b)})});
+  }
+  const int64_t left = result.final_quality.obtuse_count;
+  progress_.obtuse_count = left;
+  progress_.max_angle_deg = result.final_quality.max_angle_deg;
+  if (left == 0 && stop == NonObtuseStop::kObtuseLeft) stop = NonObtuseStop::kNonObtuse;
+  if (left > 0 && stop == NonObtuseStop::kNonObtuse) stop = NonObtuseStop::kObtuseLeft;
+  if (left > 0) {
+    result.reason = ExplainLeft(packing, result.obtuse_left, left, progress_.max_angle_deg);
+  }
+  result.stop = stop;
+  result.progress = progress_;
+  return result;
+}
+
+absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
+    Packing& packing, const RunControl& control, RunControl::Clock::time_point slice_end) {
+  State& s = *state_;
+  const auto now = RunControl::Clock::now;
+  try {
+    if (!s.started) {
+      s.started = true;
+      s.start = now();
+      if (!StartPass(packing)) return Finish(packing, NonObtuseStop::kNonObtuse, control);
+    }
+    const NonObtuseOptions& o = s.options;
+    std::vector<int32_t> one(1);
+    int since_check = 0;
+    for (int64_t k = 0;; ++k) {
+      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
+        return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
+      }
+      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
+        return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
+      }
+      if (since_check == 0) {
+        since_check = kCheckEvery;
+        if (control.ShouldStop()) {
+          return Finish(packing,
+                        control.StopStatus().code() == absl::StatusCode::kCancelled
+                            ? NonObtuseStop::kCancelled
+                            : NonObtuseStop::kDeadlineExceeded,
+                        control);
+        }
+        const auto t = now();
+        if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
+          return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
+        }
+        if (k > 0 && t >= slice_end) {
+          progress_.disk_count = packing.size();
+          progress_.density = packing.density();
+          progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
+          return std::nullopt;
+        }
+      }
+      if (s.next >= s.targets.size()) {
+        // A pass that repaired nothing will not do better the next time.
+        if (s.pass_repairs == 0 || progress_.passes >= o.max_passes) {
+          return Finish(packing, NonObtuseStop::kObtuseLeft, control);
+        }
+        if (!StartPass(packing)) return Finish(packing, NonObtuseStop::kNonObtuse, control);
+        continue;
+      }
+      const Target target = s.targets[s.next++];
+      if (target.vertex >= packing.size() || !(packing.center(target.vertex) == target.position)) {
+        continue;  // moved or gone since the pass began
+      }
+      // Its obtuse face now, preferring one where it is the obtuse corner.
+      one[0] = target.vertex;
+      MeshFace face;
+      int corner = -1;
+      s.mesh.ForEachFaceAround(packing, one, [&](const MeshFace& f) {
+        const int c = ObtuseCorner(f);
+        if (c < 0 || (corner >= 0 && face.vertex[corner] == target.vertex)) return;
+        face = f;
+        corner = c;
+      });
+      if (corner < 0) continue;
+      --since_check;
+      const RepairOutcome outcome = s.repair.Repair(packing, s.mesh, face, corner, s.rng);
+      progress_ += outcome.attempt;
+      progress_.obtuse_count += outcome.obtuse_change;
+      switch (outcome.kind) {
+        case RepairKind::kRelocation:
+          ++progress_.relocations;
+          break;
+        case RepairKind::kEjection:
+          ++progress_.ejections;
+          break;
+        case RepairKind::kInjection:
+          ++progress_.injections;
+          break;
+        case RepairKind::kNone:
+          break;
+      }
+      if (outcome.attempt.applied) ++s.pass_repairs;
+    }
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while tuning the mesh");
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat("CGAL failed while tuning the mesh: ", e.what()));
+  }
+}
+
+absl::StatusOr<NonObtuseResult> NonObtuseTuner::RunToStop(Packing& packing,
+                                                          const RunControl& control) {
+  for (;;) {
+    ASSIGN_OR_RETURN(std::optional<NonObtuseResult> result,
+                     Run(packing, control, RunControl::Clock::time_point::max()));
+    if (result.has_value()) return *std::move(result);
+  }
+}
+
+}  // namespace disktune

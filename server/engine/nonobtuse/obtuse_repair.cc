@@ -1,0 +1,335 @@
+#include "server/engine/nonobtuse/obtuse_repair.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/obtuse.h"
+#include "server/engine/phases/eject_void_diameter.h"
+#include "server/engine/phases/inject_void_diameter.h"
+
+namespace disktune {
+namespace {
+
+// A moved centre covers its void corners a little inside its radius, so that the eps predicates
+// still hold after round-off (as the attractor does).
+constexpr double kCoverShrink = 1 - 4 * kEps;
+// How far past the opposite edge's circle a relocation pushes the obtuse vertex, as fractions of
+// the circle's radius: the first that is accepted is kept.
+constexpr double kPushes[] = {0.02, 0.08, 0.2};
+// At most this many disks hold a circumcentre in an injection (a maximal packing has about 3).
+constexpr size_t kMaxHolders = 8;
+
+Point2 Circumcenter(const MeshFace& f) {
+  const Point2 a = f.corner[0];
+  const Vector2 u = f.corner[1] - a, w = f.corner[2] - a;
+  const double d = 2 * Cross(u, w);
+  const double uu = SquaredLength(u), ww = SquaredLength(w);
+  return {a.x + (w.y * uu - u.y * ww) / d, a.y + (u.x * ww - w.x * uu) / d};
+}
+
+Vector2 Unit(Vector2 v) {
+  const double len = Length(v);
+  return len > 0 ? (1 / len) * v : Vector2{};
+}
+
+}  // namespace
+
+int ObtuseCorner(const MeshFace& face, double* largest_deg) {
+  int best = 0;
+  double largest = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double angle =
+        CornerAngleDeg(face.corner[k], face.corner[(k + 1) % 3], face.corner[(k + 2) % 3]);
+    if (angle > largest) largest = angle, best = k;
+  }
+  if (largest_deg != nullptr) *largest_deg = largest;
+  return IsObtuseLargestAngle(largest) ? best : -1;
+}
+
+absl::StatusOr<ObtuseRepair> ObtuseRepair::Create(const Packing& packing,
+                                                  const ObtuseRepairOptions& options) {
+  ASSIGN_OR_RETURN(VoidCornerFinder finder,
+                   VoidCornerFinder::Create(packing.domain(), packing.max_radius()));
+  ASSIGN_OR_RETURN(NeighborAttractorEjection attractor, NeighborAttractorEjection::Create(packing));
+  return ObtuseRepair(std::move(finder), std::move(attractor), options);
+}
+
+double ObtuseRepair::FaceReach(const Packing& packing, double d) const {
+  // Every face a change alters has its circumcircle through or around a changed point, and a
+  // maximal packing's Delaunay circles have radius <= r_max. Constrained faces along the boundary
+  // may have larger circles: a wider margin there.
+  const double r = packing.max_radius();
+  return d + (packing.domain().periodic() ? 2 * r * (1 + 1e-6) : 4 * r);
+}
+
+ObtuseTally ObtuseRepair::TallyNear(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
+                                    double reach) const {
+  vertices_.clear();
+  packing.ForEachWithin(x, reach, [&](int32_t j, Vector2) { vertices_.push_back(j); });
+  ObtuseTally tally;
+  mesh.ForEachFaceAround(packing, vertices_, [&](const MeshFace& face) {
+    double largest;
+    if (ObtuseCorner(face, &largest) >= 0) {
+      ++tally.count;
+      tally.excess_deg += largest - 90;
+    }
+  });
+  return tally;
+}
+
+bool ObtuseRepair::Placeable(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
+                             int32_t moving) const {
+  const Domain& domain = packing.domain();
+  if (!domain.periodic() && !domain.Contains(x)) return false;
+  return packing.AcceptsCenter(x, moving) && mesh.CanPlace(x);
+}
+
+bool ObtuseRepair::CoversVoid(const Packing& packing, Point2 x) const {
+  if (void_.corners.empty()) return true;
+  const bool uniform = packing.sizing().uniform();
+  const double r =
+      uniform ? packing.max_radius() : packing.sizing().Radius(finder_.domain().Wrap(x));
+  const LocalDisk candidate{-1, x, r * kCoverShrink};
+  for (const Point2& c : void_.corners) {
+    if (!StrictlyInside(c, candidate)) return false;
+  }
+  return uniform || finder_.CoversVoid(void_, std::span<const LocalDisk>(&candidate, 1), false);
+}
+
+bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c,
+                            const MeshFace& face, int obtuse, TuningRng& rng, RepairOutcome* out) {
+  if (packing.pinned(c) || !mesh.Mobile(c)) return false;
+  const int32_t single[1] = {c};
+  finder_.Find(packing, single, &void_);
+  if (void_.circle_points) return false;
+  const Domain& domain = packing.domain();
+  const Point2 pc = packing.center(c);
+  // The face in c's frame (the void's: c at its stored position).
+  int kc = 0;
+  while (kc < 3 && face.vertex[kc] != c) ++kc;
+  if (kc == 3) return false;
+  const Vector2 shift = pc - face.corner[kc];
+  const auto local = [&](int k) { return face.corner[k] + shift; };
+
+  std::vector<Point2> candidates;
+  if (kc == obtuse) {
+    // Out of the circle on the opposite edge: there the angle at c is at most 90 degrees.
+    const Point2 a = local((kc + 1) % 3), b = local((kc + 2) % 3);
+    const Point2 m{(a.x + b.x) / 2, (a.y + b.y) / 2};
+    const double radius = Distance(a, b) / 2;
+    const Vector2 u = Unit(pc - m);
+    for (const double push : kPushes) candidates.push_back(m + (radius * (1 + push)) * u);
+  } else {
+    // c is an end of the edge opposite the obtuse corner o: slide c until the angle at o is
+    // acute, i.e. c - o has a positive component along the other edge from o.
+    const Point2 o = local(obtuse);
+    const int other = 3 - kc - obtuse;
+    const Vector2 w = Unit(local(other) - o);
+    const double along = Dot(pc - o, w);
+    for (const double push : kPushes) {
+      candidates.push_back(pc + (push * Distance(pc, o) - along) * w);
+    }
+  }
+  // Then positions that still cover c's void, uniform in the region that does (sifted disks).
+  Box2 box;
+  const double r = packing.max_radius();
+  if (!void_.corners.empty() && DiskIntersectionBox(void_.corners, r * kCoverShrink, &box)) {
+    for (int k = 0; k < options_.relocation_samples; ++k) {
+      candidates.push_back(
+          {UniformReal(rng, box.lo.x, box.hi.x), UniformReal(rng, box.lo.y, box.hi.y)});
+    }
+  }
+
+  // Every candidate lies within 2 r_max of c (it covers c's void corners, which c covers).
+  const double reach = FaceReach(packing, 2 * r);
+  bool tallied = false;
+  ObtuseTally before;
+  for (const Point2& y : candidates) {
+    if (SquaredDistance(y, pc) > 4 * r * r) continue;
+    const Point2 stored = domain.Wrap(y);
+    if (!CoversVoid(packing, y) || !Placeable(packing, mesh, stored, c)) continue;
+    if (!tallied) {
+      before = TallyNear(packing, mesh, pc, reach);
+      tallied = true;
+    }
+    packing.Move(c, stored);
+    mesh.Moved(packing, c);
+    if (mesh.valid()) {
+      const ObtuseTally after = TallyNear(packing, mesh, pc, reach);
+      if (after.Improves(before)) {
+        out->kind = RepairKind::kRelocation;
+        out->attempt = {.applied = true, .moved = 1};
+        out->obtuse_change = after.count - before.count;
+        return true;
+      }
+    }
+    packing.Move(c, pc);
+    mesh.Moved(packing, c);
+  }
+  return false;
+}
+
+bool ObtuseRepair::Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, TuningRng& rng,
+                         RepairOutcome* out) {
+  if (packing.pinned(p) || !mesh.Mobile(p)) return false;
+  const Point2 pc = packing.center(p);
+  const double rp = packing.radius(p);
+  // The neighbours move towards p, which they overlap: every change is within 2 r_max of p.
+  const double reach = FaceReach(packing, 2 * packing.max_radius());
+  const ObtuseTally before = TallyNear(packing, mesh, pc, reach);
+  const int32_t single[1] = {p};
+  finder_.Find(packing, single, &void_);
+  undo_.clear();
+  const auto undo_moves = [&] {
+    for (auto it = undo_.rbegin(); it != undo_.rend(); ++it) {
+      packing.Move(it->first, it->second);
+      mesh.Moved(packing, it->first);
+    }
+    undo_.clear();
+  };
+  bool covered = void_.corners.empty() && !void_.circle_points;
+  if (!covered) {
+    std::vector<int32_t> neighbours;
+    packing.ForEachWithin(pc, rp + packing.max_radius(), [&](int32_t j, Vector2 d) {
+      const double touch = rp + packing.radius(j);
+      if (j != p && SquaredLength(d) < touch * touch && !packing.pinned(j) && mesh.Mobile(j)) {
+        neighbours.push_back(j);
+      }
+    });
+    for (size_t i = neighbours.size(); i > 1; --i) {
+      std::swap(neighbours[i - 1], neighbours[UniformIndex(rng, i)]);
+    }
+    for (const int32_t q : neighbours) {
+      Point2 target;
+      if (!attractor_.AttractedPosition(packing, p, q, nullptr, &target)) continue;
+      if (!mesh.CanPlace(target)) continue;
+      undo_.emplace_back(q, packing.center(q));
+      packing.Move(q, target);
+      mesh.Moved(packing, q);
+      if (!mesh.valid()) break;
+      finder_.Find(packing, single, &void_);
+      if (void_.corners.empty() && !void_.circle_points) {
+        covered = true;
+        break;
+      }
+    }
+  }
+  if (!covered || !mesh.valid()) {
+    undo_moves();
+    return false;
+  }
+  const auto last = static_cast<int32_t>(packing.size()) - 1;
+  mesh.Removing(packing, p);
+  packing.Remove(p);
+  for (auto& [q, old] : undo_) {
+    if (q == last) q = p;  // the last disk took p's index
+  }
+  if (mesh.valid()) {
+    const ObtuseTally after = TallyNear(packing, mesh, pc, reach);
+    if (after.Improves(before)) {
+      out->kind = RepairKind::kEjection;
+      out->attempt = {.applied = true, .ejected = 1, .moved = static_cast<int32_t>(undo_.size())};
+      out->obtuse_change = after.count - before.count;
+      undo_.clear();
+      return true;
+    }
+  }
+  const int32_t back = packing.Add(pc);
+  mesh.Added(packing, back, undo_.empty() ? -1 : undo_.front().first);
+  undo_moves();
+  return false;
+}
+
+bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
+                          int obtuse, TuningRng& rng, RepairOutcome* out) {
+  const Domain& domain = packing.domain();
+  const int32_t c = face.vertex[obtuse];
+  const Point2 v_stored =
+      domain.Wrap(Circumcenter(face) + (packing.center(c) - face.corner[obtuse]));
+  if (!domain.periodic() && !domain.Contains(v_stored)) return false;
+  // The disks that hold the circumcentre make way for the new disk.
+  std::vector<int32_t> holders;
+  bool fixed = false;
+  packing.ForEachWithin(v_stored, packing.max_radius(), [&](int32_t j, Vector2 d) {
+    const double rj = packing.radius(j) * (1 - kEps);
+    if (SquaredLength(d) >= rj * rj) return;
+    holders.push_back(j);
+    fixed = fixed || packing.pinned(j) || !mesh.Mobile(j);
+  });
+  if (fixed || holders.size() > kMaxHolders) return false;
+  const double reach = FaceReach(packing, 2 * packing.max_radius());
+  const ObtuseTally before = TallyNear(packing, mesh, v_stored, reach);
+  const bool uniform = packing.sizing().uniform();
+  Point2 reference = v_stored;
+  if (!holders.empty()) {
+    finder_.Find(packing, holders, &void_);
+    reference = void_.reference;
+  } else {
+    void_.corners.clear();
+  }
+  const Point2 v_local = finder_.ToLocal(reference, v_stored);
+  std::vector<Point2> removed;
+  std::sort(holders.begin(), holders.end(), std::greater<>());
+  // Largest index first: each removal's swap then moves a disk that is not a holder.
+  for (const int32_t h : holders) {
+    removed.push_back(packing.center(h));
+    mesh.Removing(packing, h);
+    packing.Remove(h);
+  }
+  added_.clear();
+  const auto undo = [&] {
+    for (auto it = added_.rbegin(); it != added_.rend(); ++it) {
+      mesh.Removing(packing, *it);
+      packing.Remove(*it);
+    }
+    added_.clear();
+    for (const Point2 p : removed) mesh.Added(packing, packing.Add(p));
+    return false;
+  };
+  if (!Placeable(packing, mesh, v_stored, -1)) return undo();
+  added_.push_back(packing.Add(v_stored));
+  mesh.Added(packing, added_.back());
+  if (!holders.empty()) {
+    finder_.AddRemaining(&void_, {added_.back(), v_local, packing.radius(added_.back())});
+    const auto radius_at = [&](Point2 x) { return packing.sizing().Radius(domain.Wrap(x)); };
+    while (!void_.corners.empty()) {
+      if (static_cast<int>(added_.size()) >= options_.max_new_disks) return undo();
+      const Point2 x = void_.corners[DiameterCorner(void_.corners, uniform, radius_at, rng)];
+      const Point2 stored = domain.Wrap(x);
+      if (!Placeable(packing, mesh, stored, -1)) return undo();
+      added_.push_back(packing.Add(stored));
+      mesh.Added(packing, added_.back(), added_.front());
+      finder_.AddRemaining(&void_, {added_.back(), x, packing.radius(added_.back())});
+    }
+  }
+  if (!mesh.valid()) return undo();
+  const ObtuseTally after = TallyNear(packing, mesh, v_stored, reach);
+  if (!after.Improves(before)) return undo();
+  const auto put = static_cast<int32_t>(added_.size());
+  const auto taken = static_cast<int32_t>(holders.size());
+  out->kind = RepairKind::kInjection;
+  out->attempt = {.applied = true,
+                  .injected = std::max(0, put - taken),
+                  .ejected = std::max(0, taken - put),
+                  .moved = std::min(put, taken)};
+  out->obtuse_change = after.count - before.count;
+  added_.clear();
+  return true;
+}
+
+RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
+                                   int obtuse, TuningRng& rng) {
+  RepairOutcome out;
+  const int32_t c = face.vertex[obtuse];
+  if (Relocate(packing, mesh, c, face, obtuse, rng, &out)) return out;
+  for (int k = 1; k < 3; ++k) {
+    const int32_t v = face.vertex[(obtuse + k) % 3];
+    if (Relocate(packing, mesh, v, face, obtuse, rng, &out)) return out;
+  }
+  if (Eject(packing, mesh, c, rng, &out)) return out;
+  if (Inject(packing, mesh, face, obtuse, rng, &out)) return out;
+  return out;
+}
+
+}  // namespace disktune

@@ -1,0 +1,112 @@
+// The three operations of non-obtuse tuning (paper section 6.1), aimed at one obtuse triangle of
+// the live mesh, in the paper's order:
+//   1. relocation: the vertex at the obtuse angle moves out of the opposite edge's circle (the
+//      circle on that edge as diameter), or to another position that still covers its void;
+//      then the same for the triangle's other two vertices;
+//   2. ejection: the obtuse vertex is removed and its neighbours are attracted to cover its void
+//      (neighbour-attractor ejection, section 3);
+//   3. injection: a disk is placed at the triangle's circumcentre (the Voronoi vertex the obtuse
+//      angle leaves empty), the disks holding it are removed, and what they leave uncovered is
+//      filled by void-diameter injection (section 2).
+// An operation is kept only when the obtuse triangles around it get fewer (or, as many, less
+// obtuse in sum); otherwise it is undone. Each keeps the packing conflict-free and maximal (every
+// new or moved centre lies in no other disk and covers the void it must), pinned disks and
+// vertices on boundary sub-segments never move, and the live mesh mirrors every change.
+#ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_OBTUSE_REPAIR_H_
+#define DISKTUNE_SERVER_ENGINE_NONOBTUSE_OBTUSE_REPAIR_H_
+
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "server/engine/nonobtuse/live_triangulation.h"
+#include "server/engine/packing/packing.h"
+#include "server/engine/phases/eject_neighbor_attractor.h"
+#include "server/engine/phases/tuning_random.h"
+#include "server/engine/phases/void_corners.h"
+
+namespace disktune {
+
+// The obtuse triangles of a set of mesh faces: how many, and the sum of their largest angles'
+// excess over 90 degrees. Ordered: fewer first, then less excess.
+struct ObtuseTally {
+  int64_t count = 0;
+  double excess_deg = 0;
+  // Strictly better than `other`: fewer, or as many and less obtuse by more than round-off.
+  bool Improves(const ObtuseTally& other) const {
+    return count < other.count || (count == other.count && excess_deg < other.excess_deg - 1e-7);
+  }
+};
+
+// The index (0, 1, 2) of the face's obtuse corner, or -1 when the face is not obtuse
+// (IsObtuseTriangle, the one rule of server/engine/geometry/obtuse.h); *largest_deg gets its
+// largest angle.
+int ObtuseCorner(const MeshFace& face, double* largest_deg = nullptr);
+
+enum class RepairKind { kNone, kRelocation, kEjection, kInjection };
+
+struct RepairOutcome {
+  RepairKind kind = RepairKind::kNone;
+  PhaseAttempt attempt;       // what changed in the packing
+  int64_t obtuse_change = 0;  // obtuse triangles after minus before (< 0 when kept)
+};
+
+struct ObtuseRepairOptions {
+  // Positions sampled in the region that covers a vertex's void, after the pushes out of the
+  // opposite edge's circle.
+  int relocation_samples = 8;
+  // An injection that would need more new disks than this is undone.
+  int max_new_disks = 32;
+};
+
+class ObtuseRepair {
+ public:
+  // For packings on `packing`'s domain and sizing (see VoidCornerFinder::Create).
+  static absl::StatusOr<ObtuseRepair> Create(const Packing& packing,
+                                             const ObtuseRepairOptions& options = {});
+
+  // Tries the operations in order on the obtuse face `face` of `mesh` (corner `obtuse` obtuse)
+  // until one is kept. The packing must be conflict-free and maximal and `mesh` its live mesh;
+  // both stay so.
+  RepairOutcome Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
+                       TuningRng& rng);
+
+  // The obtuse faces with a vertex within `reach` of x (stored position).
+  ObtuseTally TallyNear(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
+                        double reach) const;
+
+ private:
+  ObtuseRepair(VoidCornerFinder finder, NeighborAttractorEjection attractor,
+               const ObtuseRepairOptions& options)
+      : finder_(std::move(finder)), attractor_(std::move(attractor)), options_(options) {}
+
+  // Disk c moves somewhere that covers its void and makes the faces near it less obtuse.
+  bool Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c, const MeshFace& face,
+                int obtuse, TuningRng& rng, RepairOutcome* out);
+  bool Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, TuningRng& rng,
+             RepairOutcome* out);
+  bool Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
+              TuningRng& rng, RepairOutcome* out);
+  // Whether the stored point x may take disk `moving`'s centre (or a new one, moving = -1):
+  // in D, not on the mesh's vertices or constraints, in no other disk.
+  bool Placeable(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
+                 int32_t moving) const;
+  // Whether a disk centred at the local point x (frame of void_) covers void_.
+  bool CoversVoid(const Packing& packing, Point2 x) const;
+  // The reach of the faces a change at distance d from a point may alter.
+  double FaceReach(const Packing& packing, double d) const;
+
+  VoidCornerFinder finder_;
+  NeighborAttractorEjection attractor_;
+  ObtuseRepairOptions options_;
+  LocalVoid void_;  // scratch
+  mutable std::vector<int32_t> vertices_;
+  std::vector<std::pair<int32_t, Point2>> undo_;  // scratch
+  std::vector<int32_t> added_;
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_NONOBTUSE_OBTUSE_REPAIR_H_
