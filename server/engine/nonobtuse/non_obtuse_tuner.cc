@@ -308,7 +308,9 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
       });
       if (corner < 0) continue;
       --since_check;
-      const RepairOutcome outcome = s.repair.Repair(packing, s.mesh, face, corner, s.rng);
+      // Later passes are left with the stubborn triangles: more effort on each.
+      const int effort = static_cast<int>(std::min<int64_t>(8, 1 + progress_.passes / 2));
+      const RepairOutcome outcome = s.repair.Repair(packing, s.mesh, face, corner, effort, s.rng);
       progress_ += outcome.attempt;
       progress_.obtuse_count += outcome.obtuse_change;
       switch (outcome.kind) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "server/engine/base/status_macros.h"
 #include "server/engine/geometry/obtuse.h"
@@ -98,7 +99,8 @@ bool ObtuseRepair::CoversVoid(const Packing& packing, Point2 x) const {
 }
 
 bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c,
-                            const MeshFace& face, int obtuse, TuningRng& rng, RepairOutcome* out) {
+                            const MeshFace& face, int obtuse, int effort, TuningRng& rng,
+                            RepairOutcome* out) {
   if (packing.pinned(c) || !mesh.Mobile(c)) return false;
   const int32_t single[1] = {c};
   finder_.Find(packing, single, &void_);
@@ -113,6 +115,8 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
   const auto local = [&](int k) { return face.corner[k] + shift; };
 
   std::vector<Point2> candidates;
+  // Whether c at y makes the targeted angle at most 90 degrees (the others staying).
+  std::function<bool(Point2)> fixes;
   if (kc == obtuse) {
     // Out of the circle on the opposite edge: there the angle at c is at most 90 degrees.
     const Point2 a = local((kc + 1) % 3), b = local((kc + 2) % 3);
@@ -120,6 +124,7 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
     const double radius = Distance(a, b) / 2;
     const Vector2 u = Unit(pc - m);
     for (const double push : kPushes) candidates.push_back(m + (radius * (1 + push)) * u);
+    fixes = [=](Point2 y) { return SquaredDistance(y, m) > radius * radius; };
   } else {
     // c is an end of the edge opposite the obtuse corner o: slide c until the angle at o is
     // acute, i.e. c - o has a positive component along the other edge from o.
@@ -130,14 +135,17 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
     for (const double push : kPushes) {
       candidates.push_back(pc + (push * Distance(pc, o) - along) * w);
     }
+    fixes = [=](Point2 y) { return Dot(y - o, w) > 0; };
   }
-  // Then positions that still cover c's void, uniform in the region that does (sifted disks).
+  // Then positions that still cover c's void, uniform in the region that does (sifted disks),
+  // kept when they mend the targeted angle; more of them on later passes (`effort`).
   Box2 box;
   const double r = packing.max_radius();
   if (!void_.corners.empty() && DiskIntersectionBox(void_.corners, r * kCoverShrink, &box)) {
-    for (int k = 0; k < options_.relocation_samples; ++k) {
-      candidates.push_back(
-          {UniformReal(rng, box.lo.x, box.hi.x), UniformReal(rng, box.lo.y, box.hi.y)});
+    const int draws = options_.relocation_samples * effort;
+    for (int k = 0; k < draws; ++k) {
+      const Point2 y{UniformReal(rng, box.lo.x, box.hi.x), UniformReal(rng, box.lo.y, box.hi.y)};
+      if (fixes(y) && CoversVoid(packing, y)) candidates.push_back(y);
     }
   }
 
@@ -319,16 +327,20 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
 }
 
 RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
-                                   int obtuse, TuningRng& rng) {
+                                   int obtuse, int effort, TuningRng& rng) {
   RepairOutcome out;
   const int32_t c = face.vertex[obtuse];
-  if (Relocate(packing, mesh, c, face, obtuse, rng, &out)) return out;
+  if (Relocate(packing, mesh, c, face, obtuse, effort, rng, &out)) return out;
   for (int k = 1; k < 3; ++k) {
     const int32_t v = face.vertex[(obtuse + k) % 3];
-    if (Relocate(packing, mesh, v, face, obtuse, rng, &out)) return out;
+    if (Relocate(packing, mesh, v, face, obtuse, effort, rng, &out)) return out;
   }
   if (Eject(packing, mesh, c, rng, &out)) return out;
   if (Inject(packing, mesh, face, obtuse, rng, &out)) return out;
+  // Last, the other vertices' ejection: it costs a disk, and the angle at c may go with it.
+  for (int k = 1; k < 3; ++k) {
+    if (Eject(packing, mesh, face.vertex[(obtuse + k) % 3], rng, &out)) return out;
+  }
   return out;
 }
 

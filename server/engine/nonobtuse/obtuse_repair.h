@@ -54,9 +54,9 @@ struct RepairOutcome {
 };
 
 struct ObtuseRepairOptions {
-  // Positions sampled in the region that covers a vertex's void, after the pushes out of the
-  // opposite edge's circle.
-  int relocation_samples = 8;
+  // Positions drawn in the region that covers a vertex's void, after the pushes out of the
+  // opposite edge's circle (those that mend the angle are tried), times the effort.
+  int relocation_samples = 16;
   // An injection that would need more new disks than this is undone.
   int max_new_disks = 32;
 };
@@ -68,10 +68,10 @@ class ObtuseRepair {
                                              const ObtuseRepairOptions& options = {});
 
   // Tries the operations in order on the obtuse face `face` of `mesh` (corner `obtuse` obtuse)
-  // until one is kept. The packing must be conflict-free and maximal and `mesh` its live mesh;
-  // both stay so.
+  // until one is kept; `effort` >= 1 multiplies the relocation samples. The packing must be
+  // conflict-free and maximal and `mesh` its live mesh; both stay so.
   RepairOutcome Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
-                       TuningRng& rng);
+                       int effort, TuningRng& rng);
 
   // The obtuse faces with a vertex within `reach` of x (stored position).
   ObtuseTally TallyNear(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
@@ -84,7 +84,7 @@ class ObtuseRepair {
 
   // Disk c moves somewhere that covers its void and makes the faces near it less obtuse.
   bool Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c, const MeshFace& face,
-                int obtuse, TuningRng& rng, RepairOutcome* out);
+                int obtuse, int effort, TuningRng& rng, RepairOutcome* out);
   bool Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, TuningRng& rng,
              RepairOutcome* out);
   bool Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
