@@ -4,6 +4,7 @@
 #include <cairo.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -406,6 +407,58 @@ bool RenderHistogram(const PlotText& text, double lo, double hi, const std::vect
   }
   cairo_set_source_rgb(cr, 0.25, 0.45, 0.75);
   cairo_fill(cr);
+  frame.Draw(cr, text, canvas.width);
+  return drawing.Finish(error);
+}
+
+bool RenderHistogramComparison(const PlotText& text, double lo, double hi,
+                               const std::vector<int64_t>& before, const std::string& before_label,
+                               const std::vector<int64_t>& after, const std::string& after_label,
+                               double mark, const Canvas& canvas, std::string* error) {
+  if (!CheckCanvas(canvas, error)) return false;
+  if (before.empty() || before.size() != after.size() || !(hi > lo)) {
+    *error = "the two histograms are empty or have different bins";
+    return false;
+  }
+  int64_t top = 0;
+  for (size_t i = 0; i < before.size(); ++i) top = std::max({top, before[i], after[i]});
+  Drawing drawing(canvas);
+  cairo_t* cr = drawing.cr();
+  const PlotFrame frame(canvas, lo, hi, 0, top > 0 ? 1.05 * static_cast<double>(top) : 1);
+  const double width = (hi - lo) / static_cast<double>(before.size());
+  const auto bars = [&](const std::vector<int64_t>& counts) {
+    for (size_t i = 0; i < counts.size(); ++i) {
+      if (counts[i] == 0) continue;
+      const double x0 = frame.X(lo + i * width), x1 = frame.X(lo + (i + 1) * width);
+      const double y = frame.Y(static_cast<double>(counts[i]));
+      cairo_rectangle(cr, x0, y, std::max(x1 - x0, 0.5), frame.bottom - y);
+    }
+    cairo_fill(cr);
+  };
+  cairo_set_source_rgb(cr, 0.72, 0.72, 0.72);
+  bars(before);
+  cairo_set_source_rgba(cr, 0.2, 0.4, 0.8, 0.75);
+  bars(after);
+  if (mark > lo && mark < hi) {
+    cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
+    cairo_set_line_width(cr, 1.5);
+    cairo_move_to(cr, frame.X(mark), frame.top);
+    cairo_line_to(cr, frame.X(mark), frame.bottom);
+    cairo_stroke(cr);
+  }
+  // The legend, top right.
+  const double lx = frame.right - 230, ly = frame.top + 10;
+  const std::pair<const std::string*, std::array<double, 3>> entries[] = {
+      {&before_label, {0.72, 0.72, 0.72}}, {&after_label, {0.2, 0.4, 0.8}}};
+  for (int k = 0; k < 2; ++k) {
+    const auto& [label, rgb] = entries[k];
+    cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
+    cairo_rectangle(cr, lx, ly + 18 * k, 12, 12);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_move_to(cr, lx + 18, ly + 18 * k + 11);
+    cairo_show_text(cr, label->c_str());
+  }
   frame.Draw(cr, text, canvas.width);
   return drawing.Finish(error);
 }

@@ -69,6 +69,14 @@ struct PlotText {
 bool RenderHistogram(const PlotText& text, double lo, double hi, const std::vector<int64_t>& counts,
                      const Canvas& canvas, std::string* error);
 
+// Two histograms over the same bins of [lo, hi) in one frame, as the paper's Figure 11 shows a
+// mesh's angles before and after tuning: `before` as grey bars, `after` as blue bars over them,
+// a red line at `mark` when it lies inside (90 degrees), and a legend naming them.
+bool RenderHistogramComparison(const PlotText& text, double lo, double hi,
+                               const std::vector<int64_t>& before, const std::string& before_label,
+                               const std::vector<int64_t>& after, const std::string& after_label,
+                               double mark, const Canvas& canvas, std::string* error);
+
 // y against x as a polyline with axes; a dashed horizontal line at `reference_y` when it is
 // finite (g = 1, for instance). Non-finite points are skipped.
 bool RenderLinePlot(const PlotText& text, const std::vector<double>& x,

@@ -12,11 +12,13 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <vector>
 
 #include "client/args.h"
 #include "client/commands/commands.h"
 #include "client/interrupt_watcher.h"
 #include "client/output.h"
+#include "client/render.h"
 
 namespace disktune::cli {
 namespace {
@@ -34,6 +36,10 @@ const char* StopReasonText(v1::StopReason reason) {
       return "saturated (no phase makes progress towards the target any more)";
     case v1::STOP_REASON_BUDGET_EXHAUSTED:
       return "budget used up (--max-ops, --max-changes or --max-seconds)";
+    case v1::STOP_REASON_NON_OBTUSE:
+      return "non-obtuse (no mesh angle above 90 degrees)";
+    case v1::STOP_REASON_OBTUSE_LEFT:
+      return "obtuse triangles left that no operation could mend (see why)";
     default:
       return "unknown";
   }
@@ -83,6 +89,81 @@ void DrawTuneProgress(const v1::TuneProgress& p, double start_density, double ta
                static_cast<long long>(p.disk_count()), static_cast<long long>(p.attempts()), rate,
                p.elapsed_seconds());
   std::fflush(stderr);
+}
+
+// The live progress bar of non-obtuse tuning: obtuse triangles mended of those at the start.
+void DrawNonObtuseProgress(const v1::TuneProgress& p, int64_t start_obtuse) {
+  constexpr int kWidth = 20;
+  const v1::NonObtuseProgress& n = p.non_obtuse();
+  const double fraction =
+      start_obtuse > 0
+          ? std::clamp(1.0 - static_cast<double>(n.obtuse_count()) / start_obtuse, 0.0, 1.0)
+          : 1.0;
+  const int filled = static_cast<int>(std::lround(fraction * kWidth));
+  const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '-');
+  std::fprintf(stderr,
+               "\r\033[K[%s] non-obtuse  obtuse %lld -> 0  max angle %.2f  %lld disks  "
+               "%lld relocated, %lld ejected, %lld injected  %.1f s",
+               bar.c_str(), static_cast<long long>(n.obtuse_count()), n.max_angle_deg(),
+               static_cast<long long>(p.disk_count()), static_cast<long long>(n.relocations()),
+               static_cast<long long>(n.ejections()), static_cast<long long>(n.injections()),
+               p.elapsed_seconds());
+  std::fflush(stderr);
+}
+
+void PrintNonObtuseSummary(const v1::TuneProgress& p) {
+  const v1::NonObtuseProgress& n = p.non_obtuse();
+  const v1::MeshQuality& a = n.initial_quality();
+  const v1::MeshQuality& b = n.quality();
+  PrintField("stopped", StopReasonText(p.stop_reason()));
+  if (!p.stop_detail().empty()) PrintField("why", p.stop_detail());
+  PrintField(
+      "obtuse triangles",
+      Format("%lld -> %lld (of %lld)", static_cast<long long>(a.obtuse_count()),
+             static_cast<long long>(b.obtuse_count()), static_cast<long long>(b.triangle_count())));
+  PrintField("angles", Format("[%.2f, %.2f] -> [%.2f, %.2f] degrees", a.min_angle_deg(),
+                              a.max_angle_deg(), b.min_angle_deg(), b.max_angle_deg()));
+  PrintField("L_min", Format("%.3f -> %.3f", a.l_min(), b.l_min()));
+  const double change =
+      a.vertex_count() > 0
+          ? 100.0 * static_cast<double>(b.vertex_count() - a.vertex_count()) / a.vertex_count()
+          : 0;
+  PrintField("vertices", Format("%lld -> %lld (%+.2f%%)", static_cast<long long>(a.vertex_count()),
+                                static_cast<long long>(b.vertex_count()), change));
+  PrintField("operations",
+             Format("%lld relocations, %lld ejections, %lld injections in %lld passes (%lld "
+                    "attempts; %lld disks injected, %lld ejected, %lld moved)",
+                    static_cast<long long>(n.relocations()), static_cast<long long>(n.ejections()),
+                    static_cast<long long>(n.injections()), static_cast<long long>(n.passes()),
+                    static_cast<long long>(p.attempts()), static_cast<long long>(p.injected()),
+                    static_cast<long long>(p.ejected()), static_cast<long long>(p.moved())));
+  PrintField("tuned in", Format("%.3f s", p.elapsed_seconds()));
+  PrintStats(p.stats());
+}
+
+// The angle histograms before and after, in one picture (the paper's Figure 11).
+bool WriteAnglesPicture(const v1::TuneProgress& p, const std::string& path, std::string* error) {
+  Canvas canvas;
+  if (!ImageFormatForPath(path, &canvas.format)) {
+    *error = "--angles-out must name a .svg or .png file, got \"" + path + "\"";
+    return false;
+  }
+  canvas.path = path;
+  canvas.width = 800;
+  canvas.height = 500;
+  const v1::MeshQuality& a = p.non_obtuse().initial_quality();
+  const v1::MeshQuality& b = p.non_obtuse().quality();
+  const std::vector<int64_t> before(a.angle_histogram().counts().begin(),
+                                    a.angle_histogram().counts().end());
+  const std::vector<int64_t> after(b.angle_histogram().counts().begin(),
+                                   b.angle_histogram().counts().end());
+  return RenderHistogramComparison(
+      {Format("triangle angles before and after non-obtuse tuning (max %.2f -> %.2f deg)",
+              a.max_angle_deg(), b.max_angle_deg()),
+       "angle (degrees)", "angles"},
+      a.angle_histogram().lo(), a.angle_histogram().hi(), before,
+      Format("initial: %lld obtuse", static_cast<long long>(a.obtuse_count())), after,
+      Format("tuned: %lld obtuse", static_cast<long long>(b.obtuse_count())), 90, canvas, error);
 }
 
 void PrintTuneSummary(const v1::TuneProgress& p, double target) {
@@ -135,8 +216,13 @@ class TuneCommand final : public Command {
     AddNameArgument(c, &name_);
     c->add_option("--target", target_text_,
                   "target density (area fraction) in [0.30229989403903630, "
-                  "0.90689968211710892]; MPS gives about 0.547")
-        ->required();
+                  "0.90689968211710892]; MPS gives about 0.547");
+    c->add_flag("--non-obtuse", non_obtuse_,
+                "instead of a density: tune until the mesh has no obtuse triangle (relocation, "
+                "ejection, injection; paper section 6.1); polygons must be boundary-conforming");
+    c->add_option("--angles-out", angles_out_,
+                  "with --non-obtuse: write the angle histograms before and after to this .svg or "
+                  ".png (the paper's Figure 11)");
     c->add_option("--phase", phase_,
                   "auto (default: the least aggressive phase that progresses), or one of "
                   "inject_void_diameter, inject_neighbor_repeller, inject_crystal_growth, "
@@ -152,8 +238,11 @@ class TuneCommand final : public Command {
         "(--json: the final TuneProgress message). Exit 0 when the target was reached, the\n"
         "phases saturated or a budget ran out; 1 when the call failed. Ctrl-C cancels the\n"
         "tune, prints the revision the session was left at (valid) and exits 130.\n"
+        "--non-obtuse tunes for a mesh without obtuse triangles instead (no --target, no\n"
+        "--phase); it ends non-obtuse, or says which triangles are left and why.\n"
         "Examples:\n"
         "  disktune tune my-session --target 0.75\n"
+        "  disktune tune my-session --non-obtuse --angles-out angles.svg\n"
         "  disktune tune my-session --target 0.35 --max-seconds 30 --json\n");
   }
 
@@ -163,8 +252,17 @@ class TuneCommand final : public Command {
   int Run(Client& client, const GlobalOptions& global) override {
     v1::TuneRequest request;
     request.set_name(SessionName(name_));
-    request.set_target_density(ParseDouble(target_text_, "--target"));
-    request.set_phase(ParsePhaseName(phase_));
+    if (non_obtuse_) {
+      if (!target_text_.empty() || phase_ != "auto") {
+        throw UsageError{"--non-obtuse takes no --target and no --phase"};
+      }
+      request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+    } else {
+      if (target_text_.empty()) throw UsageError{"give --target DENSITY or --non-obtuse"};
+      if (!angles_out_.empty()) throw UsageError{"--angles-out needs --non-obtuse"};
+      request.set_target_density(ParseDouble(target_text_, "--target"));
+      request.set_phase(ParsePhaseName(phase_));
+    }
     request.set_max_attempts(max_ops_);
     request.set_max_changes(max_changes_);
     request.set_max_seconds(max_seconds_);
@@ -172,10 +270,11 @@ class TuneCommand final : public Command {
   }
 
  private:
-  static int RunTune(Client& client, const v1::TuneRequest& request, bool json) {
+  int RunTune(Client& client, const v1::TuneRequest& request, bool json) const {
     const bool tty = isatty(STDERR_FILENO) != 0;
     double start_density = request.target_density();
-    if (tty) {
+    int64_t start_obtuse = -1;
+    if (tty && !non_obtuse_) {
       // Only for the bar's left end; cached by the server, so cheap.
       v1::GetStatsRequest stats_request;
       stats_request.set_name(request.name());
@@ -197,7 +296,12 @@ class TuneCommand final : public Command {
       v1::TuneProgress message;
       while (reader->Read(&message)) {
         done = message.done();
-        if (tty && !done) DrawTuneProgress(message, start_density, request.target_density());
+        if (tty && !done && non_obtuse_) {
+          if (start_obtuse < 0) start_obtuse = message.non_obtuse().obtuse_count();
+          DrawNonObtuseProgress(message, start_obtuse);
+        } else if (tty && !done) {
+          DrawTuneProgress(message, start_density, request.target_density());
+        }
         last = message;
       }
       status = reader->Finish();
@@ -223,8 +327,18 @@ class TuneCommand final : public Command {
     }
     if (json) {
       std::cout << ToJson(last);
+    } else if (non_obtuse_) {
+      PrintNonObtuseSummary(last);
     } else {
       PrintTuneSummary(last, request.target_density());
+    }
+    if (!angles_out_.empty()) {
+      std::string error;
+      if (!WriteAnglesPicture(last, angles_out_, &error)) {
+        std::cerr << "error: the angle picture was not written: " << error << "\n";
+        return kExitRpcFailure;
+      }
+      std::cerr << "wrote the angle histograms before and after to " << angles_out_ << "\n";
     }
     return 0;
   }
@@ -235,6 +349,8 @@ class TuneCommand final : public Command {
   int64_t max_ops_ = 0;
   int64_t max_changes_ = 0;
   double max_seconds_ = 0;
+  bool non_obtuse_ = false;
+  std::string angles_out_;
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "server/engine/base/status_macros.h"
 #include "server/engine/tuning/tuning_phase.h"
 #include "server/service/status_util.h"
 
@@ -245,6 +246,34 @@ absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Do
       absl::StrCat(path, " is required: set uniform, linear, radial or grid"));
 }
 
+namespace {
+
+// The budgets every Tune objective shares.
+absl::Status BudgetsFromProto(const v1::TuneRequest& request, int64_t* max_attempts,
+                              int64_t* max_changes, std::chrono::nanoseconds* max_duration) {
+  if (request.max_attempts() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_attempts must be >= 0 (0 means no budget), got ", request.max_attempts()));
+  }
+  if (request.max_changes() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_changes must be >= 0 (0 means no budget), got ", request.max_changes()));
+  }
+  const double seconds = request.max_seconds();
+  if (!(seconds >= 0 && seconds <= kMaxTuneSeconds)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("max_seconds must be in [0, %.0f] seconds (0 means no budget), got %.17g",
+                        kMaxTuneSeconds, seconds));
+  }
+  *max_attempts = request.max_attempts();
+  *max_changes = request.max_changes();
+  *max_duration =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request) {
   TuningOptions options;
   const double target = request.target_density();
@@ -261,24 +290,40 @@ absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& requ
     if (!phase.ok()) return phase.status();
     options.phase = *phase;
   }
-  if (request.max_attempts() < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "max_attempts must be >= 0 (0 means no budget), got ", request.max_attempts()));
+  RETURN_IF_ERROR(BudgetsFromProto(request, &options.max_attempts, &options.max_changes,
+                                   &options.max_duration));
+  return options;
+}
+
+absl::StatusOr<bool> NonObtuseObjective(const v1::TuneRequest& request) {
+  switch (request.objective()) {
+    case v1::TUNE_OBJECTIVE_UNSPECIFIED:
+    case v1::TUNE_OBJECTIVE_DENSITY:
+      return false;
+    case v1::TUNE_OBJECTIVE_NON_OBTUSE:
+      return true;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "objective must be TUNE_OBJECTIVE_DENSITY or TUNE_OBJECTIVE_NON_OBTUSE, got ",
+          static_cast<int>(request.objective())));
   }
-  if (request.max_changes() < 0) {
+}
+
+absl::StatusOr<NonObtuseOptions> NonObtuseOptionsFromProto(const v1::TuneRequest& request) {
+  if (request.target_density() != 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "target_density must be unset (0) with TUNE_OBJECTIVE_NON_OBTUSE, which tunes for a mesh "
+        "without obtuse triangles, not for a density; got %.17g",
+        request.target_density()));
+  }
+  if (request.phase() != v1::TUNE_PHASE_UNSPECIFIED) {
     return absl::InvalidArgumentError(
-        absl::StrCat("max_changes must be >= 0 (0 means no budget), got ", request.max_changes()));
+        "phase must be TUNE_PHASE_UNSPECIFIED with TUNE_OBJECTIVE_NON_OBTUSE (it runs relocation, "
+        "ejection and injection in the paper's order)");
   }
-  const double seconds = request.max_seconds();
-  if (!(seconds >= 0 && seconds <= kMaxTuneSeconds)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("max_seconds must be in [0, %.0f] seconds (0 means no budget), got %.17g",
-                        kMaxTuneSeconds, seconds));
-  }
-  options.max_attempts = request.max_attempts();
-  options.max_changes = request.max_changes();
-  options.max_duration =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds));
+  NonObtuseOptions options;
+  RETURN_IF_ERROR(BudgetsFromProto(request, &options.max_attempts, &options.max_changes,
+                                   &options.max_duration));
   return options;
 }
 
@@ -354,6 +399,58 @@ void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::T
   out->set_density(progress.density);
   out->set_elapsed_seconds(progress.elapsed_seconds);
   out->set_revision(revision);
+}
+
+v1::StopReason StopReasonToProto(NonObtuseStop stop) {
+  switch (stop) {
+    case NonObtuseStop::kNonObtuse:
+      return v1::STOP_REASON_NON_OBTUSE;
+    case NonObtuseStop::kObtuseLeft:
+      return v1::STOP_REASON_OBTUSE_LEFT;
+    case NonObtuseStop::kBudgetExhausted:
+      return v1::STOP_REASON_BUDGET_EXHAUSTED;
+    case NonObtuseStop::kCancelled:
+    case NonObtuseStop::kDeadlineExceeded:
+      break;
+  }
+  return v1::STOP_REASON_UNSPECIFIED;
+}
+
+void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revision,
+                              v1::TuneProgress* out) {
+  out->set_phase(v1::TUNE_PHASE_NON_OBTUSE);
+  out->set_attempts(progress.attempts);
+  out->set_applied(progress.applied);
+  out->set_injected(progress.injected);
+  out->set_ejected(progress.ejected);
+  out->set_moved(progress.moved);
+  out->set_disk_count(progress.disk_count);
+  out->set_density(progress.density);
+  out->set_elapsed_seconds(progress.elapsed_seconds);
+  out->set_revision(revision);
+  v1::NonObtuseProgress* n = out->mutable_non_obtuse();
+  n->set_obtuse_count(progress.obtuse_count);
+  n->set_max_angle_deg(progress.max_angle_deg);
+  n->set_relocations(progress.relocations);
+  n->set_ejections(progress.ejections);
+  n->set_injections(progress.injections);
+  n->set_passes(progress.passes);
+}
+
+void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision,
+                            v1::TuneProgress* out) {
+  NonObtuseProgressToProto(result.progress, revision, out);
+  out->set_stop_reason(StopReasonToProto(result.stop));
+  out->set_stop_detail(result.reason);
+  v1::NonObtuseProgress* n = out->mutable_non_obtuse();
+  MeshQualityToProto(result.initial_quality, n->mutable_initial_quality());
+  MeshQualityToProto(result.final_quality, n->mutable_quality());
+  for (const ObtuseTriangle& t : result.obtuse_left) {
+    for (const Point2& p : t.corner) {
+      n->add_obtuse_left_xy(p.x);
+      n->add_obtuse_left_xy(p.y);
+    }
+  }
 }
 
 }  // namespace disktune

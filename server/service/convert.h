@@ -15,6 +15,7 @@
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/engine/packing/packing_stats.h"
 #include "server/engine/tuning/density_tuner.h"
 
@@ -42,6 +43,12 @@ inline constexpr double kMaxTuneSeconds = 365.0 * 24 * 3600;
 // [kSparsestDensity, kDensestDensity], a phase outside the enum, negative
 // budgets, or max_seconds not finite or over kMaxTuneSeconds.
 absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request);
+// Whether a Tune request asks for non-obtuse tuning (TUNE_OBJECTIVE_NON_OBTUSE); INVALID_ARGUMENT
+// for an objective outside the enum.
+absl::StatusOr<bool> NonObtuseObjective(const v1::TuneRequest& request);
+// The non-obtuse tuner's options for a Tune request with TUNE_OBJECTIVE_NON_OBTUSE (all but the
+// seed): INVALID_ARGUMENT for a target_density or a phase given, or budgets as above.
+absl::StatusOr<NonObtuseOptions> NonObtuseOptionsFromProto(const v1::TuneRequest& request);
 
 void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
                   v1::PackingStats* out);
@@ -60,6 +67,13 @@ v1::StopReason StopReasonToProto(TuningStop stop);
 
 // A Tune's progress at `revision` (its stats and stop reason are the caller's).
 void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out);
+
+// The same for non-obtuse tuning, and the final message's stop reason, detail, mesh figures and
+// the triangles left.
+v1::StopReason StopReasonToProto(NonObtuseStop stop);
+void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revision,
+                              v1::TuneProgress* out);
+void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision, v1::TuneProgress* out);
 
 }  // namespace disktune
 

@@ -444,7 +444,14 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
 absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
                                         const v1::TuneRequest& request,
                                         grpc::ServerWriter<v1::TuneProgress>* writer) {
-  ASSIGN_OR_RETURN(TuningOptions options, TuningOptionsFromProto(request));
+  ASSIGN_OR_RETURN(const bool non_obtuse, NonObtuseObjective(request));
+  std::optional<TuningOptions> density_options;
+  std::optional<NonObtuseOptions> mesh_options;
+  if (non_obtuse) {
+    ASSIGN_OR_RETURN(mesh_options, NonObtuseOptionsFromProto(request));
+  } else {
+    ASSIGN_OR_RETURN(density_options, TuningOptionsFromProto(request));
+  }
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name(), &id));
   if (!entry->TryStartTuning()) {
@@ -464,49 +471,73 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
 
   const CallControl call(context, &aborting_);
-  std::optional<DensityTuner> tuner;
+  std::optional<DensityTuneWork> density;
+  std::optional<NonObtuseTuneWork> mesh;
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
     const std::shared_lock<SessionMutex> lock(entry->mutex());
+    const Packing& packing = entry->packing();
     // Reserved before the tuner allocates; the session's own share is re-sized at the end.
-    ASSIGN_OR_RETURN(
-        memory, budget_.Reserve(EstimateTunePeakBytes(entry->packing(), options.target_density),
-                                absl::StrCat("a Tune of ", request.name())));
+    // Non-obtuse tuning holds a live triangulation and builds the mesh at its start and end:
+    // about two meshes' worth (not measured separately).
+    const double estimate = non_obtuse
+                                ? 2 * EstimateMeshPeakBytes(packing)
+                                : EstimateTunePeakBytes(packing, density_options->target_density);
+    ASSIGN_OR_RETURN(memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name())));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
-    options.seed =
+    const uint64_t seed =
         SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
-    absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
-    if (!created.ok()) return created.status();
-    tuner.emplace(*std::move(created));
+    if (non_obtuse) {
+      mesh_options->seed = seed;
+      absl::StatusOr<NonObtuseTuner> created =
+          NonObtuseTuner::Create(packing, *mesh_options, call.control());
+      if (!created.ok()) return call.Explain(created.status());
+      mesh.emplace(*std::move(created));
+    } else {
+      density_options->seed = seed;
+      absl::StatusOr<DensityTuner> created = DensityTuner::Create(packing, *density_options);
+      if (!created.ok()) return created.status();
+      density.emplace(*std::move(created));
+    }
     entry->count_tune_started();
   }
 
+  TuneWork& work = non_obtuse ? static_cast<TuneWork&>(*mesh) : *density;
   absl::StatusOr<DrivenTune> driven =
-      DriveTune(*entry, *tuner, revision, call, *context,
-                [writer](const TuningProgress& progress, int64_t at) {
-                  v1::TuneProgress message;
-                  TuneProgressToProto(progress, at, &message);
-                  return writer->Write(message);
-                });
-  // The tuner's work (void and corner buffers) is freed here, not at the next create.
-  tuner.reset();
+      DriveTune(*entry, work, revision, call, *context, [&](int64_t at) {
+        v1::TuneProgress message;
+        if (non_obtuse) {
+          NonObtuseProgressToProto(mesh->progress(), at, &message);
+        } else {
+          TuneProgressToProto(density->progress(), at, &message);
+        }
+        return writer->Write(message);
+      });
+  v1::TuneProgress last;
+  if (driven.ok()) {
+    if (non_obtuse) {
+      NonObtuseResultToProto(mesh->result(), driven->revision, &last);
+    } else {
+      TuneProgressToProto(density->result().progress, driven->revision, &last);
+      last.set_stop_reason(StopReasonToProto(density->result().stop));
+    }
+  }
+  // The tuner's work (void and corner buffers, the live mesh) is freed here, not at the next
+  // create.
+  density.reset();
+  mesh.reset();
   ReleaseFreedMemory();
   {
     const std::unique_lock<SessionMutex> lock(entry->mutex());
     entry->UpdateMemory();
   }
   if (!driven.ok()) return driven.status();
-  const TuningResult& result = driven->result;
   revision = driven->revision;
-
-  v1::TuneProgress last;
-  TuneProgressToProto(result.progress, revision, &last);
   last.set_done(true);
-  last.set_stop_reason(StopReasonToProto(result.stop));
   {
     // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats,

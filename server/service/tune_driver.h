@@ -1,15 +1,19 @@
 // The protocol of a Tune on a held session: the tuner runs in time slices under the session's
 // exclusive lock, so readers in between see whole revisions; a tiled group is prepared under the
 // shared lock; each slice that changed the packing is a new revision; progress goes out at most
-// every kTuneProgressInterval. The handler validates, claims and converts around it.
+// every kTuneProgressInterval. The handler validates, claims and converts around it. One driver
+// serves every objective (density, non-obtuse) through TuneWork.
 #ifndef DISKTUNE_SERVER_SERVICE_TUNE_DRIVER_H_
 #define DISKTUNE_SERVER_SERVICE_TUNE_DRIVER_H_
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
+#include <utility>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
+#include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/engine/tuning/density_tuner.h"
 #include "server/service/call_control.h"
 #include "server/service/session_store.h"
@@ -21,20 +25,84 @@ inline constexpr std::chrono::milliseconds kTuneSlice{50};
 // Progress messages go out at most this often.
 inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
 
+// What a Tune runs, one sub-slice at a time.
+class TuneWork {
+ public:
+  virtual ~TuneWork() = default;
+  // Under the shared lock before each slice: work that only reads the packing (a density tune's
+  // tile group), for the next Step to write back; whether there was some.
+  virtual bool Prepare(const Packing& /*packing*/, const RunControl& /*control*/) { return false; }
+  virtual bool NextStepPrepares(const Packing& /*packing*/) const { return false; }
+  // One sub-slice under the exclusive lock: true once the work stopped. A slice end at once
+  // returns at the tuner's next check, a fixed number of attempts in: the work is cut at the same
+  // attempts whatever the timing, which keeps it deterministic.
+  virtual absl::StatusOr<bool> Step(Packing& packing, const RunControl& control) = 0;
+  virtual int64_t applied() const = 0;
+  // Once stopped: whether by a cancel or by the deadline.
+  virtual bool Cancelled() const = 0;
+  virtual bool DeadlineExceeded() const = 0;
+};
+
+class DensityTuneWork final : public TuneWork {
+ public:
+  explicit DensityTuneWork(DensityTuner tuner) : tuner_(std::move(tuner)) {}
+  bool Prepare(const Packing& packing, const RunControl& control) override {
+    return tuner_.PrepareTiledGroup(packing, control);
+  }
+  bool NextStepPrepares(const Packing& packing) const override {
+    return tuner_.NextStepIsTiledGroup(packing);
+  }
+  absl::StatusOr<bool> Step(Packing& packing, const RunControl& control) override {
+    result_ = tuner_.Run(packing, control, std::chrono::steady_clock::time_point::min());
+    return result_.has_value();
+  }
+  int64_t applied() const override { return tuner_.progress().applied; }
+  bool Cancelled() const override { return result_->stop == TuningStop::kCancelled; }
+  bool DeadlineExceeded() const override { return result_->stop == TuningStop::kDeadlineExceeded; }
+  const TuningProgress& progress() const { return tuner_.progress(); }
+  const TuningResult& result() const { return *result_; }
+
+ private:
+  DensityTuner tuner_;
+  std::optional<TuningResult> result_;
+};
+
+class NonObtuseTuneWork final : public TuneWork {
+ public:
+  explicit NonObtuseTuneWork(NonObtuseTuner tuner) : tuner_(std::move(tuner)) {}
+  absl::StatusOr<bool> Step(Packing& packing, const RunControl& control) override {
+    absl::StatusOr<std::optional<NonObtuseResult>> result =
+        tuner_.Run(packing, control, std::chrono::steady_clock::time_point::min());
+    if (!result.ok()) return result.status();
+    if (result->has_value()) result_ = std::move(*result);
+    return result_.has_value();
+  }
+  int64_t applied() const override { return tuner_.progress().applied; }
+  bool Cancelled() const override { return result_->stop == NonObtuseStop::kCancelled; }
+  bool DeadlineExceeded() const override {
+    return result_->stop == NonObtuseStop::kDeadlineExceeded;
+  }
+  const NonObtuseProgress& progress() const { return tuner_.progress(); }
+  const NonObtuseResult& result() const { return *result_; }
+
+ private:
+  NonObtuseTuner tuner_;
+  std::optional<NonObtuseResult> result_;
+};
+
 struct DrivenTune {
-  TuningResult result;
   int64_t revision = 0;  // the session's revision at the end
 };
 
-// Runs `tuner` on `entry`'s packing, which starts at `revision`, until it stops. The caller holds
-// the session's tuning claim (no other writer) and no lock. `report` gets the progress at a
-// revision and returns false when the client has gone. A stop by cancellation, deadline, the
-// server's shutdown or a gone client is an error status (CANCELLED, DEADLINE_EXCEEDED,
-// UNAVAILABLE) that says at which revision the session was left, valid.
-absl::StatusOr<DrivenTune> DriveTune(
-    SessionEntry& entry, DensityTuner& tuner, int64_t revision, const CallControl& call,
-    const grpc::ServerContext& context,
-    absl::FunctionRef<bool(const TuningProgress& progress, int64_t revision)> report);
+// Runs `work` on `entry`'s packing, which starts at `revision`, until it stops. The caller holds
+// the session's tuning claim (no other writer) and no lock. `report` is called with the revision
+// when progress is due and returns false when the client has gone. A stop by cancellation,
+// deadline, the server's shutdown or a gone client is an error status (CANCELLED,
+// DEADLINE_EXCEEDED, UNAVAILABLE) that says at which revision the session was left, valid; so is
+// an error of the work itself (its revision is kept).
+absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, TuneWork& work, int64_t revision,
+                                     const CallControl& call, const grpc::ServerContext& context,
+                                     absl::FunctionRef<bool(int64_t revision)> report);
 
 }  // namespace disktune
 

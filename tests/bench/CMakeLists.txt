@@ -41,3 +41,7 @@ target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark
 add_executable(nonobtuse_figures nonobtuse_figures.cc)
 target_link_libraries(nonobtuse_figures PRIVATE disktune_engine)
 target_compile_definitions(nonobtuse_figures PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+# Non-obtuse tuning of 10^4 to 10^6 torus disks, with one mesh of the same MPS as the baseline.
+add_executable(nonobtuse_bench nonobtuse_bench.cc)
+target_link_libraries(nonobtuse_bench PRIVATE disktune_engine benchmark::benchmark)

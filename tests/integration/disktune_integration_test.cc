@@ -371,6 +371,50 @@ TEST_F(DisktuneTest, ConformingPolygonMeshFollowsTheBoundaryAfterTune) {
   EXPECT_THAT(torus.err, HasSubstr("boundary_conforming needs a polygon domain"));
 }
 
+TEST_F(DisktuneTest, NonObtuseTuneEndsWithAMeshWithoutObtuseTrianglesOrSaysWhy) {
+  const RunResult create = Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.02",
+                                "--seed", "5", "--id", "acute"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  const RunResult before = Run({"mesh", "acute", "--json"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const double obtuse_before = JsonNumber(before.out, "obtuse_count");
+  EXPECT_GT(obtuse_before, 100);
+  const fs::path angles = Dir() / "angles.svg";
+  const RunResult tune =
+      Run({"tune", "acute", "--non-obtuse", "--angles-out", angles.string()});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("obtuse triangles:"));
+  EXPECT_THAT(tune.out, HasSubstr("relocations"));
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
+  EXPECT_THAT(ReadText(angles), HasSubstr("<svg"));
+  const RunResult after = Run({"mesh", "acute", "--json"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  const double obtuse_after = JsonNumber(after.out, "obtuse_count");
+  EXPECT_LT(obtuse_after, obtuse_before / 20);
+  if (obtuse_after == 0) {
+    EXPECT_THAT(tune.out, HasSubstr("non-obtuse (no mesh angle above 90 degrees)"));
+  } else {
+    EXPECT_THAT(tune.out, HasSubstr("why:"));
+  }
+  const fs::path picture = Dir() / "acute.svg";
+  const RunResult render = Run({"render", "acute", "--what", "mesh", "--out", picture.string()});
+  EXPECT_EQ(render.exit_code, 0) << render.err;
+
+  // A plain polygon is refused with the reason; --target and --non-obtuse do not go together.
+  const fs::path wkt = Dir() / "square.wkt";
+  WriteText(wkt, "POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))");
+  ASSERT_EQ(Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05", "--id", "plain"})
+                .exit_code,
+            0);
+  const RunResult plain = Run({"tune", "plain", "--non-obtuse"});
+  EXPECT_EQ(plain.exit_code, 1);
+  EXPECT_THAT(plain.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(plain.err, HasSubstr("boundary-conforming"));
+  const RunResult both = Run({"tune", "acute", "--non-obtuse", "--target", "0.6"});
+  EXPECT_EQ(both.exit_code, 2);
+}
+
 TEST_F(DisktuneTest, ListDeleteAndNotFound) {
   for (const char* id : {"list-a", "list-b", "list-c"}) {
     const RunResult r =

@@ -1,0 +1,189 @@
+// Non-obtuse tuning (paper section 6.1): every operation leaves the packing conflict-free and
+// maximal with pinned disks in place, the live mesh stays the Delaunay mesh of the centres, and
+// the tuner ends with no obtuse triangle or says which are left and why.
+#include "server/engine/nonobtuse/non_obtuse_tuner.h"
+
+#include <algorithm>
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "server/engine/geometry/obtuse.h"
+#include "server/engine/mesh/delaunay_mesh.h"
+#include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/nonobtuse/live_triangulation.h"
+#include "server/engine/nonobtuse/obtuse_repair.h"
+#include "server/engine/sampling/boundary_sampling.h"
+#include "tests/engine/packing_test_util.h"
+
+namespace disktune {
+namespace {
+
+bool Less(Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
+
+std::vector<Point2> SortedPinned(const Packing& packing) {
+  std::vector<Point2> out;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (packing.pinned(i)) out.push_back(packing.center(i));
+  }
+  std::sort(out.begin(), out.end(), Less);
+  return out;
+}
+
+int64_t LiveObtuse(const Packing& packing, const LiveTriangulation& mesh) {
+  int64_t count = 0;
+  mesh.ForEachFace(packing, [&](const MeshFace& f) { count += ObtuseCorner(f) >= 0 ? 1 : 0; });
+  return count;
+}
+
+int64_t MeshObtuse(const Packing& packing) {
+  const auto mesh = DelaunayMesh(packing);
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  const auto quality = ComputeMeshQuality(*mesh);
+  EXPECT_TRUE(quality.ok()) << quality.status();
+  return quality->obtuse_count;
+}
+
+struct Case {
+  std::string name;
+  Packing packing;
+};
+
+std::vector<Case> Cases(uint64_t seed) {
+  std::vector<Case> cases;
+  cases.push_back({"torus r = 0.025", Mps(Torus(), 0.025, seed)});
+  cases.push_back({"radial torus", RadialTorusMps(seed)});
+  const Domain l_shape = FromWktFile("l_shape_holes.wkt");
+  cases.push_back({"l_shape_holes r = 0.03",
+                   *SampleBoundaryConformingPacking(
+                       l_shape, *SizingFunction::Uniform(0.03)->BindTo(l_shape), seed)});
+  const Domain annulus = FromWktFile("annulus_notch.wkt");
+  cases.push_back(
+      {"annulus_notch radial",
+       *SampleBoundaryConformingPacking(
+           annulus, *SizingFunction::Radial({0.5, 0.5}, 0.02, 0.1, 0.02, 0.04)->BindTo(annulus),
+           seed)});
+  return cases;
+}
+
+// Each operation alone: conflict-free and maximal after every kept one, pinned disks in place,
+// and the live mesh's obtuse count that of the mesh built from scratch.
+TEST(ObtuseRepairTest, EveryOperationKeepsTheInvariantsAndTheLiveMesh) {
+  for (const uint64_t seed : {1u, 2u}) {
+    for (Case& c : Cases(seed)) {
+      SCOPED_TRACE(c.name + ", seed " + std::to_string(seed));
+      Packing& packing = c.packing;
+      const std::vector<Point2> pinned = SortedPinned(packing);
+      auto mesh = LiveTriangulation::Build(packing);
+      ASSERT_TRUE(mesh.ok()) << mesh.status();
+      auto repair = ObtuseRepair::Create(packing);
+      ASSERT_TRUE(repair.ok()) << repair.status();
+      TuningRng rng(seed);
+      const int64_t before = LiveObtuse(packing, *mesh);
+      ASSERT_EQ(before, MeshObtuse(packing));
+      int kept = 0;
+      for (int round = 0; round < 60; ++round) {
+        std::vector<MeshFace> faces;
+        mesh->ForEachFace(packing, [&](const MeshFace& f) {
+          if (ObtuseCorner(f) >= 0) faces.push_back(f);
+        });
+        if (faces.empty()) break;
+        const MeshFace face = faces[UniformIndex(rng, faces.size())];
+        const RepairOutcome outcome =
+            repair->Repair(packing, *mesh, face, ObtuseCorner(face), 1, rng);
+        if (!outcome.attempt.applied) continue;
+        ++kept;
+        ExpectValid(packing, c.name + " after a repair");
+        ASSERT_EQ(SortedPinned(packing), pinned);
+      }
+      EXPECT_GT(kept, 0);
+      EXPECT_EQ(LiveObtuse(packing, *mesh), MeshObtuse(packing));
+      EXPECT_LT(LiveObtuse(packing, *mesh), before);
+    }
+  }
+}
+
+TEST(NonObtuseTunerTest, TorusEndsNonObtuseOrNearlySoAndSaysWhy) {
+  for (const uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Packing packing = Mps(Torus(), 0.02, seed);
+    const int64_t initial_count = packing.size();
+    NonObtuseOptions options;
+    options.seed = seed;
+    auto tuner = NonObtuseTuner::Create(packing, options);
+    ASSERT_TRUE(tuner.ok()) << tuner.status();
+    auto result = tuner->RunToStop(packing, RunControl());
+    ASSERT_TRUE(result.ok()) << result.status();
+    ExpectValid(packing, "tuned");
+    const int64_t left = result->final_quality.obtuse_count;
+    EXPECT_EQ(left, MeshObtuse(packing));
+    EXPECT_EQ(static_cast<int64_t>(result->obtuse_left.size()), left);
+    EXPECT_EQ(result->stop == NonObtuseStop::kNonObtuse, left == 0);
+    EXPECT_EQ(result->reason.empty(), left == 0) << result->reason;
+    // At most a few triangles of the ~30% of MPS's are left, and few disks lost.
+    EXPECT_LT(left, result->initial_quality.obtuse_count / 50) << result->reason;
+    EXPECT_GE(packing.size(), initial_count * 0.91);
+    // A maximal, conflict-free uniform packing has no Delaunay angle under 30 degrees.
+    EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+    EXPECT_EQ(result->progress.disk_count, packing.size());
+    EXPECT_GT(result->progress.relocations, result->progress.ejections);
+  }
+}
+
+TEST(NonObtuseTunerTest, PinnedDisksStayAndForcedTrianglesAreExplained) {
+  // The comb's teeth end in 8-degree corners whose first pinned disks on either side form an
+  // obtuse triangle no tuning may change.
+  const Domain comb = FromWktFile("comb.wkt");
+  Packing packing =
+      *SampleBoundaryConformingPacking(comb, *SizingFunction::Uniform(0.02)->BindTo(comb), 4);
+  const std::vector<Point2> pinned = SortedPinned(packing);
+  auto tuner = NonObtuseTuner::Create(packing, {});
+  ASSERT_TRUE(tuner.ok()) << tuner.status();
+  auto result = tuner->RunToStop(packing, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status();
+  ExpectValid(packing, "tuned comb");
+  EXPECT_EQ(SortedPinned(packing), pinned);
+  EXPECT_LT(result->final_quality.obtuse_count, result->initial_quality.obtuse_count);
+  ASSERT_EQ(result->stop, NonObtuseStop::kObtuseLeft);
+  EXPECT_NE(result->reason.find("pinned"), std::string::npos) << result->reason;
+  EXPECT_FALSE(result->obtuse_left.empty());
+}
+
+TEST(NonObtuseTunerTest, BudgetsAndCancellationLeaveAValidPacking) {
+  Packing packing = Mps(Torus(), 0.03, 5);
+  NonObtuseOptions options;
+  options.max_attempts = 5;
+  auto tuner = NonObtuseTuner::Create(packing, options);
+  ASSERT_TRUE(tuner.ok()) << tuner.status();
+  auto result = tuner->RunToStop(packing, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->stop, NonObtuseStop::kBudgetExhausted);
+  EXPECT_EQ(result->progress.attempts, 5);
+  ExpectValid(packing, "after the budget");
+
+  std::atomic<bool> cancelled{true};
+  auto again = NonObtuseTuner::Create(packing, {});
+  ASSERT_TRUE(again.ok()) << again.status();
+  const RunControl control(RunControl::Clock::time_point::max(), &cancelled);
+  auto stopped = again->RunToStop(packing, control);
+  ASSERT_TRUE(stopped.ok()) << stopped.status();
+  EXPECT_EQ(stopped->stop, NonObtuseStop::kCancelled);
+  ExpectValid(packing, "after the cancel");
+}
+
+TEST(NonObtuseTunerTest, RefusesPolygonsWithoutPinnedDisksAndBadBudgets) {
+  const Domain l_shape = FromWktFile("l_shape_holes.wkt");
+  const Packing plain = Mps(l_shape, 0.03, 1);
+  const auto refused = NonObtuseTuner::Create(plain, {});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("boundary-conforming"), std::string::npos);
+  NonObtuseOptions negative;
+  negative.max_changes = -1;
+  EXPECT_EQ(NonObtuseTuner::Create(Mps(Torus(), 0.03, 1), negative).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace disktune
