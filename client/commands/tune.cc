@@ -258,7 +258,8 @@ class TuneCommand final : public Command {
       }
       request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
     } else {
-      if (target_text_.empty()) throw UsageError{"give --target DENSITY or --non-obtuse"};
+      if (target_text_.empty())
+        throw UsageError{"--target is required (a density), or give --non-obtuse"};
       if (!angles_out_.empty()) throw UsageError{"--angles-out needs --non-obtuse"};
       request.set_target_density(ParseDouble(target_text_, "--target"));
       request.set_phase(ParsePhaseName(phase_));

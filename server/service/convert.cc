@@ -388,8 +388,11 @@ void ReferenceComparisonToProto(const ReferenceComparison& comparison,
   }
 }
 
-void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out) {
-  out->set_phase(PhaseToProto(progress.phase));
+namespace {
+
+// What the progress of every Tune objective has.
+template <typename Progress>
+void CountersToProto(const Progress& progress, int64_t revision, v1::TuneProgress* out) {
   out->set_attempts(progress.attempts);
   out->set_applied(progress.applied);
   out->set_injected(progress.injected);
@@ -399,6 +402,13 @@ void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::T
   out->set_density(progress.density);
   out->set_elapsed_seconds(progress.elapsed_seconds);
   out->set_revision(revision);
+}
+
+}  // namespace
+
+void TuneProgressToProto(const TuningProgress& progress, int64_t revision, v1::TuneProgress* out) {
+  out->set_phase(PhaseToProto(progress.phase));
+  CountersToProto(progress, revision, out);
 }
 
 v1::StopReason StopReasonToProto(NonObtuseStop stop) {
@@ -419,15 +429,7 @@ v1::StopReason StopReasonToProto(NonObtuseStop stop) {
 void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revision,
                               v1::TuneProgress* out) {
   out->set_phase(v1::TUNE_PHASE_NON_OBTUSE);
-  out->set_attempts(progress.attempts);
-  out->set_applied(progress.applied);
-  out->set_injected(progress.injected);
-  out->set_ejected(progress.ejected);
-  out->set_moved(progress.moved);
-  out->set_disk_count(progress.disk_count);
-  out->set_density(progress.density);
-  out->set_elapsed_seconds(progress.elapsed_seconds);
-  out->set_revision(revision);
+  CountersToProto(progress, revision, out);
   v1::NonObtuseProgress* n = out->mutable_non_obtuse();
   n->set_obtuse_count(progress.obtuse_count);
   n->set_max_angle_deg(progress.max_angle_deg);

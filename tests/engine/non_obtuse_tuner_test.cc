@@ -20,17 +20,6 @@
 namespace disktune {
 namespace {
 
-bool Less(Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
-
-std::vector<Point2> SortedPinned(const Packing& packing) {
-  std::vector<Point2> out;
-  for (int32_t i = 0; i < packing.size(); ++i) {
-    if (packing.pinned(i)) out.push_back(packing.center(i));
-  }
-  std::sort(out.begin(), out.end(), Less);
-  return out;
-}
-
 int64_t LiveObtuse(const Packing& packing, const LiveTriangulation& mesh) {
   int64_t count = 0;
   mesh.ForEachFace(packing, [&](const MeshFace& f) { count += ObtuseCorner(f) >= 0 ? 1 : 0; });

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
@@ -51,6 +53,17 @@ inline Packing RadialTorusMps(uint64_t seed) {
   auto packing = SampleMaximalPoissonDisks(Torus(), RadialTorusSizing(), seed);
   EXPECT_TRUE(packing.ok()) << packing.status();
   return *std::move(packing);
+}
+
+// The pinned disks' centres, sorted: equal before and after a tuning that kept them in place.
+inline std::vector<Point2> SortedPinned(const Packing& packing) {
+  std::vector<Point2> out;
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (packing.pinned(i)) out.push_back(packing.center(i));
+  }
+  std::sort(out.begin(), out.end(),
+            [](Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  return out;
 }
 
 // Conflict-free and maximal by the verifier; `where` names the state in a failure.

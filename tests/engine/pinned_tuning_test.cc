@@ -15,17 +15,6 @@
 namespace disktune {
 namespace {
 
-bool Less(Point2 a, Point2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
-
-std::vector<Point2> SortedPinned(const Packing& packing) {
-  std::vector<Point2> out;
-  for (int32_t i = 0; i < packing.size(); ++i) {
-    if (packing.pinned(i)) out.push_back(packing.center(i));
-  }
-  std::sort(out.begin(), out.end(), Less);
-  return out;
-}
-
 Packing Conforming(const Domain& domain, const SizingFunction& sizing, uint64_t seed) {
   auto packing = SampleBoundaryConformingPacking(domain, sizing, seed);
   EXPECT_TRUE(packing.ok()) << packing.status();

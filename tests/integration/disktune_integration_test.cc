@@ -380,8 +380,7 @@ TEST_F(DisktuneTest, NonObtuseTuneEndsWithAMeshWithoutObtuseTrianglesOrSaysWhy) 
   const double obtuse_before = JsonNumber(before.out, "obtuse_count");
   EXPECT_GT(obtuse_before, 100);
   const fs::path angles = Dir() / "angles.svg";
-  const RunResult tune =
-      Run({"tune", "acute", "--non-obtuse", "--angles-out", angles.string()});
+  const RunResult tune = Run({"tune", "acute", "--non-obtuse", "--angles-out", angles.string()});
   ASSERT_EQ(tune.exit_code, 0) << tune.err;
   EXPECT_THAT(tune.out, HasSubstr("obtuse triangles:"));
   EXPECT_THAT(tune.out, HasSubstr("relocations"));
@@ -404,9 +403,9 @@ TEST_F(DisktuneTest, NonObtuseTuneEndsWithAMeshWithoutObtuseTrianglesOrSaysWhy) 
   // A plain polygon is refused with the reason; --target and --non-obtuse do not go together.
   const fs::path wkt = Dir() / "square.wkt";
   WriteText(wkt, "POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))");
-  ASSERT_EQ(Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05", "--id", "plain"})
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05", "--id", "plain"}).exit_code,
+      0);
   const RunResult plain = Run({"tune", "plain", "--non-obtuse"});
   EXPECT_EQ(plain.exit_code, 1);
   EXPECT_THAT(plain.err, HasSubstr("FAILED_PRECONDITION"));

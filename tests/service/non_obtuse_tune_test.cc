@@ -83,8 +83,7 @@ TEST(NonObtuseTuneTest, BadRequestsAreRefusedWithTheirCodes) {
   TestServer server;
   v1::Session torus, plain;
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.03, "t"), &torus).ok());
-  ASSERT_TRUE(
-      server.Create(WktRequest("POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))", 0.05), &plain).ok());
+  ASSERT_TRUE(server.Create(WktRequest("POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))", 0.05), &plain).ok());
   std::vector<v1::TuneProgress> messages;
   v1::TuneRequest with_target = NonObtuse(torus.name());
   with_target.set_target_density(0.6);

@@ -153,6 +153,24 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   }
 
  protected:
+  // Every centre, in spatial order, each from the face of the last one.
+  absl::Status InsertAll(const Packing& packing, const RunControl& control) {
+    handles_.resize(packing.size());
+    Face_handle hint;
+    int64_t count = 0;
+    for (const int32_t i : SortedOrder(packing)) {
+      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      const Point2 p = packing.center(i);
+      const size_t before = t_.number_of_vertices();
+      const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), hint);
+      if (t_.number_of_vertices() == before) return CoincidentError();
+      v->info() = i;
+      handles_[i] = v;
+      hint = v->face();
+    }
+    return absl::OkStatus();
+  }
+
   // The face as a MeshFace; false when it is not a face of the mesh (infinite, outside D).
   virtual bool Face(const Packing& packing, Face_handle h, MeshFace* out) const = 0;
 
@@ -168,19 +186,7 @@ class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
   }
 
   absl::Status Build(const Packing& packing, const RunControl& control) {
-    handles_.resize(packing.size());
-    Face_handle hint;
-    int64_t count = 0;
-    for (const int32_t i : SortedOrder(packing)) {
-      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
-      const Point2 p = packing.center(i);
-      const size_t before = t_.number_of_vertices();
-      const Vertex_handle v = t_.insert(PeriodicDelaunay::Point(p.x, p.y), hint);
-      if (t_.number_of_vertices() == before) return CoincidentError();
-      v->info() = i;
-      handles_[i] = v;
-      hint = v->face();
-    }
+    if (absl::Status s = InsertAll(packing, control); !s.ok()) return s;
     if (!t_.is_1_cover()) {
       return absl::FailedPreconditionError(absl::StrCat(
           "the ", packing.size(),
@@ -220,19 +226,7 @@ class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
 class ConstrainedImpl final : public TriangulationImpl<ConstrainedDelaunay> {
  public:
   absl::Status Build(const Packing& packing, const RunControl& control) {
-    handles_.resize(packing.size());
-    Face_handle hint;
-    int64_t count = 0;
-    for (const int32_t i : SortedOrder(packing)) {
-      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
-      const Point2 p = packing.center(i);
-      const size_t before = t_.number_of_vertices();
-      const Vertex_handle v = t_.insert(ConstrainedDelaunay::Point(p.x, p.y), hint);
-      if (t_.number_of_vertices() == before) return CoincidentError();
-      v->info() = i;
-      handles_[i] = v;
-      hint = v->face();
-    }
+    if (absl::Status s = InsertAll(packing, control); !s.ok()) return s;
     std::vector<Point2> pinned;
     std::vector<int32_t> disk;  // pinned index -> disk index
     for (int32_t i = 0; i < packing.size(); ++i) {
