@@ -500,25 +500,25 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   if (!spec.ParseFromString(entry->spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
-  if (tenant.quota.max_disks > 0) {
+  // Non-obtuse tuning changes the disk count by a few percent, mostly down: only a density target
+  // is checked against the tenant's disk quota.
+  if (density_options.has_value() && tenant.quota.max_disks > 0) {
     // Upwards the session grows to about n target / density (as EstimateTunePeakBytes assumes).
+    const double target = density_options->target_density;
     double n = 0;
     double grown = 0;
     {
       const std::shared_lock<SessionMutex> lock(entry->mutex());
       n = static_cast<double>(entry->packing().size());
       const double density = entry->packing().density();
-      grown = density > 0 && options.target_density > density
-                  ? n * (options.target_density / density - 1)
-                  : 0.0;
+      grown = density > 0 && target > density ? n * (target / density - 1) : 0.0;
     }
     const auto held = static_cast<double>(store_.TenantDisks(tenant.name));
     if (!(held + grown <= static_cast<double>(tenant.quota.max_disks))) {
       return absl::ResourceExhaustedError(absl::StrFormat(
           "tuning %s to density %.4g would add about %.0f disks to the %.0f tenant %s holds, over "
           "its quota of max_disks %d; aim lower or delete sessions",
-          request.name(), options.target_density, grown, held, tenant.name,
-          tenant.quota.max_disks));
+          request.name(), target, grown, held, tenant.name, tenant.quota.max_disks));
     }
   }
 
@@ -537,8 +537,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
     const double estimate = non_obtuse
                                 ? 2 * EstimateMeshPeakBytes(packing)
                                 : EstimateTunePeakBytes(packing, density_options->target_density);
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name()),
-                                             &tenant));
+    ASSIGN_OR_RETURN(
+        memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name()), &tenant));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
