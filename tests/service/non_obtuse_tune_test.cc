@@ -3,6 +3,8 @@
 // budgets, deadlines and one Tune per session.
 #include <atomic>
 #include <chrono>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -130,20 +132,42 @@ TEST(NonObtuseTuneTest, BudgetsDeadlinesAndASecondTune) {
   EXPECT_TRUE(stats.conflict_free());
   EXPECT_TRUE(stats.maximal());
 
-  // A second Tune while one runs is ABORTED; the first is then cancelled.
-  grpc::ClientContext first;
+  // A second Tune while one runs is ABORTED; the first is then cancelled. The timed-out Tune
+  // above may hold the session a little longer (the server sees the deadline at its next slice),
+  // so the runner starts its Tune again until one streams a message.
+  std::mutex mutex;
+  std::unique_ptr<grpc::ClientContext> first;
   std::atomic<bool> started{false};
+  std::atomic<bool> finished{false};
   std::thread runner([&] {
-    auto reader = server.stub().Tune(&first, NonObtuse(session.name()));
-    v1::TuneProgress message;
-    while (reader->Read(&message)) started = true;
-    reader->Finish();
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!started && std::chrono::steady_clock::now() < give_up) {
+      grpc::ClientContext* context;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        first = std::make_unique<grpc::ClientContext>();
+        context = first.get();
+      }
+      auto reader = server.stub().Tune(context, NonObtuse(session.name()));
+      v1::TuneProgress message;
+      while (reader->Read(&message)) started = true;
+      reader->Finish();
+      if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    finished = true;
   });
-  while (!started) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (!started && !finished) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (!started) {
+    runner.join();
+    FAIL() << "no Tune streamed a message within 120 s";
+  }
   messages.clear();
   EXPECT_STATUS(server.Tune(NonObtuse(session.name()), &messages), grpc::StatusCode::ABORTED,
                 "is being tuned");
-  first.TryCancel();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    first->TryCancel();
+  }
   runner.join();
   ASSERT_TRUE(server.Stats(session.name(), &stats).ok());
   EXPECT_TRUE(stats.conflict_free());
