@@ -1,6 +1,11 @@
 # Multi-stage: build on debian:bookworm, run on debian:bookworm-slim as a non-root user.
 #   docker build -t disktune .
-#   docker run --rm -p 50051:50051 -v disktune-data:/var/lib/disktune disktune
+#   docker run --rm -p 50051:50051 -v disktune-data:/var/lib/disktune \
+#     -v "$PWD/tokens:/etc/disktune/tokens:ro" disktune
+# The server listens on every interface, so it needs a token file (`TOKEN TENANT` lines, see
+# README "Tenants and tokens"), mounted at /etc/disktune/tokens; for a trial without one, replace
+# the default arguments: `docker run ... disktune --allow-unauthenticated`. TLS: mount the PEM
+# files too and add --tls-cert/--tls-key (the HEALTHCHECK below then needs --tls-ca).
 FROM debian:bookworm AS build
 COPY deploy/install-deps.sh /src/deploy/install-deps.sh
 RUN /src/deploy/install-deps.sh build
@@ -23,5 +28,7 @@ HEALTHCHECK --interval=15s --timeout=5s --start-period=5s \
 # The session store (SQLite, sessions.db): mount a volume here so that sessions outlive the
 # container, e.g. docker run -v disktune-data:/var/lib/disktune ...
 VOLUME /var/lib/disktune
-# Inside a container the service must listen on every interface to be reachable.
+# Inside a container the service must listen on every interface to be reachable; disktuned
+# refuses that without a token file (or --allow-unauthenticated, given instead of this CMD).
 ENTRYPOINT ["disktuned", "--address", "0.0.0.0:50051", "--data-dir", "/var/lib/disktune"]
+CMD ["--auth-tokens", "/etc/disktune/tokens"]

@@ -1,6 +1,6 @@
 # A single stateful replica: sessions are held in memory and stored in a SQLite database on the
 # volume below (one server a data folder), so the Service must not spread one client's calls over
-# several pods. Scale by running more Deployments, one per tenant. A rescheduled or restarted pod
+# several pods. Scale by running more Deployments, each with its own volume. A rescheduled or restarted pod
 # restores every session from the volume, verified, before it reports SERVING.
 apiVersion: v1
 kind: PersistentVolumeClaim
@@ -33,6 +33,8 @@ spec:
       volumes:
         - name: data
           persistentVolumeClaim: {claimName: disktune-data}
+        - name: tokens
+          secret: {secretName: disktune-tokens, items: [{key: tokens, path: tokens}]}
       containers:
         - name: disktuned
           image: disktune:latest
@@ -47,9 +49,19 @@ spec:
           # --fsync always: every revision is on the volume before a client is told of it, so a
           # node's power loss loses nothing acknowledged (the default, normal, is safe against a
           # crash of the process or an OOM kill, not against the node's).
+          # Tenants: the token file comes from the Secret below (create it first:
+          #   kubectl create secret generic disktune-tokens --from-file=tokens=./tokens
+          # with one `TOKEN TENANT [max_sessions=N] [max_disks=N] [memory_share=F]` a line).
+          # Each tenant sees only its own sessions and gets at most half the budget unless its
+          # line says otherwise. Kubernetes updates a mounted Secret in place; send SIGHUP
+          # (kubectl exec ... -- kill -HUP 1) to reload it. TLS is best terminated in front of
+          # the pod here: the gRPC probes below speak plaintext.
           args: ["--max-disks-per-session", "5000000", "--max-sessions", "64",
-                 "--max-memory-bytes", "6442450944", "--fsync", "always"]
-          volumeMounts: [{name: data, mountPath: /var/lib/disktune}]
+                 "--max-memory-bytes", "6442450944", "--fsync", "always",
+                 "--auth-tokens", "/etc/disktune/tokens", "--tenant-memory-share", "0.5"]
+          volumeMounts:
+            - {name: data, mountPath: /var/lib/disktune}
+            - {name: tokens, mountPath: /etc/disktune, readOnly: true}
           ports: [{name: grpc, containerPort: 50051}]
           # NOT_SERVING for the service from the start of a drain (SIGTERM), so no new work comes.
           readinessProbe:

@@ -6,12 +6,14 @@ find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
 
 add_library(disktune_service STATIC
+  authenticator.cc
   convert.cc
   durable_store.cc
   memory_budget.cc
   handler_guard.cc
   call_control.cc
   packing_service_impl.cc
+  reflection_guard.cc
   server_options.cc
   session_journal.cc
   session_mutex.cc
@@ -21,6 +23,8 @@ add_library(disktune_service STATIC
   sqlite_store.cc
   status_util.cc
   stored_records.cc
+  tenant.cc
+  transport_security.cc
   tune_driver.cc
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})

@@ -29,11 +29,11 @@ struct StoredRecord {
   uint64_t digest = 0;
 };
 
-// A session as stored.
+// A session as stored, keyed by (tenant, id): each tenant has its own namespace of ids.
 struct StoredSession {
+  std::string tenant;  // the owner's name (Tenant::name; empty for an open server's sessions)
   std::string id;
-  std::string tenant;  // empty until tenants are stored
-  std::string spec;    // the resource's create-time fields (request: domain, sizing, seed, flags)
+  std::string spec;  // the resource's create-time fields (request: domain, sizing, seed, flags)
   int64_t tunes_started = 0;
   StoredRecord initial;                    // revision 1: the sampled packing
   std::optional<StoredRecord> checkpoint;  // a whole packing at a later revision
@@ -50,19 +50,23 @@ class DurableStore {
   virtual std::string Describe() const = 0;
 
   // A new session with its initial record (revisions and checkpoint empty). ALREADY_EXISTS when
-  // the id is stored.
+  // the tenant's id is stored.
   virtual absl::Status CreateSession(const StoredSession& session) = 0;
-  // The change log of `record.revision`, which must follow the last one stored.
-  virtual absl::Status AppendRevision(absl::string_view id, const StoredRecord& record) = 0;
+  // The change log of `record.revision` of the tenant's session `id`, which must follow the last
+  // one stored.
+  virtual absl::Status AppendRevision(absl::string_view tenant, absl::string_view id,
+                                      const StoredRecord& record) = 0;
   // A whole packing at `record.revision` (a revision already appended); the change logs up to it
   // and any older checkpoint are dropped.
-  virtual absl::Status WriteCheckpoint(absl::string_view id, const StoredRecord& record) = 0;
-  virtual absl::Status SetTunesStarted(absl::string_view id, int64_t tunes_started) = 0;
-  // NOT_FOUND when not stored.
-  virtual absl::Status DeleteSession(absl::string_view id) = 0;
-  // Calls `visit` for every stored session, in id order, one at a time (only one session's records
-  // are held at once). A damaged session is still visited, with what could be read; a visit's
-  // non-OK status stops the walk and is returned.
+  virtual absl::Status WriteCheckpoint(absl::string_view tenant, absl::string_view id,
+                                       const StoredRecord& record) = 0;
+  virtual absl::Status SetTunesStarted(absl::string_view tenant, absl::string_view id,
+                                       int64_t tunes_started) = 0;
+  // NOT_FOUND when the tenant has no such session stored.
+  virtual absl::Status DeleteSession(absl::string_view tenant, absl::string_view id) = 0;
+  // Calls `visit` for every stored session, every tenant's, in (tenant, id) order, one at a time
+  // (only one session's records are held at once). A damaged session is still visited, with what
+  // could be read; a visit's non-OK status stops the walk and is returned.
   virtual absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) = 0;
 };
 
@@ -72,14 +76,18 @@ class VolatileStore final : public DurableStore {
   bool durable() const override { return false; }
   std::string Describe() const override { return "memory only (sessions end with the process)"; }
   absl::Status CreateSession(const StoredSession&) override { return absl::OkStatus(); }
-  absl::Status AppendRevision(absl::string_view, const StoredRecord&) override {
+  absl::Status AppendRevision(absl::string_view, absl::string_view, const StoredRecord&) override {
     return absl::OkStatus();
   }
-  absl::Status WriteCheckpoint(absl::string_view, const StoredRecord&) override {
+  absl::Status WriteCheckpoint(absl::string_view, absl::string_view, const StoredRecord&) override {
     return absl::OkStatus();
   }
-  absl::Status SetTunesStarted(absl::string_view, int64_t) override { return absl::OkStatus(); }
-  absl::Status DeleteSession(absl::string_view) override { return absl::OkStatus(); }
+  absl::Status SetTunesStarted(absl::string_view, absl::string_view, int64_t) override {
+    return absl::OkStatus();
+  }
+  absl::Status DeleteSession(absl::string_view, absl::string_view) override {
+    return absl::OkStatus();
+  }
   absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>&) override {
     return absl::OkStatus();
   }

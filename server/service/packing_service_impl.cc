@@ -58,7 +58,8 @@ constexpr double kGridCellsPerDisk = 16;
 // reserves its snapshot and triangulation in `budget`; the Tune's own final one does neither (its
 // reservation covers it): `budget` is then null.
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
-                                    const SessionEntry& entry, MemoryBudget* budget) {
+                                    const SessionEntry& entry, MemoryBudget* budget,
+                                    const Tenant* tenant = nullptr) {
   int64_t revision = 0;
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -78,7 +79,7 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
             memory, budget->Reserve(PackingBytes(packing) +
                                         EstimateVerifyPeakBytes(static_cast<double>(packing.size()),
                                                                 packing.sizing().uniform()),
-                                    "a verification of a session's current revision"));
+                                    "a verification of a session's current revision", tenant));
       }
       snapshot.emplace(packing);
       snapshot_revision = entry.revision();
@@ -164,8 +165,12 @@ absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
 }
 
 PackingServiceImpl::PackingServiceImpl(const ServerOptions& options,
+                                       std::shared_ptr<const Authenticator> authenticator,
                                        std::unique_ptr<DurableStore> durable)
     : options_(options),
+      authenticator_(authenticator != nullptr
+                         ? std::move(authenticator)
+                         : std::make_shared<const Authenticator>(options.tenant_quota)),
       budget_(options.max_memory_bytes),
       store_(options.max_sessions),
       durable_(durable != nullptr ? std::move(durable) : std::make_unique<VolatileStore>()) {}
@@ -174,7 +179,10 @@ absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
   int restored = 0, damaged = 0;
   RETURN_IF_ERROR(durable_->ForEachSession([&](StoredSession stored) -> absl::Status {
     const RecoveredSession recovered = RecoverSession(stored, RunControl());
-    const std::string name = absl::StrCat(kNamePrefix, stored.id);
+    // The tenant is named in the log (an operator's view), never to other tenants.
+    const std::string name =
+        absl::StrCat(kNamePrefix, stored.id,
+                     stored.tenant.empty() ? "" : absl::StrCat(" of tenant ", stored.tenant));
     const SessionEntry& entry = *recovered.entry;
     if (entry.damage().empty()) {
       ++restored;
@@ -186,13 +194,10 @@ absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
       log << "disktuned: DAMAGED " << name << " (stored up to revision " << recovered.revision
           << "): " << entry.damage() << "; it is not served (DATA_LOSS) until deleted\n";
     }
-    // What it holds is counted, even over the budget: refusing would not free it.
-    absl::StatusOr<MemoryBudget::Reservation> memory = budget_.Reserve(0, "a restored session");
-    if (memory.ok()) {
-      memory->Resize(entry.MemoryBytes());
-      recovered.entry->set_memory(*std::move(memory));
-    }
-    return store_.Restore(stored.id, recovered.entry);
+    // What it holds is counted against the budget and its tenant's share, even over them:
+    // refusing would not free it.
+    recovered.entry->set_memory(budget_.Hold(entry.MemoryBytes(), stored.tenant));
+    return store_.Restore(stored.tenant, stored.id, recovered.entry);
   }));
   log << "disktuned: sessions in " << durable_->Describe() << ": " << restored << " restored"
       << (damaged > 0 ? absl::StrCat(", ", damaged, " DAMAGED") : "") << std::endl;
@@ -203,11 +208,22 @@ absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::string_view name,
+grpc::Status PackingServiceImpl::Serve(const grpc::ServerContext& context,
+                                       absl::FunctionRef<absl::Status(const Tenant&)> body) const {
+  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+    // Held for the call: a reload (SIGHUP) that drops the token does not stop a call begun.
+    ASSIGN_OR_RETURN(const std::shared_ptr<const Tenant> tenant,
+                     authenticator_->Authenticate(context.client_metadata()));
+    return body(*tenant);
+  }));
+}
+
+absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(const Tenant& tenant,
+                                                                         absl::string_view name,
                                                                          std::string* id,
                                                                          bool allow_damaged) const {
   ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
-  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(parsed));
+  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(tenant.name, parsed));
   if (!allow_damaged && !entry->damage().empty()) {
     return absl::DataLossError(absl::StrCat("session \"", kNamePrefix, parsed,
                                             "\" could not be restored from the server's store at "
@@ -219,8 +235,9 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(absl::s
   return entry;
 }
 
-absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl::string_view id,
-                                             const SessionEntry& entry, v1::Session* out) const {
+absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const Tenant& tenant,
+                                             absl::string_view id, const SessionEntry& entry,
+                                             v1::Session* out) const {
   if (!entry.damage().empty()) {
     // Whatever of its request could be read, and why it is not served.
     if (!out->ParseFromString(entry.spec())) out->Clear();
@@ -235,7 +252,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
   out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
-  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_));
+  ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_, &tenant));
   out->set_revision(stats.revision);
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -245,7 +262,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, absl:
   return absl::OkStatus();
 }
 
-absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, const Tenant& tenant,
                                                  const v1::CreateSessionRequest& request,
                                                  v1::Session* response) {
   if (!request.has_session()) {
@@ -254,7 +271,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   const v1::Session& session = request.session();
   // Cheap refusals first, so a full store or taken id costs no sampling. The slot counts this
   // create against max_sessions until it is stored or fails.
-  ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(request.session_id()));
+  ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(tenant, request.session_id()));
   ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
   ASSIGN_OR_RETURN(const SizingFunction sizing,
                    SizingFromProto(session.sizing(), domain, "session.sizing"));
@@ -275,6 +292,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
         "radius or a smaller domain",
         estimate, options_.max_disks_per_session));
   }
+  RETURN_IF_ERROR(store_.ClaimDisks(slot, tenant, estimate));
   // The sampler's time and memory follow its base grid, cells of side r_min / sqrt(2) over the
   // bounding box, not the disk count: a variable sizing with a tiny r_min yields few disks but a
   // huge grid (e.g. r from 1e-4 to 0.1 on the unit torus: 2e8 cells, 1.6 GB, for ~2000 disks).
@@ -312,7 +330,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   ASSIGN_OR_RETURN(
       MemoryBudget::Reservation memory,
       budget_.Reserve(EstimateCreatePeakBytes(domain, *bound, session.boundary_conforming()),
-                      absl::StrFormat("a create of about %.0f disks", estimate)));
+                      absl::StrFormat("a create of about %.0f disks", estimate), &tenant));
 
   const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
@@ -355,18 +373,19 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
   // find a session it was told failed.
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
-  auto entry = std::make_shared<SessionEntry>(spec.SerializeAsString(), std::move(packing));
+  auto entry =
+      std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), std::move(packing));
   entry->verification().Put(cached);
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
-  // Stored (all or nothing) before anyone can see it. The tenant is empty until tenants are
-  // stored. A kill from here on leaves a whole session that the caller was not told of.
+  // Stored (all or nothing), under its tenant, before anyone can see it. A kill from here on
+  // leaves a whole session that the caller was not told of.
   const std::string id = slot.id();
   RETURN_IF_ERROR(
-      entry->journal().Create(*durable_, id, /*tenant=*/"", entry->spec(), entry->packing()));
+      entry->journal().Create(*durable_, entry->tenant(), id, entry->spec(), entry->packing()));
   if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
       !inserted.ok()) {
-    (void)durable_->DeleteSession(id);
+    (void)durable_->DeleteSession(entry->tenant(), id);
     return inserted.status();
   }
 
@@ -383,21 +402,23 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
-  return ToGrpcStatus(Guarded([&] { return DoCreateSession(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoCreateSession(context, tenant, *request, response);
+  });
 }
 
 grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
                                             const v1::GetSessionRequest* request,
                                             v1::Session* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     std::string id;
     ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry,
-                     Lookup(request->name(), &id, /*allow_damaged=*/true));
-    return FillSession(context, id, *entry, response);
-  }));
+                     Lookup(tenant, request->name(), &id, /*allow_damaged=*/true));
+    return FillSession(context, tenant, id, *entry, response);
+  });
 }
 
-absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context, const Tenant& tenant,
                                                 const v1::ListSessionsRequest& request,
                                                 v1::ListSessionsResponse* response) const {
   if (request.page_size() < 0) {
@@ -406,14 +427,15 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
   }
   const int page_size =
       request.page_size() == 0 ? kDefaultPageSize : std::min(request.page_size(), kMaxPageSize);
-  ASSIGN_OR_RETURN(const SessionStore::Page page, store_.List(page_size, request.page_token()));
+  ASSIGN_OR_RETURN(const SessionStore::Page page,
+                   store_.List(tenant.name, page_size, request.page_token()));
   // Sessions carry their WKT (up to 16 MiB each): a page stops short, with a token, before it
   // would outgrow half the message limit, so every session stays listable.
   const size_t budget = static_cast<size_t>(options_.max_message_bytes) / 2;
   size_t bytes = 0;
   for (const auto& [id, entry] : page.entries) {
     v1::Session session;
-    RETURN_IF_ERROR(FillSession(context, id, *entry, &session));
+    RETURN_IF_ERROR(FillSession(context, tenant, id, *entry, &session));
     const size_t size = session.ByteSizeLong() + 8;  // + tag and length
     if (response->sessions_size() > 0 && bytes + size > budget) {
       response->set_next_page_token(SessionStore::PageTokenAfter(
@@ -430,40 +452,43 @@ absl::Status PackingServiceImpl::DoListSessions(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::ListSessions(grpc::ServerContext* context,
                                               const v1::ListSessionsRequest* request,
                                               v1::ListSessionsResponse* response) {
-  return ToGrpcStatus(Guarded([&] { return DoListSessions(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoListSessions(context, tenant, *request, response);
+  });
 }
 
 grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
     // Gone from the durable store first: an error there keeps the session whole in both.
-    RETURN_IF_ERROR(store_.Erase(id, [&] {
-      const absl::Status deleted = durable_->DeleteSession(id);
+    RETURN_IF_ERROR(store_.Erase(tenant.name, id, [&] {
+      const absl::Status deleted = durable_->DeleteSession(tenant.name, id);
       return absl::IsNotFound(deleted) ? absl::OkStatus() : deleted;
     }));
     // A large packing was just freed (unless a reader still holds it); return it to the system.
     ReleaseFreedMemory();
     return absl::OkStatus();
-  }));
+  });
 }
 
 grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           const v1::GetStatsRequest* request,
                                           v1::PackingStats* response) {
-  return ToGrpcStatus(Guarded([&]() -> absl::Status {
-    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request->name()));
-    ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, *entry, &budget_));
+  return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
+    ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request->name()));
+    ASSIGN_OR_RETURN(const CachedStats stats,
+                     StatsOf(context, &aborting_, *entry, &budget_, &tenant));
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
     return absl::OkStatus();
-  }));
+  });
 }
 
-absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, const Tenant& tenant,
                                                 const v1::StreamPointsRequest& request,
                                                 grpc::ServerWriter<v1::PointsChunk>* writer) const {
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // One snapshot copied under the shared lock: the chunks agree on the revision, and a slow
   // client never holds the lock against writers.
   std::vector<double> xyr;
@@ -473,8 +498,9 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context,
     const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     // The snapshot's 24 bytes a disk, and a chunk in flight.
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
-                                             absl::StrCat("a StreamPoints of ", request.name())));
+    ASSIGN_OR_RETURN(memory,
+                     budget_.Reserve(24.0 * static_cast<double>(packing.size()) + (2 << 20),
+                                     absl::StrCat("a StreamPoints of ", request.name()), &tenant));
     revision = entry->revision();
     xyr.resize(static_cast<size_t>(packing.size()) * 3);
     for (int32_t i = 0; i < packing.size(); ++i) {
@@ -510,15 +536,24 @@ grpc::Status PackingServiceImpl::StreamPoints(grpc::ServerContext* context,
                                               grpc::ServerWriter<v1::PointsChunk>* writer) {
   // No ReleaseFreedMemory here: measured, trimming after every stream tripled its cost while the
   // snapshot's pages (24 bytes a disk) are reused by the next one anyway.
-  return ToGrpcStatus(Guarded([&] { return DoStreamPoints(context, *request, writer); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoStreamPoints(context, tenant, *request, writer);
+  });
 }
 
-absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tenant& tenant,
                                         const v1::TuneRequest& request,
                                         grpc::ServerWriter<v1::TuneProgress>* writer) {
-  ASSIGN_OR_RETURN(TuningOptions options, TuningOptionsFromProto(request));
+  ASSIGN_OR_RETURN(const bool non_obtuse, NonObtuseObjective(request));
+  std::optional<TuningOptions> density_options;
+  std::optional<NonObtuseOptions> mesh_options;
+  if (non_obtuse) {
+    ASSIGN_OR_RETURN(mesh_options, NonObtuseOptionsFromProto(request));
+  } else {
+    ASSIGN_OR_RETURN(density_options, TuningOptionsFromProto(request));
+  }
   std::string id;
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name(), &id));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
                                            " is being tuned by another call; wait for it or "
@@ -526,7 +561,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
   const TuningClaim claim(entry.get());
   // A DeleteSession between Lookup and the claim has won: do not tune a session nobody can see.
-  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(id);
+  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(tenant.name, id);
   if (!stored.ok() || *stored != entry) {
     return absl::NotFoundError(absl::StrCat("session \"", request.name(), "\" was deleted"));
   }
@@ -534,30 +569,66 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   if (!spec.ParseFromString(entry->spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
+  // Non-obtuse tuning changes the disk count by a few percent, mostly down: only a density target
+  // is checked against the tenant's disk quota.
+  if (density_options.has_value() && tenant.quota.max_disks > 0) {
+    // Upwards the session grows to about n target / density (as EstimateTunePeakBytes assumes).
+    const double target = density_options->target_density;
+    double n = 0;
+    double grown = 0;
+    {
+      const std::shared_lock<SessionMutex> lock(entry->mutex());
+      n = static_cast<double>(entry->packing().size());
+      const double density = entry->packing().density();
+      grown = density > 0 && target > density ? n * (target / density - 1) : 0.0;
+    }
+    const auto held = static_cast<double>(store_.TenantDisks(tenant.name));
+    if (!(held + grown <= static_cast<double>(tenant.quota.max_disks))) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "tuning %s to density %.4g would add about %.0f disks to the %.0f tenant %s holds, over "
+          "its quota of max_disks %d; aim lower or delete sessions",
+          request.name(), target, grown, held, tenant.name, tenant.quota.max_disks));
+    }
+  }
 
   const CallControl call(context, &aborting_);
-  std::optional<DensityTuner> tuner;
+  std::optional<DensityTuneWork> density;
+  std::optional<NonObtuseTuneWork> mesh;
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
   {
     // Only this call writes the packing (the claim), so a shared lock suffices to set up.
     const std::shared_lock<SessionMutex> lock(entry->mutex());
+    const Packing& packing = entry->packing();
     // Reserved before the tuner allocates; the session's own share is re-sized at the end.
+    // Non-obtuse tuning holds a live triangulation and builds the mesh at its start and end:
+    // about two meshes' worth (not measured separately).
+    const double estimate = non_obtuse
+                                ? 2 * EstimateMeshPeakBytes(packing)
+                                : EstimateTunePeakBytes(packing, density_options->target_density);
     ASSIGN_OR_RETURN(
-        memory, budget_.Reserve(EstimateTunePeakBytes(entry->packing(), options.target_density),
-                                absl::StrCat("a Tune of ", request.name())));
+        memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name()), &tenant));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
-    options.seed =
+    const uint64_t seed =
         SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
-    absl::StatusOr<DensityTuner> created = DensityTuner::Create(entry->packing(), options);
-    if (!created.ok()) return created.status();
-    tuner.emplace(*std::move(created));
+    if (non_obtuse) {
+      mesh_options->seed = seed;
+      absl::StatusOr<NonObtuseTuner> created =
+          NonObtuseTuner::Create(packing, *mesh_options, call.control());
+      if (!created.ok()) return call.Explain(created.status());
+      mesh.emplace(*std::move(created));
+    } else {
+      density_options->seed = seed;
+      absl::StatusOr<DensityTuner> created = DensityTuner::Create(packing, *density_options);
+      if (!created.ok()) return created.status();
+      density.emplace(*std::move(created));
+    }
   }
   // Stored first, so that a restart seeds the next Tune as this process would have; a store that
   // cannot be written refuses the Tune here, before any work.
-  if (absl::Status stored = durable_->SetTunesStarted(id, entry->tunes_started() + 1);
+  if (absl::Status stored = durable_->SetTunesStarted(tenant.name, id, entry->tunes_started() + 1);
       !stored.ok()) {
     return absl::Status(stored.code(), absl::StrCat(stored.message(),
                                                     "; the session stays at "
@@ -566,28 +637,38 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
   }
   entry->count_tune_started();
 
+  TuneWork& work = non_obtuse ? static_cast<TuneWork&>(*mesh) : *density;
   absl::StatusOr<DrivenTune> driven =
-      DriveTune(*entry, id, *durable_, *tuner, revision, call, *context,
-                [writer](const TuningProgress& progress, int64_t at) {
-                  v1::TuneProgress message;
-                  TuneProgressToProto(progress, at, &message);
-                  return writer->Write(message);
-                });
-  // The tuner's work (void and corner buffers) is freed here, not at the next create.
-  tuner.reset();
+      DriveTune(*entry, id, *durable_, work, revision, call, *context, [&](int64_t at) {
+        v1::TuneProgress message;
+        if (non_obtuse) {
+          NonObtuseProgressToProto(mesh->progress(), at, &message);
+        } else {
+          TuneProgressToProto(density->progress(), at, &message);
+        }
+        return writer->Write(message);
+      });
+  v1::TuneProgress last;
+  if (driven.ok()) {
+    if (non_obtuse) {
+      NonObtuseResultToProto(mesh->result(), driven->revision, &last);
+    } else {
+      TuneProgressToProto(density->result().progress, driven->revision, &last);
+      last.set_stop_reason(StopReasonToProto(density->result().stop));
+    }
+  }
+  // The tuner's work (void and corner buffers, the live mesh) is freed here, not at the next
+  // create.
+  density.reset();
+  mesh.reset();
   ReleaseFreedMemory();
   {
     const std::unique_lock<SessionMutex> lock(entry->mutex());
     entry->UpdateMemory();
   }
   if (!driven.ok()) return driven.status();
-  const TuningResult& result = driven->result;
   revision = driven->revision;
-
-  v1::TuneProgress last;
-  TuneProgressToProto(result.progress, revision, &last);
   last.set_done(true);
-  last.set_stop_reason(StopReasonToProto(result.stop));
   {
     // This call holds the claim: the revision verified is the one it reached.
     ASSIGN_OR_RETURN(const CachedStats stats,
@@ -609,13 +690,14 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context,
 
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
-  return ToGrpcStatus(Guarded([&] { return DoTune(context, *request, writer); }));
+  return Serve(*context,
+               [&](const Tenant& tenant) { return DoTune(context, tenant, *request, writer); });
 }
 
-absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
   // for the call's duration), so a Tune is not held up while the mesh is built.
   std::optional<Packing> snapshot;
@@ -624,8 +706,9 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
   {
     const std::shared_lock<SessionMutex> lock(entry->mutex());
     // Reserved before the snapshot and the mesh allocate, held until the last chunk is sent.
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
-                                             absl::StrCat("a GetMesh of ", request.name())));
+    ASSIGN_OR_RETURN(memory,
+                     budget_.Reserve(EstimateMeshPeakBytes(entry->packing()),
+                                     absl::StrCat("a GetMesh of ", request.name()), &tenant));
     snapshot.emplace(entry->packing());
     snapshot_revision = entry->revision();
   }
@@ -695,10 +778,11 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,
                                          const v1::GetMeshRequest* request,
                                          grpc::ServerWriter<v1::MeshChunk>* writer) {
-  return ToGrpcStatus(Guarded([&] { return DoGetMesh(context, *request, writer); }));
+  return Serve(*context,
+               [&](const Tenant& tenant) { return DoGetMesh(context, tenant, *request, writer); });
 }
 
-absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
+absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
                                            const v1::AnalyzeRequest& request,
                                            v1::Analysis* response) const {
   if (request.max_frequency() < 0) {
@@ -716,7 +800,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
         "got ",
         rdf_max));
   }
-  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(request.name()));
+  ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
   int64_t revision = 0;
@@ -730,9 +814,10 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
     if (held.domain().periodic()) {
       ASSIGN_OR_RETURN(m, PeriodogramMaxFrequency(held.size(), request.max_frequency()));
     }
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(EstimateAnalysisPeakBytes(
-                                                 held, m, request.include_spectrum_image()),
-                                             absl::StrCat("an Analyze of ", request.name())));
+    ASSIGN_OR_RETURN(
+        memory,
+        budget_.Reserve(EstimateAnalysisPeakBytes(held, m, request.include_spectrum_image()),
+                        absl::StrCat("an Analyze of ", request.name()), &tenant));
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }
@@ -810,7 +895,9 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context,
 grpc::Status PackingServiceImpl::Analyze(grpc::ServerContext* context,
                                          const v1::AnalyzeRequest* request,
                                          v1::Analysis* response) {
-  return ToGrpcStatus(Guarded([&] { return DoAnalyze(context, *request, response); }));
+  return Serve(*context, [&](const Tenant& tenant) {
+    return DoAnalyze(context, tenant, *request, response);
+  });
 }
 
 void SetServingStatus(grpc::Server& server, bool serving) {

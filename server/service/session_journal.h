@@ -24,8 +24,8 @@ class SessionJournal {
   // change logs stored since its last checkpoint (or its initial points).
   SessionJournal(uint64_t digest, int64_t log_bytes) : digest_(digest), log_bytes_(log_bytes) {}
 
-  // Stores a new session at revision 1 (all or nothing).
-  absl::Status Create(DurableStore& store, absl::string_view id, absl::string_view tenant,
+  // Stores the tenant's new session `id` at revision 1 (all or nothing).
+  absl::Status Create(DurableStore& store, absl::string_view tenant, absl::string_view id,
                       std::string spec, const Packing& packing);
   // Stores the changes `packing` tracked since the last commit as revision `revision`, if there
   // are any or `changed` says the slice changed the packing (true then: a revision was made).
@@ -33,14 +33,14 @@ class SessionJournal {
   // revision) and the store's error is returned, naming that revision. By the session's one
   // writer, under its exclusive lock. A packing not tracked (the store keeps nothing) makes a
   // revision exactly when `changed`.
-  absl::StatusOr<bool> Commit(DurableStore& store, absl::string_view id, Packing& packing,
-                              int64_t revision, bool changed);
+  absl::StatusOr<bool> Commit(DurableStore& store, absl::string_view tenant, absl::string_view id,
+                              Packing& packing, int64_t revision, bool changed);
   // Whether the logs since the last checkpoint outweigh a whole packing of `packing`'s size.
   bool CheckpointDue(const Packing& packing) const;
   // Stores `packing` (at `revision`, already committed) as the session's checkpoint. A failure
   // loses nothing (the logs stay); the caller may go on and try again later.
-  absl::Status Checkpoint(DurableStore& store, absl::string_view id, const Packing& packing,
-                          int64_t revision);
+  absl::Status Checkpoint(DurableStore& store, absl::string_view tenant, absl::string_view id,
+                          const Packing& packing, int64_t revision);
 
   uint64_t digest() const { return digest_; }
 

@@ -113,7 +113,7 @@ RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& c
   if (!stored.revisions.empty())
     out.revision = std::max(out.revision, stored.revisions.back().revision);
   const auto damaged = [&](const absl::Status& status) {
-    out.entry = std::make_shared<SessionEntry>(stored.spec, Placeholder());
+    out.entry = std::make_shared<SessionEntry>(stored.tenant, stored.spec, Placeholder());
     out.entry->set_damage(std::string(status.message()));
     out.entry->set_revision(out.revision);
     out.seconds = seconds();
@@ -134,8 +134,8 @@ RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& c
   const double verify_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - verify_start).count();
   out.revision = rebuilt->revision;
-  out.entry = std::make_shared<SessionEntry>(stored.spec, std::move(rebuilt->packing),
-                                             std::move(rebuilt->initial_centers));
+  out.entry = std::make_shared<SessionEntry>(
+      stored.tenant, stored.spec, std::move(rebuilt->packing), std::move(rebuilt->initial_centers));
   out.entry->set_revision(rebuilt->revision);
   out.entry->set_tunes_started(stored.tunes_started);
   out.entry->journal() = SessionJournal(rebuilt->digest, rebuilt->log_bytes);

@@ -20,29 +20,56 @@ namespace {
 
 // PRAGMA application_id: "DTUN". A database without it (and not empty) is another program's.
 constexpr int32_t kApplicationId = 0x4454554e;
-constexpr int kSchemaVersion = 1;
+// 2: sessions keyed by (tenant, id). 1 (keyed by id alone) is migrated at open.
+constexpr int kSchemaVersion = 2;
 constexpr int kKindInitial = 0;
 constexpr int kKindCheckpoint = 1;
 
 constexpr const char* kSchema = R"sql(
 CREATE TABLE sessions(
-  id TEXT PRIMARY KEY,
-  tenant TEXT NOT NULL DEFAULT '',
+  tenant TEXT NOT NULL,
+  id TEXT NOT NULL,
   spec BLOB NOT NULL,
-  tunes_started INTEGER NOT NULL DEFAULT 0);
+  tunes_started INTEGER NOT NULL DEFAULT 0,
+  PRIMARY KEY(tenant, id));
 CREATE TABLE states(
-  session_id TEXT NOT NULL REFERENCES sessions(id),
+  tenant TEXT NOT NULL,
+  session_id TEXT NOT NULL,
   kind INTEGER NOT NULL,
   revision INTEGER NOT NULL,
   digest INTEGER NOT NULL,
   data BLOB NOT NULL,
-  PRIMARY KEY(session_id, kind));
+  PRIMARY KEY(tenant, session_id, kind),
+  FOREIGN KEY(tenant, session_id) REFERENCES sessions(tenant, id));
 CREATE TABLE revisions(
-  session_id TEXT NOT NULL REFERENCES sessions(id),
+  tenant TEXT NOT NULL,
+  session_id TEXT NOT NULL,
   revision INTEGER NOT NULL,
   digest INTEGER NOT NULL,
   data BLOB NOT NULL,
-  PRIMARY KEY(session_id, revision));
+  PRIMARY KEY(tenant, session_id, revision),
+  FOREIGN KEY(tenant, session_id) REFERENCES sessions(tenant, id));
+)sql";
+
+// Schema 1 to 2: the old tables aside, the new ones made, the rows copied with their session's
+// tenant, the old tables dropped (children first, for the foreign keys).
+constexpr const char* kMigrateFrom1Aside = R"sql(
+ALTER TABLE revisions RENAME TO revisions_v1;
+ALTER TABLE states RENAME TO states_v1;
+ALTER TABLE sessions RENAME TO sessions_v1;
+)sql";
+constexpr const char* kMigrateFrom1Copy = R"sql(
+INSERT INTO sessions(tenant, id, spec, tunes_started)
+  SELECT tenant, id, spec, tunes_started FROM sessions_v1;
+INSERT INTO states(tenant, session_id, kind, revision, digest, data)
+  SELECT s.tenant, t.session_id, t.kind, t.revision, t.digest, t.data
+  FROM states_v1 t JOIN sessions_v1 s ON s.id = t.session_id;
+INSERT INTO revisions(tenant, session_id, revision, digest, data)
+  SELECT s.tenant, r.session_id, r.revision, r.digest, r.data
+  FROM revisions_v1 r JOIN sessions_v1 s ON s.id = r.session_id;
+DROP TABLE revisions_v1;
+DROP TABLE states_v1;
+DROP TABLE sessions_v1;
 )sql";
 
 // A status for SQLite's result `rc` while doing `what`, with the code that says what to fix.
@@ -243,12 +270,15 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
     if (application_id == 0) {
       step = Exec(db, kSchema);
       if (step == SQLITE_OK) {
-        step = Exec(db, absl::StrCat("PRAGMA application_id=", kApplicationId,
-                                     "; PRAGMA user_version=", kSchemaVersion)
-                            .c_str());
+        step = Exec(db, absl::StrCat("PRAGMA application_id=", kApplicationId).c_str());
       }
-    } else {
-      step = Exec(db, "PRAGMA user_version=1");
+    } else if (user_version == 1) {
+      step = Exec(db, kMigrateFrom1Aside);
+      if (step == SQLITE_OK) step = Exec(db, kSchema);
+      if (step == SQLITE_OK) step = Exec(db, kMigrateFrom1Copy);
+    }
+    if (step == SQLITE_OK) {
+      step = Exec(db, absl::StrCat("PRAGMA user_version=", kSchemaVersion).c_str());
     }
     if (step != SQLITE_OK) return SqliteStatus(db, step, "write the session database", path);
     return absl::OkStatus();
@@ -286,8 +316,8 @@ absl::Status SqliteStore::InTransaction(absl::string_view what,
 
 absl::Status SqliteStore::CreateSession(const StoredSession& session) {
   return InTransaction("store the new session", [&]() -> absl::Status {
-    Statement insert(db_, "INSERT INTO sessions(id, tenant, spec, tunes_started) VALUES(?,?,?,?)");
-    insert.Bind(1, session.id).Bind(2, session.tenant).BindBlob(3, session.spec);
+    Statement insert(db_, "INSERT INTO sessions(tenant, id, spec, tunes_started) VALUES(?,?,?,?)");
+    insert.Bind(1, session.tenant).Bind(2, session.id).BindBlob(3, session.spec);
     insert.Bind(4, session.tunes_started);
     int rc = insert.Step();
     if ((rc & 0xff) == SQLITE_CONSTRAINT) {
@@ -296,39 +326,46 @@ absl::Status SqliteStore::CreateSession(const StoredSession& session) {
     }
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store the new session", path_);
     Statement state(db_,
-                    "INSERT INTO states(session_id, kind, revision, digest, data) "
-                    "VALUES(?,?,?,?,?)");
-    state.Bind(1, session.id).Bind(2, int64_t{kKindInitial}).Bind(3, session.initial.revision);
-    state.Bind(4, static_cast<int64_t>(session.initial.digest)).BindBlob(5, session.initial.bytes);
+                    "INSERT INTO states(tenant, session_id, kind, revision, digest, data) "
+                    "VALUES(?,?,?,?,?,?)");
+    state.Bind(1, session.tenant).Bind(2, session.id).Bind(3, int64_t{kKindInitial});
+    state.Bind(4, session.initial.revision).Bind(5, static_cast<int64_t>(session.initial.digest));
+    state.BindBlob(6, session.initial.bytes);
     rc = state.Step();
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store the new session's points", path_);
     return absl::OkStatus();
   });
 }
 
-absl::Status SqliteStore::AppendRevision(absl::string_view id, const StoredRecord& record) {
+absl::Status SqliteStore::AppendRevision(absl::string_view tenant, absl::string_view id,
+                                         const StoredRecord& record) {
   return InTransaction("store the revision", [&]() -> absl::Status {
     Statement insert(db_,
-                     "INSERT INTO revisions(session_id, revision, digest, data) VALUES(?,?,?,?)");
-    insert.Bind(1, id).Bind(2, record.revision).Bind(3, static_cast<int64_t>(record.digest));
-    insert.BindBlob(4, record.bytes);
+                     "INSERT INTO revisions(tenant, session_id, revision, digest, data) "
+                     "VALUES(?,?,?,?,?)");
+    insert.Bind(1, tenant).Bind(2, id).Bind(3, record.revision);
+    insert.Bind(4, static_cast<int64_t>(record.digest)).BindBlob(5, record.bytes);
     const int rc = insert.Step();
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store the revision", path_);
     return absl::OkStatus();
   });
 }
 
-absl::Status SqliteStore::WriteCheckpoint(absl::string_view id, const StoredRecord& record) {
+absl::Status SqliteStore::WriteCheckpoint(absl::string_view tenant, absl::string_view id,
+                                          const StoredRecord& record) {
   return InTransaction("store a checkpoint", [&]() -> absl::Status {
-    Statement upsert(db_,
-                     "INSERT OR REPLACE INTO states(session_id, kind, revision, digest, data) "
-                     "VALUES(?,?,?,?,?)");
-    upsert.Bind(1, id).Bind(2, int64_t{kKindCheckpoint}).Bind(3, record.revision);
-    upsert.Bind(4, static_cast<int64_t>(record.digest)).BindBlob(5, record.bytes);
+    Statement upsert(
+        db_,
+        "INSERT OR REPLACE INTO states(tenant, session_id, kind, revision, digest, data) "
+        "VALUES(?,?,?,?,?,?)");
+    upsert.Bind(1, tenant).Bind(2, id).Bind(3, int64_t{kKindCheckpoint});
+    upsert.Bind(4, record.revision).Bind(5, static_cast<int64_t>(record.digest));
+    upsert.BindBlob(6, record.bytes);
     int rc = upsert.Step();
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store a checkpoint", path_);
-    Statement drop(db_, "DELETE FROM revisions WHERE session_id = ? AND revision <= ?");
-    drop.Bind(1, id).Bind(2, record.revision);
+    Statement drop(db_,
+                   "DELETE FROM revisions WHERE tenant = ? AND session_id = ? AND revision <= ?");
+    drop.Bind(1, tenant).Bind(2, id).Bind(3, record.revision);
     rc = drop.Step();
     if (rc != SQLITE_DONE)
       return SqliteStatus(db_, rc, "drop the revisions of a checkpoint", path_);
@@ -336,23 +373,24 @@ absl::Status SqliteStore::WriteCheckpoint(absl::string_view id, const StoredReco
   });
 }
 
-absl::Status SqliteStore::SetTunesStarted(absl::string_view id, int64_t tunes_started) {
+absl::Status SqliteStore::SetTunesStarted(absl::string_view tenant, absl::string_view id,
+                                          int64_t tunes_started) {
   return InTransaction("store the session's tune count", [&]() -> absl::Status {
-    Statement update(db_, "UPDATE sessions SET tunes_started = ? WHERE id = ?");
-    update.Bind(1, tunes_started).Bind(2, id);
+    Statement update(db_, "UPDATE sessions SET tunes_started = ? WHERE tenant = ? AND id = ?");
+    update.Bind(1, tunes_started).Bind(2, tenant).Bind(3, id);
     const int rc = update.Step();
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store the session's tune count", path_);
     return absl::OkStatus();
   });
 }
 
-absl::Status SqliteStore::DeleteSession(absl::string_view id) {
+absl::Status SqliteStore::DeleteSession(absl::string_view tenant, absl::string_view id) {
   return InTransaction("delete the stored session", [&]() -> absl::Status {
-    for (const char* sql :
-         {"DELETE FROM revisions WHERE session_id = ?", "DELETE FROM states WHERE session_id = ?",
-          "DELETE FROM sessions WHERE id = ?"}) {
+    for (const char* sql : {"DELETE FROM revisions WHERE tenant = ? AND session_id = ?",
+                            "DELETE FROM states WHERE tenant = ? AND session_id = ?",
+                            "DELETE FROM sessions WHERE tenant = ? AND id = ?"}) {
       Statement erase(db_, sql);
-      erase.Bind(1, id);
+      erase.Bind(1, tenant).Bind(2, id);
       const int rc = erase.Step();
       if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "delete the stored session", path_);
     }
@@ -364,18 +402,19 @@ absl::Status SqliteStore::DeleteSession(absl::string_view id) {
 }
 
 absl::Status SqliteStore::ForEachSession(const std::function<absl::Status(StoredSession)>& visit) {
-  // The ids first, then each session on its own: a visit may take long (a verification) and
+  // The keys first, then each session on its own: a visit may take long (a verification) and
   // must not hold a read transaction open all along.
-  std::vector<std::string> ids;
+  std::vector<std::pair<std::string, std::string>> keys;
   {
     const std::lock_guard<std::mutex> lock(mu_);
-    Statement list(db_, "SELECT id FROM sessions ORDER BY id");
+    Statement list(db_, "SELECT tenant, id FROM sessions ORDER BY tenant, id");
     int rc = list.Step();
-    for (; rc == SQLITE_ROW; rc = list.Step()) ids.push_back(list.Bytes(0));
+    for (; rc == SQLITE_ROW; rc = list.Step()) keys.emplace_back(list.Bytes(0), list.Bytes(1));
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "list the stored sessions", path_);
   }
-  for (const std::string& id : ids) {
+  for (const auto& [tenant, id] : keys) {
     StoredSession session;
+    session.tenant = tenant;
     session.id = id;
     {
       const std::lock_guard<std::mutex> lock(mu_);
@@ -383,18 +422,19 @@ absl::Status SqliteStore::ForEachSession(const std::function<absl::Status(Stored
         return SqliteStatus(db_, rc, absl::StrCat("read the stored session ", id), path_);
       };
       Exec(db_, "BEGIN");
-      Statement row(db_, "SELECT tenant, spec, tunes_started FROM sessions WHERE id = ?");
-      row.Bind(1, id);
+      Statement row(db_, "SELECT spec, tunes_started FROM sessions WHERE tenant = ? AND id = ?");
+      row.Bind(1, tenant).Bind(2, id);
       int rc = row.Step();
       if (rc != SQLITE_ROW) {
         Exec(db_, "ROLLBACK");
         return read_error(rc);
       }
-      session.tenant = row.Bytes(0);
-      session.spec = row.Bytes(1);
-      session.tunes_started = row.Int(2);
-      Statement states(db_, "SELECT kind, revision, digest, data FROM states WHERE session_id = ?");
-      states.Bind(1, id);
+      session.spec = row.Bytes(0);
+      session.tunes_started = row.Int(1);
+      Statement states(db_,
+                       "SELECT kind, revision, digest, data FROM states WHERE tenant = ? AND "
+                       "session_id = ?");
+      states.Bind(1, tenant).Bind(2, id);
       for (rc = states.Step(); rc == SQLITE_ROW; rc = states.Step()) {
         StoredRecord record{states.Int(1), states.Bytes(3), static_cast<uint64_t>(states.Int(2))};
         if (states.Int(0) == kKindInitial) {
@@ -408,9 +448,9 @@ absl::Status SqliteStore::ForEachSession(const std::function<absl::Status(Stored
         return read_error(rc);
       }
       Statement revisions(db_,
-                          "SELECT revision, digest, data FROM revisions WHERE session_id = ? "
-                          "ORDER BY revision");
-      revisions.Bind(1, id);
+                          "SELECT revision, digest, data FROM revisions WHERE tenant = ? AND "
+                          "session_id = ? ORDER BY revision");
+      revisions.Bind(1, tenant).Bind(2, id);
       for (rc = revisions.Step(); rc == SQLITE_ROW; rc = revisions.Step()) {
         session.revisions.push_back(
             {revisions.Int(0), revisions.Bytes(2), static_cast<uint64_t>(revisions.Int(1))});

@@ -35,10 +35,13 @@ class SqliteStore final : public DurableStore {
   bool durable() const override { return true; }
   std::string Describe() const override;
   absl::Status CreateSession(const StoredSession& session) override;
-  absl::Status AppendRevision(absl::string_view id, const StoredRecord& record) override;
-  absl::Status WriteCheckpoint(absl::string_view id, const StoredRecord& record) override;
-  absl::Status SetTunesStarted(absl::string_view id, int64_t tunes_started) override;
-  absl::Status DeleteSession(absl::string_view id) override;
+  absl::Status AppendRevision(absl::string_view tenant, absl::string_view id,
+                              const StoredRecord& record) override;
+  absl::Status WriteCheckpoint(absl::string_view tenant, absl::string_view id,
+                               const StoredRecord& record) override;
+  absl::Status SetTunesStarted(absl::string_view tenant, absl::string_view id,
+                               int64_t tunes_started) override;
+  absl::Status DeleteSession(absl::string_view tenant, absl::string_view id) override;
   absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) override;
 
   const std::string& path() const { return path_; }

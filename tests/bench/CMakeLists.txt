@@ -41,3 +41,15 @@ target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark
 # with SQLite (--fsync normal and always), alternating in one run.
 add_executable(durable_store_bench durable_store_bench.cc)
 target_link_libraries(durable_store_bench PRIVATE disktune_service benchmark::benchmark)
+
+# Not a Google Benchmark: the density range the tuner reaches for variable sizing (issue 11).
+add_executable(variable_density_range variable_density_range.cc)
+target_link_libraries(variable_density_range PRIVATE disktune_engine)
+# Not a Google Benchmark: issue 11's Table 3 for non-obtuse tuning, one row per case and seed.
+add_executable(nonobtuse_figures nonobtuse_figures.cc)
+target_link_libraries(nonobtuse_figures PRIVATE disktune_engine)
+target_compile_definitions(nonobtuse_figures PRIVATE DISKTUNE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+# Non-obtuse tuning of 10^4 to 10^6 torus disks, with one mesh of the same MPS as the baseline.
+add_executable(nonobtuse_bench nonobtuse_bench.cc)
+target_link_libraries(nonobtuse_bench PRIVATE disktune_engine benchmark::benchmark)

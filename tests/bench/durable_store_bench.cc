@@ -43,7 +43,8 @@ class BenchServer {
       }
       store = *std::move(opened);
     }
-    service_ = std::make_unique<PackingServiceImpl>(options, std::move(store));
+    service_ =
+        std::make_unique<PackingServiceImpl>(options, /*authenticator=*/nullptr, std::move(store));
     grpc::ServerBuilder builder;
     builder.SetMaxReceiveMessageSize(options.max_message_bytes);
     builder.SetMaxSendMessageSize(options.max_message_bytes);

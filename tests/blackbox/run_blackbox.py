@@ -75,13 +75,14 @@ class Server:
     """One disktuned process on 127.0.0.1, its port picked by the server itself (port 0, reported
     through --port-file: no race with other processes for the port)."""
 
-    def __init__(self, *extra_args):
+    def __init__(self, *extra_args, address="127.0.0.1:0", credentials=None):
+        """`credentials`: grpc channel credentials for a TLS server (None: plaintext)."""
         self.tmp = tempfile.TemporaryDirectory(prefix="disktune-blackbox-")
         port_file = os.path.join(self.tmp.name, "port")
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file,
+            [ARGS.server, "--address", address, "--port-file", port_file,
              "--data-dir", os.path.join(self.tmp.name, "data"), *extra_args],
             stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         SERVERS.append(self)
@@ -103,7 +104,8 @@ class Server:
             self.kill()
             raise RuntimeError("disktuned wrote no port within 15 s")
         self.address = f"127.0.0.1:{port}"
-        self.channel = grpc.insecure_channel(self.address)
+        self.channel = (grpc.insecure_channel(self.address) if credentials is None
+                        else grpc.secure_channel(self.address, credentials))
         self.stub = svc_grpc.PackingServiceStub(self.channel)
         self.health_check = self.channel.unary_unary(
             "/grpc.health.v1.Health/Check",
@@ -1043,25 +1045,31 @@ class DrainTest(ServiceTestCase):
         self.assertEqual(code, 0)
 
 
-def main(doc=__doc__, suite="black-box suite", module=None, before=None):
-    """Parses --server and --stubs, loads the stubs, runs the unittest cases of `module` (this
-    one by default) under the watchdog and exits with their verdict. `before(args)` runs once the
-    stubs are loaded (run_durability.py shares this)."""
+def main():
+    run_suite(__doc__, "black-box suite")
+
+
+def run_suite(doc, label, add_arguments=None, before=None, module=None):
+    """Parses --server and --stubs (and what add_arguments(parser) adds), loads the stubs, runs
+    before() then the unittest cases of `module` (default: the caller's __main__) under the
+    watchdog, and exits with their verdict."""
     global ARGS
     parser = argparse.ArgumentParser(description=doc,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--server", required=True, help="path to disktuned")
     parser.add_argument("--stubs", required=True, help="folder of the generated Python stubs")
+    if add_arguments is not None:
+        add_arguments(parser)
     ARGS, rest = parser.parse_known_args()
     ARGS.server = os.path.abspath(ARGS.server)
     load_stubs(ARGS.stubs)
     if before is not None:
-        before(ARGS)
+        before()
     start_watchdog()
     t0 = time.monotonic()
     program = unittest.main(module=module or "__main__", argv=[sys.argv[0], *rest], exit=False,
                             verbosity=2)
-    print(f"{suite}: {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    print(f"{label}: {time.monotonic() - t0:.1f} s", file=sys.stderr)
     sys.exit(0 if program.result.wasSuccessful() else 1)
 
 

@@ -105,10 +105,11 @@ class Server:
             self.channel.close()
 
 
-def points_of(stub, name):
-    """(revision, xyr as a tuple) of one StreamPoints call."""
+def points_of(stub, name, metadata=None):
+    """(revision, xyr as a tuple) of one StreamPoints call (with `metadata`: a tenant's token)."""
     revision, xyr = None, []
-    for chunk in stub.StreamPoints(bb.svc.StreamPointsRequest(name=name), timeout=LONG):
+    for chunk in stub.StreamPoints(bb.svc.StreamPointsRequest(name=name), metadata=metadata,
+                                   timeout=LONG):
         if revision is None:
             revision = chunk.revision
         assert chunk.revision == revision
@@ -148,17 +149,18 @@ class DurabilityTestCase(bb.ServiceTestCase):
     def tearDown(self):
         shutil.rmtree(self.dir, ignore_errors=True)
 
-    def assertRestored(self, stub, name, told, seen_points=None, msg=""):
+    def assertRestored(self, stub, name, told, seen_points=None, msg="", metadata=None):
         """The session is served again at or after `told`, stored, verified, and its points are
         those streamed before at that revision (when one was streamed). Returns (revision,
-        points)."""
-        got = stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
+        points). `metadata`: the owner's token, on a server with tenants."""
+        got = stub.GetSession(bb.svc.GetSessionRequest(name=name), metadata=metadata,
+                              timeout=LONG)
         self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED, f"{msg} {got}")
         self.assertGreaterEqual(got.revision, told, msg)
         self.assertVerified(got.stats, msg)
-        stats = stub.GetStats(bb.svc.GetStatsRequest(name=name), timeout=LONG)
+        stats = stub.GetStats(bb.svc.GetStatsRequest(name=name), metadata=metadata, timeout=LONG)
         self.assertEqual(stats.revision, got.revision, msg)
-        revision, xyr = points_of(stub, name)
+        revision, xyr = points_of(stub, name, metadata)
         self.assertEqual(revision, got.revision, msg)
         if seen_points is not None and revision in seen_points:
             self.assertEqual(xyr_bytes(xyr), seen_points[revision],
@@ -316,6 +318,197 @@ class CreateKillTest(DurabilityTestCase):
         self.assertEqual(stored, states, "a session without its initial points")
         self.assertEqual(orphans, 0)
         print(f"\n  kills during Create: {outcomes}", file=sys.stderr)
+
+
+def bearer(token):
+    return (("authorization", f"Bearer {token}"),)
+
+
+class TenantRestartTest(DurabilityTestCase):
+    """Sessions are stored under their tenant: after a SIGKILL and a restart each tenant has its
+    own sessions back (bit for bit, at their revisions) and no other's, even under the same id,
+    and the restored sessions count against the tenant's quota."""
+
+    ALICE = "alice-token-0123456789abcdef"
+    BOB = "bob-token-fedcba9876543210"
+
+    def test_sessions_come_back_under_their_tenant_only(self):
+        tokens = os.path.join(self.dir, "tokens")
+        with open(tokens, "w") as f:
+            f.write(f"{self.ALICE} alice max_sessions=2\n{self.BOB} bob\n")
+        alice, bob = bearer(self.ALICE), bearer(self.BOB)
+        server = Server(self.data, "--auth-tokens", tokens)
+        try:
+            # Both tenants have a "shared" (different packings); alice also has "mine", tuned.
+            for sid, seed, md in [("shared", 1, alice), ("mine", 2, alice), ("shared", 3, bob)]:
+                server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.02), sid,
+                                                        seed=seed), metadata=md, timeout=LONG)
+            list(server.stub.Tune(bb.svc.TuneRequest(name="sessions/mine", target_density=0.6),
+                                  metadata=alice, timeout=LONG))
+            before = {(who, name): points_of(server.stub, name, md)
+                      for who, md, names in [("alice", alice, ["sessions/shared", "sessions/mine"]),
+                                             ("bob", bob, ["sessions/shared"])]
+                      for name in names}
+            self.assertNotEqual(before[("alice", "sessions/shared")][1],
+                                before[("bob", "sessions/shared")][1])
+        finally:
+            server.kill()  # SIGKILL
+
+        server = Server(self.data, "--auth-tokens", tokens)
+        try:
+            self.assertIn("restored sessions/mine of tenant alice", server.output())
+            for (who, name), (revision, xyr) in before.items():
+                md = alice if who == "alice" else bob
+                got, points = self.assertRestored(server.stub, name, revision,
+                                                  {revision: xyr_bytes(xyr)}, f"{who} {name}", md)
+                self.assertEqual(got, revision, f"{who} {name}")
+            listed = {who: sorted(s.name for s in server.stub.ListSessions(
+                bb.svc.ListSessionsRequest(), metadata=md, timeout=SHORT).sessions)
+                for who, md in [("alice", alice), ("bob", bob)]}
+            self.assertEqual(listed, {"alice": ["sessions/mine", "sessions/shared"],
+                                      "bob": ["sessions/shared"]})
+            # Another tenant's restored session does not exist for bob, whatever the call.
+            for call in [
+                    lambda: server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/mine"),
+                                                   metadata=bob, timeout=SHORT),
+                    lambda: points_of(server.stub, "sessions/mine", bob),
+                    lambda: list(server.stub.Tune(bb.svc.TuneRequest(name="sessions/mine",
+                                                                     target_density=0.7),
+                                                  metadata=bob, timeout=SHORT)),
+                    lambda: server.stub.DeleteSession(
+                        bb.svc.DeleteSessionRequest(name="sessions/mine"), metadata=bob,
+                        timeout=SHORT)]:
+                self.assertStatus(call, bb.grpc.StatusCode.NOT_FOUND, "sessions/mine",
+                                  forbid=["alice"])
+            self.assertStatus(lambda: server.stub.ListSessions(bb.svc.ListSessionsRequest(),
+                                                               timeout=SHORT),
+                              bb.grpc.StatusCode.UNAUTHENTICATED)
+            # alice's two restored sessions fill her max_sessions=2; bob may still create.
+            self.assertStatus(lambda: server.stub.CreateSession(
+                bb.create_req(bb.torus(), bb.uniform(0.05), "third"), metadata=alice,
+                timeout=LONG), bb.grpc.StatusCode.RESOURCE_EXHAUSTED, "max_sessions 2")
+            server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.05), "third"),
+                                      metadata=bob, timeout=LONG)
+            # The unchanged session of alice is still hers alone after bob deletes his "shared".
+            server.stub.DeleteSession(bb.svc.DeleteSessionRequest(name="sessions/shared"),
+                                      metadata=bob, timeout=SHORT)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+        server = Server(self.data, "--auth-tokens", tokens)
+        try:
+            revision, xyr = before[("alice", "sessions/shared")]
+            self.assertRestored(server.stub, "sessions/shared", revision,
+                                {revision: xyr_bytes(xyr)}, "alice's shared", alice)
+            self.assertStatus(lambda: server.stub.GetSession(
+                bb.svc.GetSessionRequest(name="sessions/shared"), metadata=bob, timeout=SHORT),
+                bb.grpc.StatusCode.NOT_FOUND)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+
+
+class SchemaMigrationTest(DurabilityTestCase):
+    """A database of schema 1 (sessions keyed by id alone, before tenants were stored) is
+    migrated at start: its sessions come back whole, under the tenant they were stored with."""
+
+    def test_schema_1_is_migrated(self):
+        server = Server(self.data)
+        try:
+            s = server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.02), "old",
+                                                        seed=8), timeout=LONG)
+            list(server.stub.Tune(bb.svc.TuneRequest(name=s.name, target_density=0.6),
+                                  timeout=LONG))
+            before = points_of(server.stub, s.name)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+        # The same rows in schema 1's tables.
+        db = sqlite3.connect(os.path.join(self.data, "sessions.db"))
+        db.executescript("""
+            BEGIN;
+            CREATE TABLE sessions1(id TEXT PRIMARY KEY, tenant TEXT NOT NULL DEFAULT '',
+                                   spec BLOB NOT NULL, tunes_started INTEGER NOT NULL DEFAULT 0);
+            INSERT INTO sessions1 SELECT id, tenant, spec, tunes_started FROM sessions;
+            CREATE TABLE states1(session_id TEXT NOT NULL REFERENCES sessions(id),
+                                 kind INTEGER NOT NULL, revision INTEGER NOT NULL,
+                                 digest INTEGER NOT NULL, data BLOB NOT NULL,
+                                 PRIMARY KEY(session_id, kind));
+            INSERT INTO states1 SELECT session_id, kind, revision, digest, data FROM states;
+            CREATE TABLE revisions1(session_id TEXT NOT NULL REFERENCES sessions(id),
+                                    revision INTEGER NOT NULL, digest INTEGER NOT NULL,
+                                    data BLOB NOT NULL, PRIMARY KEY(session_id, revision));
+            INSERT INTO revisions1 SELECT session_id, revision, digest, data FROM revisions;
+            DROP TABLE revisions; DROP TABLE states; DROP TABLE sessions;
+            ALTER TABLE sessions1 RENAME TO sessions;
+            ALTER TABLE states1 RENAME TO states;
+            ALTER TABLE revisions1 RENAME TO revisions;
+            PRAGMA user_version = 1;
+            COMMIT;""")
+        db.close()
+        server = Server(self.data)
+        try:
+            self.assertRestored(server.stub, s.name, before[0], {before[0]: xyr_bytes(before[1])},
+                                "migrated from schema 1")
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+        db = sqlite3.connect(os.path.join(self.data, "sessions.db"))
+        try:
+            self.assertEqual(db.execute("PRAGMA user_version").fetchone()[0], 2)
+            self.assertEqual(db.execute("PRAGMA foreign_key_check").fetchall(), [])
+        finally:
+            db.close()
+
+
+class NonObtuseKillTest(DurabilityTestCase):
+    """Non-obtuse tuning goes through the same journal: a SIGKILL during it restores at or after
+    the last revision told, and the result of one that finished is restored bit for bit."""
+
+    def non_obtuse(self, name):
+        return bb.svc.TuneRequest(name=name, objective=bb.svc.TUNE_OBJECTIVE_NON_OBTUSE)
+
+    def test_kill_during_and_after_non_obtuse_tune(self):
+        server = Server(self.data)
+        try:
+            big = server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.004), "big",
+                                                          seed=6), timeout=LONG)
+            small = server.stub.CreateSession(bb.create_req(bb.torus(), bb.uniform(0.02),
+                                                            "small", seed=7), timeout=LONG)
+            # Killed as soon as a progress message said the big one moved on.
+            told = big.revision
+            for message in server.stub.Tune(self.non_obtuse(big.name), timeout=LONG):
+                told = max(told, message.revision)
+                if message.revision > big.revision:
+                    break
+            self.assertGreater(told, big.revision)
+        finally:
+            server.kill()  # SIGKILL
+        server = Server(self.data)
+        try:
+            self.assertRestored(server.stub, big.name, told, msg="killed during non-obtuse")
+            final = None
+            for message in server.stub.Tune(self.non_obtuse(small.name), timeout=LONG):
+                final = message
+            self.assertTrue(final.done)
+            self.assertIn(final.stop_reason, (bb.svc.STOP_REASON_NON_OBTUSE,
+                                              bb.svc.STOP_REASON_OBTUSE_LEFT), str(final))
+            self.assertGreater(final.revision, small.revision)
+            tuned = points_of(server.stub, small.name)
+            self.assertEqual(tuned[0], final.revision)
+        finally:
+            server.kill()  # SIGKILL, right after the Tune's final message
+        server = Server(self.data)
+        try:
+            revision, _ = self.assertRestored(server.stub, small.name, final.revision,
+                                              {tuned[0]: xyr_bytes(tuned[1])}, "non-obtuse result")
+            self.assertEqual(revision, final.revision)
+            # The restored packing's mesh is the tuned one (the final message's figures).
+            chunks = list(server.stub.GetMesh(bb.svc.GetMeshRequest(name=small.name),
+                                              timeout=LONG))
+            self.assertEqual(chunks[0].revision, final.revision)
+            self.assertEqual(chunks[0].quality.obtuse_count,
+                             final.non_obtuse.quality.obtuse_count, str(chunks[0].quality))
+            self.assertEqual(chunks[0].quality.max_angle_deg,
+                             final.non_obtuse.quality.max_angle_deg)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
 
 
 class DamagedDatabaseTest(DurabilityTestCase):
@@ -519,9 +712,9 @@ class FullAndReadOnlyFolderTest(DurabilityTestCase):
             self.assertEqual(server.stop(), 0)
 
 
-def setup(args):
+def setup():
     global ARGS
-    ARGS = args
+    ARGS = bb.ARGS
     seed = int(os.environ.get("DISKTUNE_KILL_SEED", str(random.randrange(1 << 30))))
     RNG.seed(seed)
     print(f"durability suite: kill moments from DISKTUNE_KILL_SEED={seed}", file=sys.stderr)
@@ -529,4 +722,4 @@ def setup(args):
 
 if __name__ == "__main__":
     bb.SUITE_LIMIT = SUITE_LIMIT
-    bb.main(__doc__, "durability suite", module=sys.modules[__name__], before=setup)
+    bb.run_suite(__doc__, "durability suite", before=setup, module=sys.modules[__name__])

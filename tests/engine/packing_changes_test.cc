@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -129,6 +130,12 @@ TEST(PackingChangesTest, MisfitChangesAreRefusedAndChangeNothing) {
   missing.size = n + 2;
   missing.after = {{n, {0.5, 0.5}, false}};
   refused(missing, "a new slot missing");
+  // A size from a damaged record (store_decoder_fuzzer): refused before anything of that size is
+  // allocated.
+  PackingChanges huge = base;
+  huge.size = std::numeric_limits<int32_t>::max();
+  huge.after = {{n, {0.5, 0.5}, false}};
+  refused(huge, "a size far past the slots given");
   PackingChanges far = base;
   far.after = {{0, {7.0, 0.5}, false}};
   refused(far, "a centre far outside D");

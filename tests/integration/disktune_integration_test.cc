@@ -373,6 +373,49 @@ TEST_F(DisktuneTest, ConformingPolygonMeshFollowsTheBoundaryAfterTune) {
   EXPECT_THAT(torus.err, HasSubstr("boundary_conforming needs a polygon domain"));
 }
 
+TEST_F(DisktuneTest, NonObtuseTuneEndsWithAMeshWithoutObtuseTrianglesOrSaysWhy) {
+  const RunResult create = Run({"create", "--domain", "torus", "--side", "1", "--radius", "0.02",
+                                "--seed", "5", "--id", "acute"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  const RunResult before = Run({"mesh", "acute", "--json"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const double obtuse_before = JsonNumber(before.out, "obtuse_count");
+  EXPECT_GT(obtuse_before, 100);
+  const fs::path angles = Dir() / "angles.svg";
+  const RunResult tune = Run({"tune", "acute", "--non-obtuse", "--angles-out", angles.string()});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("obtuse triangles:"));
+  EXPECT_THAT(tune.out, HasSubstr("relocations"));
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
+  EXPECT_THAT(ReadText(angles), HasSubstr("<svg"));
+  const RunResult after = Run({"mesh", "acute", "--json"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  const double obtuse_after = JsonNumber(after.out, "obtuse_count");
+  EXPECT_LT(obtuse_after, obtuse_before / 20);
+  if (obtuse_after == 0) {
+    EXPECT_THAT(tune.out, HasSubstr("non-obtuse (no mesh angle above 90 degrees)"));
+  } else {
+    EXPECT_THAT(tune.out, HasSubstr("why:"));
+  }
+  const fs::path picture = Dir() / "acute.svg";
+  const RunResult render = Run({"render", "acute", "--what", "mesh", "--out", picture.string()});
+  EXPECT_EQ(render.exit_code, 0) << render.err;
+
+  // A plain polygon is refused with the reason; --target and --non-obtuse do not go together.
+  const fs::path wkt = Dir() / "square.wkt";
+  WriteText(wkt, "POLYGON((0 0, 1 0, 1 1, 0 1, 0 0))");
+  ASSERT_EQ(
+      Run({"create", "--domain-wkt", wkt.string(), "--radius", "0.05", "--id", "plain"}).exit_code,
+      0);
+  const RunResult plain = Run({"tune", "plain", "--non-obtuse"});
+  EXPECT_EQ(plain.exit_code, 1);
+  EXPECT_THAT(plain.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(plain.err, HasSubstr("boundary-conforming"));
+  const RunResult both = Run({"tune", "acute", "--non-obtuse", "--target", "0.6"});
+  EXPECT_EQ(both.exit_code, 2);
+}
+
 TEST_F(DisktuneTest, ListDeleteAndNotFound) {
   for (const char* id : {"list-a", "list-b", "list-c"}) {
     const RunResult r =
@@ -779,6 +822,36 @@ TEST_F(DisktuneTest, TuneToATargetThenStatsAreVerified) {
   EXPECT_NEAR(JsonNumber(json.out, "density"), 0.45, M_PI * 0.01 * 0.01 / 4);
   EXPECT_THAT(json.out, HasSubstr("\"phase\": \"TUNE_PHASE_EJECT_"));
   ASSERT_EQ(Run({"delete", "tune-up"}).exit_code, 0);
+}
+
+// Issue 11: variable sizing has two phases each way (paper section 5); through the real server
+// the radial torus of the issue goes from MPS (about 0.55) to 0.72 or more and down to 0.36 or
+// less (0.666 and 0.378 when neighbour-repeller injection refused variable radii).
+TEST_F(DisktuneTest, VariableSizingTunesWithTwoPhasesEachWay) {
+  struct Way {
+    const char* id;
+    const char* target;
+    const char* last_phase;
+  };
+  for (const Way& way : {Way{"radial-up", "0.9", "TUNE_PHASE_INJECT_NEIGHBOR_REPELLER"},
+                         Way{"radial-down", "0.3023", "TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR"}}) {
+    ASSERT_EQ(Run({"create", "--domain", "torus", "--side", "1", "--sizing",
+                   "radial:0.5,0.5,0.004,0.03,0.004,0.016", "--seed", "24", "--id", way.id})
+                  .exit_code,
+              0);
+    const RunResult tune = Run({"tune", way.id, "--target", way.target, "--json"});
+    ASSERT_EQ(tune.exit_code, 0) << tune.err;
+    EXPECT_THAT(tune.out, HasSubstr("\"stop_reason\": \"STOP_REASON_SATURATED\""));
+    EXPECT_THAT(tune.out, HasSubstr(std::string("\"phase\": \"") + way.last_phase + "\""));
+    ExpectVerifiedStatsJson(tune.out);
+    const double density = JsonNumber(tune.out, "density");
+    if (std::string(way.target) == "0.9") {
+      EXPECT_GE(density, 0.72);
+    } else {
+      EXPECT_LE(density, 0.36);
+    }
+    ASSERT_EQ(Run({"delete", way.id}).exit_code, 0);
+  }
 }
 
 TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {

@@ -86,17 +86,23 @@ TEST(SqliteStoreTest, StoresAndReadsBack) {
   {
     auto store = SqliteStore::Open(dir.path(), FsyncMode::kNormal);
     ASSERT_TRUE(store.ok()) << store.status();
-    StoredSession session{"a", "", "spec", 0, {1, "initial", 11}, std::nullopt, {}};
+    StoredSession session{"t1", "a", "spec", 0, {1, "initial", 11}, std::nullopt, {}};
     ASSERT_TRUE((*store)->CreateSession(session).ok());
     EXPECT_EQ((*store)->CreateSession(session).code(), absl::StatusCode::kAlreadyExists);
-    ASSERT_TRUE((*store)->AppendRevision("a", {2, "two", 12}).ok());
-    ASSERT_TRUE((*store)->AppendRevision("a", {3, "three", 13}).ok());
-    ASSERT_TRUE((*store)->WriteCheckpoint("a", {2, "whole", 12}).ok());
-    ASSERT_TRUE((*store)->SetTunesStarted("a", 5).ok());
+    ASSERT_TRUE((*store)->AppendRevision("t1", "a", {2, "two", 12}).ok());
+    ASSERT_TRUE((*store)->AppendRevision("t1", "a", {3, "three", 13}).ok());
+    ASSERT_TRUE((*store)->WriteCheckpoint("t1", "a", {2, "whole", 12}).ok());
+    ASSERT_TRUE((*store)->SetTunesStarted("t1", "a", 5).ok());
+    // Ids are per tenant: another tenant's "a" is another session.
+    session.tenant = "t2";
+    session.spec = "other spec";
+    ASSERT_TRUE((*store)->CreateSession(session).ok());
+    session.tenant = "t1";
     session.id = "b";
     ASSERT_TRUE((*store)->CreateSession(session).ok());
-    ASSERT_TRUE((*store)->DeleteSession("b").ok());
-    EXPECT_EQ((*store)->DeleteSession("b").code(), absl::StatusCode::kNotFound);
+    EXPECT_EQ((*store)->DeleteSession("t2", "b").code(), absl::StatusCode::kNotFound);
+    ASSERT_TRUE((*store)->DeleteSession("t1", "b").ok());
+    EXPECT_EQ((*store)->DeleteSession("t1", "b").code(), absl::StatusCode::kNotFound);
   }
   auto store = SqliteStore::Open(dir.path(), FsyncMode::kAlways);
   ASSERT_TRUE(store.ok()) << store.status();
@@ -107,7 +113,8 @@ TEST(SqliteStoreTest, StoresAndReadsBack) {
                     return absl::OkStatus();
                   })
                   .ok());
-  ASSERT_EQ(read.size(), 1u);
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].tenant, "t1");
   EXPECT_EQ(read[0].id, "a");
   EXPECT_EQ(read[0].spec, "spec");
   EXPECT_EQ(read[0].tunes_started, 5);
@@ -117,6 +124,13 @@ TEST(SqliteStoreTest, StoresAndReadsBack) {
   ASSERT_EQ(read[0].revisions.size(), 1u);  // revision 2 went with the checkpoint
   EXPECT_EQ(read[0].revisions[0].revision, 3);
   EXPECT_EQ(read[0].revisions[0].digest, 13u);
+  // The other tenant's "a" kept its own records.
+  EXPECT_EQ(read[1].tenant, "t2");
+  EXPECT_EQ(read[1].id, "a");
+  EXPECT_EQ(read[1].spec, "other spec");
+  EXPECT_EQ(read[1].tunes_started, 0);
+  EXPECT_FALSE(read[1].checkpoint.has_value());
+  EXPECT_TRUE(read[1].revisions.empty());
   // One process a folder.
   auto second = SqliteStore::Open(dir.path(), FsyncMode::kNormal);
   EXPECT_EQ(second.status().code(), absl::StatusCode::kUnavailable);

@@ -25,7 +25,7 @@ class TestServer {
   // `durable` keeps the sessions (null: in memory only).
   explicit TestServer(ServerOptions options = DefaultOptions(), int client_max_message_bytes = 0,
                       std::unique_ptr<DurableStore> durable = nullptr)
-      : service_(options, std::move(durable)) {
+      : service_(options, /*authenticator=*/nullptr, std::move(durable)) {
     grpc::ServerBuilder builder;
     builder.SetMaxReceiveMessageSize(options.max_message_bytes);
     builder.SetMaxSendMessageSize(options.max_message_bytes);

@@ -127,6 +127,12 @@ absl::Status Packing::ApplyChanges(const PackingChanges& changes) {
   }
   // Checked whole before anything changes: each slot once, below the new size, every new slot
   // given, every centre finite and near D (the verifier judges the rest).
+  // Every new slot needs an entry: checked first, so that a size from a damaged record costs no
+  // allocation of that size.
+  if (m - n > static_cast<int64_t>(changes.after.size())) {
+    return absl::InvalidArgumentError(absl::StrCat("changes from ", n, " to ", m, " disks give ",
+                                                   changes.after.size(), " slots"));
+  }
   const Box2& box = domain_.bounding_box();
   const double slack = max_radius();
   std::vector<bool> given(static_cast<size_t>(m), false);
