@@ -1,10 +1,12 @@
-# The thin gRPC layer over the engine. Only convert.cc and packing_service_impl.cc include
-# generated headers (they compile slowly); the store and the status mapping do not.
+# The thin gRPC layer over the engine. Only convert.cc, fibre_convert.cc and
+# packing_service_impl.cc include generated headers (they compile slowly); the store and the
+# status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
   authenticator.cc
   convert.cc
+  fibre_convert.cc
   memory_budget.cc
   handler_guard.cc
   call_control.cc

@@ -277,8 +277,10 @@ absl::Status BudgetsFromProto(const v1::TuneRequest& request, int64_t* max_attem
 absl::StatusOr<TuningOptions> TuningOptionsFromProto(const v1::TuneRequest& request) {
   TuningOptions options;
   const double target = request.target_density();
+  // A fibre target is converted to the density once the session is known (fibre_convert.h).
+  const bool fibre_target = request.target_fibre_volume_fraction() != 0 && target == 0;
   // Negated so that NaN fails too.
-  if (!(target >= kSparsestDensity && target <= kDensestDensity)) {
+  if (!fibre_target && !(target >= kSparsestDensity && target <= kDensestDensity)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "target_density must be a density in [%.17g, %.17g] (the sparsest and densest maximal "
         "packings, triangular lattices of side sqrt(3) r and r), got %.17g",
@@ -342,15 +344,11 @@ void StatsToProto(const PackingStats& stats, int64_t revision, double verify_sec
   out->set_verify_seconds(verify_seconds);
 }
 
-namespace {
-
 void HistogramToProto(const Histogram& histogram, v1::Histogram* out) {
   out->set_lo(histogram.lo);
   out->set_hi(histogram.hi);
   out->mutable_counts()->Add(histogram.counts.begin(), histogram.counts.end());
 }
-
-}  // namespace
 
 void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out) {
   out->set_vertex_count(quality.vertex_count);

@@ -53,6 +53,8 @@ absl::StatusOr<NonObtuseOptions> NonObtuseOptionsFromProto(const v1::TuneRequest
 void StatsToProto(const PackingStats& stats, int64_t revision, double verify_seconds,
                   v1::PackingStats* out);
 
+void HistogramToProto(const Histogram& histogram, v1::Histogram* out);
+
 void MeshQualityToProto(const MeshQuality& quality, v1::MeshQuality* out);
 
 void ReferenceComparisonToProto(const ReferenceComparison& comparison,

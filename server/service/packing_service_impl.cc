@@ -19,6 +19,7 @@
 #include "absl/strings/str_format.h"
 #include "google/protobuf/util/time_util.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/engine/analysis/fibre_descriptors.h"
 #include "server/engine/analysis/radial_distribution.h"
 #include "server/engine/analysis/reference_comparison.h"
 #include "server/engine/analysis/spectral_analysis.h"
@@ -35,6 +36,7 @@
 #include "server/engine/tuning/tuning_phase.h"
 #include "server/service/call_control.h"
 #include "server/service/convert.h"
+#include "server/service/fibre_convert.h"
 #include "server/service/handler_guard.h"
 #include "server/service/status_util.h"
 #include "server/service/tune_driver.h"
@@ -205,6 +207,8 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const
     out->set_pinned_disk_count(entry.packing().pinned_count());
   }
   StatsToProto(stats.stats, stats.revision, stats.verify_seconds, out->mutable_stats());
+  out->mutable_stats()->set_fibre_volume_fraction(
+      FibreVolumeFractionOf(*out, stats.stats.disk_count));
   return absl::OkStatus();
 }
 
@@ -219,8 +223,10 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   // create against max_sessions until it is stored or fails.
   ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(tenant, request.session_id()));
   ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
+  // A fibre session may leave its sizing to the server (r = 2 R + g).
+  ASSIGN_OR_RETURN(const v1::Sizing sizing_proto, CreateSizing(session));
   ASSIGN_OR_RETURN(const SizingFunction sizing,
-                   SizingFromProto(session.sizing(), domain, "session.sizing"));
+                   SizingFromProto(sizing_proto, domain, "session.sizing"));
   absl::StatusOr<SizingFunction> bound = sizing.BindTo(domain);
   if (!bound.ok()) {
     return absl::Status(bound.status().code(),
@@ -310,7 +316,8 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   // The resource's immutable fields, kept as bytes so the store stays protobuf-free.
   v1::Session spec;
   *spec.mutable_domain() = session.domain();
-  *spec.mutable_sizing() = session.sizing();
+  *spec.mutable_sizing() = sizing_proto;
+  if (session.has_fibre()) *spec.mutable_fibre() = session.fibre();
   spec.set_seed(seed);
   spec.set_boundary_conforming(session.boundary_conforming());
   *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
@@ -331,6 +338,8 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   response->set_pinned_disk_count(pinned_count);
   response->set_revision(cached.revision);
   StatsToProto(cached.stats, cached.revision, cached.verify_seconds, response->mutable_stats());
+  response->mutable_stats()->set_fibre_volume_fraction(
+      FibreVolumeFractionOf(*response, cached.stats.disk_count));
   return absl::OkStatus();
 }
 
@@ -412,6 +421,14 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
     ASSIGN_OR_RETURN(const CachedStats stats,
                      StatsOf(context, &aborting_, *entry, &budget_, &tenant));
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
+    // Only a fibre session's (small, torus) spec is decoded: a polygon's may hold 16 MiB of WKT.
+    if (SpecHasFibre(entry->spec())) {
+      v1::Session spec;
+      if (!spec.ParseFromString(entry->spec())) {
+        return absl::InternalError("a stored session could not be decoded");
+      }
+      response->set_fibre_volume_fraction(FibreVolumeFractionOf(spec, stats.stats.disk_count));
+    }
     return absl::OkStatus();
   });
 }
@@ -500,7 +517,13 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   if (!spec.ParseFromString(entry->spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
-  if (tenant.quota.max_disks > 0) {
+  if (non_obtuse && request.target_fibre_volume_fraction() != 0) {
+    return absl::InvalidArgumentError(
+        "target_fibre_volume_fraction is a target of the density objective; leave it 0 with "
+        "TUNE_OBJECTIVE_NON_OBTUSE");
+  }
+  if (!non_obtuse) RETURN_IF_ERROR(ApplyFibreTarget(request, spec, &*density_options));
+  if (!non_obtuse && tenant.quota.max_disks > 0) {
     // Upwards the session grows to about n target / density (as EstimateTunePeakBytes assumes).
     double n = 0;
     double grown = 0;
@@ -508,8 +531,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
       const std::shared_lock<SessionMutex> lock(entry->mutex());
       n = static_cast<double>(entry->packing().size());
       const double density = entry->packing().density();
-      grown = density > 0 && options.target_density > density
-                  ? n * (options.target_density / density - 1)
+      grown = density > 0 && density_options->target_density > density
+                  ? n * (density_options->target_density / density - 1)
                   : 0.0;
     }
     const auto held = static_cast<double>(store_.TenantDisks(tenant.name));
@@ -517,7 +540,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
       return absl::ResourceExhaustedError(absl::StrFormat(
           "tuning %s to density %.4g would add about %.0f disks to the %.0f tenant %s holds, over "
           "its quota of max_disks %d; aim lower or delete sessions",
-          request.name(), options.target_density, grown, held, tenant.name,
+          request.name(), density_options->target_density, grown, held, tenant.name,
           tenant.quota.max_disks));
     }
   }
@@ -537,8 +560,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
     const double estimate = non_obtuse
                                 ? 2 * EstimateMeshPeakBytes(packing)
                                 : EstimateTunePeakBytes(packing, density_options->target_density);
-    ASSIGN_OR_RETURN(memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name()),
-                                             &tenant));
+    ASSIGN_OR_RETURN(
+        memory, budget_.Reserve(estimate, absl::StrCat("a Tune of ", request.name()), &tenant));
     revision = entry->revision();
     // The same session seed and sequence of Tune requests give the same packings, and each Tune
     // on a session draws anew. Not the revision: how far it advances depends on time slices.
@@ -567,6 +590,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
           NonObtuseProgressToProto(mesh->progress(), at, &message);
         } else {
           TuneProgressToProto(density->progress(), at, &message);
+          message.set_fibre_volume_fraction(
+              FibreVolumeFractionOf(spec, density->progress().disk_count));
         }
         return writer->Write(message);
       });
@@ -577,6 +602,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
     } else {
       TuneProgressToProto(density->result().progress, driven->revision, &last);
       last.set_stop_reason(StopReasonToProto(density->result().stop));
+      last.set_fibre_volume_fraction(
+          FibreVolumeFractionOf(spec, density->result().progress.disk_count));
     }
   }
   // The tuner's work (void and corner buffers, the live mesh) is freed here, not at the next
@@ -605,6 +632,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
           stats.stats.max_gap_ratio));
     }
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, last.mutable_stats());
+    last.mutable_stats()->set_fibre_volume_fraction(
+        FibreVolumeFractionOf(spec, stats.stats.disk_count));
   }
   if (!writer->Write(last)) return absl::CancelledError("the client stopped reading the stream");
   return absl::OkStatus();
@@ -736,10 +765,12 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
     if (held.domain().periodic()) {
       ASSIGN_OR_RETURN(m, PeriodogramMaxFrequency(held.size(), request.max_frequency()));
     }
+    // The fibre descriptors triangulate the copy for the Voronoi cells, as GetMesh does.
     ASSIGN_OR_RETURN(
-        memory,
-        budget_.Reserve(EstimateAnalysisPeakBytes(held, m, request.include_spectrum_image()),
-                        absl::StrCat("an Analyze of ", request.name()), &tenant));
+        memory, budget_.Reserve(
+                    EstimateAnalysisPeakBytes(held, m, request.include_spectrum_image()) +
+                        (request.include_fibre_descriptors() ? EstimateMeshPeakBytes(held) : 0.0),
+                    absl::StrCat("an Analyze of ", request.name()), &tenant));
     snapshot.emplace(entry->packing());
     revision = entry->revision();
   }
@@ -785,6 +816,21 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
     response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
     response->set_rdf_hex_spacing(rdf->hex_spacing);
     response->set_rdf_reference_count(rdf->reference_count);
+  }
+  if (request.include_fibre_descriptors()) {
+    v1::Session spec;
+    if (!spec.ParseFromString(entry->spec())) {
+      return absl::InternalError("a stored session could not be decoded");
+    }
+    absl::StatusOr<FibreDescriptorOptions> options = FibreDescriptorOptionsFor(spec, packing);
+    if (!options.ok()) {
+      response->set_fibre_descriptors_unavailable_reason(std::string(options.status().message()));
+    } else {
+      absl::StatusOr<FibreDescriptors> descriptors =
+          ComputeFibreDescriptors(packing, *options, call.control());
+      if (!descriptors.ok()) return call.Explain(descriptors.status());
+      FibreDescriptorsToProto(*descriptors, response->mutable_fibre_descriptors());
+    }
   }
 
   if (!periodic) {
