@@ -8,6 +8,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(disktune_mesh_export STATIC mesh_export.cc)
 target_include_directories(disktune_mesh_export PUBLIC ${PROJECT_SOURCE_DIR})
+# The fibre RVE exports (Gmsh geometry, the gmsh command, MSH reading, Abaqus writing).
 add_library(disktune_render STATIC render.cc)
 target_include_directories(disktune_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_render PUBLIC disktune_wkt disktune_geometry PkgConfig::CAIRO)
@@ -29,11 +30,17 @@ add_library(disktune_client_core STATIC
 target_include_directories(disktune_client_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_client_core PUBLIC disktune_proto gRPC::grpc++ CLI11::CLI11
                       Threads::Threads)
+# The fibre RVE exports: the Gmsh geometry, the gmsh command (a separate program, so the client
+# links no Gmsh), MSH reading and the Abaqus writer.
+add_library(disktune_fibre_export STATIC fibre_rve.cc gmsh_mesh.cc abaqus_inp.cc fibre_export.cc)
+target_include_directories(disktune_fibre_export PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_fibre_export PUBLIC disktune_client_core)
 add_executable(disktune
   main.cc
   commands/analyze.cc
   commands/create.cc
   commands/delete.cc
+  commands/export.cc
   commands/get.cc
   commands/health.cc
   commands/list.cc
@@ -44,4 +51,5 @@ add_executable(disktune
   commands/tune.cc
 )
 target_include_directories(disktune PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(disktune PRIVATE disktune_client_core disktune_mesh_export disktune_render)
+target_link_libraries(disktune PRIVATE disktune_client_core disktune_mesh_export disktune_render
+                      disktune_fibre_export)

@@ -27,6 +27,7 @@ grpc::Status CallAnalyze(Client& client, const std::string& name, const AnalyzeO
   request.set_rdf_bins(options.rdf_bins);
   request.set_rdf_max_distance(options.rdf_max_distance);
   request.set_include_spectrum_image(options.include_spectrum_image);
+  request.set_include_fibre_descriptors(options.include_fibre_descriptors);
   const Spinner spinner("analysing");
   return client.Call(&disktune::v1::PackingService::Stub::Analyze, request, analysis);
 }

@@ -22,6 +22,7 @@ struct AnalyzeOptions {
   int rdf_bins = 0;
   double rdf_max_distance = 0;
   bool include_spectrum_image = false;
+  bool include_fibre_descriptors = false;
 };
 
 // --max-frequency, --rdf-bins and --rdf-max, into `options`.

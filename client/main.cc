@@ -42,10 +42,10 @@ int main(int argc, char** argv) {
 
   // In the order of `disktune --help`.
   std::vector<std::unique_ptr<cli::Command>> commands;
-  for (auto* add :
-       {cli::AddCreateCommand, cli::AddGetCommand, cli::AddListCommand, cli::AddDeleteCommand,
-        cli::AddStatsCommand, cli::AddPointsCommand, cli::AddMeshCommand, cli::AddAnalyzeCommand,
-        cli::AddRenderCommand, cli::AddHealthCommand, cli::AddTuneCommand}) {
+  for (auto* add : {cli::AddCreateCommand, cli::AddGetCommand, cli::AddListCommand,
+                    cli::AddDeleteCommand, cli::AddStatsCommand, cli::AddPointsCommand,
+                    cli::AddExportCommand, cli::AddMeshCommand, cli::AddAnalyzeCommand,
+                    cli::AddRenderCommand, cli::AddHealthCommand, cli::AddTuneCommand}) {
     commands.push_back(add(&app));
   }
 

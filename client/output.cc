@@ -27,6 +27,9 @@ void PrintField(const char* label, const std::string& value) {
 void PrintStats(const v1::PackingStats& s) {
   PrintField("disks", std::to_string(s.disk_count()));
   PrintField("density", Format("%.6f", s.density()));
+  if (s.fibre_volume_fraction() > 0) {
+    PrintField("fibre Vf", Format("%.6f", s.fibre_volume_fraction()));
+  }
   PrintField("conflict-free",
              s.conflict_free()
                  ? Format("yes (min distance ratio %.9g >= 1)", s.min_distance_ratio())

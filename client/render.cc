@@ -466,19 +466,26 @@ bool RenderHistogramComparison(const PlotText& text, double lo, double hi,
 bool RenderLinePlot(const PlotText& text, const std::vector<double>& x,
                     const std::vector<double>& y, double reference_y, const Canvas& canvas,
                     std::string* error) {
+  return RenderLinePlots(text, {PlotSeries{"", x, y}}, reference_y, canvas, error);
+}
+
+bool RenderLinePlots(const PlotText& text, const std::vector<PlotSeries>& series,
+                     double reference_y, const Canvas& canvas, std::string* error) {
   if (!CheckCanvas(canvas, error)) return false;
-  if (x.size() != y.size()) {
-    *error = "the plot has " + std::to_string(x.size()) + " x values but " +
-             std::to_string(y.size()) + " y values";
-    return false;
-  }
   double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo, y_lo = x_lo, y_hi = -x_lo;
-  for (size_t i = 0; i < x.size(); ++i) {
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
-    x_lo = std::min(x_lo, x[i]);
-    x_hi = std::max(x_hi, x[i]);
-    y_lo = std::min(y_lo, y[i]);
-    y_hi = std::max(y_hi, y[i]);
+  for (const PlotSeries& s : series) {
+    if (s.x.size() != s.y.size()) {
+      *error = "the plot has " + std::to_string(s.x.size()) + " x values but " +
+               std::to_string(s.y.size()) + " y values";
+      return false;
+    }
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      x_lo = std::min(x_lo, s.x[i]);
+      x_hi = std::max(x_hi, s.x[i]);
+      y_lo = std::min(y_lo, s.y[i]);
+      y_hi = std::max(y_hi, s.y[i]);
+    }
   }
   if (!(x_lo <= x_hi)) {
     *error = "the plot has no finite point";
@@ -505,22 +512,39 @@ bool RenderLinePlot(const PlotText& text, const std::vector<double>& x,
     cairo_stroke(cr);
     cairo_set_dash(cr, nullptr, 0, 0);
   }
-  bool pen_down = false;
-  for (size_t i = 0; i < x.size(); ++i) {
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
-      pen_down = false;
-      continue;
+  // The first series in the single plot's blue, then distinct hues.
+  static constexpr double kColours[][3] = {{0.1, 0.3, 0.7}, {0.85, 0.35, 0.1}, {0.1, 0.6, 0.25},
+                                           {0.6, 0.2, 0.6}, {0.4, 0.4, 0.4},   {0.8, 0.7, 0.1}};
+  for (size_t k = 0; k < series.size(); ++k) {
+    const PlotSeries& s = series[k];
+    bool pen_down = false;
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        pen_down = false;
+        continue;
+      }
+      if (pen_down) {
+        cairo_line_to(cr, frame.X(s.x[i]), frame.Y(s.y[i]));
+      } else {
+        cairo_move_to(cr, frame.X(s.x[i]), frame.Y(s.y[i]));
+        pen_down = true;
+      }
     }
-    if (pen_down) {
-      cairo_line_to(cr, frame.X(x[i]), frame.Y(y[i]));
-    } else {
-      cairo_move_to(cr, frame.X(x[i]), frame.Y(y[i]));
-      pen_down = true;
+    const double* c = kColours[k % 6];
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_set_line_width(cr, 1.6);
+    cairo_stroke(cr);
+    if (!s.label.empty()) {
+      const double y = frame.top + 16 + 16 * static_cast<double>(k);
+      cairo_move_to(cr, frame.right - 150, y - 4);
+      cairo_line_to(cr, frame.right - 125, y - 4);
+      cairo_stroke(cr);
+      cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+      cairo_set_font_size(cr, 12);
+      cairo_move_to(cr, frame.right - 118, y);
+      cairo_show_text(cr, s.label.c_str());
     }
   }
-  cairo_set_source_rgb(cr, 0.1, 0.3, 0.7);
-  cairo_set_line_width(cr, 1.6);
-  cairo_stroke(cr);
   frame.Draw(cr, text, canvas.width);
   return drawing.Finish(error);
 }

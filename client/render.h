@@ -83,6 +83,17 @@ bool RenderLinePlot(const PlotText& text, const std::vector<double>& x,
                     const std::vector<double>& y, double reference_y, const Canvas& canvas,
                     std::string* error);
 
+// One named line of a plot (the name is drawn in a legend when not empty).
+struct PlotSeries {
+  std::string label;
+  std::vector<double> x;
+  std::vector<double> y;
+};
+
+// Several lines on one pair of axes, each in its own colour, with a legend.
+bool RenderLinePlots(const PlotText& text, const std::vector<PlotSeries>& series,
+                     double reference_y, const Canvas& canvas, std::string* error);
+
 // A side x side row-major image (row 0 at the bottom: frequency b = -m), log10-scaled to grey
 // between its smallest positive value (black, floored 6 decades under the top) and its largest
 // value off the centre (white); the centre (f = 0, P = N) is drawn white.

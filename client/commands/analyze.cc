@@ -70,6 +70,45 @@ void PrintSpectrumLines(const v1::Analysis& analysis) {
   }
 }
 
+// The fibre descriptors, lengths in units of the fibre radius R.
+void PrintFibreLines(const v1::Analysis& analysis) {
+  if (!analysis.fibre_descriptors_unavailable_reason().empty()) {
+    PrintField("fibres", analysis.fibre_descriptors_unavailable_reason());
+    return;
+  }
+  if (!analysis.has_fibre_descriptors()) return;
+  const v1::FibreDescriptors& d = analysis.fibre_descriptors();
+  const double r = d.fibre_radius();
+  PrintField("fibres", Format("%lld of radius R = %.9g, Vf %.6f",
+                              static_cast<long long>(d.fibre_count()), r, d.volume_fraction()));
+  std::string nn;
+  for (const v1::NeighbourDistances& n : d.nearest()) {
+    nn += Format("%s%d: %.3f R (sd %.3f, %.3f to %.3f)", nn.empty() ? "" : "; ", n.k(),
+                 n.mean() / r, n.sd() / r, n.min() / r, n.max() / r);
+  }
+  PrintField("neighbour distances", nn);
+  int low = 0;
+  for (int k = 0; k < d.ripley_l_minus_r_size(); ++k) {
+    if (d.ripley_l_minus_r(k) < d.ripley_l_minus_r(low)) low = k;
+  }
+  if (d.ripley_l_minus_r_size() > 0) {
+    PrintField("Ripley L(r) - r",
+               Format("min %.3f R at r = %.2f R; %.3f R at r = %.2f R", d.ripley_l_minus_r(low) / r,
+                      d.ripley_distance(low) / r, d.ripley_l_minus_r().rbegin()[0] / r,
+                      d.ripley_distance().rbegin()[0] / r));
+  }
+  PrintField("neighbour direction",
+             Format("order %.4f (0 isotropic), chi-square %.1f over %d bins", d.orientation_order(),
+                    d.orientation_chi_square(), d.orientation().counts_size()));
+  PrintField("Voronoi area CV", Format("%.4f", d.voronoi_area_cv()));
+  std::string local;
+  for (const v1::LocalVolumeFraction& w : d.local_volume_fraction()) {
+    local += Format("%s%g d: sd %.4f (%.3f to %.3f)", local.empty() ? "" : "; ",
+                    w.window_diameters(), w.sd(), w.min(), w.max());
+  }
+  PrintField("local Vf", local);
+}
+
 class AnalyzeCommand final : public Command {
  public:
   explicit AnalyzeCommand(CLI::App* app)
@@ -79,6 +118,9 @@ class AnalyzeCommand final : public Command {
     c->add_option("--csv", csv_path_,
                   "write the radial power as CSV frequency,power,anisotropy_db");
     c->add_option("--rdf-csv", rdf_csv_path_, "write g(r) as CSV distance,g (distance / d_hex)");
+    c->add_flag("--fibre-descriptors", options_.include_fibre_descriptors,
+                "also the fibre descriptors (torus): neighbour distances, Ripley's L - r, "
+                "neighbour direction, Voronoi area CV, local Vf");
     AddAnalyzeOptions(c, &options_);
     c->footer(
         "Frequencies are normalised by sqrt(N) (PSA's convention): MPS peaks near 1.1 with a\n"
@@ -128,6 +170,7 @@ class AnalyzeCommand final : public Command {
                               analysis.psi6_mean_local()));
     PrintRdfLine(analysis);
     PrintSpectrumLines(analysis);
+    PrintFibreLines(analysis);
     return 0;
   }
 

@@ -17,6 +17,7 @@ std::unique_ptr<Command> AddListCommand(CLI::App* app);     // the sessions
 std::unique_ptr<Command> AddDeleteCommand(CLI::App* app);   // a session
 std::unique_ptr<Command> AddStatsCommand(CLI::App* app);    // the verified figures
 std::unique_ptr<Command> AddPointsCommand(CLI::App* app);   // the disks as CSV
+std::unique_ptr<Command> AddExportCommand(CLI::App* app);   // fibre RVE files
 std::unique_ptr<Command> AddMeshCommand(CLI::App* app);     // mesh figures and files
 std::unique_ptr<Command> AddAnalyzeCommand(CLI::App* app);  // spectrum, |psi6|, g(r)
 std::unique_ptr<Command> AddRenderCommand(CLI::App* app);   // pictures

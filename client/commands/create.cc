@@ -51,9 +51,15 @@ class CreateCommand final : public Command {
               "Examples:\n"
               "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
+              "  disktune create --domain torus --side 1 --fibre-radius 0.0125 --min-gap 0.000625\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
               "  disktune create --domain torus --side 1 --sizing "
               "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
+    c->add_option("--fibre-radius", fibre_radius_text_,
+                  "a fibre session (torus only): fibres of radius R at the centres, r = 2 R + "
+                  "gap; instead of --radius");
+    c->add_option("--min-gap", min_gap_text_,
+                  "with --fibre-radius: the minimum gap g >= 0 between fibres (default 0)");
     c->add_option("--seed", seed_, "random seed (the server picks one when unset)");
     c->add_option("--id", id_, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
     c->add_flag("--conform-boundary", conform_boundary_,
@@ -66,10 +72,18 @@ class CreateCommand final : public Command {
     request.set_session_id(id_);
     v1::Session* session = request.mutable_session();
     SetDomain(session->mutable_domain());
-    if (radius_text_.empty() == sizing_spec_.empty()) {
-      throw UsageError{"give exactly one of --radius R (uniform) or --sizing SPEC"};
+    const bool fibre = !fibre_radius_text_.empty();
+    if ((radius_text_.empty() ? 0 : 1) + (sizing_spec_.empty() ? 0 : 1) + (fibre ? 1 : 0) != 1) {
+      throw UsageError{
+          "give exactly one of --radius R (uniform), --sizing SPEC or --fibre-radius R"};
     }
-    if (!radius_text_.empty()) {
+    if (!min_gap_text_.empty() && !fibre) throw UsageError{"--min-gap needs --fibre-radius"};
+    if (fibre) {
+      session->mutable_fibre()->set_fibre_radius(ParseDouble(fibre_radius_text_, "--fibre-radius"));
+      if (!min_gap_text_.empty()) {
+        session->mutable_fibre()->set_min_gap(ParseDouble(min_gap_text_, "--min-gap"));
+      }
+    } else if (!radius_text_.empty()) {
       session->mutable_sizing()->mutable_uniform()->set_radius(
           ParseDouble(radius_text_, "--radius"));
     } else {
@@ -111,6 +125,7 @@ class CreateCommand final : public Command {
   }
 
   std::string domain_kind_, side_text_, wkt_file_, radius_text_, sizing_spec_, id_;
+  std::string fibre_radius_text_, min_gap_text_;
   std::optional<uint64_t> seed_;
   bool conform_boundary_ = false;
 };

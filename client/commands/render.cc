@@ -115,14 +115,90 @@ bool DrawSpectrum(const v1::Analysis& analysis, const std::string& what, const C
                              analysis.spectrum_image_side(), image, canvas, error);
 }
 
+// The fibre descriptors' plots (lengths in units of the fibre radius R).
+bool DrawFibreDescriptors(const v1::FibreDescriptors& d, const std::string& what,
+                          const Canvas& canvas, std::string* error) {
+  const double r = d.fibre_radius();
+  const std::string fibres =
+      Format("%lld fibres, Vf %.4f", static_cast<long long>(d.fibre_count()), d.volume_fraction());
+  const auto histogram_line = [r](const v1::Histogram& h, double scale, PlotSeries* s) {
+    const int n = h.counts_size();
+    int64_t total = 0;
+    for (const int64_t c : h.counts()) total += c;
+    const double width = (h.hi() - h.lo()) / n / scale;
+    for (int k = 0; k < n; ++k) {
+      s->x.push_back(h.lo() / scale + (k + 0.5) * width);
+      s->y.push_back(total > 0 ? static_cast<double>(h.counts(k)) / (total * width) : 0);
+    }
+    (void)r;
+  };
+  if (what == "neighbours") {
+    std::vector<PlotSeries> series;
+    for (const v1::NeighbourDistances& n : d.nearest()) {
+      PlotSeries s;
+      s.label = Format("%d%s neighbour", n.k(), n.k() == 1 ? "st" : n.k() == 2 ? "nd" : "rd");
+      histogram_line(n.histogram(), r, &s);
+      series.push_back(std::move(s));
+    }
+    return RenderLinePlots(
+        {"nearest-neighbour distances, " + fibres, "distance / R", "probability density"}, series,
+        std::nan(""), canvas, error);
+  }
+  if (what == "ripley") {
+    PlotSeries s;
+    for (int k = 0; k < d.ripley_distance_size(); ++k) {
+      s.x.push_back(d.ripley_distance(k) / r);
+      s.y.push_back(d.ripley_l_minus_r(k) / r);
+    }
+    return RenderLinePlots({"Ripley's L(r) - r, " + fibres, "r / R", "(L(r) - r) / R"}, {s}, 0.0,
+                           canvas, error);
+  }
+  if (what == "orientation") {
+    const v1::Histogram& h = d.orientation();
+    return RenderHistogram({Format("nearest-neighbour direction, %s (order %.3f)", fibres.c_str(),
+                                   d.orientation_order()),
+                            "direction (degrees)", "fibres"},
+                           h.lo(), h.hi(), {h.counts().begin(), h.counts().end()}, canvas, error);
+  }
+  if (what == "voronoi") {
+    const v1::Histogram& h = d.voronoi_area();
+    return RenderHistogram(
+        {Format("Voronoi cell areas, %s (CV %.4f)", fibres.c_str(), d.voronoi_area_cv()),
+         "cell area / mean", "cells"},
+        h.lo(), h.hi(), {h.counts().begin(), h.counts().end()}, canvas, error);
+  }
+  PlotSeries s;
+  for (const v1::LocalVolumeFraction& w : d.local_volume_fraction()) {
+    s.x.push_back(w.window_side() / (2 * r));
+    s.y.push_back(w.sd());
+  }
+  return RenderLinePlots(
+      {"local Vf spread, " + fibres, "window side / fibre diameter", "sd of the window Vf"}, {s},
+      std::nan(""), canvas, error);
+}
+
 // `rdf`, `power`, `anisotropy` and `spectrum`: from Analyze.
 Drawn DrawAnalysis(Client& client, const std::string& name, const std::string& what,
                    AnalyzeOptions options, const Canvas& canvas) {
   Drawn drawn;
   options.include_spectrum_image = what == "spectrum";
+  const bool fibre = what == "neighbours" || what == "ripley" || what == "orientation" ||
+                     what == "voronoi" || what == "local-vf";
+  options.include_fibre_descriptors = fibre;
+  if (fibre && options.max_frequency == 0) options.max_frequency = 1;  // the spectrum is unused
   v1::Analysis analysis;
   drawn.status = CallAnalyze(client, name, options, &analysis);
   if (!drawn.status.ok()) return drawn;
+  if (fibre) {
+    if (!analysis.fibre_descriptors_unavailable_reason().empty()) {
+      drawn.status = grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                                  "no fibre descriptors for this session: " +
+                                      analysis.fibre_descriptors_unavailable_reason());
+      return drawn;
+    }
+    drawn.ok = DrawFibreDescriptors(analysis.fibre_descriptors(), what, canvas, &drawn.error);
+    return drawn;
+  }
   if (what == "rdf") {
     if (!analysis.rdf_unavailable_reason().empty()) {
       drawn.status = grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
@@ -153,10 +229,13 @@ class RenderCommand final : public Command {
       : Command(app->add_subcommand("render", "draw a session's packing, mesh or figures")) {
     CLI::App* c = subcommand();
     AddNameArgument(c, &name_);
-    c->add_option("--what", what_, "packing | mesh | angles | power | anisotropy | spectrum | rdf")
+    c->add_option("--what", what_,
+                  "packing | mesh | angles | power | anisotropy | spectrum | rdf | neighbours | "
+                  "ripley | orientation | voronoi | local-vf")
         ->required()
         ->check(
-            CLI::IsMember({"packing", "mesh", "angles", "power", "anisotropy", "spectrum", "rdf"}));
+            CLI::IsMember({"packing", "mesh", "angles", "power", "anisotropy", "spectrum", "rdf",
+                           "neighbours", "ripley", "orientation", "voronoi", "local-vf"}));
     c->add_option("--out", out_, "picture file: .svg or .png")->required();
     c->add_option("--width", width_, "width in pixels (default 800)")->check(CLI::Range(16, 8192));
     c->add_option("--height", height_,
@@ -178,6 +257,12 @@ class RenderCommand final : public Command {
         "  spectrum    the periodogram P(f) on [-m, m]^2, log-scaled grey (torus only;\n"
         "              --max-frequency sets m)\n"
         "  rdf         g(r) against r / d_hex, with g = 1 dashed (--rdf-bins, --rdf-max)\n"
+        "The fibre descriptors (torus; fibres of radius R, r / 2 outside fibre sessions):\n"
+        "  neighbours  1st to 3rd nearest-neighbour distance distributions against d / R\n"
+        "  ripley      Ripley's L(r) - r against r / R (0 dashed: no correlation)\n"
+        "  orientation the nearest neighbour's direction (degrees)\n"
+        "  voronoi     the Voronoi cell areas over their mean\n"
+        "  local-vf    the sd of the local Vf against the window side (fibre diameters)\n"
         "The format follows --out's extension (.svg or .png). Polygon sessions have no power,\n"
         "anisotropy or spectrum: those exit 1 with the reason. The deadline is 300 s unless\n"
         "--timeout is given.\n"

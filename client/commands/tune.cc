@@ -166,9 +166,9 @@ bool WriteAnglesPicture(const v1::TuneProgress& p, const std::string& path, std:
       Format("tuned: %lld obtuse", static_cast<long long>(b.obtuse_count())), 90, canvas, error);
 }
 
-void PrintTuneSummary(const v1::TuneProgress& p, double target) {
+void PrintTuneSummary(const v1::TuneProgress& p, const std::string& target) {
   PrintField("stopped", StopReasonText(p.stop_reason()));
-  PrintField("target", Format("%.6f", target));
+  PrintField("target", target);
   PrintField("last phase", PhaseName(p.phase()));
   PrintField("attempts",
              Format("%lld (%lld applied: %lld injected, %lld ejected, %lld moved)",
@@ -218,6 +218,9 @@ class TuneCommand final : public Command {
     c->add_option("--target", target_text_,
                   "target density (area fraction) in [0.30229989403903630, "
                   "0.90689968211710892]; MPS gives about 0.547");
+    c->add_option("--target-vf", target_vf_text_,
+                  "fibre sessions: the target fibre volume fraction N pi R^2 / A instead of "
+                  "--target (within one fibre)");
     c->add_flag("--non-obtuse", non_obtuse_,
                 "instead of a density: tune until the mesh has no obtuse triangle (relocation, "
                 "ejection, injection; paper section 6.1); polygons must be boundary-conforming");
@@ -254,15 +257,21 @@ class TuneCommand final : public Command {
     v1::TuneRequest request;
     request.set_name(SessionName(name_));
     if (non_obtuse_) {
-      if (!target_text_.empty() || phase_ != "auto") {
-        throw UsageError{"--non-obtuse takes no --target and no --phase"};
+      if (!target_text_.empty() || !target_vf_text_.empty() || phase_ != "auto") {
+        throw UsageError{"--non-obtuse takes no --target, --target-vf or --phase"};
       }
       request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
     } else {
-      if (target_text_.empty())
-        throw UsageError{"--target is required (a density), or give --non-obtuse"};
+      if (target_text_.empty() == target_vf_text_.empty()) {
+        throw UsageError{
+            "give --target (a density) or --target-vf (a fibre volume fraction), or --non-obtuse"};
+      }
       if (!angles_out_.empty()) throw UsageError{"--angles-out needs --non-obtuse"};
-      request.set_target_density(ParseDouble(target_text_, "--target"));
+      if (!target_text_.empty()) {
+        request.set_target_density(ParseDouble(target_text_, "--target"));
+      } else {
+        request.set_target_fibre_volume_fraction(ParseDouble(target_vf_text_, "--target-vf"));
+      }
       request.set_phase(ParsePhaseName(phase_));
     }
     request.set_max_attempts(max_ops_);
@@ -276,13 +285,19 @@ class TuneCommand final : public Command {
     const bool tty = isatty(STDERR_FILENO) != 0;
     double start_density = request.target_density();
     int64_t start_obtuse = -1;
-    if (tty && !non_obtuse_) {
+    const double vf = request.target_fibre_volume_fraction();
+    // The density a Vf target stands for, for the bar: Vf / density is fixed for a session.
+    double target = request.target_density();
+    if ((tty || vf != 0) && !non_obtuse_) {
       // Only for the bar's left end; cached by the server, so cheap.
       v1::GetStatsRequest stats_request;
       stats_request.set_name(request.name());
       v1::PackingStats stats;
       if (client.Call(&v1::PackingService::Stub::GetStats, stats_request, &stats).ok()) {
         start_density = stats.density();
+        if (vf != 0 && stats.fibre_volume_fraction() > 0) {
+          target = vf * stats.density() / stats.fibre_volume_fraction();
+        }
       }
     }
     grpc::ClientContext context;
@@ -302,7 +317,7 @@ class TuneCommand final : public Command {
           if (start_obtuse < 0) start_obtuse = message.non_obtuse().obtuse_count();
           DrawNonObtuseProgress(message, start_obtuse);
         } else if (tty && !done) {
-          DrawTuneProgress(message, start_density, request.target_density());
+          DrawTuneProgress(message, start_density, target);
         }
         last = message;
       }
@@ -332,7 +347,8 @@ class TuneCommand final : public Command {
     } else if (non_obtuse_) {
       PrintNonObtuseSummary(last);
     } else {
-      PrintTuneSummary(last, request.target_density());
+      PrintTuneSummary(last, vf != 0 ? Format("fibre Vf %.6f (density %.6f)", vf, target)
+                                     : Format("%.6f", target));
     }
     if (!angles_out_.empty()) {
       std::string error;
@@ -347,6 +363,7 @@ class TuneCommand final : public Command {
 
   std::string name_;
   std::string target_text_;
+  std::string target_vf_text_;
   std::string phase_ = "auto";
   int64_t max_ops_ = 0;
   int64_t max_changes_ = 0;

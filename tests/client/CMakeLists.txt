@@ -10,3 +10,10 @@ add_executable(client_tests
 target_link_libraries(client_tests PRIVATE disktune_client_core disktune_mesh_export
                       disktune_render GTest::gtest GTest::gmock GTest::gtest_main)
 gtest_discover_tests(client_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
+
+# The fibre RVE exports, meshed by the real gmsh command (skipped when it is not installed); the
+# engine makes the tuned packing they export.
+add_executable(fibre_export_tests fibre_export_test.cc)
+target_link_libraries(fibre_export_tests PRIVATE disktune_fibre_export disktune_engine GTest::gtest
+                      GTest::gtest_main)
+gtest_discover_tests(fibre_export_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
