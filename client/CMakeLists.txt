@@ -53,3 +53,6 @@ add_executable(disktune
 target_include_directories(disktune PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune PRIVATE disktune_client_core disktune_mesh_export disktune_render
                       disktune_fibre_export)
+
+# The Python workflow: stubs by grpc_tools and the RVE example (ctest).
+add_subdirectory(python)

@@ -17,3 +17,12 @@ add_executable(fibre_export_tests fibre_export_test.cc)
 target_link_libraries(fibre_export_tests PRIVATE disktune_fibre_export disktune_engine GTest::gtest
                       GTest::gtest_main)
 gtest_discover_tests(fibre_export_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
+
+# The Python workflow (client/python/rve_example.py) against the real disktuned.
+if(DISKTUNE_PYTHON_CLIENT_STUB_DIR)
+  add_test(NAME python_rve_example
+    COMMAND ${DISKTUNE_PYTHON} ${PROJECT_SOURCE_DIR}/client/python/run_example_test.py
+      --server $<TARGET_FILE:disktuned> --disktune $<TARGET_FILE:disktune>
+      --stubs ${DISKTUNE_PYTHON_CLIENT_STUB_DIR})
+  set_tests_properties(python_rve_example PROPERTIES LABELS client TIMEOUT 300)
+endif()
