@@ -48,3 +48,7 @@ target_compile_definitions(nonobtuse_figures PRIVATE DISKTUNE_TEST_DATA_DIR="${P
 # Non-obtuse tuning of 10^4 to 10^6 torus disks, with one mesh of the same MPS as the baseline.
 add_executable(nonobtuse_bench nonobtuse_bench.cc)
 target_link_libraries(nonobtuse_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Not a Google Benchmark: issue 14's tables (fibre RVEs against lattices and RSA) and plots.
+add_executable(fibre_figures fibre_figures.cc)
+target_link_libraries(fibre_figures PRIVATE disktune_engine disktune_render)
