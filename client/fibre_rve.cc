@@ -367,32 +367,27 @@ absl::StatusOr<FibreRve> BuildFibreRve(const std::vector<double>& xy, double sid
           int vertex;
         };
         std::vector<Crossing> crossings;
-        if (std::abs(dx_of[i]) < r) {
-          const double line = c.x - dx_of[i];
-          const bool is_left = std::abs(line) < side / 2;
-          const bool is_right = std::abs(line - side) < side / 2;
+        // The crossings with the lines x = 0 (mod L) (vertical) or y = 0 (mod L), the same
+        // code with the axes swapped (`across`: the centre's coordinate across the line).
+        const auto add_crossings = [&](bool vertical) {
+          const double across = vertical ? c.x : c.y, along = vertical ? c.y : c.x;
+          const double offset = vertical ? dx_of[i] : dy_of[i], half = vertical ? hx[i] : hy[i];
+          if (!(std::abs(offset) < r)) return;
+          const double line = across - offset;
+          const bool low = std::abs(line) < side / 2, high = std::abs(line - side) < side / 2;
           for (const int s : {-1, 1}) {
-            const double y = c.y + s * hx[i];
-            if ((is_left || is_right) && y > 0 && y < side) {
-              const int j = index_of[{static_cast<int64_t>(i), true, s}];
-              crossings.push_back({std::atan2(s * hx[i], (is_left ? 0 : side) - c.x),
-                                   is_left ? left_vertex(j) : right_vertex(j)});
-            }
+            const double t = along + s * half;
+            if (!((low || high) && t > 0 && t < side)) continue;
+            const int k = index_of[{static_cast<int64_t>(i), vertical, s}];
+            const double to_line = (low ? 0 : side) - across;
+            crossings.push_back(
+                {vertical ? std::atan2(s * half, to_line) : std::atan2(to_line, s * half),
+                 vertical ? (low ? left_vertex(k) : right_vertex(k))
+                          : (low ? bottom_vertex(k) : top_vertex(k))});
           }
-        }
-        if (std::abs(dy_of[i]) < r) {
-          const double line = c.y - dy_of[i];
-          const bool is_bottom = std::abs(line) < side / 2;
-          const bool is_top = std::abs(line - side) < side / 2;
-          for (const int s : {-1, 1}) {
-            const double x = c.x + s * hy[i];
-            if ((is_bottom || is_top) && x > 0 && x < side) {
-              const int k = index_of[{static_cast<int64_t>(i), false, s}];
-              crossings.push_back({std::atan2((is_bottom ? 0 : side) - c.y, s * hy[i]),
-                                   is_bottom ? bottom_vertex(k) : top_vertex(k)});
-            }
-          }
-        }
+        };
+        add_crossings(true);
+        add_crossings(false);
         if (crossings.size() < 2) {
           return absl::InternalError(
               absl::StrFormat("fibre %d's piece at offset (%d, %d) crosses the border %d times", i,
