@@ -871,7 +871,7 @@ TEST_F(DisktuneTest, TuneRefusesBadRequestsWithInvalidArgument) {
   EXPECT_THAT(budget.err, HasSubstr("error: INVALID_ARGUMENT: max_attempts must be >= 0"));
   const RunResult missing = Run({"tune", "tune-bad"});
   EXPECT_EQ(missing.exit_code, 2);
-  EXPECT_THAT(missing.err, HasSubstr("--target is required"));
+  EXPECT_THAT(missing.err, HasSubstr("give --target (a density)"));
   const RunResult stats = Run({"stats", "tune-bad", "--json"});
   EXPECT_EQ(JsonNumber(stats.out, "revision"), 1);
   ASSERT_EQ(Run({"delete", "tune-bad"}).exit_code, 0);
@@ -1136,7 +1136,7 @@ TEST_F(DisktuneTest, RenderDrawsEveryFigureOfATorusAndAPolygonSession) {
   EXPECT_EQ(bad_ext.exit_code, 2);
   EXPECT_THAT(bad_ext.err, HasSubstr("--out must name a .svg or .png file"));
   const RunResult bad_what =
-      Run({"render", "drawn-torus", "--what", "voronoi", "--out", (Dir() / "x.png").string()});
+      Run({"render", "drawn-torus", "--what", "histogram", "--out", (Dir() / "x.png").string()});
   EXPECT_EQ(bad_what.exit_code, 2);
   const RunResult missing =
       Run({"render", "nope", "--what", "packing", "--out", (Dir() / "x.png").string()});
