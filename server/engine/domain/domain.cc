@@ -244,6 +244,7 @@ struct Domain::EdgeIndex {
   double tol = 0;                  // absolute boundary tolerance
   std::vector<uint32_t> start;     // CSR offsets per cell
   std::vector<Segment2> segments;  // the edges listed per cell, copied for locality
+  std::vector<int32_t> ids;        // their indices into boundary_
   std::vector<uint8_t> status;     // per cell: 0 outside D, 1 inside D, 2 has edges
   // Per row j, the sorted x of every crossing of the boundary with the row's lower grid line
   // y = LineY(j) (CSR: line_start[j] .. line_start[j + 1] in line_x).
@@ -592,6 +593,7 @@ absl::StatusOr<Domain> Domain::Polygonal(MultiPolygon polygons) {
       Box2{{d.bbox_.lo.x - tol, d.bbox_.lo.y - tol}, {d.bbox_.hi.x + tol, d.bbox_.hi.y + tol}};
   index->start = buckets.start;
   index->segments.resize(buckets.ids.size());
+  index->ids.assign(buckets.ids.begin(), buckets.ids.end());
   for (size_t k = 0; k < buckets.ids.size(); ++k) {
     index->segments[k] = d.boundary_[buckets.ids[k]];
   }
@@ -761,6 +763,25 @@ bool Domain::ForEachClipVertex(const Box2& box, absl::FunctionRef<bool(Point2)> 
     }
   }
   return true;
+}
+
+void Domain::EdgesNear(const Box2& box, std::vector<int32_t>* edges) const {
+  edges->clear();
+  if (periodic_ || index_ == nullptr) return;
+  const EdgeIndex& index = *index_;
+  if (!box.Intersects(index.reach)) return;
+  const GridFrame& f = index.frame;
+  const int i0 = f.CellX(box.lo.x), i1 = f.CellX(box.hi.x);
+  const int j0 = f.CellY(box.lo.y), j1 = f.CellY(box.hi.y);
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      const int c = index.Cell(i, j);
+      edges->insert(edges->end(), index.ids.begin() + index.start[c],
+                    index.ids.begin() + index.start[c + 1]);
+    }
+  }
+  std::sort(edges->begin(), edges->end());
+  edges->erase(std::unique(edges->begin(), edges->end()), edges->end());
 }
 
 std::string Domain::ToString() const {

@@ -75,6 +75,11 @@ class Domain {
   // first point no candidate covers instead of clipping every edge of a jagged boundary.
   bool ForEachClipVertex(const Box2& box, absl::FunctionRef<bool(Point2)> visit) const;
 
+  // The indices into boundary() of the edges that may meet `box`, sorted and unique: every edge
+  // meeting the box is among them (torus: none). Edge k starts at vertices()[k], so the polygon
+  // vertices in the box are the first ends of these edges.
+  void EdgesNear(const Box2& box, std::vector<int32_t>* edges) const;
+
   // WKT of the polygons, or a description of the torus.
   std::string ToString() const;
 

@@ -8,27 +8,6 @@
 #include "server/engine/geometry/circle_crossing.h"
 
 namespace disktune {
-namespace {}  // namespace
-
-// A bucket grid of the boundary edges and vertices, cells of side >= 2 r_max: a void touches the
-// few cells under its disks.
-struct VoidCornerFinder::BoundaryIndex {
-  Box2 extent;
-  int nx = 1, ny = 1;
-  double cw = 1, ch = 1;
-  std::vector<Segment2> segments;
-  std::vector<uint32_t> segment_start;  // CSR over cells
-  std::vector<int32_t> segment_ids;
-  std::vector<uint32_t> vertex_start;
-  std::vector<Point2> vertices;  // sorted by cell
-
-  int CellX(double x) const {
-    return std::clamp(static_cast<int>(std::floor((x - extent.lo.x) / cw)), 0, nx - 1);
-  }
-  int CellY(double y) const {
-    return std::clamp(static_cast<int>(std::floor((y - extent.lo.y) / ch)), 0, ny - 1);
-  }
-};
 
 absl::StatusOr<VoidCornerFinder> VoidCornerFinder::Create(const Domain& domain, double max_radius) {
   if (!std::isfinite(max_radius) || max_radius <= 0) {
@@ -41,72 +20,13 @@ absl::StatusOr<VoidCornerFinder> VoidCornerFinder::Create(const Domain& domain, 
           "the torus side (", domain.side(), ") must be at least 8 times the largest radius (",
           max_radius, ") for voids to be local; use a smaller radius or a larger torus"));
     }
-    return VoidCornerFinder(domain, max_radius, nullptr);
+    return VoidCornerFinder(domain, max_radius);
   }
-  auto index = std::make_shared<BoundaryIndex>();
-  const Box2& box = domain.bounding_box();
-  const double pad = kBoxPad * std::max(box.width(), box.height());
-  index->extent = Box2{{box.lo.x - pad, box.lo.y - pad}, {box.hi.x + pad, box.hi.y + pad}};
-  // Cells of side >= 2 r_max, at most about 2^20 of them.
-  const double min_side = std::max(
-      2 * max_radius, std::sqrt(index->extent.width() * index->extent.height() / 1048576.0));
-  index->nx = std::max(1, static_cast<int>(index->extent.width() / min_side));
-  index->ny = std::max(1, static_cast<int>(index->extent.height() / min_side));
-  index->cw = index->extent.width() / index->nx;
-  index->ch = index->extent.height() / index->ny;
-  index->segments = domain.boundary();
-  const size_t cells = static_cast<size_t>(index->nx) * index->ny;
-
-  // Cells each segment passes: per row of its y-range, the x-range it spans within the row.
-  std::vector<std::pair<uint32_t, int32_t>> cell_segment;
-  for (size_t k = 0; k < index->segments.size(); ++k) {
-    const Segment2& s = index->segments[k];
-    const int j0 = index->CellY(std::min(s.a.y, s.b.y)), j1 = index->CellY(std::max(s.a.y, s.b.y));
-    for (int j = j0; j <= j1; ++j) {
-      const double y0 = index->extent.lo.y + j * index->ch, y1 = y0 + index->ch;
-      double x_lo = std::min(s.a.x, s.b.x), x_hi = std::max(s.a.x, s.b.x);
-      if (s.a.y != s.b.y) {
-        const auto x_at = [&](double y) {
-          return s.a.x + (y - s.a.y) / (s.b.y - s.a.y) * (s.b.x - s.a.x);
-        };
-        const double ya = std::clamp(y0, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
-        const double yb = std::clamp(y1, std::min(s.a.y, s.b.y), std::max(s.a.y, s.b.y));
-        x_lo = std::min(x_at(ya), x_at(yb));
-        x_hi = std::max(x_at(ya), x_at(yb));
-      }
-      // One cell of slack each way against round-off at cell edges.
-      const int i0 = std::max(index->CellX(x_lo) - 1, 0);
-      const int i1 = std::min(index->CellX(x_hi) + 1, index->nx - 1);
-      for (int i = i0; i <= i1; ++i) {
-        cell_segment.emplace_back(static_cast<uint32_t>(j) * index->nx + i,
-                                  static_cast<int32_t>(k));
-      }
-    }
-  }
-  std::sort(cell_segment.begin(), cell_segment.end());
-  index->segment_start.assign(cells + 1, 0);
-  for (const auto& [cell, id] : cell_segment) ++index->segment_start[cell + 1];
-  for (size_t c = 0; c < cells; ++c) index->segment_start[c + 1] += index->segment_start[c];
-  index->segment_ids.reserve(cell_segment.size());
-  for (const auto& [cell, id] : cell_segment) index->segment_ids.push_back(id);
-
-  std::vector<std::pair<uint32_t, Point2>> cell_vertex;
-  for (const Point2& v : domain.vertices()) {
-    cell_vertex.emplace_back(
-        static_cast<uint32_t>(index->CellY(v.y)) * index->nx + index->CellX(v.x), v);
-  }
-  std::stable_sort(cell_vertex.begin(), cell_vertex.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  index->vertex_start.assign(cells + 1, 0);
-  for (const auto& [cell, v] : cell_vertex) ++index->vertex_start[cell + 1];
-  for (size_t c = 0; c < cells; ++c) index->vertex_start[c + 1] += index->vertex_start[c];
-  for (const auto& [cell, v] : cell_vertex) index->vertices.push_back(v);
-  return VoidCornerFinder(domain, max_radius, std::move(index));
+  return VoidCornerFinder(domain, max_radius);
 }
 
-VoidCornerFinder::VoidCornerFinder(Domain domain, double max_radius,
-                                   std::shared_ptr<const BoundaryIndex> boundary)
-    : domain_(std::move(domain)), max_radius_(max_radius), boundary_(std::move(boundary)) {}
+VoidCornerFinder::VoidCornerFinder(Domain domain, double max_radius)
+    : domain_(std::move(domain)), max_radius_(max_radius) {}
 
 LocalVoid VoidCornerFinder::Find(const Packing& packing, std::span<const int32_t> removed) const {
   LocalVoid v;
@@ -218,8 +138,7 @@ void VoidCornerFinder::Consider(const LocalVoid& v, Point2 x, int s1, int s2, bo
 void VoidCornerFinder::GatherBoundary(const std::vector<LocalDisk>& removed) const {
   segment_scratch_.clear();
   vertex_scratch_.clear();
-  if (domain_.periodic() || boundary_ == nullptr || removed.empty()) return;
-  const BoundaryIndex& index = *boundary_;
+  if (domain_.periodic() || removed.empty()) return;
   Box2 box{removed[0].center, removed[0].center};
   for (const LocalDisk& s : removed) {
     const double r = s.radius * (1 + kEps);
@@ -228,22 +147,11 @@ void VoidCornerFinder::GatherBoundary(const std::vector<LocalDisk>& removed) con
     box.hi.x = std::max(box.hi.x, s.center.x + r);
     box.hi.y = std::max(box.hi.y, s.center.y + r);
   }
-  const int i0 = index.CellX(box.lo.x), i1 = index.CellX(box.hi.x);
-  const int j0 = index.CellY(box.lo.y), j1 = index.CellY(box.hi.y);
-  for (int j = j0; j <= j1; ++j) {
-    for (int i = i0; i <= i1; ++i) {
-      const size_t c = static_cast<size_t>(j) * index.nx + i;
-      for (uint32_t k = index.segment_start[c]; k < index.segment_start[c + 1]; ++k) {
-        segment_scratch_.push_back(index.segment_ids[k]);
-      }
-      for (uint32_t k = index.vertex_start[c]; k < index.vertex_start[c + 1]; ++k) {
-        if (box.Contains(index.vertices[k])) vertex_scratch_.push_back(index.vertices[k]);
-      }
-    }
+  domain_.EdgesNear(box, &segment_scratch_);
+  const std::vector<Segment2>& edges = domain_.boundary();
+  for (const int32_t id : segment_scratch_) {
+    if (box.Contains(edges[id].a)) vertex_scratch_.push_back(edges[id].a);
   }
-  std::sort(segment_scratch_.begin(), segment_scratch_.end());
-  segment_scratch_.erase(std::unique(segment_scratch_.begin(), segment_scratch_.end()),
-                         segment_scratch_.end());
 }
 
 void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
@@ -337,7 +245,7 @@ void VoidCornerFinder::ComputeCorners(LocalVoid* v) const {
   // (b), (c) and the boundary part of (d): only polygon edges and vertices near S.
   GatherBoundary(removed);
   for (const int32_t id : segment_scratch_) {
-    const Segment2& seg = boundary_->segments[id];
+    const Segment2& seg = domain_.boundary()[id];
     for (const LocalDisk& q : remaining) {
       const int n = SegmentCrossings(seg, q.center, q.radius, xs);
       for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, corners);
@@ -399,7 +307,7 @@ void VoidCornerFinder::AddRemaining(LocalVoid* v, const LocalDisk& disk) const {
   }
   GatherBoundary(v->removed);
   for (const int32_t id : segment_scratch_) {
-    const int n = SegmentCrossings(boundary_->segments[id], disk.center, disk.radius, xs);
+    const int n = SegmentCrossings(domain_.boundary()[id], disk.center, disk.radius, xs);
     for (int k = 0; k < n; ++k) Consider(*v, xs[k], -1, -1, false, &corners);
   }
 }

@@ -94,16 +94,14 @@ class VoidCornerFinder {
   const Domain& domain() const { return domain_; }
 
  private:
-  struct BoundaryIndex;
   void Consider(const LocalVoid& v, Point2 x, int s1, int s2, bool check_domain,
                 std::vector<Point2>* corners) const;
   // Fills the scratch with the boundary edges and vertices near the disks of S.
   void GatherBoundary(const std::vector<LocalDisk>& removed) const;
-  VoidCornerFinder(Domain domain, double max_radius, std::shared_ptr<const BoundaryIndex> boundary);
+  VoidCornerFinder(Domain domain, double max_radius);
 
   Domain domain_;
   double max_radius_ = 0;
-  std::shared_ptr<const BoundaryIndex> boundary_;  // null on the torus
   // A disk as the corner tests see it: centre and squared tolerance radii, precomputed once per
   // void rather than once per candidate corner.
   struct TestDisk {
