@@ -1,5 +1,7 @@
 # End-to-end: the real disktuned on 127.0.0.1 port 0, driven by the real disktune binary.
-add_executable(integration_tests disktune_integration_test.cc)
+# One file per feature; integration_test_util.h holds the shared scaffolding.
+add_executable(integration_tests session_test.cc tune_test.cc mesh_render_test.cc
+               server_lifecycle_test.cc cli_test.cc)
 # grpc++ only for the raw reflection call; everything else goes through the real binaries.
 # disktune_proto only to parse the client's --json output back into messages.
 # disktune_render for cairo, to read the rendered PNGs back.
