@@ -1,5 +1,5 @@
-# The thin gRPC layer over the engine. Only convert.cc, packing_service_impl.cc and
-# session_recovery.cc include generated headers (they compile slowly); the stores, the record
+# The thin gRPC layer over the engine. Only convert.cc, fibre_convert.cc, packing_service_impl.cc
+# and session_recovery.cc include generated headers (they compile slowly); the stores, the record
 # format and the status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)
@@ -9,6 +9,7 @@ add_library(disktune_service STATIC
   authenticator.cc
   convert.cc
   durable_store.cc
+  fibre_convert.cc
   memory_budget.cc
   handler_guard.cc
   call_control.cc
