@@ -32,14 +32,6 @@ Packing EmptyPacking(const Domain& domain, double r) {
   return Packing(domain, *SizingFunction::Uniform(r)->BindTo(domain));
 }
 
-Packing TorusMps(double side, double r, uint64_t seed) {
-  const Domain domain = *Domain::PeriodicSquare(side);
-  absl::StatusOr<Packing> p =
-      SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(r)->BindTo(domain), seed);
-  EXPECT_TRUE(p.ok()) << p.status();
-  return p.ok() ? *std::move(p) : EmptyPacking(domain, r);
-}
-
 double SignedArea(const TriangleMesh& m, int64_t t) {
   return Cross(m.corner(t, 1) - m.corner(t, 0), m.corner(t, 2) - m.corner(t, 0)) / 2;
 }

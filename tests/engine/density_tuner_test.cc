@@ -10,22 +10,10 @@
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "tests/engine/packing_test_util.h"
 
 namespace disktune {
 namespace {
-
-Packing TorusMps(double r, uint64_t seed) {
-  const Domain domain = *Domain::PeriodicSquare(1.0);
-  const SizingFunction sizing = *SizingFunction::Uniform(r)->BindTo(domain);
-  return *SampleMaximalPoissonDisks(domain, sizing, seed);
-}
-
-void ExpectValid(const Packing& packing) {
-  auto stats = VerifyPacking(packing);
-  ASSERT_TRUE(stats.ok()) << stats.status();
-  EXPECT_TRUE(stats->conflict_free) << "min ratio " << stats->min_distance_ratio;
-  EXPECT_TRUE(stats->maximal) << "gap " << stats->max_gap_ratio;
-}
 
 // The automatic policy towards `target` until it stops; its tolerance in *tolerance.
 TuningResult TuneToStop(Packing& packing, double target, uint64_t seed, double* tolerance) {
@@ -42,20 +30,20 @@ TuningResult TuneToStop(Packing& packing, double target, uint64_t seed, double* 
 TEST(DensityTunerTest, ReachesTargetsUpAndDownWithinOneDisk) {
   for (const double target : {0.45, 0.62}) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
-      Packing packing = TorusMps(0.02, seed);
+      Packing packing = TorusMps(1.0, 0.02, seed);
       double tolerance = 0;
       const TuningResult result = TuneToStop(packing, target, seed, &tolerance);
       EXPECT_EQ(result.stop, TuningStop::kTargetReached) << TuningStopName(result.stop);
       EXPECT_LE(std::abs(packing.density() - target), tolerance) << packing.density();
       EXPECT_EQ(result.progress.disk_count, packing.size());
       EXPECT_GT(result.progress.applied, 0);
-      ExpectValid(packing);
+      ExpectValid(packing, "tuned torus");
     }
   }
 }
 
 TEST(DensityTunerTest, ToleranceIsOneDisk) {
-  Packing packing = TorusMps(0.02, 1);
+  Packing packing = TorusMps(1.0, 0.02, 1);
   TuningOptions options;
   options.target_density = 0.5;
   auto tuner = DensityTuner::Create(packing, options);
@@ -64,7 +52,7 @@ TEST(DensityTunerTest, ToleranceIsOneDisk) {
 }
 
 TEST(DensityTunerTest, DeterministicForASeed) {
-  Packing a = TorusMps(0.03, 5), b = TorusMps(0.03, 5);
+  Packing a = TorusMps(1.0, 0.03, 5), b = TorusMps(1.0, 0.03, 5);
   TuningOptions options;
   options.target_density = 0.6;
   options.seed = 99;
@@ -77,7 +65,7 @@ TEST(DensityTunerTest, DeterministicForASeed) {
 }
 
 TEST(DensityTunerTest, StopsOnBudgets) {
-  Packing packing = TorusMps(0.02, 2);
+  Packing packing = TorusMps(1.0, 0.02, 2);
   TuningOptions options;
   options.target_density = 0.7;
   options.max_attempts = 50;
@@ -86,7 +74,7 @@ TEST(DensityTunerTest, StopsOnBudgets) {
   const TuningResult r = tuner->RunToStop(packing, RunControl());
   EXPECT_EQ(r.stop, TuningStop::kBudgetExhausted);
   EXPECT_EQ(r.progress.attempts, 50);
-  ExpectValid(packing);
+  ExpectValid(packing, "tuned torus");
 
   options.max_attempts = 0;
   options.max_changes = 7;
@@ -99,7 +87,7 @@ TEST(DensityTunerTest, StopsOnBudgets) {
 }
 
 TEST(DensityTunerTest, StopsOnCancellationAndDeadlineWithAValidPacking) {
-  Packing packing = TorusMps(0.01, 3);
+  Packing packing = TorusMps(1.0, 0.01, 3);
   TuningOptions options;
   options.target_density = 0.72;
   auto tuner = DensityTuner::Create(packing, options);
@@ -113,11 +101,11 @@ TEST(DensityTunerTest, StopsOnCancellationAndDeadlineWithAValidPacking) {
       packing, RunControl(RunControl::Clock::now() + std::chrono::milliseconds(20), &never));
   EXPECT_EQ(d.stop, TuningStop::kDeadlineExceeded);
   EXPECT_GT(d.progress.attempts, 0);
-  ExpectValid(packing);
+  ExpectValid(packing, "tuned torus");
 }
 
 TEST(DensityTunerTest, SlicesResumeWhereTheyEnded) {
-  Packing packing = TorusMps(0.02, 4);
+  Packing packing = TorusMps(1.0, 0.02, 4);
   TuningOptions options;
   options.target_density = 0.65;
   auto tuner = DensityTuner::Create(packing, options);
@@ -128,7 +116,7 @@ TEST(DensityTunerTest, SlicesResumeWhereTheyEnded) {
     ++slices;
     result =
         tuner->Run(packing, RunControl(), RunControl::Clock::now() + std::chrono::milliseconds(2));
-    ExpectValid(packing);  // every slice ends on a valid packing
+    ExpectValid(packing, "tuned torus");  // every slice ends on a valid packing
   }
   EXPECT_GT(slices, 1);
   EXPECT_EQ(result->stop, TuningStop::kTargetReached);
@@ -137,7 +125,7 @@ TEST(DensityTunerTest, SlicesResumeWhereTheyEnded) {
 TEST(DensityTunerTest, SlicedRunsEqualOneRun) {
   // The service cuts tuning into slices by the clock; the result must not depend on where.
   for (const double target : {0.8, 0.4}) {
-    Packing whole = TorusMps(0.03, 8), sliced = TorusMps(0.03, 8);
+    Packing whole = TorusMps(1.0, 0.03, 8), sliced = TorusMps(1.0, 0.03, 8);
     TuningOptions options;
     options.target_density = target;
     options.seed = 11;
@@ -160,7 +148,7 @@ TEST(DensityTunerTest, SlicedRunsEqualOneRun) {
 }
 
 TEST(DensityTunerTest, ANamedPhaseSaturatesAlone) {
-  Packing packing = TorusMps(0.03, 6);
+  Packing packing = TorusMps(1.0, 0.03, 6);
   TuningOptions options;
   options.target_density = kDensestDensity;
   options.phase = TuningPhase::kInjectVoidDiameter;
@@ -170,7 +158,7 @@ TEST(DensityTunerTest, ANamedPhaseSaturatesAlone) {
   EXPECT_EQ(r.stop, TuningStop::kSaturated);
   EXPECT_EQ(r.progress.phase, TuningPhase::kInjectVoidDiameter);
   EXPECT_GT(packing.density(), 0.65);
-  ExpectValid(packing);
+  ExpectValid(packing, "tuned torus");
 }
 
 // Variable sizing (paper section 5): two phases each way, void-diameter then neighbour-repeller
@@ -193,13 +181,13 @@ TEST(DensityTunerTest, VariableSizingRunsTwoPhasesEachWay) {
         EXPECT_EQ(r.progress.phase, TuningPhase::kEjectNeighborAttractor);
         EXPECT_LE(packing.density(), 0.36) << "seed " << seed;
       }
-      ExpectValid(packing);
+      ExpectValid(packing, "tuned torus");
     }
   }
 }
 
 TEST(DensityTunerTest, RejectsBadRequests) {
-  Packing packing = TorusMps(0.03, 7);
+  Packing packing = TorusMps(1.0, 0.03, 7);
   TuningOptions options;
   for (const double bad : {0.2, 0.95, std::nan(""), -1.0}) {
     options.target_density = bad;

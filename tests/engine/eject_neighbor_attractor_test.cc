@@ -110,28 +110,13 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, int verify_every
                  const std::string& name) {
   auto phase = NeighborAttractorEjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
-  TuningRng rng(seed);
-  int applied = 0, ejected = 0;
-  for (int k = 0; k < attempts; ++k) {
-    const int64_t before = packing.size();
-    const std::vector<Point2> centers = packing.centers();
-    const PhaseAttempt a = phase->Attempt(packing, rng);
-    ASSERT_EQ(packing.size(), before - a.ejected) << name << " attempt " << k;
-    ASSERT_EQ(a.injected, 0);
-    ASSERT_LE(a.ejected, 1);
-    ASSERT_EQ(a.applied, a.changes() > 0);
-    if (!a.applied) {
-      ASSERT_EQ(packing.centers(), centers) << "an idle attempt changed disks";
-    }
-    applied += a.applied ? 1 : 0;
-    ejected += a.ejected;
-    if ((k + 1) % verify_every == 0) {
-      ExpectValid(packing,
-                  name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k));
-      if (::testing::Test::HasFatalFailure()) return;
-    }
-  }
-  EXPECT_GT(ejected, attempts / 40) << name;
+  const AttemptTotals totals = RunAttemptsChecked(
+      *phase, packing, seed, attempts, verify_every, name, [&](const CheckedAttempt& a) {
+        EXPECT_EQ(a.attempt.injected, 0) << a.where;
+        EXPECT_LE(a.attempt.ejected, 1) << a.where;
+        EXPECT_EQ(a.attempt.applied, a.attempt.changes() > 0) << a.where;
+      });
+  EXPECT_GT(totals.ejected, attempts / 40) << name;
 }
 
 TEST(NeighborAttractorEjectionTest, InvariantsAfterEveryAttemptOnTorus) {

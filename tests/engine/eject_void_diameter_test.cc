@@ -30,25 +30,14 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, int verify_every
                  const std::string& name) {
   auto phase = VoidDiameterEjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
-  TuningRng rng(seed);
-  int applied = 0;
-  for (int k = 0; k < attempts; ++k) {
-    const int64_t before = packing.size();
-    const double density = packing.density();
-    const PhaseAttempt a = phase->Attempt(packing, rng);
-    ASSERT_EQ(packing.size(), before - a.ejected) << name << " attempt " << k;
-    ASSERT_EQ(a.injected, 0);
-    ASSERT_EQ(a.ejected, a.applied ? 1 : 0);
-    ASSERT_EQ(a.moved, a.applied ? 1 : 0);
-    ASSERT_LE(packing.density(), density);
-    applied += a.applied ? 1 : 0;
-    if ((k + 1) % verify_every == 0) {
-      ExpectValid(packing,
-                  name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k));
-      if (::testing::Test::HasFatalFailure()) return;
-    }
-  }
-  EXPECT_GT(applied, attempts / 50) << name;
+  const AttemptTotals totals = RunAttemptsChecked(
+      *phase, packing, seed, attempts, verify_every, name, [&](const CheckedAttempt& a) {
+        EXPECT_EQ(a.attempt.injected, 0) << a.where;
+        EXPECT_EQ(a.attempt.ejected, a.attempt.applied ? 1 : 0) << a.where;
+        EXPECT_EQ(a.attempt.moved, a.attempt.applied ? 1 : 0) << a.where;
+        EXPECT_LE(packing.density(), a.density_before) << a.where;
+      });
+  EXPECT_GT(totals.applied, attempts / 50) << name;
 }
 
 TEST(DiskIntersectionBoxTest, ExactBoxesOfLensesAndEmptyIntersections) {

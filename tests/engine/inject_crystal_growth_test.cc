@@ -49,40 +49,26 @@ void SaturateTwoPhases(Packing& packing, TuningRng& rng) {
 void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::string& name) {
   auto phase = CrystalGrowthInjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
-  TuningRng rng(seed);
   const double start = packing.density();
-  int applied = 0;
-  for (int k = 0; k < attempts; ++k) {
-    const int64_t before = packing.size();
-    const std::vector<Point2> centers = packing.centers();
+  const auto frozen_centers = [&] {
     std::vector<Point2> frozen;
     for (int32_t i = 0; i < packing.size(); ++i) {
       if (phase->IsFrozen(packing, i)) frozen.push_back(packing.center(i));
     }
-    const PhaseAttempt a = phase->Attempt(packing, rng);
-    const std::string where =
-        name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k);
-    ASSERT_EQ(packing.size(), before + a.injected - a.ejected) << where;
-    ASSERT_GE(a.injected, 0);
-    ASSERT_GE(a.ejected, 0);
-    if (!a.applied) {
-      ASSERT_EQ(a.changes(), 0) << where;
-      ASSERT_EQ(packing.centers(), centers) << where;
-    }
-    applied += a.applied ? 1 : 0;
-    // Every disk frozen before is still there and still frozen.
-    std::vector<Point2> still;
-    for (int32_t i = 0; i < packing.size(); ++i) {
-      if (phase->IsFrozen(packing, i)) still.push_back(packing.center(i));
-    }
-    for (const Point2& f : frozen) {
-      ASSERT_NE(std::find(still.begin(), still.end(), f), still.end())
-          << where << ": a frozen disk moved";
-    }
-    ExpectValid(packing, where);
-    if (::testing::Test::HasFatalFailure()) return;
-  }
-  EXPECT_GT(applied, attempts / 4) << name;
+    return frozen;
+  };
+  std::vector<Point2> frozen = frozen_centers();
+  const AttemptTotals totals =
+      RunAttemptsChecked(*phase, packing, seed, attempts, 1, name, [&](const CheckedAttempt& a) {
+        // Every disk frozen before is still there and still frozen.
+        const std::vector<Point2> still = frozen_centers();
+        for (const Point2& f : frozen) {
+          EXPECT_NE(std::find(still.begin(), still.end(), f), still.end())
+              << a.where << ": a frozen disk moved";
+        }
+        frozen = still;
+      });
+  EXPECT_GT(totals.applied, attempts / 4) << name;
   EXPECT_GT(phase->FrozenCount(packing), attempts / 4) << name;
   EXPECT_GT(packing.density(), start) << name;
 }

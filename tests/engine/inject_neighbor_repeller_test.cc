@@ -36,30 +36,15 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, const std::strin
                  double min_applied = 0.5) {
   auto phase = NeighborRepellerInjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
-  TuningRng rng(seed);
-  int applied = 0, injected = 0;
   const double start = packing.density();
-  for (int k = 0; k < attempts; ++k) {
-    const int64_t before = packing.size();
-    const std::vector<Point2> centers = packing.centers();
-    const double density = packing.density();
-    const PhaseAttempt a = phase->Attempt(packing, rng);
-    // Variable radii too: moved disks change radius, but an attempt never lowers the density.
-    ASSERT_GE(packing.density(), density - 1e-12) << name << " attempt " << k;
-    ASSERT_EQ(packing.size(), before + a.injected) << name << " attempt " << k;
-    ASSERT_EQ(a.ejected, 0);
-    ASSERT_GE(a.injected, 0);
-    if (!a.applied) {
-      ASSERT_EQ(a.changes(), 0);
-      ASSERT_EQ(packing.centers(), centers) << "an attempt that changed nothing moved disks";
-    }
-    applied += a.applied ? 1 : 0;
-    injected += a.injected;
-    ExpectValid(packing, name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k));
-    if (::testing::Test::HasFatalFailure()) return;
-  }
-  EXPECT_GT(applied, min_applied * attempts) << name;
-  EXPECT_GT(injected, 0) << name;
+  const AttemptTotals totals =
+      RunAttemptsChecked(*phase, packing, seed, attempts, 1, name, [&](const CheckedAttempt& a) {
+        // Variable radii too: moved disks change radius, but an attempt never lowers the density.
+        EXPECT_GE(packing.density(), a.density_before - 1e-12) << a.where;
+        EXPECT_EQ(a.attempt.ejected, 0) << a.where;
+      });
+  EXPECT_GT(totals.applied, min_applied * attempts) << name;
+  EXPECT_GT(totals.injected, 0) << name;
   EXPECT_GT(packing.density(), start);
 }
 

@@ -30,32 +30,16 @@ void RunAndCheck(Packing& packing, uint64_t seed, int attempts, int verify_every
                  const std::string& name) {
   auto phase = VoidDiameterInjection::Create(packing);
   ASSERT_TRUE(phase.ok()) << phase.status();
-  TuningRng rng(seed);
-  int applied = 0, injected = 0;
-  for (int k = 0; k < attempts; ++k) {
-    const int64_t before = packing.size();
-    const double density = packing.density();
-    const PhaseAttempt a = phase->Attempt(packing, rng);
-    ASSERT_EQ(packing.size(), before + a.injected) << name << " attempt " << k;
-    ASSERT_EQ(a.ejected, 0);
-    ASSERT_GE(a.injected, 0);
-    ASSERT_GE(packing.density(), density);
-    if (!a.applied) {
-      ASSERT_EQ(a.changes(), 0);
-    }
-    applied += a.applied ? 1 : 0;
-    injected += a.injected;
-    if ((k + 1) % verify_every == 0) {
-      ExpectValid(packing,
-                  name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k));
-      if (::testing::Test::HasFatalFailure()) return;
-    }
-  }
+  const AttemptTotals totals = RunAttemptsChecked(
+      *phase, packing, seed, attempts, verify_every, name, [&](const CheckedAttempt& a) {
+        EXPECT_EQ(a.attempt.ejected, 0) << a.where;
+        EXPECT_GE(packing.density(), a.density_before) << a.where;
+      });
   // Uniform radii: most attempts at least move a disk; variable radii keep only injections.
   if (packing.sizing().uniform()) {
-    EXPECT_GT(applied, attempts / 2) << name;
+    EXPECT_GT(totals.applied, attempts / 2) << name;
   }
-  EXPECT_GT(injected, attempts / 20) << name;
+  EXPECT_GT(totals.injected, attempts / 20) << name;
 }
 
 TEST(VoidDiameterInjectionTest, ReplacesAHexRingHoleByDisksAtDiameterCorners) {

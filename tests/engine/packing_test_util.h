@@ -16,6 +16,8 @@
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_verifier.h"
+#include "server/engine/phases/change_counts.h"
+#include "server/engine/phases/tuning_random.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 
 namespace disktune {
@@ -38,6 +40,11 @@ inline Packing Mps(const Domain& domain, double r, uint64_t seed) {
   auto packing = SampleMaximalPoissonDisks(domain, sizing, seed);
   EXPECT_TRUE(packing.ok()) << packing.status();
   return *std::move(packing);
+}
+
+// An MPS of the periodic square of side `side` with uniform radius r.
+inline Packing TorusMps(double side, double r, uint64_t seed) {
+  return Mps(*Domain::PeriodicSquare(side), r, seed);
 }
 
 // A variable sizing on the unit torus that every phase for variable radii is tested with: radius
@@ -73,6 +80,56 @@ inline void ExpectValid(const Packing& packing, const std::string& where) {
   ASSERT_TRUE(stats->conflict_free) << where << ": min ratio " << stats->min_distance_ratio;
   ASSERT_TRUE(stats->maximal) << where << ": gap " << stats->max_gap_ratio << " at ("
                               << stats->max_gap_point.x << ", " << stats->max_gap_point.y << ")";
+}
+
+// One attempt as a phase test sees it: the attempt and the state before it.
+struct CheckedAttempt {
+  int k = 0;
+  std::string where;  // "<name> seed <s> attempt <k>"
+  int64_t size_before = 0;
+  double density_before = 0;
+  PhaseAttempt attempt;
+};
+
+struct AttemptTotals {
+  int applied = 0;
+  int64_t injected = 0;
+  int64_t ejected = 0;
+};
+
+// The driver of every phase test: runs `attempts` attempts of `phase` with TuningRng(seed) and
+// checks after each what holds for every phase (the disk count moves by injected - ejected, an
+// attempt not applied changes nothing, and every `verify_every` attempts the invariants of guide
+// section 4), then `check` (the phase's own assertions). Stops at the first fatal failure.
+template <typename Phase, typename Check>
+AttemptTotals RunAttemptsChecked(Phase& phase, Packing& packing, uint64_t seed, int attempts,
+                                 int verify_every, const std::string& name, Check check) {
+  TuningRng rng(seed);
+  AttemptTotals totals;
+  for (int k = 0; k < attempts; ++k) {
+    CheckedAttempt a;
+    a.k = k;
+    a.where = name + " seed " + std::to_string(seed) + " attempt " + std::to_string(k);
+    a.size_before = packing.size();
+    a.density_before = packing.density();
+    const std::vector<Point2> centers = packing.centers();
+    a.attempt = phase.Attempt(packing, rng);
+    const PhaseAttempt& p = a.attempt;
+    EXPECT_GE(p.injected, 0) << a.where;
+    EXPECT_GE(p.ejected, 0) << a.where;
+    EXPECT_EQ(packing.size(), a.size_before + p.injected - p.ejected) << a.where;
+    if (!p.applied) {
+      EXPECT_EQ(p.changes(), 0) << a.where;
+      EXPECT_EQ(packing.centers(), centers) << a.where << ": an attempt not applied moved disks";
+    }
+    check(a);
+    if ((k + 1) % verify_every == 0 || k + 1 == attempts) ExpectValid(packing, a.where);
+    if (::testing::Test::HasFailure()) return totals;
+    totals.applied += p.applied ? 1 : 0;
+    totals.injected += p.injected;
+    totals.ejected += p.ejected;
+  }
+  return totals;
 }
 
 }  // namespace disktune
