@@ -64,7 +64,9 @@ TEST(FibreDescriptorsTest, SquareLatticeIsRegular) {
   // K jumps to 4 neighbours at the spacing: K = A * 4 / (N - 1) just past it.
   for (size_t k = 0; k < d->ripley_distance.size(); ++k) {
     const double t = d->ripley_distance[k];
-    if (t < 0.05 * (1 - 1e-9)) EXPECT_EQ(d->ripley_k[k], 0) << t;
+    if (t < 0.05 * (1 - 1e-9)) {
+      EXPECT_EQ(d->ripley_k[k], 0) << t;
+    }
     if (t > 0.05 * (1 + 1e-9) && t < 0.05 * std::sqrt(2.0) * (1 - 1e-9)) {
       EXPECT_NEAR(d->ripley_k[k], 4.0 / 399, 1e-12) << t;
     }
@@ -90,7 +92,9 @@ TEST(FibreDescriptorsTest, MpsSumsUpAndIsIsotropic) {
     EXPECT_LE(d->nearest[1].mean, d->nearest[2].mean);
     EXPECT_LT(d->nearest[2].max, 2 * 0.03);  // maximal: three neighbours within 2r
     for (size_t k = 0; k < d->ripley_distance.size(); ++k) {
-      if (d->ripley_distance[k] < 0.03 * (1 - 1e-9)) EXPECT_EQ(d->ripley_k[k], 0);
+      if (d->ripley_distance[k] < 0.03 * (1 - 1e-9)) {
+        EXPECT_EQ(d->ripley_k[k], 0);
+      }
     }
     EXPECT_LT(d->ripley_l_minus_r.front(), 0);  // repulsion at short range
     EXPECT_LT(d->orientation_order, 0.1);
@@ -102,7 +106,9 @@ TEST(FibreDescriptorsTest, MpsSumsUpAndIsIsotropic) {
       EXPECT_GT(w.sd, 0);
       EXPECT_LE(w.min, w.mean);
       EXPECT_GE(w.max, w.mean);
-      if (k > 0) EXPECT_LT(w.sd, d->local_volume_fraction[k - 1].sd);
+      if (k > 0) {
+        EXPECT_LT(w.sd, d->local_volume_fraction[k - 1].sd);
+      }
     }
   }
 }

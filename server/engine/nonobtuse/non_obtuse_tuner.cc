@@ -168,7 +168,9 @@ absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
   ASSIGN_OR_RETURN(LiveTriangulation mesh, LiveTriangulation::Build(packing, control));
   ASSIGN_OR_RETURN(MeshQuality initial, QualityOf(packing, control));
   auto state = std::unique_ptr<State>(new State{options, std::move(mesh), std::move(repair),
-                                                TuningRng(options.seed), std::move(initial)});
+                                                TuningRng(options.seed), std::move(initial),
+                                                /*targets=*/{}, /*next=*/0, /*pass_repairs=*/0,
+                                                /*started=*/false, /*start=*/{}});
   NonObtuseTuner tuner(std::move(state));
   tuner.progress_.disk_count = packing.size();
   tuner.progress_.density = packing.density();
