@@ -383,13 +383,15 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   auto entry =
       std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), std::move(packing));
   entry->verification().Put(cached);
-  memory.Resize(entry->MemoryBytes());
-  entry->set_memory(std::move(memory));
-  // Stored (all or nothing), under its tenant, before anyone can see it. A kill from here on
-  // leaves a whole session that the caller was not told of.
+  // Stored (all or nothing), under its tenant, before anyone can see it, and while the create's
+  // peak is still reserved: the record (about 20 bytes a disk) and SQLite's copy of it count
+  // against the budget. A kill from here on leaves a whole session that the caller was not
+  // told of.
   const std::string id = slot.id();
   RETURN_IF_ERROR(
       entry->journal().Create(*durable_, entry->tenant(), id, entry->spec(), entry->packing()));
+  memory.Resize(entry->MemoryBytes());
+  entry->set_memory(std::move(memory));
   if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
       !inserted.ok()) {
     (void)durable_->DeleteSession(entry->tenant(), id);
