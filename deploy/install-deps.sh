@@ -19,10 +19,12 @@ case "$mode" in
       libsqlite3-dev sqlite3 openssl
       clang libfuzzer-14-dev libclang-rt-14-dev
       gmsh libgmsh-dev
+      prometheus-cpp-dev
     )
     ;;
   runtime)
-    pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2 libsqlite3-0)
+    pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2 libsqlite3-0
+          libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0)
     ;;
   *)
     echo "usage: $0 [build|runtime]" >&2

@@ -1,6 +1,7 @@
 # The thin gRPC layer over the engine. Only convert.cc and packing_service_impl.cc include
 # generated headers (they compile slowly); the store and the status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_library(disktune_service STATIC
   authenticator.cc
@@ -10,6 +11,8 @@ add_library(disktune_service STATIC
   call_control.cc
   packing_service_impl.cc
   reflection_guard.cc
+  rpc_metrics.cc
+  server_metrics.cc
   server_options.cc
   session_mutex.cc
   session_store.cc
@@ -21,7 +24,8 @@ add_library(disktune_service STATIC
 )
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++
-                      absl::status absl::statusor absl::strings absl::str_format Threads::Threads)
+                      absl::status absl::statusor absl::strings absl::str_format Threads::Threads
+                      prometheus-cpp::core prometheus-cpp::pull)
 
 add_executable(disktuned main.cc)
 target_link_libraries(disktuned PRIVATE disktune_service gRPC::grpc++_reflection CLI11::CLI11)

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "CLI/CLI.hpp"
@@ -20,6 +21,7 @@
 #include "server/service/authenticator.h"
 #include "server/service/packing_service_impl.h"
 #include "server/service/reflection_guard.h"
+#include "server/service/server_metrics.h"
 #include "server/service/server_options.h"
 #include "server/service/transport_security.h"
 
@@ -96,7 +98,13 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", options.tls_key_file, "TLS: the certificate's private key (PEM)");
   app.add_option("--tls-client-ca", options.tls_client_ca_file,
                  "mutual TLS: accept only clients with a certificate this CA (PEM) signed");
+  app.add_option("--metrics-address", options.metrics_address,
+                 "HOST:PORT to serve Prometheus metrics on (HTTP GET /metrics, no "
+                 "authentication; port 0 picks a free one); default: no metrics endpoint");
   app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
+  std::string metrics_port_file;
+  app.add_option("--metrics-port-file", metrics_port_file,
+                 "write the metrics endpoint's bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 
   if (const absl::Status status = options.Validate(); !status.ok()) {
@@ -122,10 +130,28 @@ int main(int argc, char** argv) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   disktune::PackingServiceImpl service(options, authenticator);
+  // Before the server, which counts into it, and outliving it (the process ends by _Exit).
+  disktune::ServerMetrics metrics([&service] {
+    return disktune::HeldFigures{.sessions = service.session_count(),
+                                 .disks = service.disk_count(),
+                                 .memory_reserved_bytes = service.memory_in_use(),
+                                 .memory_budget_bytes = service.memory_budget().limit(),
+                                 .tune_changes = service.tune_changes()};
+  });
+  int metrics_port = 0;
+  if (!options.metrics_address.empty()) {
+    const absl::StatusOr<int> bound = metrics.Serve(options.metrics_address);
+    if (!bound.ok()) {
+      std::cerr << "disktuned: " << bound.status().message() << "\n";
+      return 1;
+    }
+    metrics_port = *bound;
+  }
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(options.address, *credentials, &port);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(metrics.RpcInterceptorFactory());
   interceptors.push_back(std::make_unique<disktune::ReflectionGuardFactory>(authenticator.get()));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
@@ -153,10 +179,20 @@ int main(int argc, char** argv) {
                     ? std::to_string(authenticator->token_count()) + " tokens"
                     : "without authentication")
             << ")" << std::endl;
-  if (!port_file.empty() && !WritePortFile(port_file, port)) {
-    std::cerr << "disktuned: could not write the port file " << port_file << "\n";
-    server->Shutdown();
-    return 1;
+  if (metrics_port != 0) {
+    const std::string metrics_host =
+        options.metrics_address.substr(0, options.metrics_address.rfind(':'));
+    std::cout << "disktuned: metrics on http://" << metrics_host << ":" << metrics_port
+              << "/metrics" << std::endl;
+  }
+  // The gRPC port last: a test that sees it may read the other.
+  for (const auto& [path, bound] :
+       {std::pair{&metrics_port_file, metrics_port}, std::pair{&port_file, port}}) {
+    if (!path->empty() && bound != 0 && !WritePortFile(*path, bound)) {
+      std::cerr << "disktuned: could not write the port file " << *path << "\n";
+      server->Shutdown();
+      return 1;
+    }
   }
 
   int signal_number = 0;

@@ -560,8 +560,16 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   }
 
   TuneWork& work = non_obtuse ? static_cast<TuneWork&>(*mesh) : *density;
+  // The metrics' tune throughput: changes counted at each progress report and at the end.
+  int64_t counted_changes = 0;
+  const auto count_changes = [&] {
+    const int64_t applied = work.applied();
+    tune_changes_.fetch_add(applied - counted_changes, std::memory_order_relaxed);
+    counted_changes = applied;
+  };
   absl::StatusOr<DrivenTune> driven =
       DriveTune(*entry, work, revision, call, *context, [&](int64_t at) {
+        count_changes();
         v1::TuneProgress message;
         if (non_obtuse) {
           NonObtuseProgressToProto(mesh->progress(), at, &message);
@@ -570,6 +578,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
         }
         return writer->Write(message);
       });
+  count_changes();
   v1::TuneProgress last;
   if (driven.ok()) {
     if (non_obtuse) {

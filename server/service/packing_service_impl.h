@@ -65,6 +65,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   // Sessions held now (for monitoring and tests).
   int session_count() const { return store_.size(); }
+  // Disks held now by every session (waits for a Tune's slice on each session tuned).
+  int64_t disk_count() const { return store_.disk_count(); }
+  // Disk changes applied by Tunes since the server started, counted as they report progress.
+  int64_t tune_changes() const { return tune_changes_.load(std::memory_order_relaxed); }
   // Bytes of the memory budget reserved now: sessions held and calls in flight, as estimated.
   int64_t memory_in_use() const { return budget_.in_use(); }
   // The budget itself, for an embedding program (or a test) that allocates beside the service.
@@ -109,6 +113,7 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   mutable MemoryBudget budget_;
   SessionStore store_;
   std::atomic<bool> aborting_{false};
+  std::atomic<int64_t> tune_changes_{0};
 };
 
 // Analyze's periodogram frequency for `requested` (0: the default) over `disk_count` disks, per

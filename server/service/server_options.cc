@@ -73,12 +73,27 @@ bool IsLoopbackAddress(absl::string_view address) {
   return true;
 }
 
-absl::Status ServerOptions::Validate() const {
+namespace {
+
+bool IsHostPort(absl::string_view address) {
   const size_t colon = address.rfind(':');
-  if (address.empty() || colon == std::string::npos || colon == 0 || colon + 1 == address.size()) {
+  return !address.empty() && colon != absl::string_view::npos && colon != 0 &&
+         colon + 1 != address.size();
+}
+
+}  // namespace
+
+absl::Status ServerOptions::Validate() const {
+  if (!IsHostPort(address)) {
     return absl::InvalidArgumentError(
         absl::StrCat("address must be HOST:PORT (e.g. 127.0.0.1:50051), got \"",
                      EscapeForMessage(address), "\""));
+  }
+  if (!metrics_address.empty() &&
+      (!IsHostPort(metrics_address) || absl::StartsWith(metrics_address, "unix:"))) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("metrics address must be HOST:PORT (e.g. 127.0.0.1:9464), got \"",
+                     EscapeForMessage(metrics_address), "\""));
   }
   if (auth_tokens_file.empty() && !allow_unauthenticated && !IsLoopbackAddress(address)) {
     return absl::InvalidArgumentError(absl::StrCat(

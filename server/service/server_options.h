@@ -65,6 +65,9 @@ struct ServerOptions {
   std::string tls_cert_file;
   std::string tls_key_file;
   std::string tls_client_ca_file;
+  // HOST:PORT of the Prometheus endpoint (plain HTTP, GET /metrics, no authentication: the
+  // figures are the server's, never a tenant's); empty (the default): none.
+  std::string metrics_address;
 
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;

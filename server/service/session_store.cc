@@ -115,6 +115,20 @@ absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(const Tenant&
   return CreateSlot(this, tenant.name, std::string(requested_id));
 }
 
+namespace {
+
+// Taken outside the store's lock: a Tune holds an entry's lock for a slice at a time.
+int64_t DisksOf(const std::vector<std::shared_ptr<SessionEntry>>& entries) {
+  int64_t disks = 0;
+  for (const std::shared_ptr<SessionEntry>& entry : entries) {
+    const std::shared_lock<SessionMutex> lock(entry->mutex());
+    disks += entry->packing().size();
+  }
+  return disks;
+}
+
+}  // namespace
+
 int64_t SessionStore::TenantDisks(absl::string_view tenant) const {
   std::vector<std::shared_ptr<SessionEntry>> entries;
   {
@@ -125,13 +139,17 @@ int64_t SessionStore::TenantDisks(absl::string_view tenant) const {
       entries.push_back(it->second);
     }
   }
-  // Outside the store's lock: a Tune holds an entry's lock for a slice at a time.
-  int64_t disks = 0;
-  for (const std::shared_ptr<SessionEntry>& entry : entries) {
-    const std::shared_lock<SessionMutex> lock(entry->mutex());
-    disks += entry->packing().size();
+  return DisksOf(entries);
+}
+
+int64_t SessionStore::disk_count() const {
+  std::vector<std::shared_ptr<SessionEntry>> entries;
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    entries.reserve(sessions_.size());
+    for (const auto& [key, entry] : sessions_) entries.push_back(entry);
   }
-  return disks;
+  return DisksOf(entries);
 }
 
 absl::Status SessionStore::ClaimDisks(CreateSlot& slot, const Tenant& tenant,

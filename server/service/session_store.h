@@ -173,6 +173,8 @@ class SessionStore {
 
   // Sessions held, every tenant's.
   int size() const;
+  // Disks held, every tenant's (each session counted under its shared lock).
+  int64_t disk_count() const;
   // Creates in flight (StartCreate slots not yet inserted nor dropped).
   int pending_creates() const;
 

@@ -37,3 +37,10 @@ if(DISKTUNE_OPENSSL)
 else()
   message(STATUS "blackbox_auth_tls: no openssl command (deploy/install-deps.sh); not registered")
 endif()
+
+# The Prometheus endpoint: known calls, then a scrape over HTTP checked against them.
+add_test(NAME blackbox_metrics
+  COMMAND ${DISKTUNE_BLACKBOX_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_metrics.py
+    --server $<TARGET_FILE:disktuned>
+    --stubs ${DISKTUNE_PYTHON_STUB_DIR})
+set_tests_properties(blackbox_metrics PROPERTIES LABELS blackbox TIMEOUT 120)
