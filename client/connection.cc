@@ -1,9 +1,13 @@
 #include "client/connection.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <random>
 #include <sstream>
 
 #include "absl/strings/ascii.h"
@@ -65,6 +69,18 @@ std::string SessionName(const std::string& name_or_id) {
   return name_or_id.rfind("sessions/", 0) == 0 ? name_or_id : "sessions/" + name_or_id;
 }
 
+std::string SessionIdOfName(const std::string& name) {
+  return name.rfind("sessions/", 0) == 0 ? name.substr(9) : name;
+}
+
+std::string NewClientSessionId() {
+  std::random_device device;
+  const uint64_t bits = (static_cast<uint64_t>(device()) << 32) ^ device();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(bits));
+  return std::string("s-") + hex;
+}
+
 namespace {
 
 // The whole file; UsageError naming the flag when it cannot be read.
@@ -119,15 +135,22 @@ Client::Client(const std::string& server, double timeout_seconds,
   stub_ = disktune::v1::PackingService::NewStub(channel_);
 }
 
-void Client::Prepare(grpc::ClientContext* context) const {
+void Client::Prepare(grpc::ClientContext* context, const std::string& session_id) const {
   context->set_deadline(std::chrono::system_clock::now() +
                         std::chrono::duration_cast<std::chrono::system_clock::duration>(
                             std::chrono::duration<double>(timeout_)));
-  Authorize(context);
+  Authorize(context, session_id);
 }
 
-void Client::Authorize(grpc::ClientContext* context) const {
+void Client::Authorize(grpc::ClientContext* context, const std::string& session_id) const {
   if (!token_.empty()) context->AddMetadata("authorization", "Bearer " + token_);
+  // gRPC refuses a call whose metadata value has bytes outside printable ASCII: such an id is
+  // malformed anyway, and the server says so; it just goes unrouted.
+  const bool printable =
+      std::all_of(session_id.begin(), session_id.end(), [](char c) { return c > ' ' && c <= '~'; });
+  if (!session_id.empty() && printable) {
+    context->AddMetadata(kSessionMetadataKey, session_id);
+  }
 }
 
 }  // namespace disktune::cli

@@ -34,6 +34,32 @@ int Fail(const grpc::Status& status, const std::string& server = "");
 // "sessions/ID" from "sessions/ID" or "ID".
 std::string SessionName(const std::string& name_or_id);
 
+// The request metadata that carries the id of the session a call names, CreateSession included,
+// so that a proxy in front of several replicas keeps a session's calls on one of them
+// (deploy/proxy/). Routing only: any replica answers correctly for any session.
+inline constexpr char kSessionMetadataKey[] = "x-disktune-session";
+
+// "ID" from "sessions/ID" (anything else as it is: the server judges it).
+std::string SessionIdOfName(const std::string& name);
+
+// The id of the session `request` names: CreateSession's session_id, the id of every other
+// request's name, or "" for a request that names none (ListSessions).
+template <typename Request>
+std::string SessionIdOf(const Request& request) {
+  if constexpr (requires { request.session_id(); }) {
+    return request.session_id();
+  } else if constexpr (requires { request.name(); }) {
+    return SessionIdOfName(request.name());
+  } else {
+    return "";
+  }
+}
+
+// A session id for a create without --id, made by the client so that the create itself can be
+// routed (kSessionMetadataKey) like the calls that follow it: "s-" and 16 random hex digits,
+// within the API's [a-z][a-z0-9-]{0,62}.
+std::string NewClientSessionId();
+
 // The environment variable that holds the token when --token-file is not given.
 inline constexpr char kTokenEnvironmentVariable[] = "DISKTUNE_TOKEN";
 
@@ -62,10 +88,11 @@ class Client {
   Client(const std::string& server, double timeout_seconds,
          const ConnectionSecurity& security = {});
 
-  // Sets the deadline, the same relative one for every call, and the token.
-  void Prepare(grpc::ClientContext* context) const;
-  // The token only, for a call with a deadline of its own.
-  void Authorize(grpc::ClientContext* context) const;
+  // Sets the deadline, the same relative one for every call, the token, and the session id
+  // (kSessionMetadataKey) when the call names one.
+  void Prepare(grpc::ClientContext* context, const std::string& session_id = "") const;
+  // The token and the session id only, for a call with a deadline of its own.
+  void Authorize(grpc::ClientContext* context, const std::string& session_id = "") const;
 
   // One unary call of PackingService under the deadline.
   template <typename Request, typename Response>
@@ -74,7 +101,7 @@ class Client {
                                                                                Response*),
                     const Request& request, Response* response) {
     grpc::ClientContext context;
-    Prepare(&context);
+    Prepare(&context, SessionIdOf(request));
     return (stub_.get()->*method)(&context, request, response);
   }
 

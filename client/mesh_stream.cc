@@ -10,10 +10,10 @@ namespace disktune::cli {
 namespace v1 = disktune::v1;
 
 grpc::Status FetchMesh(Client& client, const std::string& name, SessionMesh* mesh) {
-  grpc::ClientContext context;
-  client.Prepare(&context);
   v1::GetMeshRequest request;
   request.set_name(name);
+  grpc::ClientContext context;
+  client.Prepare(&context, SessionIdOf(request));
   std::unique_ptr<grpc::ClientReader<v1::MeshChunk>> reader =
       client.stub().GetMesh(&context, request);
   mesh->triangles.clear();

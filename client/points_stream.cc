@@ -20,10 +20,10 @@ bool PointsStreamCheck::Accept(const v1::PointsChunk& chunk) {
 grpc::Status StreamPoints(Client& client, const std::string& name,
                           const std::function<void(const v1::PointsChunk&)>& on_chunk,
                           int64_t* revision) {
-  grpc::ClientContext context;
-  client.Prepare(&context);
   v1::StreamPointsRequest request;
   request.set_name(name);
+  grpc::ClientContext context;
+  client.Prepare(&context, SessionIdOf(request));
   std::unique_ptr<grpc::ClientReader<v1::PointsChunk>> reader =
       client.stub().StreamPoints(&context, request);
   PointsStreamCheck check;

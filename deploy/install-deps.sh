@@ -19,7 +19,7 @@ case "$mode" in
       libsqlite3-dev sqlite3 openssl
       clang libfuzzer-14-dev libclang-rt-14-dev
       gmsh libgmsh-dev
-      prometheus-cpp-dev
+      prometheus-cpp-dev haproxy
     )
     ;;
   runtime)

@@ -55,7 +55,9 @@ class CreateCommand final : public Command {
               "  disktune create --domain torus --side 1 --sizing "
               "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
     c->add_option("--seed", seed_, "random seed (the server picks one when unset)");
-    c->add_option("--id", id_, "session id, [a-z][a-z0-9-]{0,62} (default: server-chosen)");
+    c->add_option("--id", id_,
+                  "session id, [a-z][a-z0-9-]{0,62} (default: s- and 16 random hex digits, made "
+                  "here so that a proxy can route the create; see README \"Scaling out\")");
     c->add_flag("--conform-boundary", conform_boundary_,
                 "polygon domains: pin disks at every vertex and along every edge first, so "
                 "that tuning keeps them and `mesh` conforms to the boundary");
@@ -63,7 +65,8 @@ class CreateCommand final : public Command {
 
   int Run(Client& client, const GlobalOptions& global) override {
     v1::CreateSessionRequest request;
-    request.set_session_id(id_);
+    // A client-made id when none is given, so that the create is routed like the later calls.
+    request.set_session_id(id_.empty() ? NewClientSessionId() : id_);
     v1::Session* session = request.mutable_session();
     SetDomain(session->mutable_domain());
     if (radius_text_.empty() == sizing_spec_.empty()) {

@@ -188,9 +188,9 @@ int ReportInterrupted(Client& client, const std::string& name) {
   grpc::ClientContext context;
   // Its own deadline: the tune's may be spent.
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-  client.Authorize(&context);
   v1::GetStatsRequest request;
   request.set_name(name);
+  client.Authorize(&context, SessionIdOf(request));
   v1::PackingStats stats;
   const grpc::Status status = client.stub().GetStats(&context, request, &stats);
   if (!status.ok()) {
@@ -286,7 +286,7 @@ class TuneCommand final : public Command {
       }
     }
     grpc::ClientContext context;
-    client.Prepare(&context);
+    client.Prepare(&context, SessionIdOf(request));
     v1::TuneProgress last;
     bool done = false;
     grpc::Status status;

@@ -44,3 +44,18 @@ add_test(NAME blackbox_metrics
     --server $<TARGET_FILE:disktuned>
     --stubs ${DISKTUNE_PYTHON_STUB_DIR})
 set_tests_properties(blackbox_metrics PROPERTIES LABELS blackbox TIMEOUT 120)
+
+# Affinity routing: two replicas behind HAProxy with deploy/proxy/haproxy.cfg, the CLI through it.
+find_program(DISKTUNE_HAPROXY haproxy PATHS /usr/sbin)
+if(DISKTUNE_HAPROXY)
+  add_test(NAME blackbox_proxy
+    COMMAND ${DISKTUNE_BLACKBOX_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_proxy.py
+      --server $<TARGET_FILE:disktuned>
+      --client $<TARGET_FILE:disktune>
+      --haproxy ${DISKTUNE_HAPROXY}
+      --config ${PROJECT_SOURCE_DIR}/deploy/proxy/haproxy.cfg
+      --stubs ${DISKTUNE_PYTHON_STUB_DIR})
+  set_tests_properties(blackbox_proxy PROPERTIES LABELS blackbox TIMEOUT 120)
+else()
+  message(STATUS "blackbox_proxy: no haproxy (deploy/install-deps.sh); not registered")
+endif()
