@@ -2,6 +2,7 @@
 # The one place that installs system packages (Debian bookworm).
 #   deploy/install-deps.sh          build, test and run (default)
 #   deploy/install-deps.sh runtime  only what disktuned and disktune need to run
+#   deploy/install-deps.sh proxy    only the affinity proxy (deploy/proxy/)
 # Idempotent: packages already present are skipped, and apt is not touched at all
 # when nothing is missing.
 set -euo pipefail
@@ -15,7 +16,7 @@ case "$mode" in
       libcgal-dev libgmp-dev libmpfr-dev libboost-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       libcli11-dev libcairo2-dev
-      python3-grpcio python3-protobuf python3-grpc-tools
+      python3-grpcio python3-protobuf python3-grpc-tools python3-yaml
       libsqlite3-dev sqlite3 openssl
       clang libfuzzer-14-dev libclang-rt-14-dev
       gmsh libgmsh-dev
@@ -26,8 +27,11 @@ case "$mode" in
     pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2 libsqlite3-0
           libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0)
     ;;
+  proxy)
+    pkgs=(haproxy)
+    ;;
   *)
-    echo "usage: $0 [build|runtime]" >&2
+    echo "usage: $0 [build|runtime|proxy]" >&2
     exit 2
     ;;
 esac
