@@ -3,6 +3,7 @@
 #   deploy/install-deps.sh          build, test and run (default)
 #   deploy/install-deps.sh runtime  only what disktuned and disktune need to run
 #   deploy/install-deps.sh proxy    only the affinity proxy (deploy/proxy/)
+#   deploy/install-deps.sh container  podman, debootstrap and runc (deploy/container-check.sh)
 # Idempotent: packages already present are skipped, and apt is not touched at all
 # when nothing is missing.
 set -euo pipefail
@@ -30,8 +31,11 @@ case "$mode" in
   proxy)
     pkgs=(haproxy)
     ;;
+  container)
+    pkgs=(podman debootstrap runc)
+    ;;
   *)
-    echo "usage: $0 [build|runtime|proxy]" >&2
+    echo "usage: $0 [build|runtime|proxy|container]" >&2
     exit 2
     ;;
 esac

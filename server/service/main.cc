@@ -101,7 +101,12 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-address", options.metrics_address,
                  "HOST:PORT to serve Prometheus metrics on (HTTP GET /metrics, no "
                  "authentication; port 0 picks a free one); default: no metrics endpoint");
-  app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
+  app.add_option("--drain-seconds", options.drain_seconds,
+                 "on SIGTERM, how long calls in flight may take to finish before they are "
+                 "stopped (UNAVAILABLE); keep it well under the container's stop timeout")
+      ->capture_default_str();
+  app.add_option("--port-file", port_file,
+                 "write the bound port to FILE (for tests and the container's HEALTHCHECK)");
   std::string metrics_port_file;
   app.add_option("--metrics-port-file", metrics_port_file,
                  "write the metrics endpoint's bound port to FILE (for tests)");
@@ -210,23 +215,34 @@ int main(int argc, char** argv) {
                 << " tokens" << std::endl;
     }
   }
-  std::cout << "disktuned: signal " << signal_number
-            << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;
+  std::cout << "disktuned: signal " << signal_number << ", draining calls (up to "
+            << options.drain_seconds << " s; signal again to stop them now)" << std::endl;
   // Probes see NOT_SERVING (for "" and the service) from now on, until the server stops.
   disktune::SetServingStatus(*server, false);
-  // In-flight calls get 10 s to finish; then gRPC cancels them. Shutdown blocks, so it runs
-  // beside this thread, which keeps listening for a second signal.
+  // In-flight calls get --drain-seconds to finish; then this thread stops them (UNAVAILABLE,
+  // within milliseconds: the engine polls) and gRPC cancels what is left, so that the process
+  // ends well inside a container runtime's stop timeout (10 s by default) instead of being
+  // killed. Shutdown blocks, so it runs beside this thread, which keeps listening for a second
+  // signal.
+  const auto drain_deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                             std::chrono::duration<double>(options.drain_seconds));
   std::atomic<bool> drained{false};
-  std::thread drain([&server, &drained] {
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::thread drain([&server, &drained, &options] {
+    server->Shutdown(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::duration<double>(options.drain_seconds)));
     server->Wait();
     drained.store(true);
   });
   const timespec poll_interval{0, 50'000'000};
   bool aborted = false;
   while (!drained.load()) {
-    if (sigtimedwait(&stop_signals, nullptr, &poll_interval) > 0 && !aborted) {
-      std::cout << "disktuned: second signal, stopping the calls in flight" << std::endl;
+    const bool signalled = sigtimedwait(&stop_signals, nullptr, &poll_interval) > 0;
+    const bool overdue = std::chrono::steady_clock::now() >= drain_deadline;
+    if ((signalled || overdue) && !aborted) {
+      std::cout << "disktuned: " << (signalled ? "second signal" : "drain time is up")
+                << ", stopping the calls in flight" << std::endl;
       service.AbortCalls();
       aborted = true;
     }

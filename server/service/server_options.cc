@@ -133,6 +133,10 @@ absl::Status ServerOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "max_memory_bytes must be >= ", kMinMaxMemoryBytes, " (16 MiB), got ", max_memory_bytes));
   }
+  if (!(drain_seconds >= 0 && drain_seconds <= 3600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("drain_seconds must be in [0, 3600], got ", drain_seconds));
+  }
   // A points chunk is up to 786,432 bytes of payload; leave room for it.
   constexpr int kMinMessageBytes = 4 << 20;
   if (max_message_bytes < kMinMessageBytes) {

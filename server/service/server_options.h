@@ -69,6 +69,11 @@ struct ServerOptions {
   // figures are the server's, never a tenant's); empty (the default): none.
   std::string metrics_address;
 
+  // On the first stop signal, how long calls in flight may take to finish before the server
+  // stops them (UNAVAILABLE) and exits; well inside the 10 s a container runtime waits before
+  // SIGKILL (docker/podman stop) and the pod's termination grace period.
+  double drain_seconds = 5.0;
+
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;
 };

@@ -1003,6 +1003,33 @@ class MemoryBudgetRssTest(ServiceTestCase):
 class DrainTest(ServiceTestCase):
     """SIGTERM: health turns NOT_SERVING, the call in flight finishes, the process exits 0."""
 
+    def test_sigterm_bounds_the_drain(self):
+        """A call that would outlast the drain is stopped at --drain-seconds (default 5) with
+        UNAVAILABLE, and the process exits 0 well inside a container's 10 s stop timeout."""
+        server = Server()
+        try:
+            s = server.stub.CreateSession(create_req(torus(), uniform(0.002), "long", seed=3),
+                                          timeout=LONG)
+            call = server.stub.Tune(
+                svc.TuneRequest(name=s.name, target_density=0.89, max_seconds=60),
+                timeout=LONG + 60)
+            self.assertFalse(next(call).done)
+            t0 = time.monotonic()
+            server.proc.send_signal(signal.SIGTERM)
+            server.proc.wait(timeout=12)
+            seconds = time.monotonic() - t0
+            self.assertEqual(server.proc.returncode, 0, server.output())
+            self.assertGreater(seconds, 4.5)
+            self.assertLess(seconds, 7.0, "the drain must end well before a 10 s stop timeout")
+            with self.assertRaises(grpc.RpcError) as cm:
+                for _ in call:
+                    pass
+            self.assertEqual(cm.exception.code(), grpc.StatusCode.UNAVAILABLE,
+                             cm.exception.details())
+            self.assertIn("drain time is up", server.output())
+        finally:
+            server.stop()
+
     def test_sigterm_drains(self):
         server = Server()
         try:

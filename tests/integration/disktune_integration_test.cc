@@ -586,7 +586,7 @@ TEST(DisktunedSignalTest, SigtermDuringALargeCreateLetsItFinishAndExitsZero) {
   EXPECT_EQ(exit_code, 0);
   EXPECT_THAT(server.log(), HasSubstr("draining calls"));
   EXPECT_THAT(server.log(), HasSubstr("drained, exiting"));
-  // The call in flight either finished (within the 10 s drain) or got a clean status.
+  // The call in flight either finished (within the 5 s drain) or got a clean status.
   if (create.exit_code == 0) {
     EXPECT_EQ(create.out, "sessions/inflight\n");
     EXPECT_THAT(create.err, HasSubstr("conflict-free, maximal"));
