@@ -1003,17 +1003,22 @@ class MemoryBudgetRssTest(ServiceTestCase):
 class DrainTest(ServiceTestCase):
     """SIGTERM: health turns NOT_SERVING, the call in flight finishes, the process exits 0."""
 
+    def tune_in_flight(self, server, radius, session_id, seed, target, seconds):
+        """A session on the torus and a Tune of it that has sent its first progress message."""
+        s = server.stub.CreateSession(create_req(torus(), uniform(radius), session_id, seed=seed),
+                                      timeout=LONG)
+        call = server.stub.Tune(
+            svc.TuneRequest(name=s.name, target_density=target, max_seconds=seconds),
+            timeout=LONG + seconds)
+        self.assertFalse(next(call).done)
+        return call
+
     def test_sigterm_bounds_the_drain(self):
         """A call that would outlast the drain is stopped at --drain-seconds (default 5) with
         UNAVAILABLE, and the process exits 0 well inside a container's 10 s stop timeout."""
         server = Server()
         try:
-            s = server.stub.CreateSession(create_req(torus(), uniform(0.002), "long", seed=3),
-                                          timeout=LONG)
-            call = server.stub.Tune(
-                svc.TuneRequest(name=s.name, target_density=0.89, max_seconds=60),
-                timeout=LONG + 60)
-            self.assertFalse(next(call).done)
+            call = self.tune_in_flight(server, 0.002, "long", seed=3, target=0.89, seconds=60)
             t0 = time.monotonic()
             server.proc.send_signal(signal.SIGTERM)
             server.proc.wait(timeout=12)
@@ -1033,13 +1038,7 @@ class DrainTest(ServiceTestCase):
     def test_sigterm_drains(self):
         server = Server()
         try:
-            s = server.stub.CreateSession(create_req(torus(), uniform(0.004), "drain", seed=2),
-                                          timeout=LONG)
-            call = server.stub.Tune(
-                svc.TuneRequest(name=s.name, target_density=0.85, max_seconds=1.5),
-                timeout=LONG)
-            first = next(call)
-            self.assertFalse(first.done)
+            call = self.tune_in_flight(server, 0.004, "drain", seed=2, target=0.85, seconds=1.5)
             server.proc.send_signal(signal.SIGTERM)
             t0 = time.monotonic()
             statuses = {}
