@@ -1,11 +1,13 @@
 # The client's units, no server needed: the mesh writers, the pictures (with the server's obtuse
-# rule and WKT reader), the CSV writer, the checks on a points stream and the revision retry.
+# rule and WKT reader), the CSV writer, the checks on a points stream, the revision retry and
+# the session id each call carries for the proxy.
 add_executable(client_tests
   csv_writer_test.cc
   mesh_export_test.cc
   points_stream_test.cc
   render_test.cc
   revision_retry_test.cc
+  session_routing_test.cc
 )
 target_link_libraries(client_tests PRIVATE disktune_client_core disktune_mesh_export
                       disktune_render GTest::gtest GTest::gmock GTest::gtest_main)
