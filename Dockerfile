@@ -18,8 +18,9 @@ RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release \
 
 FROM debian:bookworm-slim
 COPY deploy/install-deps.sh /tmp/install-deps.sh
-# apt's downloaded packages go too: a base made with debootstrap (or any but Docker's official
-# images, whose apt is configured to delete them) keeps them in /var/cache/apt/archives.
+# apt's lists and downloaded packages go in the same layer that fetched them: a base made with
+# debootstrap (unlike Docker's official images) does not delete them on its own. The base itself
+# must be clean too, as what its layer holds stays in the image (deploy/container-check.sh).
 RUN /tmp/install-deps.sh runtime \
  && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /tmp/install-deps.sh \
  && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin disktune

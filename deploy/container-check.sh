@@ -2,7 +2,7 @@
 # Builds the image with podman and proves it: health, a create and a tune through the published
 # port, a non-root server, and a clean stop within the default stop timeout with a call in
 # flight. No registry is needed: the Debian bases are made here with debootstrap. Too slow for
-# every CI run (about 10 minutes on an idle 2-core machine, mostly the build stage); its result
+# every CI run (30 minutes here on a loaded 2-core machine, mostly the build stage); its result
 # is in README "Container and cluster".
 #   sudo deploy/container-check.sh            (root: rootful podman)
 # Environment: DISKTUNE_IMAGE (default localhost/disktune:check), DISKTUNE_CHECK_PORT (published
@@ -40,21 +40,49 @@ events_logger = "file"
 CONF
 export CONTAINERS_CONF="$work/containers.conf"
 
-# The bases: one debootstrap minbase tree, imported under both names the Dockerfile uses (the
-# official debian:bookworm-slim is a minbase too). Made once; later runs reuse them.
-for base in docker.io/library/debian:bookworm docker.io/library/debian:bookworm-slim; do
-  if ! podman image exists "$base"; then
-    if [ ! -f "$work/rootfs.tar" ]; then
-      say "debootstrap bookworm (minbase) from $mirror"
-      debootstrap --variant=minbase bookworm "$work/rootfs" "$mirror" >"$work/debootstrap.log" 2>&1 ||
-        { tail -20 "$work/debootstrap.log"; fail "debootstrap"; }
-      # The host's apt settings that the mirror needs (e.g. a snapshot's expired Valid-Until).
-      for f in /etc/apt/apt.conf.d/99*; do [ -f "$f" ] && cp "$f" "$work/rootfs/etc/apt/apt.conf.d/"; done
-      tar -C "$work/rootfs" -cf "$work/rootfs.tar" .
-    fi
-    podman import "$work/rootfs.tar" "$base" >/dev/null
-    say "imported $base"
+# The bases: debootstrap minbase trees imported under the names the Dockerfile uses. They are
+# cleaned as Docker's official images are, since what a base layer holds stays in every image
+# built on it whatever later layers delete: no apt lists or package cache, apt configured to
+# delete what it downloads, and for -slim no documentation, manuals or locales (dpkg excludes,
+# as the official slim image). Made once (label disktune.base marks this recipe); later runs
+# reuse them.
+recipe=2
+make_base() {  # make_base IMAGE SLIM(0|1)
+  local image="$1" slim="$2" tree="$work/rootfs-$2"
+  say "debootstrap bookworm (minbase) from $mirror for $image"
+  debootstrap --variant=minbase bookworm "$tree" "$mirror" >"$work/debootstrap.log" 2>&1 ||
+    { tail -20 "$work/debootstrap.log"; fail "debootstrap"; }
+  # The host's apt settings that the mirror needs (e.g. a snapshot's expired Valid-Until).
+  for f in /etc/apt/apt.conf.d/99*; do [ -f "$f" ] && cp "$f" "$tree/etc/apt/apt.conf.d/"; done
+  cat >"$tree/etc/apt/apt.conf.d/docker-clean" <<'APT'
+DPkg::Post-Invoke { "rm -f /var/cache/apt/archives/*.deb /var/cache/apt/archives/partial/*.deb /var/cache/apt/*.bin || true"; };
+APT::Update::Post-Invoke { "rm -f /var/cache/apt/archives/*.deb /var/cache/apt/archives/partial/*.deb /var/cache/apt/*.bin || true"; };
+Dir::Cache::pkgcache "";
+Dir::Cache::srcpkgcache "";
+APT
+  if [ "$slim" = 1 ]; then
+    cat >"$tree/etc/dpkg/dpkg.cfg.d/docker-slim" <<'DPKG'
+path-exclude /usr/share/doc/*
+path-include /usr/share/doc/*/copyright
+path-exclude /usr/share/man/*
+path-exclude /usr/share/info/*
+path-exclude /usr/share/locale/*
+path-include /usr/share/locale/locale.alias
+DPKG
+    find "$tree/usr/share/doc" -mindepth 1 ! -name copyright ! -type d -delete
+    rm -rf "$tree/usr/share/man/"* "$tree/usr/share/info/"*
+    find "$tree/usr/share/locale" -mindepth 1 -maxdepth 1 ! -name locale.alias -exec rm -rf {} +
   fi
+  rm -rf "$tree/var/lib/apt/lists/"* "$tree/var/cache/apt/archives/"*.deb "$tree/var/cache/apt/"*.bin
+  tar -C "$tree" -cf "$work/base.tar" .
+  podman import --change "LABEL disktune.base=$recipe" "$work/base.tar" "$image" >/dev/null
+  rm -rf "$tree" "$work/base.tar"
+  say "imported $image ($(( $(podman image inspect --format '{{.Size}}' "$image") / 1000000 )) MB)"
+}
+for base in "docker.io/library/debian:bookworm 0" "docker.io/library/debian:bookworm-slim 1"; do
+  set -- $base
+  label=$(podman image inspect --format '{{index .Config.Labels "disktune.base"}}' "$1" 2>/dev/null || true)
+  [ "$label" = "$recipe" ] || make_base "$1" "$2"
 done
 
 say "building $image"
