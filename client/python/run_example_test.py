@@ -19,8 +19,10 @@ def main():
     with tempfile.TemporaryDirectory(prefix="disktune-rve-") as tmp:
         port_file = os.path.join(tmp, "port")
         log = open(os.path.join(tmp, "server.log"), "wb")
+        # A data folder of its own: the default one is the user's.
         server = subprocess.Popen([args.server, "--address", "127.0.0.1:0", "--port-file",
-                                   port_file], stdout=log, stderr=subprocess.STDOUT)
+                                   port_file, "--data-dir", os.path.join(tmp, "data")],
+                                  stdout=log, stderr=subprocess.STDOUT)
         try:
             deadline = time.monotonic() + 15
             port = ""

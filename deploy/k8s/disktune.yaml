@@ -20,8 +20,8 @@
 #    RollingUpdate starts a new pod beside the old one, each holding different in-memory
 #    sessions behind one Service; here an update is the operator's: drain a replica's clients,
 #    `kubectl delete pod disktune-1`, and the StatefulSet brings it back on the new template;
-#  - each replica can get a volume of its own (volumeClaimTemplates) for the embedded store of
-#    the durable-sessions work, which a Deployment's replicas would have to share.
+#  - each replica gets a volume of its own (volumeClaimTemplates) for its embedded SQLite store,
+#    which a Deployment's replicas would have to share (one server a data folder).
 # With the shared store, sessions survive any replica; then RollingUpdate (maxUnavailable 1)
 # becomes safe and the StatefulSet may stay for the stable ring.
 #
@@ -82,6 +82,7 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        fsGroup: 10001  # the data volume is writable by the server
         seccompProfile: {type: RuntimeDefault}
       # Replicas on different nodes where possible: one node's loss takes one replica's sessions.
       affinity:
@@ -118,12 +119,24 @@ spec:
           args: ["--address", "0.0.0.0:50051", "--metrics-address", "0.0.0.0:9464",
                  "--max-disks-per-session", "5000000", "--max-sessions", "64",
                  "--max-memory-bytes", "6442450944",
-                 "--auth-tokens", "/etc/disktune/tokens", "--tenant-memory-share", "0.5"]
+                 "--auth-tokens", "/etc/disktune/tokens", "--tenant-memory-share", "0.5",
+                 "--data-dir", "/var/lib/disktune", "--fsync", "always"]
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9464}
           volumeMounts:
             - {name: tokens, mountPath: /etc/disktune, readOnly: true}
+            # The replica's own embedded store (SQLite; --fsync always: every revision is on the
+            # volume before a client hears of it): a restarted pod restores its sessions,
+            # verified, before it reports SERVING.
+            - {name: data, mountPath: /var/lib/disktune}
+          # The server listens once every stored session is restored (about 2 s a 10^6-disk
+          # session): the startup probe gives a large store 5 minutes before readiness counts.
+          startupProbe:
+            grpc: {port: 50051}
+            periodSeconds: 5
+            timeoutSeconds: 5
+            failureThreshold: 60
           # NOT_SERVING from the start of a drain, so no new work comes. Tuning may keep every
           # core busy: 5 s to answer, three misses before the pod counts as not ready.
           readinessProbe:
@@ -131,8 +144,9 @@ spec:
             periodSeconds: 10
             timeoutSeconds: 5
             failureThreshold: 3
-          # No livenessProbe: a liveness restart throws away every session the replica holds,
-          # which is worse than the hang it would cure; a replica that stops answering is taken
+          # No livenessProbe: a liveness restart takes the replica's sessions away for the time
+          # of a restore (and any call in flight with them), which is worse than the hang it would
+          # cure; a replica that stops answering is taken
           # out by readiness and by the proxy's own checks, and an operator decides. (With the
           # shared store, a lenient liveness probe becomes safe.)
           resources:
@@ -143,6 +157,14 @@ spec:
       volumes:
         - name: tokens
           secret: {secretName: disktune-tokens, items: [{key: tokens, path: tokens}]}
+  # One volume a replica, kept across restarts and rescheduling under the pod's stable name.
+  volumeClaimTemplates:
+    - metadata: {name: data}
+      spec:
+        accessModes: [ReadWriteOnce]
+        # About 20 bytes a disk for a session's points and as much again for its change logs and
+        # checkpoint: 64 sessions of 10^6 disks take about 3 GB.
+        resources: {requests: {storage: 10Gi}}
 ---
 apiVersion: policy/v1
 kind: PodDisruptionBudget

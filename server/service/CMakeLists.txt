@@ -1,12 +1,15 @@
-# The thin gRPC layer over the engine. Only convert.cc, fibre_convert.cc and
-# packing_service_impl.cc include generated headers (they compile slowly); the store and the
-# status mapping do not.
+# The thin gRPC layer over the engine. Only convert.cc, fibre_convert.cc, packing_service_impl.cc
+# and session_recovery.cc include generated headers (they compile slowly); the stores, the record
+# format and the status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_library(disktune_service STATIC
   authenticator.cc
   convert.cc
+  durable_store.cc
   fibre_convert.cc
   memory_budget.cc
   handler_guard.cc
@@ -16,10 +19,14 @@ add_library(disktune_service STATIC
   rpc_metrics.cc
   server_metrics.cc
   server_options.cc
+  session_journal.cc
   session_mutex.cc
+  session_recovery.cc
   session_store.cc
   shared_verification.cc
+  sqlite_store.cc
   status_util.cc
+  stored_records.cc
   tenant.cc
   transport_security.cc
   tune_driver.cc
@@ -27,7 +34,8 @@ add_library(disktune_service STATIC
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++
                       absl::status absl::statusor absl::strings absl::str_format Threads::Threads
-                      prometheus-cpp::core prometheus-cpp::pull)
+                      prometheus-cpp::core prometheus-cpp::pull
+                      PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
 
 add_executable(disktuned main.cc)
 target_link_libraries(disktuned PRIVATE disktune_service gRPC::grpc++_reflection CLI11::CLI11)

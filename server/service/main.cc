@@ -19,6 +19,7 @@
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "server/service/authenticator.h"
+#include "server/service/durable_store.h"
 #include "server/service/packing_service_impl.h"
 #include "server/service/reflection_guard.h"
 #include "server/service/server_metrics.h"
@@ -76,6 +77,17 @@ int main(int argc, char** argv) {
                  "refuse polygon creates whose boundary would cost more edge visits (jagged "
                  "boundaries: about 0.1 to 0.2 us a visit)")
       ->capture_default_str();
+  options.data_dir = disktune::DefaultDataDir();
+  app.add_option("--data-dir", options.data_dir,
+                 "folder of the session store (SQLite, DATA_DIR/sessions.db): sessions survive a "
+                 "restart; '' keeps them in memory only")
+      ->capture_default_str();
+  app.add_option("--fsync", options.fsync,
+                 "normal: a stored revision survives a crash of disktuned, a power loss may lose "
+                 "the last ones; always: every revision is on disk before any client is told of "
+                 "it (an fsync a Tune slice, create and delete)")
+      ->check(CLI::IsMember({"normal", "always"}))
+      ->capture_default_str();
   app.add_option("--auth-tokens", options.auth_tokens_file,
                  "token file: one `TOKEN TENANT [max_sessions=N] [max_disks=N] "
                  "[memory_share=F]` a line (# comments); clients send `authorization: Bearer "
@@ -132,9 +144,22 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // The store is opened and every stored session restored and verified before the server
+  // listens: nothing is served from a store that is not whole.
+  absl::StatusOr<std::unique_ptr<disktune::DurableStore>> store =
+      disktune::OpenDurableStore(options);
+  if (!store.ok()) {
+    std::cerr << "disktuned: " << store.status().message() << "\n";
+    return 1;
+  }
+  std::cout << "disktuned: sessions are kept in " << (*store)->Describe() << std::endl;
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  disktune::PackingServiceImpl service(options, authenticator);
+  disktune::PackingServiceImpl service(options, authenticator, *std::move(store));
+  if (const absl::Status restored = service.RestoreSessions(std::cout); !restored.ok()) {
+    std::cerr << "disktuned: could not restore the stored sessions: " << restored.message() << "\n";
+    return 1;
+  }
   // Before the server, which counts into it, and outliving it (the process ends by _Exit).
   disktune::ServerMetrics metrics([&service] {
     return disktune::HeldFigures{.sessions = service.session_count(),
@@ -249,10 +274,10 @@ int main(int argc, char** argv) {
   }
   drain.join();
   std::cout << "disktuned: drained, exiting" << std::endl;
-  // Every call is finished and the sessions live in memory only, so there is nothing left to
-  // save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins an executor thread that may be
-  // parked for up to 10 s in the TCP backup poller after a large StreamPoints, and freeing a
-  // multi-million-disk store is wasted work at exit.
+  // Every call is finished and every revision is already stored (or the sessions live in memory
+  // only), so there is nothing left to save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins
+  // an executor thread that may be parked for up to 10 s in the TCP backup poller after a large
+  // StreamPoints, and freeing a multi-million-disk store is wasted work at exit.
   std::cerr.flush();
   std::_Exit(0);
 }

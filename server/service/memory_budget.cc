@@ -75,6 +75,12 @@ absl::StatusOr<MemoryBudget::Reservation> MemoryBudget::Reserve(double estimated
   return Reservation(this, std::move(name), bytes);
 }
 
+MemoryBudget::Reservation MemoryBudget::Hold(int64_t bytes, absl::string_view tenant) {
+  Reservation held(this, std::string(tenant), 0);
+  held.Resize(bytes);
+  return held;
+}
+
 int64_t MemoryBudget::tenant_in_use(absl::string_view tenant) const {
   const std::lock_guard<std::mutex> lock(mu_);
   const auto it = tenant_in_use_.find(tenant);

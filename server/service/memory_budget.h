@@ -56,6 +56,10 @@ class MemoryBudget {
   absl::StatusOr<Reservation> Reserve(double estimated_bytes, absl::string_view what,
                                       const Tenant* tenant = nullptr);
 
+  // Holds `bytes` for `tenant` without checking the limit nor its share: for memory already
+  // allocated (a session restored at start), which refusing would not free.
+  Reservation Hold(int64_t bytes, absl::string_view tenant);
+
   int64_t limit() const { return limit_; }
   int64_t in_use() const;
   // What `tenant`'s reservations hold now.

@@ -38,6 +38,7 @@
 #include "server/service/convert.h"
 #include "server/service/fibre_convert.h"
 #include "server/service/handler_guard.h"
+#include "server/service/session_recovery.h"
 #include "server/service/status_util.h"
 #include "server/service/tune_driver.h"
 
@@ -166,13 +167,48 @@ absl::Status SpectrumImageFits(int max_frequency, int max_message_bytes) {
 }
 
 PackingServiceImpl::PackingServiceImpl(const ServerOptions& options,
-                                       std::shared_ptr<const Authenticator> authenticator)
+                                       std::shared_ptr<const Authenticator> authenticator,
+                                       std::unique_ptr<DurableStore> durable)
     : options_(options),
       authenticator_(authenticator != nullptr
                          ? std::move(authenticator)
                          : std::make_shared<const Authenticator>(options.tenant_quota)),
       budget_(options.max_memory_bytes),
-      store_(options.max_sessions) {}
+      store_(options.max_sessions),
+      durable_(durable != nullptr ? std::move(durable) : std::make_unique<VolatileStore>()) {}
+
+absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
+  int restored = 0, damaged = 0;
+  RETURN_IF_ERROR(durable_->ForEachSession([&](StoredSession stored) -> absl::Status {
+    const RecoveredSession recovered = RecoverSession(stored, RunControl());
+    // The tenant is named in the log (an operator's view), never to other tenants.
+    const std::string name =
+        absl::StrCat(kNamePrefix, stored.id,
+                     stored.tenant.empty() ? "" : absl::StrCat(" of tenant ", stored.tenant));
+    const SessionEntry& entry = *recovered.entry;
+    if (entry.damage().empty()) {
+      ++restored;
+      log << "disktuned: restored " << name << " at revision " << recovered.revision << " ("
+          << entry.packing().size() << " disks, rebuilt and verified in "
+          << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
+    } else {
+      ++damaged;
+      log << "disktuned: DAMAGED " << name << " (stored up to revision " << recovered.revision
+          << "): " << entry.damage() << "; it is not served (DATA_LOSS) until deleted\n";
+    }
+    // What it holds is counted against the budget and its tenant's share, even over them:
+    // refusing would not free it.
+    recovered.entry->set_memory(budget_.Hold(entry.MemoryBytes(), stored.tenant));
+    return store_.Restore(stored.tenant, stored.id, recovered.entry);
+  }));
+  log << "disktuned: sessions in " << durable_->Describe() << ": " << restored << " restored"
+      << (damaged > 0 ? absl::StrCat(", ", damaged, " DAMAGED") : "") << std::endl;
+  if (store_.size() > options_.max_sessions) {
+    log << "disktuned: " << store_.size() << " sessions are stored, over --max-sessions "
+        << options_.max_sessions << "; creates are refused until some are deleted" << std::endl;
+  }
+  return absl::OkStatus();
+}
 
 grpc::Status PackingServiceImpl::Serve(const grpc::ServerContext& context,
                                        absl::FunctionRef<absl::Status(const Tenant&)> body) const {
@@ -186,9 +222,17 @@ grpc::Status PackingServiceImpl::Serve(const grpc::ServerContext& context,
 
 absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(const Tenant& tenant,
                                                                          absl::string_view name,
-                                                                         std::string* id) const {
+                                                                         std::string* id,
+                                                                         bool allow_damaged) const {
   ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
   ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(tenant.name, parsed));
+  if (!allow_damaged && !entry->damage().empty()) {
+    return absl::DataLossError(absl::StrCat("session \"", kNamePrefix, parsed,
+                                            "\" could not be restored from the server's store at "
+                                            "its start (",
+                                            entry->damage(),
+                                            "); it is not served; delete it and create it again"));
+  }
   if (id != nullptr) *id = std::move(parsed);
   return entry;
 }
@@ -196,10 +240,20 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(const T
 absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const Tenant& tenant,
                                              absl::string_view id, const SessionEntry& entry,
                                              v1::Session* out) const {
+  if (!entry.damage().empty()) {
+    // Whatever of its request could be read, and why it is not served.
+    if (!out->ParseFromString(entry.spec())) out->Clear();
+    out->set_name(absl::StrCat(kNamePrefix, id));
+    out->set_revision(entry.revision());
+    out->set_storage_state(v1::STORAGE_STATE_DAMAGED);
+    out->set_storage_error(entry.damage());
+    return absl::OkStatus();
+  }
   if (!out->ParseFromString(entry.spec())) {
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
+  out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_, &tenant));
   out->set_revision(stats.revision);
   {
@@ -331,10 +385,21 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   entry->verification().Put(cached);
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
-  ASSIGN_OR_RETURN(const std::string id, store_.Insert(std::move(slot), entry));
+  // Stored (all or nothing), under its tenant, before anyone can see it. A kill from here on
+  // leaves a whole session that the caller was not told of.
+  const std::string id = slot.id();
+  RETURN_IF_ERROR(
+      entry->journal().Create(*durable_, entry->tenant(), id, entry->spec(), entry->packing()));
+  if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
+      !inserted.ok()) {
+    (void)durable_->DeleteSession(entry->tenant(), id);
+    return inserted.status();
+  }
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
+  response->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED
+                                                  : v1::STORAGE_STATE_MEMORY);
   response->set_pinned_disk_count(pinned_count);
   response->set_revision(cached.revision);
   StatsToProto(cached.stats, cached.revision, cached.verify_seconds, response->mutable_stats());
@@ -357,7 +422,7 @@ grpc::Status PackingServiceImpl::GetSession(grpc::ServerContext* context,
   return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     std::string id;
     ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry,
-                     Lookup(tenant, request->name(), &id));
+                     Lookup(tenant, request->name(), &id, /*allow_damaged=*/true));
     return FillSession(context, tenant, id, *entry, response);
   });
 }
@@ -406,7 +471,11 @@ grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                google::protobuf::Empty* response) {
   return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
-    RETURN_IF_ERROR(store_.Erase(tenant.name, id));
+    // Gone from the durable store first: an error there keeps the session whole in both.
+    RETURN_IF_ERROR(store_.Erase(tenant.name, id, [&] {
+      const absl::Status deleted = durable_->DeleteSession(tenant.name, id);
+      return absl::IsNotFound(deleted) ? absl::OkStatus() : deleted;
+    }));
     // A large packing was just freed (unless a reader still holds it); return it to the system.
     ReleaseFreedMemory();
     return absl::OkStatus();
@@ -579,8 +648,17 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
       if (!created.ok()) return created.status();
       density.emplace(*std::move(created));
     }
-    entry->count_tune_started();
   }
+  // Stored first, so that a restart seeds the next Tune as this process would have; a store that
+  // cannot be written refuses the Tune here, before any work.
+  if (absl::Status stored = durable_->SetTunesStarted(tenant.name, id, entry->tunes_started() + 1);
+      !stored.ok()) {
+    return absl::Status(stored.code(), absl::StrCat(stored.message(),
+                                                    "; the session stays at "
+                                                    "revision ",
+                                                    revision));
+  }
+  entry->count_tune_started();
 
   TuneWork& work = non_obtuse ? static_cast<TuneWork&>(*mesh) : *density;
   // The metrics' tune throughput: changes counted at each progress report and at the end.
@@ -591,7 +669,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
     counted_changes = applied;
   };
   absl::StatusOr<DrivenTune> driven =
-      DriveTune(*entry, work, revision, call, *context, [&](int64_t at) {
+      DriveTune(*entry, id, *durable_, work, revision, call, *context, [&](int64_t at) {
         count_changes();
         v1::TuneProgress message;
         if (non_obtuse) {

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "absl/functional/function_ref.h"
@@ -14,6 +15,7 @@
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
 #include "server/service/authenticator.h"
+#include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
 #include "server/service/server_options.h"
 #include "server/service/session_store.h"
@@ -40,9 +42,19 @@ class PackingServiceImpl final : public v1::PackingService::Service {
  public:
   // `options` must be valid (ServerOptions::Validate). Callers are authenticated by
   // `authenticator` (null: an open one, every caller the anonymous tenant with
-  // options.tenant_quota); every session belongs to its creator's tenant.
+  // options.tenant_quota); every session belongs to its creator's tenant. Sessions are kept in
+  // `durable` (null: in memory only, VolatileStore); RestoreSessions brings back what it holds.
   explicit PackingServiceImpl(const ServerOptions& options,
-                              std::shared_ptr<const Authenticator> authenticator = nullptr);
+                              std::shared_ptr<const Authenticator> authenticator = nullptr,
+                              std::unique_ptr<DurableStore> durable = nullptr);
+
+  // Restores every session `durable` holds, verified, under its tenant, before the server serves:
+  // one line to `log` a session (and why, for one that is damaged: it is kept, shown as
+  // STORAGE_STATE_DAMAGED, and refused with DATA_LOSS by every other call). Restored sessions
+  // count against their tenant's quotas (they may leave it over them: creates are then refused).
+  // Non-OK when the store cannot be read.
+  absl::Status RestoreSessions(std::ostream& log);
+  const DurableStore& durable_store() const { return *durable_; }
 
   grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
@@ -103,15 +115,18 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   absl::Status DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::AnalyzeRequest& request, v1::Analysis* response) const;
   // The tenant's entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND (also
-  // for another tenant's session, with the same message as for an unknown id).
+  // for another tenant's session, with the same message as for an unknown id), and DATA_LOSS for
+  // a damaged one unless `allow_damaged`.
   absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(const Tenant& tenant, absl::string_view name,
-                                                       std::string* id = nullptr) const;
+                                                       std::string* id = nullptr,
+                                                       bool allow_damaged = false) const;
 
   const ServerOptions options_;
   const std::shared_ptr<const Authenticator> authenticator_;
   // Before store_: the sessions' reservations are released into it when the store goes.
   mutable MemoryBudget budget_;
   SessionStore store_;
+  const std::unique_ptr<DurableStore> durable_;
   std::atomic<bool> aborting_{false};
   std::atomic<int64_t> tune_changes_{0};
 };

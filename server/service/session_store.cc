@@ -109,10 +109,17 @@ absl::StatusOr<SessionStore::CreateSlot> SessionStore::StartCreate(const Tenant&
                                                                    absl::string_view requested_id) {
   const std::lock_guard<std::mutex> lock(mu_);
   if (absl::Status s = CheckInsertableLocked(tenant, requested_id); !s.ok()) return s;
+  // A server-chosen id is picked now, so that the session can be stored durably under it before
+  // it is inserted.
+  Key key(tenant.name, std::string(requested_id));
+  while (key.second.empty() || sessions_.find(key) != sessions_.end() ||
+         pending_ids_.find(key) != pending_ids_.end()) {
+    key.second = absl::StrFormat("%016x", id_rng_());
+  }
   ++pending_creates_;
   ++tenant_counts_[tenant.name].pending_creates;
-  if (!requested_id.empty()) pending_ids_.emplace(tenant.name, std::string(requested_id));
-  return CreateSlot(this, tenant.name, std::string(requested_id));
+  pending_ids_.emplace(key);
+  return CreateSlot(this, std::move(key.first), std::move(key.second));
 }
 
 namespace {
@@ -180,15 +187,13 @@ void SessionStore::EndCreateLocked(const CreateSlot& slot) {
     counts->second.claimed_disks -= slot.claimed_disks_;
     if (counts->second.pending_creates == 0) tenant_counts_.erase(counts);
   }
-  if (!slot.requested_id_.empty()) {
-    pending_ids_.erase(pending_ids_.find(Key(slot.tenant_, slot.requested_id_)));
-  }
+  pending_ids_.erase(pending_ids_.find(Key(slot.tenant_, slot.id_)));
 }
 
 SessionStore::CreateSlot::CreateSlot(CreateSlot&& other) noexcept
     : store_(std::exchange(other.store_, nullptr)),
       tenant_(std::move(other.tenant_)),
-      requested_id_(std::move(other.requested_id_)),
+      id_(std::move(other.id_)),
       claimed_disks_(std::exchange(other.claimed_disks_, 0)) {}
 
 SessionStore::CreateSlot& SessionStore::CreateSlot::operator=(CreateSlot&& other) noexcept {
@@ -196,7 +201,7 @@ SessionStore::CreateSlot& SessionStore::CreateSlot::operator=(CreateSlot&& other
     Release();
     store_ = std::exchange(other.store_, nullptr);
     tenant_ = std::move(other.tenant_);
-    requested_id_ = std::move(other.requested_id_);
+    id_ = std::move(other.id_);
     claimed_disks_ = std::exchange(other.claimed_disks_, 0);
   }
   return *this;
@@ -215,10 +220,18 @@ absl::StatusOr<std::string> SessionStore::Insert(CreateSlot slot,
                                                  std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
   // The slot's place becomes the session's (or is given up when the insert fails). Its quota
-  // checks were made at StartCreate; only the id and the server's limit are checked again.
+  // checks were made at StartCreate; only the server's limit is checked again (its id was taken
+  // for it all along).
   EndCreateLocked(slot);
   slot.store_ = nullptr;
-  return InsertLocked(Tenant{slot.tenant_, {}}, slot.requested_id_, std::move(entry));
+  if (absl::Status s = CheckInsertableLocked(Tenant{slot.tenant_, {}}, ""); !s.ok()) return s;
+  Key key(slot.tenant_, slot.id_);
+  if (sessions_.find(key) != sessions_.end()) {
+    return absl::AlreadyExistsError(
+        absl::StrCat("session \"sessions/", slot.id_, "\" already exists"));
+  }
+  sessions_.emplace(std::move(key), std::move(entry));
+  return slot.id_;
 }
 
 absl::StatusOr<std::string> SessionStore::Insert(const Tenant& tenant,
@@ -251,7 +264,23 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> SessionStore::Get(absl::string_vie
   return it->second;
 }
 
-absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id) {
+absl::Status SessionStore::Restore(absl::string_view tenant, absl::string_view id,
+                                   std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  if (!IsWellFormedId(id)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("a stored session has a malformed id \"", EscapeForMessage(id, 80), "\""));
+  }
+  if (!sessions_.emplace(Key(tenant, id), std::move(entry)).second) {
+    return absl::AlreadyExistsError(absl::StrCat("session \"sessions/", id, "\" of tenant \"",
+                                                 EscapeForMessage(tenant, 80),
+                                                 "\" already exists"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id,
+                                 const std::function<absl::Status()>& before) {
   const std::lock_guard<std::mutex> lock(mu_);
   const auto it = sessions_.find(Key(tenant, id));
   if (it == sessions_.end()) {
@@ -261,6 +290,9 @@ absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id)
     return absl::AbortedError(absl::StrCat("session \"sessions/", id,
                                            "\" is being tuned; wait for the Tune call to end or "
                                            "cancel it, then delete"));
+  }
+  if (before) {
+    if (absl::Status s = before(); !s.ok()) return s;
   }
   // In-flight readers keep their shared_ptr; the packing is freed when the last one is done.
   sessions_.erase(it);

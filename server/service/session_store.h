@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,6 +27,7 @@
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_stats.h"
 #include "server/service/memory_budget.h"
+#include "server/service/session_journal.h"
 #include "server/service/session_mutex.h"
 #include "server/service/shared_verification.h"
 #include "server/service/tenant.h"
@@ -41,6 +43,13 @@ class SessionEntry {
         spec_(std::move(spec)),
         packing_(std::move(packing)),
         initial_centers_(packing_.centers()) {}
+  // A session restored from the durable store, with its initial centres as stored.
+  SessionEntry(std::string tenant, std::string spec, Packing packing,
+               std::vector<Point2> initial_centers)
+      : tenant_(std::move(tenant)),
+        spec_(std::move(spec)),
+        packing_(std::move(packing)),
+        initial_centers_(std::move(initial_centers)) {}
 
   // The tenant that owns the session; immutable.
   const std::string& tenant() const { return tenant_; }
@@ -70,6 +79,15 @@ class SessionEntry {
   // packings (the revision cannot: it counts time slices).
   int64_t tunes_started() const { return tunes_started_; }
   void count_tune_started() { ++tunes_started_; }
+  void set_tunes_started(int64_t tunes_started) { tunes_started_ = tunes_started; }
+
+  // How the packing reaches the durable store; used by the creating call, then by the call
+  // holding the tuning claim (under the exclusive lock to commit).
+  SessionJournal& journal() { return journal_; }
+  // Set (at the server's start) when the stored session could not be restored intact: why. Such an
+  // entry holds an empty placeholder packing and is never served, only shown and deleted.
+  const std::string& damage() const { return damage_; }
+  void set_damage(std::string damage) { damage_ = std::move(damage); }
 
   // What the session holds (packing, its domain and sizing copies, initial centres, spec), the
   // figure its memory reservation keeps; read under the lock, or by the creating call.
@@ -95,6 +113,8 @@ class SessionEntry {
   mutable SharedVerification verification_;
   std::atomic<bool> tuning_{false};
   int64_t tunes_started_ = 0;         // guarded by the tuning claim
+  SessionJournal journal_;            // guarded by the tuning claim
+  std::string damage_;                // set before the entry is shared
   MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 
@@ -108,8 +128,9 @@ class SessionStore {
   static bool IsWellFormedId(absl::string_view id);
 
   // A create in flight: from StartCreate until Insert or its destruction it counts against
-  // max_sessions (the server's and its tenant's), its requested id (if any) is taken in its
-  // tenant's namespace, and its estimated disks (ClaimDisks) count against the tenant's
+  // max_sessions (the server's and its tenant's), its id (the requested one, or one the store
+  // picks at once, so that the durable store can be given it) is taken in its tenant's
+  // namespace, and its estimated disks (ClaimDisks) count against the tenant's
   // max_disks, so that concurrent creates over a limit are refused at once rather than after
   // their work. Move-only.
   class CreateSlot {
@@ -120,14 +141,17 @@ class SessionStore {
     CreateSlot& operator=(const CreateSlot&) = delete;
     ~CreateSlot();
 
+    // The session's id: the requested one, or one the store picked, already taken for it.
+    const std::string& id() const { return id_; }
+
    private:
     friend class SessionStore;
     void Release();
-    CreateSlot(SessionStore* store, std::string tenant, std::string requested_id)
-        : store_(store), tenant_(std::move(tenant)), requested_id_(std::move(requested_id)) {}
+    CreateSlot(SessionStore* store, std::string tenant, std::string id)
+        : store_(store), tenant_(std::move(tenant)), id_(std::move(id)) {}
     SessionStore* store_ = nullptr;  // null once inserted or moved from
     std::string tenant_;
-    std::string requested_id_;
+    std::string id_;
     int64_t claimed_disks_ = 0;
   };
 
@@ -145,8 +169,7 @@ class SessionStore {
   absl::Status ClaimDisks(CreateSlot& slot, const Tenant& tenant, double estimated_disks);
   // The disks the tenant's sessions hold now (each counted under its entry's shared lock).
   int64_t TenantDisks(absl::string_view tenant) const;
-  // Stores `entry` under the slot's tenant and requested id (or a fresh one), releasing the slot
-  // either way.
+  // Stores `entry` under the slot's tenant and id, releasing the slot either way.
   absl::StatusOr<std::string> Insert(CreateSlot slot, std::shared_ptr<SessionEntry> entry);
   // Stores `entry` for `tenant` under `requested_id`, or a fresh random id when empty; returns
   // the id. INVALID_ARGUMENT (malformed), ALREADY_EXISTS (taken), RESOURCE_EXHAUSTED (full).
@@ -156,9 +179,17 @@ class SessionStore {
   // message is the same).
   absl::StatusOr<std::shared_ptr<SessionEntry>> Get(absl::string_view tenant,
                                                     absl::string_view id) const;
+  // A session restored from the durable store at start, under its stored tenant and id
+  // (well-formed), past max_sessions and the tenant's quota if need be: a stored session is never
+  // dropped, and it counts against the tenant's quota like any other. ALREADY_EXISTS if held.
+  absl::Status Restore(absl::string_view tenant, absl::string_view id,
+                       std::shared_ptr<SessionEntry> entry);
   // NOT_FOUND as Get; ABORTED while a Tune holds the session (checked under the store's lock, so
-  // a Tune that claims the session and then finds it still stored cannot lose it).
-  absl::Status Erase(absl::string_view tenant, absl::string_view id);
+  // a Tune that claims the session and then finds it still stored cannot lose it). `before`, when
+  // given, runs under that lock just before the entry goes (deleting the session from the durable
+  // store); its error keeps the entry and is returned.
+  absl::Status Erase(absl::string_view tenant, absl::string_view id,
+                     const std::function<absl::Status()>& before = nullptr);
 
   struct Page {
     std::vector<std::pair<std::string, std::shared_ptr<SessionEntry>>> entries;
@@ -197,7 +228,7 @@ class SessionStore {
   std::map<Key, std::shared_ptr<SessionEntry>> sessions_;  // guarded by mu_
   std::mt19937_64 id_rng_{std::random_device{}()};         // guarded by mu_
   int pending_creates_ = 0;                                // guarded by mu_
-  std::multiset<Key> pending_ids_;  // non-empty requested ids; guarded by mu_
+  std::multiset<Key> pending_ids_;  // of the creates in flight; guarded by mu_
   std::map<std::string, TenantCounts, std::less<>> tenant_counts_;  // guarded by mu_
 };
 

@@ -8,11 +8,39 @@
 #include "absl/strings/str_format.h"
 
 namespace disktune {
+namespace {
 
-absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, TuneWork& work, int64_t revision,
+// Tracks the packing's changes (Packing::StartTrackingChanges) while a Tune runs, however it
+// ends; nothing for a null entry (a store that keeps nothing). Started and stopped under the
+// exclusive lock, as readers read the tracker's size.
+class TrackedChanges {
+ public:
+  explicit TrackedChanges(SessionEntry* entry) : entry_(entry) {
+    if (entry_ == nullptr) return;
+    const std::unique_lock<SessionMutex> lock(entry_->mutex());
+    entry_->mutable_packing().StartTrackingChanges();
+  }
+  TrackedChanges(const TrackedChanges&) = delete;
+  TrackedChanges& operator=(const TrackedChanges&) = delete;
+  ~TrackedChanges() {
+    if (entry_ == nullptr) return;
+    const std::unique_lock<SessionMutex> lock(entry_->mutex());
+    entry_->mutable_packing().StopTrackingChanges();
+  }
+
+ private:
+  SessionEntry* const entry_;
+};
+
+}  // namespace
+
+absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
+                                     DurableStore& durable, TuneWork& work, int64_t revision,
                                      const CallControl& call, const grpc::ServerContext& context,
                                      absl::FunctionRef<bool(int64_t revision)> report) {
   const auto start = SteadyClock::now();
+  // The slices' changes, for the store's change logs (the claim: this call alone writes).
+  const TrackedChanges tracked(durable.durable() ? &entry : nullptr);
   bool done = false;
   bool client_gone = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
@@ -39,9 +67,20 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, TuneWork& work, int64_
         stepped = work.Step(entry.mutable_packing(), call.control());
       } while (stepped.ok() && !*stepped && !prepared && SteadyClock::now() < slice_end &&
                !work.NextStepPrepares(entry.packing()));
-      if (work.applied() != applied_before) entry.set_revision(++revision);
+      // Stored before it is set, so no reader nor progress message sees a revision that is not;
+      // a work error keeps (and stores) what the slice did.
+      const absl::StatusOr<bool> committed =
+          entry.journal().Commit(durable, entry.tenant(), id, entry.mutable_packing(), revision + 1,
+                                 work.applied() != applied_before);
+      if (!committed.ok()) return committed.status();  // it names the revision the session stays at
+      if (*committed) entry.set_revision(++revision);
       if (!stepped.ok()) return stepped.status();
       done = *stepped;
+    }
+    if (entry.journal().CheckpointDue(entry.packing())) {
+      // Readers go on meanwhile; a checkpoint that fails loses nothing (the logs stay).
+      const std::shared_lock<SessionMutex> lock(entry.mutex());
+      (void)entry.journal().Checkpoint(durable, entry.tenant(), id, entry.packing(), revision);
     }
     if (done) break;
     const auto now = SteadyClock::now();

@@ -37,6 +37,11 @@ target_link_libraries(tune_readers_bench PRIVATE disktune_service benchmark::ben
 add_executable(polygon_bench polygon_bench.cc)
 target_link_libraries(polygon_bench PRIVATE disktune_engine benchmark::benchmark)
 
+# Issue 12: the durable store's cost, a 10^6-disk create and Tune with the in-memory store and
+# with SQLite (--fsync normal and always), alternating in one run.
+add_executable(durable_store_bench durable_store_bench.cc)
+target_link_libraries(durable_store_bench PRIVATE disktune_service benchmark::benchmark)
+
 # Not a Google Benchmark: the density range the tuner reaches for variable sizing (issue 11).
 add_executable(variable_density_range variable_density_range.cc)
 target_link_libraries(variable_density_range PRIVATE disktune_engine)

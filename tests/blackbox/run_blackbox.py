@@ -82,7 +82,8 @@ class Server:
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [ARGS.server, "--address", address, "--port-file", port_file, *extra_args],
+            [ARGS.server, "--address", address, "--port-file", port_file,
+             "--data-dir", os.path.join(self.tmp.name, "data"), *extra_args],
             stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         SERVERS.append(self)
         deadline = time.monotonic() + 15
@@ -1086,6 +1087,7 @@ def run_suite(doc, label, add_arguments=None, before=None, module=None):
     if add_arguments is not None:
         add_arguments(parser)
     ARGS, rest = parser.parse_known_args()
+    ARGS.server = os.path.abspath(ARGS.server)
     load_stubs(ARGS.stubs)
     if before is not None:
         before()

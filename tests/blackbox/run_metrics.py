@@ -183,7 +183,7 @@ class MetricsTest(bb.ServiceTestCase):
 class MetricsOptionsTest(unittest.TestCase):
     def test_a_malformed_address_is_refused_at_start(self):
         for address in ("nohost", "127.0.0.1:", "unix:/tmp/m"):
-            proc = subprocess.run([bb.ARGS.server, "--address", "127.0.0.1:0",
+            proc = subprocess.run([bb.ARGS.server, "--address", "127.0.0.1:0", "--data-dir", "",
                                    "--metrics-address", address],
                                   capture_output=True, text=True, timeout=bb.SHORT)
             self.assertEqual(proc.returncode, 2, proc.stderr)
@@ -194,7 +194,7 @@ class MetricsOptionsTest(unittest.TestCase):
         try:
             port = server.metrics_url.split(":")[2].split("/")[0]
             t0 = time.monotonic()
-            proc = subprocess.run([bb.ARGS.server, "--address", "127.0.0.1:0",
+            proc = subprocess.run([bb.ARGS.server, "--address", "127.0.0.1:0", "--data-dir", "",
                                    "--metrics-address", f"127.0.0.1:{port}"],
                                   capture_output=True, text=True, timeout=bb.SHORT)
             self.assertEqual(proc.returncode, 1, proc.stderr)

@@ -7,9 +7,8 @@
 # Targets (corpus/NAME holds the checked-in seeds, regressions/NAME the inputs of past crashes):
 #   wkt_reader_fuzzer  ReadWkt, then Domain::Polygonal on what it accepts
 #   convert_fuzzer     the conversion of CreateSession's domain and sizing and of a TuneRequest
-#   store_decoder_fuzzer  (to come) the durable store's record decoder, once wt-durable's
-#                      SQLite store is on main: add its sources to fuzz_service below and a
-#                      target like convert_fuzzer's over the decoder's bytes.
+#   store_decoder_fuzzer  the durable store's record decoder (DecodePackingChanges), the
+#                      re-encoding of what it accepts and Packing::ApplyChanges on it
 cmake_minimum_required(VERSION 3.22)
 project(disktune_fuzzers LANGUAGES CXX)
 
@@ -21,6 +20,7 @@ endif()
 find_package(Threads REQUIRED)
 find_package(absl CONFIG REQUIRED)
 find_package(Protobuf REQUIRED)
+find_package(ZLIB REQUIRED)
 
 set(src ${DISKTUNE_SOURCE_DIR})
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
@@ -33,6 +33,7 @@ add_library(fuzz_engine STATIC
   ${src}/server/engine/domain/sizing_function.cc
   ${src}/server/engine/domain/wkt_reader.cc
   ${src}/server/engine/packing/packing.cc
+  ${src}/server/engine/packing/packing_changes.cc
   ${src}/server/engine/sampling/boundary_sampling.cc
   ${src}/server/engine/sampling/maximal_poisson_disk_sampling.cc
   ${src}/server/engine/sampling/peak_memory.cc
@@ -58,10 +59,17 @@ add_library(fuzz_service STATIC
 )
 target_link_libraries(fuzz_service PUBLIC fuzz_engine fuzz_proto)
 
-foreach(target wkt_reader_fuzzer convert_fuzzer)
+# The store's record format needs no protos (the store itself, SQLite, is not fuzzed here).
+add_library(fuzz_store STATIC
+  ${src}/server/service/stored_records.cc
+)
+target_link_libraries(fuzz_store PUBLIC fuzz_engine ZLIB::ZLIB)
+
+foreach(target wkt_reader_fuzzer convert_fuzzer store_decoder_fuzzer)
   add_executable(${target} ${target}.cc)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
 target_link_libraries(wkt_reader_fuzzer PRIVATE fuzz_engine)
 target_link_libraries(convert_fuzzer PRIVATE fuzz_service)
+target_link_libraries(store_decoder_fuzzer PRIVATE fuzz_store)

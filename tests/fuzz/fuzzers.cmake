@@ -23,7 +23,7 @@ ExternalProject_Add(disktune_fuzzers
   # The inner build is incremental; always ask it, so that engine edits reach the fuzzers.
   BUILD_ALWAYS ON
   DEPENDS disktune_proto)
-foreach(name wkt_reader convert)
+foreach(name wkt_reader convert store_decoder)
   add_test(NAME fuzz_${name}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzzer.sh ${fuzz_dir}/${name}_fuzzer
             ${CMAKE_CURRENT_SOURCE_DIR}/fuzz ${name} ${DISKTUNE_FUZZ_SECONDS} -max_len=4096)

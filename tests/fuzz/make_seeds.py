@@ -9,7 +9,9 @@ import argparse
 import glob
 import hashlib
 import os
+import struct
 import sys
+import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -32,6 +34,36 @@ def write(folder, data):
     name = hashlib.sha1(data).hexdigest()
     with open(os.path.join(folder, name), "wb") as f:
         f.write(data)
+
+
+def store_record(base_size, size, radius_square_sum, slots):
+    """A packing record as server/service/stored_records.cc writes it: "DTPC", version 1, the
+    sizes, the r^2 sum, the slots (index with bit 31 for pinned, x, y), then a CRC-32."""
+    body = b"DTPC" + struct.pack("<Iqqd Q", 1, base_size, size, radius_square_sum, len(slots))
+    for index, x, y, pinned in slots:
+        body += struct.pack("<Idd", index | (1 << 31 if pinned else 0), x, y)
+    return body + struct.pack("<I", zlib.crc32(body))
+
+
+def store_seeds():
+    """Records for the store decoder: the first byte is the target's mode (bit 0: fix the CRC,
+    bit 1: apply to the packing of four disks instead of an empty one)."""
+    folder = os.path.join(HERE, "corpus/store_decoder")
+    r2 = 0.05 * 0.05
+    grid = [(0.125, 0.125), (0.625, 0.125), (0.125, 0.625), (0.625, 0.625)]
+    records = [
+        (0, store_record(0, 0, 0.0, [])),
+        (0, store_record(0, 4, 4 * r2, [(i, x, y, False) for i, (x, y) in enumerate(grid)])),
+        (0, store_record(0, 2, 2 * r2, [(0, 0.5, 0.5, True), (1, 0.25, 0.75, False)])),
+        (2, store_record(4, 4, 4 * r2, [(1, 0.375, 0.125, False)])),
+        (2, store_record(4, 3, 3 * r2, [(0, 0.625, 0.625, False)])),
+        (2, store_record(4, 6, 6 * r2, [(4, 0.375, 0.375, False), (5, 0.875, 0.875, False)])),
+        (3, store_record(4, 5, 5 * r2, [(2, 0.25, 0.5, False), (4, 0.875, 0.375, False)])),
+    ]
+    for mode, record in records:
+        write(folder, bytes([mode]) + record)
+    write(folder, b"\x01" + records[1][1][:-4] + b"\0\0\0\0")  # a CRC to be fixed
+    write(folder, b"\x00DTPC")
 
 
 def main():
@@ -67,6 +99,7 @@ def main():
             r = svc.TuneRequest(name="sessions/x", target_density=target, phase=phase,
                                 max_attempts=1000, max_changes=100, max_seconds=2.5)
             write(os.path.join(HERE, "corpus/convert"), b"\x01" + r.SerializeToString())
+    store_seeds()
 
 
 if __name__ == "__main__":

@@ -263,6 +263,47 @@ TEST(SessionStoreTenantTest, MaxSessionsPerTenantCountsCreatesInFlight) {
   EXPECT_TRUE(store.StartCreate(alice, "").ok());
 }
 
+TEST(SessionStoreTenantTest, RestoredSessionsAreTheTenantsAndCountAgainstItsQuota) {
+  SessionStore store(10);
+  const Tenant alice{"alice", {.max_sessions = 2}};
+  const Tenant bob{"bob", {}};
+  // Restored past the quota if need be (a stored session is never dropped)...
+  for (const char* id : {"a", "b", "c"}) ASSERT_TRUE(store.Restore("alice", id, MakeEntry()).ok());
+  EXPECT_EQ(store.Restore("alice", "a", MakeEntry()).code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ(store.Restore("alice", "Not-an-id", MakeEntry()).code(),
+            absl::StatusCode::kInvalidArgument);
+  ASSERT_TRUE(store.Restore("bob", "a", MakeEntry()).ok());
+  // ...and then counted: alice may create nothing, bob may; each sees only its own.
+  EXPECT_EQ(store.StartCreate(alice, "").status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_TRUE(store.StartCreate(bob, "").ok());
+  EXPECT_TRUE(store.Get("alice", "b").ok());
+  EXPECT_EQ(store.Get("bob", "b").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store.List("bob", 10, "")->entries.size(), 1u);
+  // Erase's `before` (the durable store's delete) keeps the entry when it fails.
+  EXPECT_EQ(store.Erase("alice", "a", [] { return absl::UnavailableError("read-only"); }).code(),
+            absl::StatusCode::kUnavailable);
+  EXPECT_TRUE(store.Get("alice", "a").ok());
+  ASSERT_TRUE(store.Erase("alice", "a", [] { return absl::OkStatus(); }).ok());
+  EXPECT_TRUE(store.Get("bob", "a").ok());
+}
+
+TEST(SessionStoreTenantTest, ServerChosenIdsAreTakenAtStartCreateInTheTenantsNamespace) {
+  SessionStore store(10);
+  const Tenant alice{"alice", {}};
+  absl::StatusOr<SessionStore::CreateSlot> slot = store.StartCreate(alice, "");
+  ASSERT_TRUE(slot.ok());
+  const std::string id = slot->id();
+  EXPECT_THAT(id, MatchesRegex("[0-9a-f]{16}"));
+  absl::StatusOr<SessionStore::CreateSlot> named = store.StartCreate(alice, "named");
+  ASSERT_TRUE(named.ok());
+  EXPECT_EQ(named->id(), "named");
+  const absl::StatusOr<std::string> inserted = store.Insert(*std::move(slot), MakeEntry());
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_EQ(*inserted, id);  // the id the durable store was given before the insert
+  EXPECT_TRUE(store.Get("alice", id).ok());
+  EXPECT_EQ(store.Get("", id).status().code(), absl::StatusCode::kNotFound);
+}
+
 TEST(SessionStoreTenantTest, ServerLimitDoesNotTellATenantOthersCounts) {
   SessionStore store(1);
   ASSERT_TRUE(store.Insert(Tenant{"bob", {}}, "b", MakeEntry()).ok());
