@@ -2,6 +2,7 @@
 # and session_recovery.cc include generated headers (they compile slowly); the stores, the record
 # format and the status mapping do not.
 find_package(CLI11 CONFIG REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
 
@@ -15,6 +16,8 @@ add_library(disktune_service STATIC
   call_control.cc
   packing_service_impl.cc
   reflection_guard.cc
+  rpc_metrics.cc
+  server_metrics.cc
   server_options.cc
   session_journal.cc
   session_mutex.cc
@@ -31,6 +34,7 @@ add_library(disktune_service STATIC
 target_include_directories(disktune_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_service PUBLIC disktune_engine disktune_proto gRPC::grpc++
                       absl::status absl::statusor absl::strings absl::str_format Threads::Threads
+                      prometheus-cpp::core prometheus-cpp::pull
                       PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
 
 add_executable(disktuned main.cc)

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "CLI/CLI.hpp"
@@ -21,6 +22,7 @@
 #include "server/service/durable_store.h"
 #include "server/service/packing_service_impl.h"
 #include "server/service/reflection_guard.h"
+#include "server/service/server_metrics.h"
 #include "server/service/server_options.h"
 #include "server/service/transport_security.h"
 
@@ -108,7 +110,18 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", options.tls_key_file, "TLS: the certificate's private key (PEM)");
   app.add_option("--tls-client-ca", options.tls_client_ca_file,
                  "mutual TLS: accept only clients with a certificate this CA (PEM) signed");
-  app.add_option("--port-file", port_file, "write the bound port to FILE (for tests)");
+  app.add_option("--metrics-address", options.metrics_address,
+                 "HOST:PORT to serve Prometheus metrics on (HTTP GET /metrics, no "
+                 "authentication; port 0 picks a free one); default: no metrics endpoint");
+  app.add_option("--drain-seconds", options.drain_seconds,
+                 "on SIGTERM, how long calls in flight may take to finish before they are "
+                 "stopped (UNAVAILABLE); keep it well under the container's stop timeout")
+      ->capture_default_str();
+  app.add_option("--port-file", port_file,
+                 "write the bound port to FILE (for tests and the container's HEALTHCHECK)");
+  std::string metrics_port_file;
+  app.add_option("--metrics-port-file", metrics_port_file,
+                 "write the metrics endpoint's bound port to FILE (for tests)");
   CLI11_PARSE(app, argc, argv);
 
   if (const absl::Status status = options.Validate(); !status.ok()) {
@@ -147,10 +160,28 @@ int main(int argc, char** argv) {
     std::cerr << "disktuned: could not restore the stored sessions: " << restored.message() << "\n";
     return 1;
   }
+  // Before the server, which counts into it, and outliving it (the process ends by _Exit).
+  disktune::ServerMetrics metrics([&service] {
+    return disktune::HeldFigures{.sessions = service.session_count(),
+                                 .disks = service.disk_count(),
+                                 .memory_reserved_bytes = service.memory_in_use(),
+                                 .memory_budget_bytes = service.memory_budget().limit(),
+                                 .tune_changes = service.tune_changes()};
+  });
+  int metrics_port = 0;
+  if (!options.metrics_address.empty()) {
+    const absl::StatusOr<int> bound = metrics.Serve(options.metrics_address);
+    if (!bound.ok()) {
+      std::cerr << "disktuned: " << bound.status().message() << "\n";
+      return 1;
+    }
+    metrics_port = *bound;
+  }
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(options.address, *credentials, &port);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(metrics.RpcInterceptorFactory());
   interceptors.push_back(std::make_unique<disktune::ReflectionGuardFactory>(authenticator.get()));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
@@ -178,10 +209,20 @@ int main(int argc, char** argv) {
                     ? std::to_string(authenticator->token_count()) + " tokens"
                     : "without authentication")
             << ")" << std::endl;
-  if (!port_file.empty() && !WritePortFile(port_file, port)) {
-    std::cerr << "disktuned: could not write the port file " << port_file << "\n";
-    server->Shutdown();
-    return 1;
+  if (metrics_port != 0) {
+    const std::string metrics_host =
+        options.metrics_address.substr(0, options.metrics_address.rfind(':'));
+    std::cout << "disktuned: metrics on http://" << metrics_host << ":" << metrics_port
+              << "/metrics" << std::endl;
+  }
+  // The gRPC port last: a test that sees it may read the other.
+  for (const auto& [path, bound] :
+       {std::pair{&metrics_port_file, metrics_port}, std::pair{&port_file, port}}) {
+    if (!path->empty() && bound != 0 && !WritePortFile(*path, bound)) {
+      std::cerr << "disktuned: could not write the port file " << *path << "\n";
+      server->Shutdown();
+      return 1;
+    }
   }
 
   int signal_number = 0;
@@ -199,23 +240,34 @@ int main(int argc, char** argv) {
                 << " tokens" << std::endl;
     }
   }
-  std::cout << "disktuned: signal " << signal_number
-            << ", draining calls (up to 10 s; signal again to stop them now)" << std::endl;
+  std::cout << "disktuned: signal " << signal_number << ", draining calls (up to "
+            << options.drain_seconds << " s; signal again to stop them now)" << std::endl;
   // Probes see NOT_SERVING (for "" and the service) from now on, until the server stops.
   disktune::SetServingStatus(*server, false);
-  // In-flight calls get 10 s to finish; then gRPC cancels them. Shutdown blocks, so it runs
-  // beside this thread, which keeps listening for a second signal.
+  // In-flight calls get --drain-seconds to finish; then this thread stops them (UNAVAILABLE,
+  // within milliseconds: the engine polls) and gRPC cancels what is left, so that the process
+  // ends well inside a container runtime's stop timeout (10 s by default) instead of being
+  // killed. Shutdown blocks, so it runs beside this thread, which keeps listening for a second
+  // signal.
+  const auto drain_deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                             std::chrono::duration<double>(options.drain_seconds));
   std::atomic<bool> drained{false};
-  std::thread drain([&server, &drained] {
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::thread drain([&server, &drained, &options] {
+    server->Shutdown(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::duration<double>(options.drain_seconds)));
     server->Wait();
     drained.store(true);
   });
   const timespec poll_interval{0, 50'000'000};
   bool aborted = false;
   while (!drained.load()) {
-    if (sigtimedwait(&stop_signals, nullptr, &poll_interval) > 0 && !aborted) {
-      std::cout << "disktuned: second signal, stopping the calls in flight" << std::endl;
+    const bool signalled = sigtimedwait(&stop_signals, nullptr, &poll_interval) > 0;
+    const bool overdue = std::chrono::steady_clock::now() >= drain_deadline;
+    if ((signalled || overdue) && !aborted) {
+      std::cout << "disktuned: " << (signalled ? "second signal" : "drain time is up")
+                << ", stopping the calls in flight" << std::endl;
       service.AbortCalls();
       aborted = true;
     }

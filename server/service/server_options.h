@@ -78,6 +78,14 @@ struct ServerOptions {
   std::string tls_cert_file;
   std::string tls_key_file;
   std::string tls_client_ca_file;
+  // HOST:PORT of the Prometheus endpoint (plain HTTP, GET /metrics, no authentication: the
+  // figures are the server's, never a tenant's); empty (the default): none.
+  std::string metrics_address;
+
+  // On the first stop signal, how long calls in flight may take to finish before the server
+  // stops them (UNAVAILABLE) and exits; well inside the 10 s a container runtime waits before
+  // SIGKILL (docker/podman stop) and the pod's termination grace period.
+  double drain_seconds = 5.0;
 
   // INVALID_ARGUMENT naming the bad field.
   absl::Status Validate() const;

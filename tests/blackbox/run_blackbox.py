@@ -1004,16 +1004,42 @@ class MemoryBudgetRssTest(ServiceTestCase):
 class DrainTest(ServiceTestCase):
     """SIGTERM: health turns NOT_SERVING, the call in flight finishes, the process exits 0."""
 
+    def tune_in_flight(self, server, radius, session_id, seed, target, seconds):
+        """A session on the torus and a Tune of it that has sent its first progress message."""
+        s = server.stub.CreateSession(create_req(torus(), uniform(radius), session_id, seed=seed),
+                                      timeout=LONG)
+        call = server.stub.Tune(
+            svc.TuneRequest(name=s.name, target_density=target, max_seconds=seconds),
+            timeout=LONG + seconds)
+        self.assertFalse(next(call).done)
+        return call
+
+    def test_sigterm_bounds_the_drain(self):
+        """A call that would outlast the drain is stopped at --drain-seconds (default 5) with
+        UNAVAILABLE, and the process exits 0 well inside a container's 10 s stop timeout."""
+        server = Server()
+        try:
+            call = self.tune_in_flight(server, 0.002, "long", seed=3, target=0.89, seconds=60)
+            t0 = time.monotonic()
+            server.proc.send_signal(signal.SIGTERM)
+            server.proc.wait(timeout=12)
+            seconds = time.monotonic() - t0
+            self.assertEqual(server.proc.returncode, 0, server.output())
+            self.assertGreater(seconds, 4.5)
+            self.assertLess(seconds, 7.0, "the drain must end well before a 10 s stop timeout")
+            with self.assertRaises(grpc.RpcError) as cm:
+                for _ in call:
+                    pass
+            self.assertEqual(cm.exception.code(), grpc.StatusCode.UNAVAILABLE,
+                             cm.exception.details())
+            self.assertIn("drain time is up", server.output())
+        finally:
+            server.stop()
+
     def test_sigterm_drains(self):
         server = Server()
         try:
-            s = server.stub.CreateSession(create_req(torus(), uniform(0.004), "drain", seed=2),
-                                          timeout=LONG)
-            call = server.stub.Tune(
-                svc.TuneRequest(name=s.name, target_density=0.85, max_seconds=1.5),
-                timeout=LONG)
-            first = next(call)
-            self.assertFalse(first.done)
+            call = self.tune_in_flight(server, 0.004, "drain", seed=2, target=0.85, seconds=1.5)
             server.proc.send_signal(signal.SIGTERM)
             t0 = time.monotonic()
             statuses = {}
