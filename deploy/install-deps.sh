@@ -22,6 +22,7 @@ case "$mode" in
       clang libfuzzer-14-dev libclang-rt-14-dev
       gmsh libgmsh-dev
       prometheus-cpp-dev haproxy
+      postgresql libpq-dev libpqxx-dev
     )
     ;;
   runtime)
