@@ -101,26 +101,25 @@ struct WorldView {
   double Y(double y) const { return py0 - (y - y0) * scale; }
 };
 
-void OutlineBox(const Outline& outline, const std::vector<double>& xy, double* lo_x, double* lo_y,
-                double* hi_x, double* hi_y) {
+// The view that fits the outline (or, without one, the points) on the canvas.
+WorldView FitView(const Outline& outline, const std::vector<double>& xy, const Canvas& canvas) {
   if (outline.torus_side > 0) {
-    *lo_x = *lo_y = 0;
-    *hi_x = *hi_y = outline.torus_side;
-    return;
+    return WorldView(0, 0, outline.torus_side, outline.torus_side, canvas);
   }
-  *lo_x = *lo_y = std::numeric_limits<double>::infinity();
-  *hi_x = *hi_y = -std::numeric_limits<double>::infinity();
+  double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x;
+  double hi_x = -lo_x, hi_y = -lo_x;
   const auto extend = [&](const std::vector<double>& v) {
     for (size_t i = 0; i + 1 < v.size(); i += 2) {
-      *lo_x = std::min(*lo_x, v[i]);
-      *hi_x = std::max(*hi_x, v[i]);
-      *lo_y = std::min(*lo_y, v[i + 1]);
-      *hi_y = std::max(*hi_y, v[i + 1]);
+      lo_x = std::min(lo_x, v[i]);
+      hi_x = std::max(hi_x, v[i]);
+      lo_y = std::min(lo_y, v[i + 1]);
+      hi_y = std::max(hi_y, v[i + 1]);
     }
   };
   for (const auto& ring : outline.rings) extend(ring);
-  if (!(*lo_x <= *hi_x)) extend(xy);
-  if (!(*lo_x <= *hi_x)) *lo_x = *lo_y = 0, *hi_x = *hi_y = 1;
+  if (!(lo_x <= hi_x)) extend(xy);
+  if (!(lo_x <= hi_x)) lo_x = lo_y = 0, hi_x = hi_y = 1;
+  return WorldView(lo_x, lo_y, hi_x, hi_y, canvas);
 }
 
 void DrawOutline(cairo_t* cr, const Outline& outline, const WorldView& view) {
@@ -282,9 +281,7 @@ bool RenderPacking(const Outline& outline, const std::vector<double>& xy,
              std::to_string(radius.size()) + " radii";
     return false;
   }
-  double lo_x, lo_y, hi_x, hi_y;
-  OutlineBox(outline, xy, &lo_x, &lo_y, &hi_x, &hi_y);
-  const WorldView view(lo_x, lo_y, hi_x, hi_y, canvas);
+  const WorldView view = FitView(outline, xy, canvas);
   Drawing drawing(canvas);
   cairo_t* cr = drawing.cr();
   cairo_save(cr);
@@ -328,9 +325,7 @@ bool RenderMesh(const Outline& outline, const std::vector<double>& xy,
       return false;
     }
   }
-  double lo_x, lo_y, hi_x, hi_y;
-  OutlineBox(outline, xy, &lo_x, &lo_y, &hi_x, &hi_y);
-  const WorldView view(lo_x, lo_y, hi_x, hi_y, canvas);
+  const WorldView view = FitView(outline, xy, canvas);
   Drawing drawing(canvas);
   cairo_t* cr = drawing.cr();
   cairo_save(cr);

@@ -36,7 +36,7 @@ TEST(FibreRveTest, PiecesAddUpToTheFibresAndTheSquare) {
   const double r = 0.1;
   // Inside, across the left border, across the bottom, and either over the corner or near it
   // (two cuts without the corner: a sliver of matrix at the corner).
-  for (const std::vector<double> corner : {std::vector<double>{0.02, 0.03}, {0.08, 0.09}}) {
+  for (const std::vector<double>& corner : {std::vector<double>{0.02, 0.03}, {0.08, 0.09}}) {
     std::vector<double> xy = {0.5, 0.5, 0.03, 0.4, 0.7, 0.95};
     xy.insert(xy.end(), corner.begin(), corner.end());
     const auto rve = BuildFibreRve(xy, 1.0, r);

@@ -265,23 +265,6 @@ TEST(DelaunayMeshTest, ConvexPolygonKeepsTheWholeTriangulation) {
   }
 }
 
-// The boundary sub-segments of a packing's pinned disks, as disk index pairs.
-std::vector<std::pair<int32_t, int32_t>> SubsegmentDisks(const Packing& packing) {
-  std::vector<Point2> pinned;
-  std::vector<int32_t> disk;
-  for (int32_t i = 0; i < packing.size(); ++i) {
-    if (packing.pinned(i)) {
-      pinned.push_back(packing.center(i));
-      disk.push_back(i);
-    }
-  }
-  std::vector<std::pair<int32_t, int32_t>> out;
-  for (const auto& [i, j] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
-    out.emplace_back(disk[i], disk[j]);
-  }
-  return out;
-}
-
 std::set<std::pair<int32_t, int32_t>> UndirectedEdges(const TriangleMesh& m) {
   std::set<std::pair<int32_t, int32_t>> edges;
   for (const auto& t : m.triangles) {
@@ -295,7 +278,7 @@ std::set<std::pair<int32_t, int32_t>> UndirectedEdges(const TriangleMesh& m) {
 int MissingSubsegments(const Packing& packing, const TriangleMesh& m) {
   const auto edges = UndirectedEdges(m);
   int missing = 0;
-  for (const auto& [i, j] : SubsegmentDisks(packing))
+  for (const auto& [i, j] : BoundarySubsegmentDisks(packing))
     missing += edges.count(std::minmax(i, j)) == 0;
   return missing;
 }
@@ -315,7 +298,7 @@ bool EveryVertexPinned(const Packing& packing) {
 void ExpectConforming(const Packing& packing, const std::string& where) {
   const auto mesh = DelaunayMesh(packing);
   ASSERT_TRUE(mesh.ok()) << where << ": " << mesh.status();
-  ASSERT_GT(SubsegmentDisks(packing).size(), 0u) << where;
+  ASSERT_GT(BoundarySubsegmentDisks(packing).size(), 0u) << where;
   EXPECT_EQ(MissingSubsegments(packing, *mesh), 0) << where;
   double area = 0;
   for (int64_t t = 0; t < mesh->triangle_count(); ++t) {

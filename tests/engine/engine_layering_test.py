@@ -10,6 +10,8 @@ ORDER = ["base", "geometry", "domain", "packing", "sampling", "phases", "tuning"
          "analysis", "nonobtuse"]
 CGAL_FILES = {"packing/packing_verifier.cc", "mesh/delaunay_mesh.cc",
               "nonobtuse/live_triangulation.cc"}
+# Internal headers that include CGAL: only the CGAL_FILES may include them.
+CGAL_HEADERS = {"geometry/cgal_triangulations.h"}
 FORBIDDEN = re.compile(r'#include [<"](grpc|grpcpp|google/protobuf|disktune/v1|server/service)/')
 
 
@@ -35,7 +37,10 @@ def main(root):
                         errors.append(f"{rel}: {folder} includes the later folder {target}")
                 if FORBIDDEN.search(text):
                     errors.append(f"{rel}: the engine includes gRPC, protobuf or the service")
-                if "#include <CGAL/" in text and rel not in CGAL_FILES:
+                for header in CGAL_HEADERS:
+                    if f'#include "server/engine/{header}"' in text and rel not in CGAL_FILES:
+                        errors.append(f"{rel}: includes {header} outside {sorted(CGAL_FILES)}")
+                if "#include <CGAL/" in text and rel not in CGAL_FILES | CGAL_HEADERS:
                     errors.append(f"{rel}: CGAL outside {sorted(CGAL_FILES)}")
     for e in errors:
         print(e)

@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "grpcpp/grpcpp.h"
@@ -272,7 +273,7 @@ TEST(PackingServiceTest, ListPagesOverSevenSessionsByThree) {
   TestServer server;
   std::vector<std::string> expected;
   for (int i = 0; i < 7; ++i) {
-    const std::string id = "s" + std::to_string(i);
+    const std::string id = absl::StrCat("s", i);
     v1::Session session;
     ASSERT_TRUE(server.Create(TorusRequest(1, 0.05, id, i), &session).ok());
     expected.push_back("sessions/" + id);
@@ -380,9 +381,9 @@ TEST(PackingServiceTest, ConcurrentCreatesAndReadsAgree) {
   std::vector<int> failures(4, 0);
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t] {
-      const std::string name = "sessions/c" + std::to_string(t);
+      const std::string name = absl::StrCat("sessions/c", t);
       v1::Session created;
-      if (!server.Create(TorusRequest(1, 0.02, "c" + std::to_string(t), t), &created).ok()) {
+      if (!server.Create(TorusRequest(1, 0.02, absl::StrCat("c", t), t), &created).ok()) {
         ++failures[t];
         return;
       }

@@ -12,8 +12,6 @@ namespace disktune {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int64_t kPollMask = (1 << 14) - 1;
-
 // A bucket grid over a point set for nearest-point queries, searched ring by ring until the
 // ring's distance bound exceeds the best distance found. On the torus the cells wrap.
 class NearestGrid {
@@ -114,7 +112,7 @@ absl::StatusOr<DirectedDistance> Directed(const Domain& domain, const Box2& box,
   const NearestGrid grid(domain, box, to);
   double max2 = 0, sum2 = 0;
   for (size_t i = 0; i < from.size(); ++i) {
-    if ((i & kPollMask) == kPollMask && control.ShouldStop()) return control.StopStatus();
+    if (control.ShouldStopAt(i)) return control.StopStatus();
     const double d2 = grid.SquaredDistanceToNearest(from[i]);
     max2 = std::max(max2, d2);
     sum2 += d2;

@@ -33,6 +33,10 @@ class RunControl {
     return (cancelled_ != nullptr && cancelled_->load(std::memory_order_relaxed)) ||
            Clock::now() >= deadline_;
   }
+  // ShouldStop() once every kPollSteps steps of a long loop (a clock read costs about as much as
+  // a step of the cheap loops that call this).
+  bool ShouldStopAt(int64_t step) const { return (step & (kPollSteps - 1)) == 0 && ShouldStop(); }
+  static constexpr int64_t kPollSteps = int64_t{1} << 14;
   // Why ShouldStop() is true: CANCELLED or DEADLINE_EXCEEDED.
   absl::Status StopStatus() const {
     if (cancelled_ != nullptr && cancelled_->load(std::memory_order_relaxed)) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <utility>
@@ -9,6 +10,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
 
 namespace disktune {
 namespace {
@@ -27,9 +29,14 @@ absl::Status CheckFinite(double v, const char* name) {
   return absl::OkStatus();
 }
 
+// The first of `values` that is not finite, by its name.
+absl::Status CheckFinite(std::initializer_list<std::pair<double, const char*>> values) {
+  for (const auto& [v, name] : values) RETURN_IF_ERROR(CheckFinite(v, name));
+  return absl::OkStatus();
+}
+
 absl::Status CheckClamp(double r_min, double r_max) {
-  if (absl::Status s = CheckFinite(r_min, "r_min"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(r_max, "r_max"); !s.ok()) return s;
+  RETURN_IF_ERROR(CheckFinite({{r_min, "r_min"}, {r_max, "r_max"}}));
   if (r_min <= 0) {
     return absl::InvalidArgumentError(absl::StrCat("sizing r_min ", r_min, " must be > 0"));
   }
@@ -95,53 +102,49 @@ absl::StatusOr<SizingFunction> SizingFunction::Uniform(double radius) {
   return f;
 }
 
-absl::StatusOr<SizingFunction> SizingFunction::Linear(Point2 origin, double r0, Vector2 gradient,
-                                                      double r_min, double r_max) {
-  if (absl::Status s = CheckFinite(origin.x, "origin x"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(origin.y, "origin y"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(r0, "r0"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(gradient.x, "gradient x"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(gradient.y, "gradient y"); !s.ok()) return s;
-  if (absl::Status s = CheckClamp(r_min, r_max); !s.ok()) return s;
-  const double g = Length(gradient);
-  if (g > 1 + kLipschitzSlack) return LipschitzError("gradient magnitude", g);
+SizingFunction SizingFunction::Clamped(Kind kind, Point2 origin, double r0, double r_min,
+                                       double r_max) {
   SizingFunction f;
-  f.kind_ = Kind::kLinear;
+  f.kind_ = kind;
   f.origin_ = origin;
   f.r0_ = r0;
+  f.clamp_lo_ = f.r_min_ = r_min;
+  f.clamp_hi_ = f.r_max_ = r_max;
+  return f;
+}
+
+absl::StatusOr<SizingFunction> SizingFunction::Linear(Point2 origin, double r0, Vector2 gradient,
+                                                      double r_min, double r_max) {
+  RETURN_IF_ERROR(CheckFinite({{origin.x, "origin x"},
+                               {origin.y, "origin y"},
+                               {r0, "r0"},
+                               {gradient.x, "gradient x"},
+                               {gradient.y, "gradient y"}}));
+  RETURN_IF_ERROR(CheckClamp(r_min, r_max));
+  const double g = Length(gradient);
+  if (g > 1 + kLipschitzSlack) return LipschitzError("gradient magnitude", g);
+  SizingFunction f = Clamped(Kind::kLinear, origin, r0, r_min, r_max);
   f.gradient_ = gradient;
-  f.clamp_lo_ = r_min;
-  f.clamp_hi_ = r_max;
-  f.r_min_ = r_min;
-  f.r_max_ = r_max;
   return f;
 }
 
 absl::StatusOr<SizingFunction> SizingFunction::Radial(Point2 center, double r_center, double slope,
                                                       double r_min, double r_max) {
-  if (absl::Status s = CheckFinite(center.x, "center x"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(center.y, "center y"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(r_center, "r_center"); !s.ok()) return s;
-  if (absl::Status s = CheckFinite(slope, "slope"); !s.ok()) return s;
-  if (absl::Status s = CheckClamp(r_min, r_max); !s.ok()) return s;
-  if (std::abs(slope) > 1 + kLipschitzSlack)
+  RETURN_IF_ERROR(CheckFinite(
+      {{center.x, "center x"}, {center.y, "center y"}, {r_center, "r_center"}, {slope, "slope"}}));
+  RETURN_IF_ERROR(CheckClamp(r_min, r_max));
+  if (std::abs(slope) > 1 + kLipschitzSlack) {
     return LipschitzError("slope magnitude", std::abs(slope));
-  SizingFunction f;
-  f.kind_ = Kind::kRadial;
-  f.origin_ = center;
-  f.r0_ = r_center;
+  }
+  SizingFunction f = Clamped(Kind::kRadial, center, r_center, r_min, r_max);
   f.slope_ = slope;
-  f.clamp_lo_ = r_min;
-  f.clamp_hi_ = r_max;
-  f.r_min_ = r_min;
-  f.r_max_ = r_max;
   return f;
 }
 
 absl::StatusOr<SizingFunction> SizingFunction::Grid(Box2 extent, int nx, int ny,
                                                     std::vector<double> values) {
   for (double c : {extent.lo.x, extent.lo.y, extent.hi.x, extent.hi.y}) {
-    if (absl::Status s = CheckFinite(c, "grid extent coordinate"); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckFinite(c, "grid extent coordinate"));
   }
   if (!(extent.width() > 0) || !(extent.height() > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("sizing grid extent is ", extent.width(), " x ",

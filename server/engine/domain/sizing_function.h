@@ -50,6 +50,8 @@ class SizingFunction {
 
  private:
   SizingFunction() = default;
+  // A linear or radial function with its clamp [r_min, r_max] set (checked by the caller).
+  static SizingFunction Clamped(Kind kind, Point2 origin, double r0, double r_min, double r_max);
   Kind kind_ = Kind::kUniform;
   // Parameters, by kind.
   double radius_ = 0;    // uniform

@@ -2,9 +2,6 @@
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Periodic_2_Delaunay_triangulation_2.h>
-#include <CGAL/Periodic_2_Delaunay_triangulation_traits_2.h>
 #include <CGAL/Spatial_sort_traits_adapter_2.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
@@ -26,12 +23,15 @@
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/exception_status.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/cgal_triangulations.h"
 #include "server/engine/sampling/boundary_sampling.h"
 
 namespace disktune {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using cgal::Kernel;
+using cgal::PeriodicDelaunay;
+using cgal::PeriodicTraits;
 
 // A vertex of the ghost-band triangulation: disk `index` translated by `offset` periods.
 struct Site {
@@ -56,15 +56,6 @@ using ConstrainedTds = CGAL::Triangulation_data_structure_2<SiteVb, ConstrainedF
 using ConstrainedDelaunay =
     CGAL::Constrained_Delaunay_triangulation_2<Kernel, ConstrainedTds, CGAL::Exact_predicates_tag>;
 
-using PeriodicTraits = CGAL::Periodic_2_Delaunay_triangulation_traits_2<Kernel>;
-using PeriodicVb = CGAL::Triangulation_vertex_base_with_info_2<
-    int32_t, PeriodicTraits, CGAL::Periodic_2_triangulation_vertex_base_2<PeriodicTraits>>;
-using PeriodicTds = CGAL::Triangulation_data_structure_2<
-    PeriodicVb, CGAL::Periodic_2_triangulation_face_base_2<PeriodicTraits>>;
-using PeriodicDelaunay = CGAL::Periodic_2_Delaunay_triangulation_2<PeriodicTraits, PeriodicTds>;
-
-// How often long loops poll RunControl::ShouldStop() (a clock read).
-constexpr int64_t kPollMask = (1 << 14) - 1;
 // The first ghost band is this many largest radii wide: a maximal packing's Delaunay circles
 // have radius <= r_max, so their triangles need copies within 2 r_max of the square.
 constexpr double kBandWidthInRadii = 2.5;
@@ -178,7 +169,7 @@ absl::StatusOr<BandResult> TorusByGhostBand(const Packing& packing, double band,
   int64_t count = 0;
   if (t.dimension() == 2) {
     for (const auto f : t.finite_face_handles()) {
-      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      if (control.ShouldStopAt(++count)) return control.StopStatus();
       const Site s[3] = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
       if (!KeepCanonical(s, mesh)) continue;
       const auto& p0 = f->vertex(0)->point();
@@ -212,7 +203,7 @@ absl::Status TorusByPeriodicTriangulation(const Packing& packing, const RunContr
   PeriodicDelaunay t(PeriodicTraits::Iso_rectangle_2(0, 0, side, side));
   PeriodicDelaunay::Face_handle hint;
   for (int32_t i = 0; i < n; ++i) {
-    if ((i & kPollMask) == kPollMask && control.ShouldStop()) return control.StopStatus();
+    if (control.ShouldStopAt(i)) return control.StopStatus();
     const Point2 p = packing.center(i);
     const size_t before = t.number_of_vertices();
     const auto v = t.insert(PeriodicDelaunay::Point(p.x, p.y), hint);
@@ -273,17 +264,10 @@ absl::Status TorusMesh(const Packing& packing, const RunControl& control, Triang
 // The boundary sub-segments of a conforming packing as constraints, between the vertices of its
 // pinned disks.
 absl::Status InsertBoundaryConstraints(const Packing& packing, ConstrainedDelaunay* t) {
-  std::vector<Point2> pinned;
-  std::vector<int32_t> disk;  // pinned index -> disk index
-  for (int32_t i = 0; i < packing.size(); ++i) {
-    if (!packing.pinned(i)) continue;
-    pinned.push_back(packing.center(i));
-    disk.push_back(i);
-  }
   std::vector<ConstrainedDelaunay::Vertex_handle> vertex(packing.size());
   for (const auto v : t->finite_vertex_handles()) vertex[v->info().index] = v;
-  for (const auto& [i, j] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
-    t->insert_constraint(vertex[disk[i]], vertex[disk[j]]);
+  for (const auto& [i, j] : BoundarySubsegmentDisks(packing)) {
+    t->insert_constraint(vertex[i], vertex[j]);
   }
   if (t->number_of_vertices() != static_cast<size_t>(packing.size())) {
     return absl::FailedPreconditionError(
@@ -355,7 +339,7 @@ absl::Status PolygonMeshWith(const Packing& packing, const RunControl& control,
   mesh->triangles.reserve(2 * n);
   int64_t count = 0;
   for (const auto f : t.finite_face_handles()) {
-    if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+    if (control.ShouldStopAt(++count)) return control.StopStatus();
     if constexpr (kConstrained) {
       if (f->info() % 2 == 0) continue;  // outside the boundary chain
     } else {

@@ -1,9 +1,6 @@
 #include "server/engine/nonobtuse/live_triangulation.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Periodic_2_Delaunay_triangulation_2.h>
-#include <CGAL/Periodic_2_Delaunay_triangulation_traits_2.h>
 #include <CGAL/Spatial_sort_traits_adapter_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <CGAL/property_map.h>
@@ -19,19 +16,15 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/geometry/cgal_triangulations.h"
 #include "server/engine/sampling/boundary_sampling.h"
 
 namespace disktune {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-
-using PeriodicTraits = CGAL::Periodic_2_Delaunay_triangulation_traits_2<Kernel>;
-using PeriodicVb = CGAL::Triangulation_vertex_base_with_info_2<
-    int32_t, PeriodicTraits, CGAL::Periodic_2_triangulation_vertex_base_2<PeriodicTraits>>;
-using PeriodicTds = CGAL::Triangulation_data_structure_2<
-    PeriodicVb, CGAL::Periodic_2_triangulation_face_base_2<PeriodicTraits>>;
-using PeriodicDelaunay = CGAL::Periodic_2_Delaunay_triangulation_2<PeriodicTraits, PeriodicTds>;
+using cgal::Kernel;
+using cgal::PeriodicDelaunay;
+using cgal::PeriodicTraits;
 
 using ConstrainedVb = CGAL::Triangulation_vertex_base_with_info_2<int32_t, Kernel>;
 using ConstrainedTds =
@@ -39,8 +32,6 @@ using ConstrainedTds =
                                          CGAL::Constrained_triangulation_face_base_2<Kernel>>;
 using ConstrainedDelaunay =
     CGAL::Constrained_Delaunay_triangulation_2<Kernel, ConstrainedTds, CGAL::Exact_predicates_tag>;
-
-constexpr int64_t kPollMask = (1 << 14) - 1;
 
 // The insertion order: spatially sorted, so that each insertion starts next to the last one.
 std::vector<int32_t> SortedOrder(const Packing& packing) {
@@ -159,7 +150,7 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     Face_handle hint;
     int64_t count = 0;
     for (const int32_t i : SortedOrder(packing)) {
-      if ((++count & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      if (control.ShouldStopAt(++count)) return control.StopStatus();
       const Point2 p = packing.center(i);
       const size_t before = t_.number_of_vertices();
       const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), hint);
@@ -227,15 +218,8 @@ class ConstrainedImpl final : public TriangulationImpl<ConstrainedDelaunay> {
  public:
   absl::Status Build(const Packing& packing, const RunControl& control) {
     if (absl::Status s = InsertAll(packing, control); !s.ok()) return s;
-    std::vector<Point2> pinned;
-    std::vector<int32_t> disk;  // pinned index -> disk index
-    for (int32_t i = 0; i < packing.size(); ++i) {
-      if (!packing.pinned(i)) continue;
-      pinned.push_back(packing.center(i));
-      disk.push_back(i);
-    }
-    for (const auto& [a, b] : BoundarySubsegmentIndices(packing.domain(), pinned)) {
-      t_.insert_constraint(handles_[disk[a]], handles_[disk[b]]);
+    for (const auto& [a, b] : BoundarySubsegmentDisks(packing)) {
+      t_.insert_constraint(handles_[a], handles_[b]);
     }
     if (t_.number_of_vertices() != static_cast<size_t>(packing.size())) {
       return absl::FailedPreconditionError(

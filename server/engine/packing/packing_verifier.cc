@@ -1,7 +1,6 @@
 #include "server/engine/packing/packing_verifier.h"
 
 #include <CGAL/Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_2.h>
 
 #include <algorithm>
@@ -16,18 +15,17 @@
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/exception_status.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/cgal_triangulations.h"
 
 namespace disktune {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using cgal::Kernel;
 using Delaunay = CGAL::Delaunay_triangulation_2<Kernel>;
 // Weights r_i^2: its dual is the power diagram of the disks.
 using Regular = CGAL::Regular_triangulation_2<Kernel>;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// How often long loops poll RunControl::ShouldStop() (a clock read).
-constexpr int64_t kPollMask = (1 << 14) - 1;
 // The ghost band on the torus is this many largest radii wide.
 constexpr double kBandWidthInRadii = 2.5;
 
@@ -189,7 +187,7 @@ absl::StatusOr<Gap> Coverage(const Packing& packing, Mode mode, double r_max, do
   int64_t k = 0;
   if (t.dimension() == 2) {
     for (const auto f : t.finite_face_handles()) {
-      if ((++k & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+      if (control.ShouldStopAt(++k)) return control.StopStatus();
       const Point2 c = FaceCenter(t, f);
       const double power = PowerOf(c, f->vertex(0)->point());
       if (mode != Mode::kPolygon) {
@@ -237,7 +235,7 @@ absl::StatusOr<Gap> Coverage(const Packing& packing, Mode mode, double r_max, do
   Point2 last_end{kInf, kInf};
   typename T::Vertex_handle last_site;
   for (const Segment2& e : edges) {
-    if ((++k & kPollMask) == 0 && control.ShouldStop()) return control.StopStatus();
+    if (control.ShouldStopAt(++k)) return control.StopStatus();
     // Consecutive ring edges share an endpoint: reuse the site found there.
     const auto start = e.a == last_end ? last_site : NearestSite(t, e.a, hint);
     last_site = WalkSegment(t, e.a, e.b, start, visit);

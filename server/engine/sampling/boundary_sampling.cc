@@ -326,6 +326,20 @@ std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const 
   return segments;
 }
 
+std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentDisks(const Packing& packing) {
+  std::vector<Point2> pinned;
+  std::vector<int32_t> disk;  // pinned index -> disk index
+  for (int32_t i = 0; i < packing.size(); ++i) {
+    if (!packing.pinned(i)) continue;
+    pinned.push_back(packing.center(i));
+    disk.push_back(i);
+  }
+  std::vector<std::pair<int32_t, int32_t>> segments =
+      BoundarySubsegmentIndices(packing.domain(), pinned);
+  for (auto& [a, b] : segments) a = disk[a], b = disk[b];
+  return segments;
+}
+
 std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain& domain,
                                                                    std::span<const Point2> pinned) {
   std::vector<std::pair<int32_t, int32_t>> segments;

@@ -75,6 +75,9 @@ std::vector<Segment2> BoundarySubsegments(const Domain& domain, std::span<const 
 // The same sub-segments as pairs of indices into `pinned`.
 std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain& domain,
                                                                    std::span<const Point2> pinned);
+// The sub-segments between the pinned disks of a boundary-conforming packing, as pairs of disk
+// indices.
+std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentDisks(const Packing& packing);
 
 }  // namespace disktune
 
