@@ -131,12 +131,13 @@ void PrintNonObtuseSummary(const v1::TuneProgress& p) {
   PrintField("vertices", Format("%lld -> %lld (%+.2f%%)", static_cast<long long>(a.vertex_count()),
                                 static_cast<long long>(b.vertex_count()), change));
   PrintField("operations",
-             Format("%lld relocations, %lld ejections, %lld injections in %lld passes (%lld "
-                    "attempts; %lld disks injected, %lld ejected, %lld moved)",
+             Format("%lld relocations, %lld ejections, %lld injections, %lld resamplings in %lld "
+                    "passes (%lld attempts; %lld disks injected, %lld ejected, %lld moved)",
                     static_cast<long long>(n.relocations()), static_cast<long long>(n.ejections()),
-                    static_cast<long long>(n.injections()), static_cast<long long>(n.passes()),
-                    static_cast<long long>(p.attempts()), static_cast<long long>(p.injected()),
-                    static_cast<long long>(p.ejected()), static_cast<long long>(p.moved())));
+                    static_cast<long long>(n.injections()), static_cast<long long>(n.resamplings()),
+                    static_cast<long long>(n.passes()), static_cast<long long>(p.attempts()),
+                    static_cast<long long>(p.injected()), static_cast<long long>(p.ejected()),
+                    static_cast<long long>(p.moved())));
   PrintField("tuned in", Format("%.3f s", p.elapsed_seconds()));
   PrintStats(p.stats());
 }

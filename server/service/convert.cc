@@ -434,6 +434,7 @@ void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revisio
   n->set_relocations(progress.relocations);
   n->set_ejections(progress.ejections);
   n->set_injections(progress.injections);
+  n->set_resamplings(progress.resamplings);
   n->set_passes(progress.passes);
 }
 

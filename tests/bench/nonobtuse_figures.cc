@@ -74,14 +74,15 @@ double LowPower(const Packing& packing) {
 struct Totals {
   int runs = 0, non_obtuse = 0, valid = 0;
   double worst_change = 0, sum_change = 0, min_theta_min = 180, sum_seconds = 0;
-  int64_t obtuse_left = 0, relocations = 0, ejections = 0, injections = 0;
+  int64_t obtuse_left = 0, relocations = 0, ejections = 0, injections = 0, resamplings = 0;
 };
 
 int Main(int seeds, const char* filter) {
   std::printf(
       "| case | seed | v initial | v tuned | %% change | theta_min init | theta_min tuned | "
       "theta_max init | theta_max tuned | L_min init | L_min tuned | d_H %% | d_RMS %% | obtuse "
-      "before | obtuse after | reloc / eject / inject | valid | low-f power MPS / tuned | sec |\n"
+      "before | obtuse after | reloc / eject / inject / resample | valid | low-f power MPS / tuned "
+      "| sec |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<std::pair<const Case*, Totals>> summary;
   for (const Case& c : kCases) {
@@ -126,14 +127,15 @@ int Main(int seeds, const char* filter) {
       const double low_after = c.shape == nullptr ? LowPower(*packing) : -1;
       std::printf(
           "| %s | %d | %zu | %lld | %.2f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %.4f | %.4f | "
-          "%lld | %lld | %lld / %lld / %lld | %s | %s | %.2f |\n",
+          "%lld | %lld | %lld / %lld / %lld / %lld | %s | %s | %.2f |\n",
           c.name, seed, initial.size(), static_cast<long long>(packing->size()), change,
           a.min_angle_deg, b.min_angle_deg, a.max_angle_deg, b.max_angle_deg, a.l_min, b.l_min,
           distance.ok() ? distance->percent(distance->a_to_b.max) : -1,
           distance.ok() ? distance->percent(distance->a_to_b.rms) : -1,
           static_cast<long long>(a.obtuse_count), static_cast<long long>(b.obtuse_count),
           static_cast<long long>(p.relocations), static_cast<long long>(p.ejections),
-          static_cast<long long>(p.injections), valid ? "yes" : "NO",
+          static_cast<long long>(p.injections), static_cast<long long>(p.resamplings),
+          valid ? "yes" : "NO",
           c.shape == nullptr ? (std::to_string(low_before).substr(0, 6) + " / " +
                                 std::to_string(low_after).substr(0, 6))
                                    .c_str()
@@ -152,19 +154,22 @@ int Main(int seeds, const char* filter) {
       totals.relocations += p.relocations;
       totals.ejections += p.ejections;
       totals.injections += p.injections;
+      totals.resamplings += p.resamplings;
     }
     summary.emplace_back(&c, totals);
   }
   std::printf(
       "\n| case | runs | non-obtuse | valid | mean %% change | worst %% change | theta_min tuned "
-      "(min) | reloc / eject / inject | obtuse left | mean sec |\n|---|---|---|---|---|---|---|---|"
+      "(min) | reloc / eject / inject / resample | obtuse left | mean sec "
+      "|\n|---|---|---|---|---|---|---|---|"
       "---|---|\n");
   for (const auto& [c, t] : summary) {
-    std::printf("| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld | %lld | %.2f |\n",
-                c->name, t.runs, t.non_obtuse, t.valid, t.sum_change / t.runs, t.worst_change,
-                t.min_theta_min, static_cast<long long>(t.relocations),
-                static_cast<long long>(t.ejections), static_cast<long long>(t.injections),
-                static_cast<long long>(t.obtuse_left), t.sum_seconds / t.runs);
+    std::printf(
+        "| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld / %lld | %lld | %.2f |\n",
+        c->name, t.runs, t.non_obtuse, t.valid, t.sum_change / t.runs, t.worst_change,
+        t.min_theta_min, static_cast<long long>(t.relocations), static_cast<long long>(t.ejections),
+        static_cast<long long>(t.injections), static_cast<long long>(t.resamplings),
+        static_cast<long long>(t.obtuse_left), t.sum_seconds / t.runs);
   }
   return 0;
 }

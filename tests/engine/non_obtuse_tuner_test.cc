@@ -93,30 +93,39 @@ TEST(ObtuseRepairTest, EveryOperationKeepsTheInvariantsAndTheLiveMesh) {
   }
 }
 
-TEST(NonObtuseTunerTest, TorusEndsNonObtuseOrNearlySoAndSaysWhy) {
-  for (const uint64_t seed : {1u, 2u, 3u}) {
-    SCOPED_TRACE("seed " + std::to_string(seed));
-    Packing packing = Mps(Torus(), 0.02, seed);
-    const int64_t initial_count = packing.size();
-    NonObtuseOptions options;
-    options.seed = seed;
-    auto tuner = NonObtuseTuner::Create(packing, options);
-    ASSERT_TRUE(tuner.ok()) << tuner.status();
-    auto result = tuner->RunToStop(packing, RunControl());
-    ASSERT_TRUE(result.ok()) << result.status();
-    ExpectValid(packing, "tuned");
-    const int64_t left = result->final_quality.obtuse_count;
-    EXPECT_EQ(left, MeshObtuse(packing));
-    EXPECT_EQ(static_cast<int64_t>(result->obtuse_left.size()), left);
-    EXPECT_EQ(result->stop == NonObtuseStop::kNonObtuse, left == 0);
-    EXPECT_EQ(result->reason.empty(), left == 0) << result->reason;
-    // At most a few triangles of the ~30% of MPS's are left, and few disks lost.
-    EXPECT_LT(left, result->initial_quality.obtuse_count / 50) << result->reason;
-    EXPECT_GE(packing.size(), initial_count * 0.91);
-    // A maximal, conflict-free uniform packing has no Delaunay angle under 30 degrees.
-    EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
-    EXPECT_EQ(result->progress.disk_count, packing.size());
-    EXPECT_GT(result->progress.relocations, result->progress.ejections);
+// Issue 11's acceptance on the torus: no obtuse triangle left, uniform and variable sizing,
+// every seed (local resampling and its kicks take the few that relocation, ejection and injection
+// leave).
+TEST(NonObtuseTunerTest, TorusEndsNonObtuse) {
+  for (const uint64_t seed : {1u, 2u, 3u, 4u}) {
+    for (const bool radial : {false, true}) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + (radial ? " radial" : " uniform"));
+      Packing packing = radial ? RadialTorusMps(seed) : Mps(Torus(), 0.02, seed);
+      const int64_t initial_count = packing.size();
+      NonObtuseOptions options;
+      options.seed = seed;
+      auto tuner = NonObtuseTuner::Create(packing, options);
+      ASSERT_TRUE(tuner.ok()) << tuner.status();
+      auto result = tuner->RunToStop(packing, RunControl());
+      ASSERT_TRUE(result.ok()) << result.status();
+      ExpectValid(packing, "tuned");
+      EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse) << result->reason;
+      EXPECT_EQ(result->final_quality.obtuse_count, 0) << result->reason;
+      EXPECT_EQ(MeshObtuse(packing), 0);
+      EXPECT_TRUE(result->obtuse_left.empty());
+      EXPECT_TRUE(result->reason.empty()) << result->reason;
+      // The vertex loss the issue allows (9 % uniform, 12 % variable); ours is about 2 %.
+      EXPECT_GE(packing.size(), initial_count * (radial ? 0.88 : 0.91));
+      // A maximal, conflict-free uniform packing has no Delaunay angle under 30 degrees.
+      if (!radial) {
+        EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+      }
+      EXPECT_EQ(result->progress.disk_count, packing.size());
+      // Relocation does most of the work.
+      EXPECT_GT(
+          result->progress.relocations,
+          result->progress.ejections + result->progress.injections + result->progress.resamplings);
+    }
   }
 }
 

@@ -325,6 +325,9 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
         case RepairKind::kInjection:
           ++progress_.injections;
           break;
+        case RepairKind::kResampling:
+          ++progress_.resamplings;
+          break;
         case RepairKind::kNone:
           break;
       }

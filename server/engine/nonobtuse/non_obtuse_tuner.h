@@ -33,7 +33,7 @@ struct NonObtuseOptions {
   uint64_t seed = 0;
   // Passes over the obtuse triangles left before giving up on them (a pass that repairs none
   // ends the tuning at once).
-  int max_passes = 40;
+  int max_passes = 120;
 };
 
 enum class NonObtuseStop {
@@ -50,6 +50,7 @@ struct NonObtuseProgress : ChangeCounts {
   int64_t relocations = 0;  // operations kept, by kind
   int64_t ejections = 0;
   int64_t injections = 0;
+  int64_t resamplings = 0;
   int64_t passes = 0;
   int64_t disk_count = 0;
   double density = 0;

@@ -1,6 +1,7 @@
 #include "server/engine/nonobtuse/obtuse_repair.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 
@@ -71,7 +72,14 @@ ObtuseTally ObtuseRepair::TallyNear(const Packing& packing, const LiveTriangulat
   ObtuseTally tally;
   mesh.ForEachFaceAround(packing, vertices_, [&](const MeshFace& face) {
     double largest;
-    if (ObtuseCorner(face, &largest) >= 0) {
+    const int obtuse = ObtuseCorner(face, &largest);
+    tally.max_deg = std::max(tally.max_deg, largest);
+    for (int k = 0; k < 3; ++k) {
+      tally.min_deg = std::min(
+          tally.min_deg,
+          CornerAngleDeg(face.corner[k], face.corner[(k + 1) % 3], face.corner[(k + 2) % 3]));
+    }
+    if (obtuse >= 0) {
       ++tally.count;
       tally.excess_deg += largest - 90;
     }
@@ -326,20 +334,143 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
   return true;
 }
 
-RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
-                                   int obtuse, int effort, TuningRng& rng) {
+bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
+                            int obtuse, double reach_radii, int slack, TuningRng& rng,
+                            RepairOutcome* out) {
+  const Domain& domain = packing.domain();
+  const double r = packing.max_radius();
+  const int32_t c = face.vertex[obtuse];
+  const Point2 center = domain.Wrap(Circumcenter(face) + (packing.center(c) - face.corner[obtuse]));
+  std::vector<int32_t> holders;
+  // In radii at the triangle (with variable sizing r_max would take in far too many disks).
+  const double r_here = packing.sizing().uniform() ? r : packing.sizing().Radius(center);
+  packing.ForEachWithin(center, reach_radii * r_here, [&](int32_t j, Vector2) {
+    if (!packing.pinned(j) && mesh.Mobile(j)) holders.push_back(j);
+  });
+  if (holders.empty() || holders.size() > static_cast<size_t>(options_.resampling_disks)) {
+    return false;
+  }
+  const bool all_vertices_drawn = std::all_of(
+      face.vertex.begin(), face.vertex.end(),
+      [&](int32_t v) { return std::find(holders.begin(), holders.end(), v) != holders.end(); });
+  const double reach = FaceReach(packing, (reach_radii + 2) * r);
+  const ObtuseTally before = TallyNear(packing, mesh, center, reach);
+  finder_.Find(packing, holders, &void_);
+  const Point2 reference = void_.reference;
+  std::vector<Point2> removed;  // local coordinates (the void's frame)
+  std::vector<double> removed_radius;
+  std::sort(holders.begin(), holders.end(), std::greater<>());
+  for (const int32_t h : holders) {
+    removed.push_back(finder_.ToLocal(reference, packing.center(h)));
+    removed_radius.push_back(packing.radius(h));
+    mesh.Removing(packing, h);
+    packing.Remove(h);
+  }
+  added_.clear();
+  const auto undo = [&] {
+    for (auto it = added_.rbegin(); it != added_.rend(); ++it) {
+      mesh.Removing(packing, *it);
+      packing.Remove(*it);
+    }
+    added_.clear();
+    for (const Point2 p : removed) mesh.Added(packing, packing.Add(domain.Wrap(p)));
+    return false;
+  };
+  const auto place = [&](Point2 local) {
+    const Point2 stored = domain.Wrap(local);
+    if (!Placeable(packing, mesh, stored, -1)) return false;
+    added_.push_back(packing.Add(stored));
+    mesh.Added(packing, added_.back(), added_.size() > 1 ? added_.front() : -1);
+    finder_.AddRemaining(&void_, {added_.back(), local, packing.radius(added_.back())});
+    return true;
+  };
+  // Darts uniform over the removed disks: those in no disk left start the new configuration.
+  const int darts = 2 * static_cast<int>(removed.size());
+  for (int k = 0; k < darts && !void_.corners.empty(); ++k) {
+    const size_t i = UniformIndex(rng, removed.size());
+    const Point2 o = removed[i];
+    const double ri = removed_radius[i];
+    const Vector2 d{UniformReal(rng, -ri, ri), UniformReal(rng, -ri, ri)};
+    if (SquaredLength(d) >= ri * ri) continue;
+    const Point2 x = o + d;
+    if (!domain.periodic() && !domain.Contains(domain.Wrap(x))) continue;
+    place(x);
+  }
+  const bool uniform = packing.sizing().uniform();
+  const auto radius_at = [&](Point2 x) { return packing.sizing().Radius(domain.Wrap(x)); };
+  while (!void_.corners.empty()) {
+    if (added_.size() >= 2 * holders.size() + 4) return undo();
+    if (!place(void_.corners[DiameterCorner(void_.corners, uniform, radius_at, rng)])) {
+      return undo();
+    }
+  }
+  if (!mesh.valid()) return undo();
+  const ObtuseTally after = TallyNear(packing, mesh, center, reach);
+  // A kick: the triangle's vertices all drawn again, at most `slack` more obtuse triangles around
+  // for the next passes' relocations to mend (a configuration no single move improves is left
+  // that way).
+  // Neither kind may make the region's worst angles worse than they were (or than 30 degrees,
+  // the floor of a uniform maximal packing): a random draw next to pinned boundary disks can
+  // leave slivers that no later pass mends.
+  const bool kicked = slack > 0 && after.count <= before.count + slack && all_vertices_drawn &&
+                      after.max_deg <= before.max_deg;
+  if (after.min_deg < std::min(before.min_deg, 30.0)) return undo();
+  if (!after.Improves(before) && !kicked) return undo();
+  const auto put = static_cast<int32_t>(added_.size());
+  const auto taken = static_cast<int32_t>(holders.size());
+  out->kind = RepairKind::kResampling;
+  out->attempt = {.applied = true,
+                  .injected = std::max(0, put - taken),
+                  .ejected = std::max(0, taken - put),
+                  .moved = std::min(put, taken)};
+  out->obtuse_change = after.count - before.count;
+  added_.clear();
+  return true;
+}
+
+RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
+                                   const MeshFace& target, int obtuse, int effort, TuningRng& rng) {
   RepairOutcome out;
+  // An ejection or injection that is undone puts its disks back at new indices (and moves the
+  // last disk into the freed ones): after each, the face's vertices are found again by their
+  // stored positions, which every undo restores.
+  MeshFace face = target;
+  std::array<Point2, 3> stored;
+  for (int k = 0; k < 3; ++k) stored[k] = packing.center(face.vertex[k]);
+  const auto refind = [&] {
+    for (int k = 0; k < 3; ++k) {
+      int32_t found = -1;
+      packing.ForEachWithin(stored[k], kEps * packing.max_radius(), [&](int32_t j, Vector2) {
+        if (packing.center(j) == stored[k]) found = j;
+      });
+      if (found < 0) return false;
+      face.vertex[k] = found;
+    }
+    return true;
+  };
   const int32_t c = face.vertex[obtuse];
   if (Relocate(packing, mesh, c, face, obtuse, effort, rng, &out)) return out;
   for (int k = 1; k < 3; ++k) {
     const int32_t v = face.vertex[(obtuse + k) % 3];
     if (Relocate(packing, mesh, v, face, obtuse, effort, rng, &out)) return out;
   }
-  if (Eject(packing, mesh, c, rng, &out)) return out;
-  if (Inject(packing, mesh, face, obtuse, rng, &out)) return out;
+  if (Eject(packing, mesh, c, rng, &out) || !refind()) return out;
+  if (Inject(packing, mesh, face, obtuse, rng, &out) || !refind()) return out;
   // Last, the other vertices' ejection: it costs a disk, and the angle at c may go with it.
   for (int k = 1; k < 3; ++k) {
-    if (Eject(packing, mesh, face.vertex[(obtuse + k) % 3], rng, &out)) return out;
+    if (Eject(packing, mesh, face.vertex[(obtuse + k) % 3], rng, &out) || !refind()) return out;
+  }
+  if (effort < options_.resampling_from_effort) return out;
+  const int tries = options_.resampling_tries * effort;
+  for (int k = 0; k < tries; ++k) {
+    const double reach_radii = 1.2 + 1.8 * k / tries;
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 0, rng, &out) || !refind()) return out;
+  }
+  // Then kicks: no better locally, but unstuck.
+  if (effort < options_.kick_from_effort) return out;
+  for (int k = 0; k < tries; ++k) {
+    const double reach_radii = 1.0 + 0.6 * k / tries;
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 3, rng, &out) || !refind()) return out;
   }
   return out;
 }

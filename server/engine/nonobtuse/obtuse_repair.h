@@ -7,7 +7,11 @@
 //      (neighbour-attractor ejection, section 3);
 //   3. injection: a disk is placed at the triangle's circumcentre (the Voronoi vertex the obtuse
 //      angle leaves empty), the disks holding it are removed, and what they leave uncovered is
-//      filled by void-diameter injection (section 2).
+//      filled by void-diameter injection (section 2);
+//   4. local resampling (ours, for the few triangles the three leave): the mobile disks near the
+//      triangle are removed and their void is filled again by random darts, then by
+//      void-diameter injection; a new random draw on each try, so that a configuration none of
+//      the single moves improves can still be left.
 // An operation is kept only when the obtuse triangles around it get fewer (or, as many, less
 // obtuse in sum); otherwise it is undone. Each keeps the packing conflict-free and maximal (every
 // new or moved centre lies in no other disk and covers the void it must), pinned disks and
@@ -34,6 +38,9 @@ namespace disktune {
 struct ObtuseTally {
   int64_t count = 0;
   double excess_deg = 0;
+  // The smallest and largest angles of all the faces counted over (obtuse or not).
+  double min_deg = 180;
+  double max_deg = 0;
   // Strictly better than `other`: fewer, or as many and less obtuse by more than round-off.
   bool Improves(const ObtuseTally& other) const {
     return count < other.count || (count == other.count && excess_deg < other.excess_deg - 1e-7);
@@ -45,7 +52,7 @@ struct ObtuseTally {
 // largest angle.
 int ObtuseCorner(const MeshFace& face, double* largest_deg = nullptr);
 
-enum class RepairKind { kNone, kRelocation, kEjection, kInjection };
+enum class RepairKind { kNone, kRelocation, kEjection, kInjection, kResampling };
 
 struct RepairOutcome {
   RepairKind kind = RepairKind::kNone;
@@ -59,6 +66,13 @@ struct ObtuseRepairOptions {
   int relocation_samples = 16;
   // An injection that would need more new disks than this is undone.
   int max_new_disks = 32;
+  // Local resampling: from this effort on (a later pass), this many draws times the effort, over
+  // the disks within a reach of the circumcentre that grows from 1.2 to 3 r_max over the draws (a
+  // wider region frees more of the configuration), at most resampling_disks of them.
+  int resampling_from_effort = 2;
+  int resampling_tries = 16;
+  int resampling_disks = 24;
+  int kick_from_effort = 2;
 };
 
 class ObtuseRepair {
@@ -89,6 +103,8 @@ class ObtuseRepair {
              RepairOutcome* out);
   bool Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
               TuningRng& rng, RepairOutcome* out);
+  bool Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
+                double reach_radii, int slack, TuningRng& rng, RepairOutcome* out);
   // Whether the stored point x may take disk `moving`'s centre (or a new one, moving = -1):
   // in D, not on the mesh's vertices or constraints, in no other disk.
   bool Placeable(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
