@@ -1,5 +1,5 @@
-// Where sessions outlive the process: a small interface over a database, so that the embedded
-// SQLite store (sqlite_store.h) can be replaced by a shared database later. It keeps bytes; what
+// Where sessions outlive the process: a small interface over a database, the embedded SQLite
+// store (sqlite_store.h) or a PostgreSQL one that replicas share (pg_store.h). It keeps bytes; what
 // the bytes mean (stored_records.h) and whether they verify is the service's. Every write is
 // durable when it returns OK (against a crash of the process; against power loss as the store's
 // fsync setting says) and all or nothing; its errors say what to fix (RESOURCE_EXHAUSTED when the
@@ -17,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
 
 namespace disktune {
@@ -27,6 +28,10 @@ struct StoredRecord {
   int64_t revision = 0;
   std::string bytes;
   uint64_t digest = 0;
+  // The lease epoch (AcquireLease) its writer holds the session under: a shared store refuses the
+  // write (ABORTED) unless that lease is still this process's, in the write's own transaction
+  // (fencing). Ignored by stores that are not shared.
+  int64_t lease_epoch = 0;
 };
 
 // A session as stored, keyed by (tenant, id): each tenant has its own namespace of ids.
@@ -48,6 +53,19 @@ class DurableStore {
   virtual bool durable() const = 0;
   // Where, for logs: "SQLite /var/lib/disktune/sessions.db (WAL, fsync normal)".
   virtual std::string Describe() const = 0;
+  // Whether other processes (replicas) use the same store: sessions are then loaded on demand
+  // and served under a lease (AcquireLease), never all restored at start.
+  virtual bool shared() const { return false; }
+
+  // Takes, or renews, this process's lease on the tenant's session `id`: while it lasts no other
+  // process may write the session. Returns its epoch, which stays the same as long as no other
+  // process held the session in between (a changed epoch: what this process holds in memory may
+  // be stale, load it again). UNAVAILABLE while another process holds it (retry once its lease
+  // expires), NOT_FOUND when not stored. Stores that are not shared always grant epoch 0.
+  virtual absl::StatusOr<int64_t> AcquireLease(absl::string_view /*tenant*/,
+                                               absl::string_view /*id*/) {
+    return 0;
+  }
 
   // A new session with its initial record (revisions and checkpoint empty). ALREADY_EXISTS when
   // the tenant's id is stored.
@@ -68,6 +86,9 @@ class DurableStore {
   // (only one session's records are held at once). A damaged session is still visited, with what
   // could be read; a visit's non-OK status stops the walk and is returned.
   virtual absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) = 0;
+  // The tenant's session `id` as stored (one consistent read); NOT_FOUND when it is not.
+  virtual absl::StatusOr<StoredSession> LoadSession(absl::string_view tenant,
+                                                    absl::string_view id) = 0;
 };
 
 // Keeps nothing: sessions live in memory only and are gone when the process ends.
@@ -91,11 +112,14 @@ class VolatileStore final : public DurableStore {
   absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>&) override {
     return absl::OkStatus();
   }
+  absl::StatusOr<StoredSession> LoadSession(absl::string_view, absl::string_view id) override {
+    return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
+  }
 };
 
 struct ServerOptions;
-// The store `options` ask for: VolatileStore for an empty data_dir, else the SQLite store there
-// (SqliteStore::Open's errors).
+// The store `options` ask for: the PostgreSQL store at `store` (a postgresql:// URL) when given,
+// else VolatileStore for an empty data_dir, else the SQLite store there (the stores' Open errors).
 absl::StatusOr<std::unique_ptr<DurableStore>> OpenDurableStore(const ServerOptions& options);
 
 }  // namespace disktune

@@ -88,6 +88,18 @@ int main(int argc, char** argv) {
                  "it (an fsync a Tune slice, create and delete)")
       ->check(CLI::IsMember({"normal", "always"}))
       ->capture_default_str();
+  app.add_option("--store", options.store,
+                 "postgresql://USER@HOST:PORT/DATABASE: a session store that replicas share "
+                 "(instead of --data-dir); each session is served by one replica at a time, "
+                 "under a lease");
+  app.add_option("--lease-seconds", options.lease_seconds,
+                 "with --store: how long a replica's lease on a session lasts unrenewed (how long "
+                 "a dead replica's sessions wait for another)")
+      ->capture_default_str();
+  app.add_option("--tune-threads", options.tune_threads,
+                 "Tunes that run at once, one thread each (more wait for a turn); 0: no limit, "
+                 "tile groups on every hardware thread")
+      ->capture_default_str();
   app.add_option("--auth-tokens", options.auth_tokens_file,
                  "token file: one `TOKEN TENANT [max_sessions=N] [max_disks=N] "
                  "[memory_share=F]` a line (# comments); clients send `authorization: Bearer "

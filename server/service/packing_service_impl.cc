@@ -38,6 +38,7 @@
 #include "server/service/convert.h"
 #include "server/service/fibre_convert.h"
 #include "server/service/handler_guard.h"
+#include "server/service/session_lease.h"
 #include "server/service/session_recovery.h"
 #include "server/service/status_util.h"
 #include "server/service/tune_driver.h"
@@ -175,9 +176,19 @@ PackingServiceImpl::PackingServiceImpl(const ServerOptions& options,
                          : std::make_shared<const Authenticator>(options.tenant_quota)),
       budget_(options.max_memory_bytes),
       store_(options.max_sessions),
-      durable_(durable != nullptr ? std::move(durable) : std::make_unique<VolatileStore>()) {}
+      durable_(durable != nullptr ? std::move(durable) : std::make_unique<VolatileStore>()) {
+  if (options.tune_threads > 0) {
+    tune_turns_ = std::make_unique<std::counting_semaphore<1024>>(options.tune_threads);
+  }
+}
 
 absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
+  if (durable_->shared()) {
+    // Replicas share the store: each loads the sessions it is asked for, under a lease.
+    log << "disktuned: sessions in " << durable_->Describe()
+        << " are loaded when asked for, one replica at a time" << std::endl;
+    return absl::OkStatus();
+  }
   int restored = 0, damaged = 0;
   RETURN_IF_ERROR(durable_->ForEachSession([&](StoredSession stored) -> absl::Status {
     const RecoveredSession recovered = RecoverSession(stored, RunControl());
@@ -225,7 +236,8 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> PackingServiceImpl::Lookup(const T
                                                                          std::string* id,
                                                                          bool allow_damaged) const {
   ASSIGN_OR_RETURN(std::string parsed, ParseSessionName(name, "name"));
-  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry, store_.Get(tenant.name, parsed));
+  ASSIGN_OR_RETURN(std::shared_ptr<SessionEntry> entry,
+                   AcquireSession(store_, *durable_, budget_, tenant.name, parsed));
   if (!allow_damaged && !entry->damage().empty()) {
     return absl::DataLossError(absl::StrCat("session \"", kNamePrefix, parsed,
                                             "\" could not be restored from the server's store at "
@@ -472,7 +484,9 @@ grpc::Status PackingServiceImpl::DeleteSession(grpc::ServerContext* context,
                                                const v1::DeleteSessionRequest* request,
                                                google::protobuf::Empty* response) {
   return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
-    ASSIGN_OR_RETURN(const std::string id, ParseSessionName(request->name(), "name"));
+    std::string id;
+    // Held here (loaded under this replica's lease on a shared store) before it can go.
+    RETURN_IF_ERROR(Lookup(tenant, request->name(), &id, /*allow_damaged=*/true).status());
     // Gone from the durable store first: an error there keeps the session whole in both.
     RETURN_IF_ERROR(store_.Erase(tenant.name, id, [&] {
       const absl::Status deleted = durable_->DeleteSession(tenant.name, id);
@@ -570,6 +584,21 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
     ASSIGN_OR_RETURN(mesh_options, NonObtuseOptionsFromProto(request));
   } else {
     ASSIGN_OR_RETURN(density_options, TuningOptionsFromProto(request));
+  }
+  // --tune-threads: a turn first (within the call's deadline), one thread a Tune.
+  std::unique_ptr<std::counting_semaphore<1024>, void (*)(std::counting_semaphore<1024>*)> turn(
+      nullptr, [](std::counting_semaphore<1024>* turns) { turns->release(); });
+  if (tune_turns_ != nullptr) {
+    while (!tune_turns_->try_acquire_for(std::chrono::milliseconds(50))) {
+      if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+      if (std::chrono::system_clock::now() >= context->deadline()) {
+        return absl::DeadlineExceededError(
+            absl::StrCat("the deadline passed while the Tune waited for one of this server's ",
+                         options_.tune_threads, " tuning threads (--tune-threads)"));
+      }
+    }
+    turn.reset(tune_turns_.get());
+    if (density_options.has_value()) density_options->threads = options_.tune_threads;
   }
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));

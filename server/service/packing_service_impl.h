@@ -6,6 +6,7 @@
 #include <chrono>
 #include <memory>
 #include <ostream>
+#include <semaphore>
 #include <string>
 
 #include "absl/functional/function_ref.h"
@@ -116,7 +117,8 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                          const v1::AnalyzeRequest& request, v1::Analysis* response) const;
   // The tenant's entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND (also
   // for another tenant's session, with the same message as for an unknown id), and DATA_LOSS for
-  // a damaged one unless `allow_damaged`.
+  // a damaged one unless `allow_damaged`. On a shared store, the session under this replica's
+  // lease, loaded on demand (AcquireSession: UNAVAILABLE while another replica holds it).
   absl::StatusOr<std::shared_ptr<SessionEntry>> Lookup(const Tenant& tenant, absl::string_view name,
                                                        std::string* id = nullptr,
                                                        bool allow_damaged = false) const;
@@ -125,8 +127,11 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   const std::shared_ptr<const Authenticator> authenticator_;
   // Before store_: the sessions' reservations are released into it when the store goes.
   mutable MemoryBudget budget_;
-  SessionStore store_;
+  // Mutable: on a shared store, readers load the sessions they are asked for (session_lease.h).
+  mutable SessionStore store_;
   const std::unique_ptr<DurableStore> durable_;
+  // Turns for Tunes when options_.tune_threads > 0.
+  std::unique_ptr<std::counting_semaphore<1024>> tune_turns_;
   std::atomic<bool> aborting_{false};
   std::atomic<int64_t> tune_changes_{0};
 };

@@ -155,6 +155,21 @@ absl::Status ServerOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "max_message_bytes must be >= ", kMinMessageBytes, ", got ", max_message_bytes));
   }
+  if (!store.empty() && store.rfind("postgresql://", 0) != 0 &&
+      store.rfind("postgres://", 0) != 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("store must be a postgresql:// URL (postgresql://USER@HOST:PORT/DATABASE), "
+                     "got \"",
+                     EscapeForMessage(store), "\""));
+  }
+  if (!(lease_seconds >= 0.5 && lease_seconds <= 3600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("lease_seconds must be in [0.5, 3600], got ", lease_seconds));
+  }
+  if (tune_threads < 0 || tune_threads > 1024) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("tune_threads must be in [0, 1024], got ", tune_threads));
+  }
   if (fsync != "normal" && fsync != "always") {
     return absl::InvalidArgumentError(absl::StrCat("fsync must be \"normal\" or \"always\", got \"",
                                                    EscapeForMessage(fsync), "\""));

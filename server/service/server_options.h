@@ -65,6 +65,17 @@ struct ServerOptions {
   // "always": every revision is synced to the disk before any client is told of it, at the cost
   // of an fsync each (one a Tune slice, at most every 50 ms, and one a create or delete).
   std::string fsync = "normal";
+  // A PostgreSQL connection URL (postgresql://USER@HOST:PORT/DB?...) of a store that replicas
+  // share (pg_store.h); it replaces data_dir. Sessions are then served under a lease: a replica
+  // loads a session when it is asked for it and no other holds it.
+  std::string store;
+  // How long a lease lasts unrenewed (each Tune slice renews it): how long the sessions of a
+  // replica that died stay unavailable at most, and how long a session a replica stopped using
+  // waits before another replica may take it.
+  double lease_seconds = 10.0;
+  // Tunes that run at once on this server, each on one thread (its tile groups too); more wait
+  // for a turn within their deadline. 0: no limit (tile groups use every hardware thread).
+  int tune_threads = 0;
 
   // The token file (Authenticator: `TOKEN TENANT [quotas]` lines, reloaded on SIGHUP); empty:
   // every caller is one anonymous tenant, and then only a loopback `address` is accepted unless

@@ -25,7 +25,9 @@ absl::Status SessionJournal::Create(DurableStore& store, absl::string_view tenan
   session.id = std::string(id);
   session.spec = std::move(spec);
   session.initial = {1, EncodePacking(packing), digest_};
-  return store.CreateSession(session);
+  RETURN_IF_ERROR(store.CreateSession(session));
+  ASSIGN_OR_RETURN(lease_epoch_, store.AcquireLease(tenant, id));
+  return absl::OkStatus();
 }
 
 absl::StatusOr<bool> SessionJournal::Commit(DurableStore& store, absl::string_view tenant,
@@ -35,9 +37,20 @@ absl::StatusOr<bool> SessionJournal::Commit(DurableStore& store, absl::string_vi
   PackingChanges changes = packing.TakeChanges();
   // A failed attempt may leave disks in other slots (an ejection undone appends the disk again):
   // a change to what readers see, hence a revision.
-  if (changes.empty() && !changed) return false;
+  if (changes.empty() && !changed) {
+    if (store.shared()) {
+      ASSIGN_OR_RETURN(const int64_t epoch, store.AcquireLease(tenant, id));
+      if (epoch != lease_epoch_) {
+        return absl::AbortedError(absl::StrCat(
+            "session \"sessions/", id,
+            "\" was taken over by another replica while this one tuned it; it stays at revision ",
+            revision - 1, " here; call again"));
+      }
+    }
+    return false;
+  }
   const uint64_t digest = AdvanceDigest(digest_, changes);
-  StoredRecord record{revision, EncodePackingChanges(changes), digest};
+  StoredRecord record{revision, EncodePackingChanges(changes), digest, lease_epoch_};
   if (absl::Status stored = store.AppendRevision(tenant, id, record); !stored.ok()) {
     // Nobody has seen these changes: undo them, so that what readers see stays what is stored.
     const absl::Status undone = packing.ApplyChanges(Inverse(changes));
@@ -58,7 +71,8 @@ absl::Status SessionJournal::Checkpoint(DurableStore& store, absl::string_view t
                                         absl::string_view id, const Packing& packing,
                                         int64_t revision) {
   if (!store.durable()) return absl::OkStatus();
-  RETURN_IF_ERROR(store.WriteCheckpoint(tenant, id, {revision, EncodePacking(packing), digest_}));
+  RETURN_IF_ERROR(
+      store.WriteCheckpoint(tenant, id, {revision, EncodePacking(packing), digest_, lease_epoch_}));
   log_bytes_ = 0;
   return absl::OkStatus();
 }

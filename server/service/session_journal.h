@@ -24,7 +24,14 @@ class SessionJournal {
   // change logs stored since its last checkpoint (or its initial points).
   SessionJournal(uint64_t digest, int64_t log_bytes) : digest_(digest), log_bytes_(log_bytes) {}
 
-  // Stores the tenant's new session `id` at revision 1 (all or nothing).
+  // The lease epoch (DurableStore::AcquireLease) this copy of the session was created or loaded
+  // under: its writes are fenced on it, so that a copy another replica has written past since can
+  // write nothing. Set before the entry is shared, then immutable.
+  int64_t lease_epoch() const { return lease_epoch_; }
+  void set_lease_epoch(int64_t epoch) { lease_epoch_ = epoch; }
+
+  // Stores the tenant's new session `id` at revision 1 (all or nothing), under this process's
+  // lease on a shared store.
   absl::Status Create(DurableStore& store, absl::string_view tenant, absl::string_view id,
                       std::string spec, const Packing& packing);
   // Stores the changes `packing` tracked since the last commit as revision `revision`, if there
@@ -32,7 +39,8 @@ class SessionJournal {
   // When the store fails, the changes are undone (the packing is back at the last stored
   // revision) and the store's error is returned, naming that revision. By the session's one
   // writer, under its exclusive lock. A packing not tracked (the store keeps nothing) makes a
-  // revision exactly when `changed`.
+  // revision exactly when `changed`. A slice that stores nothing still renews the lease of a
+  // shared store (ABORTED when it was lost, so that the Tune stops).
   absl::StatusOr<bool> Commit(DurableStore& store, absl::string_view tenant, absl::string_view id,
                               Packing& packing, int64_t revision, bool changed);
   // Whether the logs since the last checkpoint outweigh a whole packing of `packing`'s size.
@@ -47,6 +55,7 @@ class SessionJournal {
  private:
   uint64_t digest_ = 0;    // of the packing at the last stored revision
   int64_t log_bytes_ = 0;  // change logs stored since the last checkpoint
+  int64_t lease_epoch_ = 0;
 };
 
 }  // namespace disktune

@@ -279,6 +279,22 @@ absl::Status SessionStore::Restore(absl::string_view tenant, absl::string_view i
   return absl::OkStatus();
 }
 
+std::shared_ptr<SessionEntry> SessionStore::Replace(absl::string_view tenant, absl::string_view id,
+                                                    const std::shared_ptr<SessionEntry>& held,
+                                                    std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  std::shared_ptr<SessionEntry>& slot = sessions_[Key(tenant, id)];
+  if (slot == held) slot = std::move(entry);
+  return slot;
+}
+
+void SessionStore::Forget(absl::string_view tenant, absl::string_view id,
+                          const std::shared_ptr<SessionEntry>& held) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  const auto it = sessions_.find(Key(tenant, id));
+  if (it != sessions_.end() && it->second == held && !held->tuning()) sessions_.erase(it);
+}
+
 absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id,
                                  const std::function<absl::Status()>& before) {
   const std::lock_guard<std::mutex> lock(mu_);

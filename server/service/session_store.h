@@ -184,6 +184,15 @@ class SessionStore {
   // dropped, and it counts against the tenant's quota like any other. ALREADY_EXISTS if held.
   absl::Status Restore(absl::string_view tenant, absl::string_view id,
                        std::shared_ptr<SessionEntry> entry);
+  // A session loaded from a shared store (session_lease.h) in place of `held` (null: none was
+  // held), past max_sessions like Restore. When another call put a copy in place meanwhile, that
+  // copy stays and is returned; else `entry`.
+  std::shared_ptr<SessionEntry> Replace(absl::string_view tenant, absl::string_view id,
+                                        const std::shared_ptr<SessionEntry>& held,
+                                        std::shared_ptr<SessionEntry> entry);
+  // Drops `held`, if still in place and not being tuned: another replica deleted the session.
+  void Forget(absl::string_view tenant, absl::string_view id,
+              const std::shared_ptr<SessionEntry>& held);
   // NOT_FOUND as Get; ABORTED while a Tune holds the session (checked under the store's lock, so
   // a Tune that claims the session and then finds it still stored cannot lose it). `before`, when
   // given, runs under that lock just before the entry goes (deleting the session from the durable

@@ -414,53 +414,70 @@ absl::Status SqliteStore::ForEachSession(const std::function<absl::Status(Stored
   }
   for (const auto& [tenant, id] : keys) {
     StoredSession session;
-    session.tenant = tenant;
-    session.id = id;
     {
       const std::lock_guard<std::mutex> lock(mu_);
-      const auto read_error = [&](int rc) {
-        return SqliteStatus(db_, rc, absl::StrCat("read the stored session ", id), path_);
-      };
-      Exec(db_, "BEGIN");
-      Statement row(db_, "SELECT spec, tunes_started FROM sessions WHERE tenant = ? AND id = ?");
-      row.Bind(1, tenant).Bind(2, id);
-      int rc = row.Step();
-      if (rc != SQLITE_ROW) {
-        Exec(db_, "ROLLBACK");
-        return read_error(rc);
-      }
-      session.spec = row.Bytes(0);
-      session.tunes_started = row.Int(1);
-      Statement states(db_,
-                       "SELECT kind, revision, digest, data FROM states WHERE tenant = ? AND "
-                       "session_id = ?");
-      states.Bind(1, tenant).Bind(2, id);
-      for (rc = states.Step(); rc == SQLITE_ROW; rc = states.Step()) {
-        StoredRecord record{states.Int(1), states.Bytes(3), static_cast<uint64_t>(states.Int(2))};
-        if (states.Int(0) == kKindInitial) {
-          session.initial = std::move(record);
-        } else {
-          session.checkpoint = std::move(record);
-        }
-      }
-      if (rc != SQLITE_DONE) {
-        Exec(db_, "ROLLBACK");
-        return read_error(rc);
-      }
-      Statement revisions(db_,
-                          "SELECT revision, digest, data FROM revisions WHERE tenant = ? AND "
-                          "session_id = ? ORDER BY revision");
-      revisions.Bind(1, tenant).Bind(2, id);
-      for (rc = revisions.Step(); rc == SQLITE_ROW; rc = revisions.Step()) {
-        session.revisions.push_back(
-            {revisions.Int(0), revisions.Bytes(2), static_cast<uint64_t>(revisions.Int(1))});
-      }
-      Exec(db_, "ROLLBACK");
-      if (rc != SQLITE_DONE) return read_error(rc);
+      ASSIGN_OR_RETURN(session, ReadSessionLocked(tenant, id));
     }
     RETURN_IF_ERROR(visit(std::move(session)));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<StoredSession> SqliteStore::LoadSession(absl::string_view tenant,
+                                                       absl::string_view id) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return ReadSessionLocked(tenant, id);
+}
+
+absl::StatusOr<StoredSession> SqliteStore::ReadSessionLocked(absl::string_view tenant,
+                                                             absl::string_view id) {
+  StoredSession session;
+  session.tenant = std::string(tenant);
+  session.id = std::string(id);
+  const auto read_error = [&](int rc) {
+    return SqliteStatus(db_, rc, absl::StrCat("read the stored session ", id), path_);
+  };
+  // One read transaction: the session's rows as of one commit.
+  Exec(db_, "BEGIN");
+  Statement row(db_, "SELECT spec, tunes_started FROM sessions WHERE tenant = ? AND id = ?");
+  row.Bind(1, tenant).Bind(2, id);
+  int rc = row.Step();
+  if (rc != SQLITE_ROW) {
+    Exec(db_, "ROLLBACK");
+    if (rc == SQLITE_DONE) {
+      return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
+    }
+    return read_error(rc);
+  }
+  session.spec = row.Bytes(0);
+  session.tunes_started = row.Int(1);
+  Statement states(db_,
+                   "SELECT kind, revision, digest, data FROM states WHERE tenant = ? AND "
+                   "session_id = ?");
+  states.Bind(1, tenant).Bind(2, id);
+  for (rc = states.Step(); rc == SQLITE_ROW; rc = states.Step()) {
+    StoredRecord record{states.Int(1), states.Bytes(3), static_cast<uint64_t>(states.Int(2))};
+    if (states.Int(0) == kKindInitial) {
+      session.initial = std::move(record);
+    } else {
+      session.checkpoint = std::move(record);
+    }
+  }
+  if (rc != SQLITE_DONE) {
+    Exec(db_, "ROLLBACK");
+    return read_error(rc);
+  }
+  Statement revisions(db_,
+                      "SELECT revision, digest, data FROM revisions WHERE tenant = ? AND "
+                      "session_id = ? ORDER BY revision");
+  revisions.Bind(1, tenant).Bind(2, id);
+  for (rc = revisions.Step(); rc == SQLITE_ROW; rc = revisions.Step()) {
+    session.revisions.push_back(
+        {revisions.Int(0), revisions.Bytes(2), static_cast<uint64_t>(revisions.Int(1))});
+  }
+  Exec(db_, "ROLLBACK");
+  if (rc != SQLITE_DONE) return read_error(rc);
+  return session;
 }
 
 }  // namespace disktune

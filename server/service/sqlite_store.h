@@ -43,6 +43,8 @@ class SqliteStore final : public DurableStore {
                                int64_t tunes_started) override;
   absl::Status DeleteSession(absl::string_view tenant, absl::string_view id) override;
   absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) override;
+  absl::StatusOr<StoredSession> LoadSession(absl::string_view tenant,
+                                            absl::string_view id) override;
 
   const std::string& path() const { return path_; }
 
@@ -50,6 +52,8 @@ class SqliteStore final : public DurableStore {
   SqliteStore(std::string path, FsyncMode fsync, sqlite3* db, int lock_fd);
   // Runs `body` in one write transaction, rolled back when it fails.
   absl::Status InTransaction(absl::string_view what, const std::function<absl::Status()>& body);
+  // One session's rows, in one read transaction; under mu_.
+  absl::StatusOr<StoredSession> ReadSessionLocked(absl::string_view tenant, absl::string_view id);
 
   const std::string path_;
   const FsyncMode fsync_;
