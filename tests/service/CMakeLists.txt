@@ -3,6 +3,7 @@ file(GLOB service_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_t
 add_executable(service_tests ${service_test_sources})
 target_link_libraries(service_tests PRIVATE disktune_service GTest::gtest GTest::gmock
                       GTest::gtest_main)
+# pg_store_test.cc starts its own PostgreSQL (initdb, pg_ctl) in a temporary folder.
 gtest_discover_tests(service_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS service)
 
 # Allocation failures forced through this binary's own operator new (a hook no other test sees).
