@@ -25,7 +25,11 @@ absl::StatusOr<std::shared_ptr<SessionEntry>> AcquireSession(SessionStore& sessi
     if (held != nullptr) sessions.Forget(tenant, id, held);
     return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" does not exist"));
   }
-  if (!epoch.ok()) return epoch.status();
+  if (!epoch.ok()) {
+    // Another replica holds it: the copy here is stale from now on; its memory goes back.
+    if (held != nullptr && absl::IsUnavailable(epoch.status())) sessions.Forget(tenant, id, held);
+    return epoch.status();
+  }
   if (held != nullptr && held->journal().lease_epoch() == *epoch) return held;
   ASSIGN_OR_RETURN(const StoredSession stored, durable.LoadSession(tenant, id));
   RecoveredSession recovered = RecoverSession(stored, RunControl());

@@ -190,7 +190,8 @@ class SessionStore {
   std::shared_ptr<SessionEntry> Replace(absl::string_view tenant, absl::string_view id,
                                         const std::shared_ptr<SessionEntry>& held,
                                         std::shared_ptr<SessionEntry> entry);
-  // Drops `held`, if still in place and not being tuned: another replica deleted the session.
+  // Drops `held`, if still in place and not being tuned: another replica holds or deleted the
+  // session.
   void Forget(absl::string_view tenant, absl::string_view id,
               const std::shared_ptr<SessionEntry>& held);
   // NOT_FOUND as Get; ABORTED while a Tune holds the session (checked under the store's lock, so

@@ -68,3 +68,19 @@ if(DISKTUNE_HAPROXY)
 else()
   message(STATUS "blackbox_proxy: no haproxy (deploy/install-deps.sh); not registered")
 endif()
+
+# The local cluster (issue 15): PostgreSQL in a temporary folder, three replicas on it, HAProxy;
+# 16 clients on 32 sessions, one replica killed with SIGKILL mid-tune and restarted.
+find_program(DISKTUNE_INITDB initdb PATHS /usr/lib/postgresql/15/bin NO_DEFAULT_PATH)
+if(DISKTUNE_HAPROXY AND DISKTUNE_INITDB)
+  add_test(NAME blackbox_cluster
+    COMMAND ${DISKTUNE_BLACKBOX_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_cluster.py
+      --server $<TARGET_FILE:disktuned>
+      --haproxy ${DISKTUNE_HAPROXY}
+      --config ${PROJECT_SOURCE_DIR}/deploy/proxy/haproxy.cfg
+      --stubs ${DISKTUNE_PYTHON_STUB_DIR})
+  set_tests_properties(blackbox_cluster PROPERTIES LABELS blackbox TIMEOUT 180)
+else()
+  message(STATUS "blackbox_cluster: no haproxy or PostgreSQL 15 (deploy/install-deps.sh); "
+                 "not registered")
+endif()
