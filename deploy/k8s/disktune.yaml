@@ -10,8 +10,8 @@
 #   kubectl -n disktune create secret generic disktune-tokens --from-file=tokens=./tokens
 #   clients: disktune --server disktune.disktune.svc:50051 ... (the proxy's Service)
 #
-# Why a StatefulSet and not a Deployment. Sessions live in a replica's memory until the shared
-# PostgreSQL store lands (issue 15 item 1), so a replica is not interchangeable with another:
+# Why a StatefulSet and not a Deployment. With the embedded store deployed here, sessions live in
+# a replica's memory and volume, so a replica is not interchangeable with another:
 #  - the proxy hashes sessions over named servers (r0 = disktune-0, r1 = disktune-1): a
 #    StatefulSet's pods keep their names (and DNS names, through the headless Service) across
 #    restarts, so the ring stays the same and a restarted pod gets its own share back; a
@@ -25,9 +25,9 @@
 # With the shared store, sessions survive any replica; then RollingUpdate (maxUnavailable 1)
 # becomes safe and the StatefulSet may stay for the stable ring.
 #
-# PostgreSQL: not deployed here (the shared store is not in the server yet). Use a managed one
-# (Cloud SQL, RDS, Azure Database) or an operator (CloudNativePG) rather than a hand-made
-# StatefulSet, give its URL to --store through a Secret, and add an egress rule for its address
+# PostgreSQL: not deployed here. The server has the shared store (--store postgresql://..., README
+# "Shared store: replicas on PostgreSQL"); to use it, take a managed database (Cloud SQL, RDS,
+# Azure Database) or an operator (CloudNativePG) rather than a hand-made StatefulSet, give its URL to --store through a Secret, and add an egress rule for its address
 # and port 5432 to the disktune NetworkPolicy below (today it allows no egress at all).
 apiVersion: v1
 kind: Namespace
