@@ -27,8 +27,9 @@
 #
 # PostgreSQL: not deployed here. The server has the shared store (--store postgresql://..., README
 # "Shared store: replicas on PostgreSQL"); to use it, take a managed database (Cloud SQL, RDS,
-# Azure Database) or an operator (CloudNativePG) rather than a hand-made StatefulSet, give its URL to --store through a Secret, and add an egress rule for its address
-# and port 5432 to the disktune NetworkPolicy below (today it allows no egress at all).
+# Azure Database) or an operator (CloudNativePG) rather than a hand-made StatefulSet, give its
+# URL to --store through a Secret, and add an egress rule for its address and port 5432 to the
+# disktune NetworkPolicy below (today it allows no egress at all).
 apiVersion: v1
 kind: Namespace
 metadata:
