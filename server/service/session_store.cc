@@ -283,9 +283,10 @@ std::shared_ptr<SessionEntry> SessionStore::Replace(absl::string_view tenant, ab
                                                     const std::shared_ptr<SessionEntry>& held,
                                                     std::shared_ptr<SessionEntry> entry) {
   const std::lock_guard<std::mutex> lock(mu_);
-  std::shared_ptr<SessionEntry>& slot = sessions_[Key(tenant, id)];
-  if (slot == held) slot = std::move(entry);
-  return slot;
+  // Absent (also when `held` was deleted meanwhile: the next call's lease finds that out): put in.
+  const auto [it, absent] = sessions_.try_emplace(Key(tenant, id), nullptr);
+  if (absent || it->second == held) it->second = std::move(entry);
+  return it->second;
 }
 
 void SessionStore::Forget(absl::string_view tenant, absl::string_view id,

@@ -154,17 +154,6 @@ TEST(SqliteStoreTest, ForeignAndGarbageFilesAreClearErrors) {
   EXPECT_THAT(std::string(file.status().message()), HasSubstr("not a folder"));
 }
 
-std::vector<double> PointsOf(TestServer& server, const std::string& name, int64_t* revision) {
-  std::vector<v1::PointsChunk> chunks;
-  EXPECT_TRUE(server.Points(name, &chunks).ok());
-  std::vector<double> xyr;
-  for (const v1::PointsChunk& chunk : chunks) {
-    *revision = chunk.revision();
-    xyr.insert(xyr.end(), chunk.xyr().begin(), chunk.xyr().end());
-  }
-  return xyr;
-}
-
 std::unique_ptr<DurableStore> OpenStore(const TempDir& dir) {
   auto store = SqliteStore::Open(dir.path(), FsyncMode::kNormal);
   EXPECT_TRUE(store.ok()) << store.status();

@@ -22,7 +22,12 @@
 #include <thread>
 #include <vector>
 
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
+#include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/service/session_journal.h"
 #include "server/service/sqlite_store.h"
+#include "server/service/stored_records.h"
 #include "tests/service/test_server.h"
 
 namespace disktune {
@@ -364,18 +369,42 @@ TEST(PgStoreTest, LeaseIsTakenOverAfterExpiryAndTheStaleWriteIsFenced) {
   EXPECT_EQ(a->AcquireLease("t", "s").status().code(), absl::StatusCode::kNotFound);
 }
 
-// ---- Two services (replicas) on one database ----
+// The journal of a replica whose lease was taken over (it stalled past the expiry) stops: its
+// next slice is refused and undone, so the packing it serves stays the last one it stored.
+TEST(PgStoreTest, AJournalWhoseLeaseWasTakenOverStopsAndUndoesItsSlice) {
+  SKIP_WITHOUT_POSTGRES();
+  const std::string url = TestPostgres::Get().NewDatabase();
+  std::unique_ptr<PgStore> a = OpenPg(url, 0.5, "replica-a");
+  std::unique_ptr<PgStore> b = OpenPg(url, 0.5, "replica-b");
+  ASSERT_NE(a, nullptr);
+  ASSERT_NE(b, nullptr);
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  Packing packing =
+      *SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(0.1)->BindTo(domain), 7);
+  SessionJournal journal;
+  ASSERT_TRUE(journal.Create(*a, "", "s", "spec", packing).ok());
+  EXPECT_GT(journal.lease_epoch(), 0);
+  packing.StartTrackingChanges();
+  packing.Remove(2);
+  ASSERT_TRUE(journal.Commit(*a, "", "s", packing, 2, true).ok());
+  const uint64_t stored = PackingDigest(packing);
 
-std::vector<double> PointsOf(TestServer& server, const std::string& name, int64_t* revision) {
-  std::vector<v1::PointsChunk> chunks;
-  EXPECT_TRUE(server.Points(name, &chunks).ok());
-  std::vector<double> xyr;
-  for (const v1::PointsChunk& chunk : chunks) {
-    *revision = chunk.revision();
-    xyr.insert(xyr.end(), chunk.xyr().begin(), chunk.xyr().end());
-  }
-  return xyr;
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  ASSERT_TRUE(b->AcquireLease("", "s").ok());
+  packing.Move(1, {0.5, 0.5});
+  const absl::StatusOr<bool> refused = journal.Commit(*a, "", "s", packing, 3, true);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kAborted) << refused.status();
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("stays at revision 2"));
+  EXPECT_EQ(PackingDigest(packing), stored);  // the slice is undone
+  // A slice that changed nothing finds the lease gone too.
+  EXPECT_FALSE(journal.Commit(*a, "", "s", packing, 3, false).ok());
+  const absl::StatusOr<StoredSession> session = b->LoadSession("", "s");
+  ASSERT_TRUE(session.ok()) << session.status();
+  ASSERT_EQ(session->revisions.size(), 1u);
+  EXPECT_EQ(session->revisions[0].digest, stored);
 }
+
+// ---- Two services (replicas) on one database ----
 
 TEST(PgStoreTest, ASessionMovesToAnotherReplicaBitForBitOnceTheLeaseExpires) {
   SKIP_WITHOUT_POSTGRES();

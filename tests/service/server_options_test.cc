@@ -37,6 +37,9 @@ TEST(ServerOptionsTest, EachBadFieldIsNamed) {
       {[](ServerOptions& o) { o.max_sessions = 0; }, "max_sessions"},
       {[](ServerOptions& o) { o.max_memory_bytes = kMinMaxMemoryBytes - 1; }, "max_memory_bytes"},
       {[](ServerOptions& o) { o.max_message_bytes = 1 << 20; }, "max_message_bytes"},
+      {[](ServerOptions& o) { o.store = "mysql://db/x"; }, "store must be a postgresql:// URL"},
+      {[](ServerOptions& o) { o.lease_seconds = 0.1; }, "lease_seconds"},
+      {[](ServerOptions& o) { o.tune_threads = -1; }, "tune_threads"},
   };
   for (const Case& c : cases) {
     ServerOptions options;

@@ -142,6 +142,19 @@ inline v1::CreateSessionRequest WktRequest(const std::string& wkt, double radius
   return request;
 }
 
+// The points StreamPoints sends for `name` (x, y, r, ...), and the revision they are of.
+inline std::vector<double> PointsOf(TestServer& server, const std::string& name,
+                                    int64_t* revision) {
+  std::vector<v1::PointsChunk> chunks;
+  EXPECT_TRUE(server.Points(name, &chunks).ok());
+  std::vector<double> xyr;
+  for (const v1::PointsChunk& chunk : chunks) {
+    *revision = chunk.revision();
+    xyr.insert(xyr.end(), chunk.xyr().begin(), chunk.xyr().end());
+  }
+  return xyr;
+}
+
 #define EXPECT_STATUS(status, code, substring)                        \
   do {                                                                \
     const grpc::Status s_ = (status);                                 \

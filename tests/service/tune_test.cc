@@ -510,3 +510,41 @@ TEST(TuneTest, TiledSessionsGiveTheSamePointsWithReadsMeanwhile) {
 
 }  // namespace
 }  // namespace disktune
+
+namespace disktune {
+namespace {
+
+// --tune-threads 1: a second Tune waits for the first's turn (doing nothing to its session
+// meanwhile), gives up at its deadline, and runs once the turn is free.
+TEST(TuneTest, TuneThreadsLetOneTuneRunAtATime) {
+  ServerOptions options = TestServer::DefaultOptions();
+  options.tune_threads = 1;
+  TestServer server(options);
+  v1::Session first, second;
+  ASSERT_TRUE(server.Create(TorusRequest(1, 0.005, "first", 1), &first).ok());
+  ASSERT_TRUE(server.Create(TorusRequest(1, 0.005, "second", 2), &second).ok());
+  v1::TuneRequest long_tune = TuneRequestFor(first.name(), 0.85);
+  long_tune.set_max_seconds(1.5);
+  grpc::Status first_status;
+  std::thread running([&] {
+    std::vector<v1::TuneProgress> messages;
+    first_status = server.Tune(long_tune, &messages);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::vector<v1::TuneProgress> messages;
+  const grpc::Status waited =
+      server.Tune(TuneRequestFor(second.name(), 0.6), &messages, std::chrono::milliseconds(400));
+  EXPECT_EQ(waited.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << waited.error_message();
+  v1::Session untouched;
+  ASSERT_TRUE(server.Get(second.name(), &untouched).ok());
+  EXPECT_EQ(untouched.revision(), second.revision());
+  running.join();
+  EXPECT_TRUE(first_status.ok()) << first_status.error_message();
+  messages.clear();
+  ASSERT_TRUE(server.Tune(TuneRequestFor(second.name(), 0.6), &messages).ok());
+  EXPECT_GT(messages.back().revision(), second.revision());
+  EXPECT_TRUE(messages.back().stats().conflict_free() && messages.back().stats().maximal());
+}
+
+}  // namespace
+}  // namespace disktune
