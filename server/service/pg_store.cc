@@ -364,42 +364,42 @@ absl::StatusOr<StoredSession> PgStore::LoadSession(absl::string_view tenant, abs
   StoredSession session;
   session.tenant = std::string(tenant);
   session.id = std::string(id);
-  RETURN_IF_ERROR(InTransaction(
-      absl::StrCat("read the stored session ", id), [&](Transaction& txn) -> absl::Status {
-        // One snapshot for the session's rows.
-        txn.work.exec("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ READ ONLY");
-        const pqxx::result row = txn.work.exec_params(
-            "SELECT spec, tunes_started FROM disktune_sessions "
-            "WHERE tenant = $1 AND id = $2",
-            session.tenant, session.id);
-        if (row.empty()) {
-          return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
-        }
-        session.spec = BytesOf(row[0][0]);
-        session.tunes_started = row[0][1].as<int64_t>();
-        for (const auto& state :
-             txn.work.exec_params("SELECT kind, revision, digest, data FROM "
-                                  "disktune_states WHERE tenant = $1 AND session_id = $2",
-                                  session.tenant, session.id)) {
-          StoredRecord record{state[1].as<int64_t>(), BytesOf(state[3]),
-                              static_cast<uint64_t>(state[2].as<int64_t>())};
-          if (state[0].as<int>() == kKindInitial) {
-            session.initial = std::move(record);
-          } else {
-            session.checkpoint = std::move(record);
-          }
-        }
-        for (const auto& revision :
-             txn.work.exec_params("SELECT revision, digest, data FROM disktune_revisions "
-                                  "WHERE tenant = $1 AND session_id = $2 ORDER BY "
-                                  "revision",
-                                  session.tenant, session.id)) {
-          session.revisions.push_back({revision[0].as<int64_t>(), BytesOf(revision[2]),
-                                       static_cast<uint64_t>(revision[1].as<int64_t>())});
-        }
-        return absl::OkStatus();
-      }));
+  RETURN_IF_ERROR(InTransaction(absl::StrCat("read the stored session ", id),
+                                [&](Transaction& txn) { return ReadSession(txn, session); }));
   return session;
+}
+
+absl::Status PgStore::ReadSession(Transaction& txn, StoredSession& session) {
+  // One snapshot for the session's rows.
+  txn.work.exec("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ READ ONLY");
+  const pqxx::result row = txn.work.exec_params(
+      "SELECT spec, tunes_started FROM disktune_sessions WHERE tenant = $1 AND id = $2",
+      session.tenant, session.id);
+  if (row.empty()) {
+    return absl::NotFoundError(absl::StrCat("session \"sessions/", session.id, "\" is not stored"));
+  }
+  session.spec = BytesOf(row[0][0]);
+  session.tunes_started = row[0][1].as<int64_t>();
+  for (const auto& state :
+       txn.work.exec_params("SELECT kind, revision, digest, data FROM disktune_states "
+                            "WHERE tenant = $1 AND session_id = $2",
+                            session.tenant, session.id)) {
+    StoredRecord record{state[1].as<int64_t>(), BytesOf(state[3]),
+                        static_cast<uint64_t>(state[2].as<int64_t>())};
+    if (state[0].as<int>() == kKindInitial) {
+      session.initial = std::move(record);
+    } else {
+      session.checkpoint = std::move(record);
+    }
+  }
+  for (const auto& revision :
+       txn.work.exec_params("SELECT revision, digest, data FROM disktune_revisions "
+                            "WHERE tenant = $1 AND session_id = $2 ORDER BY revision",
+                            session.tenant, session.id)) {
+    session.revisions.push_back({revision[0].as<int64_t>(), BytesOf(revision[2]),
+                                 static_cast<uint64_t>(revision[1].as<int64_t>())});
+  }
+  return absl::OkStatus();
 }
 
 absl::Status PgStore::ForEachSession(const std::function<absl::Status(StoredSession)>& visit) {

@@ -87,6 +87,8 @@ class PgStore final : public DurableStore {
   absl::Status Fence(Transaction& txn, absl::string_view tenant, absl::string_view id,
                      int64_t epoch, absl::string_view what);
   int64_t HeldEpochLocked(absl::string_view tenant, absl::string_view id) const;
+  // The rows of session.(tenant, id) into `session`, in one snapshot; NOT_FOUND when none.
+  absl::Status ReadSession(Transaction& txn, StoredSession& session);
 
   const std::string url_;
   const std::string described_url_;  // without the password

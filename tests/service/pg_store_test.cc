@@ -301,13 +301,24 @@ TEST(PgStoreTest, UnreachableAndReadOnlyDatabasesAreUnavailable) {
   EXPECT_THAT(std::string(read_only.status().message()), HasSubstr("cannot be written"));
 }
 
+// Two store objects on one fresh database, standing for two replicas.
+struct TwoReplicas {
+  explicit TwoReplicas(double lease_seconds)
+      : url(TestPostgres::Get().NewDatabase()),
+        a(OpenPg(url, lease_seconds, "replica-a")),
+        b(OpenPg(url, lease_seconds, "replica-b")) {}
+  bool ok() const { return a != nullptr && b != nullptr; }
+  const std::string url;
+  const std::unique_ptr<PgStore> a;
+  const std::unique_ptr<PgStore> b;
+};
+
 TEST(PgStoreTest, SecondReplicaCannotWriteWhileTheFirstHoldsTheLease) {
   SKIP_WITHOUT_POSTGRES();
-  const std::string url = TestPostgres::Get().NewDatabase();
-  std::unique_ptr<PgStore> a = OpenPg(url, 10, "replica-a");
-  std::unique_ptr<PgStore> b = OpenPg(url, 10, "replica-b");
-  ASSERT_NE(a, nullptr);
-  ASSERT_NE(b, nullptr);
+  const TwoReplicas replicas(10);
+  ASSERT_TRUE(replicas.ok());
+  const std::unique_ptr<PgStore>& a = replicas.a;
+  const std::unique_ptr<PgStore>& b = replicas.b;
   ASSERT_TRUE(a->CreateSession({"", "s", "spec", 0, {1, "initial", 11}, std::nullopt, {}}).ok());
   const absl::StatusOr<int64_t> held = a->AcquireLease("", "s");
   ASSERT_TRUE(held.ok()) << held.status();
@@ -333,11 +344,10 @@ TEST(PgStoreTest, SecondReplicaCannotWriteWhileTheFirstHoldsTheLease) {
 
 TEST(PgStoreTest, LeaseIsTakenOverAfterExpiryAndTheStaleWriteIsFenced) {
   SKIP_WITHOUT_POSTGRES();
-  const std::string url = TestPostgres::Get().NewDatabase();
-  std::unique_ptr<PgStore> a = OpenPg(url, 0.5, "replica-a");
-  std::unique_ptr<PgStore> b = OpenPg(url, 0.5, "replica-b");
-  ASSERT_NE(a, nullptr);
-  ASSERT_NE(b, nullptr);
+  const TwoReplicas replicas(0.5);
+  ASSERT_TRUE(replicas.ok());
+  const std::unique_ptr<PgStore>& a = replicas.a;
+  const std::unique_ptr<PgStore>& b = replicas.b;
   ASSERT_TRUE(a->CreateSession({"t", "s", "spec", 0, {1, "initial", 11}, std::nullopt, {}}).ok());
   const int64_t first = *a->AcquireLease("t", "s");
   ASSERT_TRUE(a->AppendRevision("t", "s", {2, "a2", 12, first}).ok());
@@ -373,11 +383,10 @@ TEST(PgStoreTest, LeaseIsTakenOverAfterExpiryAndTheStaleWriteIsFenced) {
 // next slice is refused and undone, so the packing it serves stays the last one it stored.
 TEST(PgStoreTest, AJournalWhoseLeaseWasTakenOverStopsAndUndoesItsSlice) {
   SKIP_WITHOUT_POSTGRES();
-  const std::string url = TestPostgres::Get().NewDatabase();
-  std::unique_ptr<PgStore> a = OpenPg(url, 0.5, "replica-a");
-  std::unique_ptr<PgStore> b = OpenPg(url, 0.5, "replica-b");
-  ASSERT_NE(a, nullptr);
-  ASSERT_NE(b, nullptr);
+  const TwoReplicas replicas(0.5);
+  ASSERT_TRUE(replicas.ok());
+  const std::unique_ptr<PgStore>& a = replicas.a;
+  const std::unique_ptr<PgStore>& b = replicas.b;
   const Domain domain = *Domain::PeriodicSquare(1.0);
   Packing packing =
       *SampleMaximalPoissonDisks(domain, *SizingFunction::Uniform(0.1)->BindTo(domain), 7);
