@@ -86,6 +86,10 @@ class DurableStore {
   // (only one session's records are held at once). A damaged session is still visited, with what
   // could be read; a visit's non-OK status stops the walk and is returned.
   virtual absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) = 0;
+  // Lets go of every lease this process holds, at its end (every call finished), so that other
+  // replicas take its sessions at once rather than after the expiry. Nothing for stores that are
+  // not shared.
+  virtual absl::Status ReleaseLeases() { return absl::OkStatus(); }
   // The tenant's session `id` as stored (one consistent read); NOT_FOUND when it is not.
   virtual absl::StatusOr<StoredSession> LoadSession(absl::string_view tenant,
                                                     absl::string_view id) = 0;

@@ -285,6 +285,11 @@ int main(int argc, char** argv) {
     }
   }
   drain.join();
+  // No call is left: with a shared store, the other replicas may take this one's sessions now.
+  if (const absl::Status released = service.ReleaseSessions(); !released.ok()) {
+    std::cerr << "disktuned: " << released.message()
+              << " (other replicas take its sessions when the leases expire)\n";
+  }
   std::cout << "disktuned: drained, exiting" << std::endl;
   // Every call is finished and every revision is already stored (or the sessions live in memory
   // only), so there is nothing left to save. Skip the destructors: grpc_shutdown in gRPC 1.51 joins

@@ -55,6 +55,9 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   // count against their tenant's quotas (they may leave it over them: creates are then refused).
   // Non-OK when the store cannot be read.
   absl::Status RestoreSessions(std::ostream& log);
+  // Once the server has stopped (no call left): lets other replicas of a shared store take this
+  // one's sessions at once (DurableStore::ReleaseLeases).
+  absl::Status ReleaseSessions() { return durable_->ReleaseLeases(); }
   const DurableStore& durable_store() const { return *durable_; }
 
   grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,

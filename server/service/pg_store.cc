@@ -402,6 +402,15 @@ absl::Status PgStore::ReadSession(Transaction& txn, StoredSession& session) {
   return absl::OkStatus();
 }
 
+absl::Status PgStore::ReleaseLeases() {
+  return InTransaction("release this replica's leases", [&](Transaction& txn) {
+    txn.work.exec_params(
+        "UPDATE disktune_leases SET expires_at = clock_timestamp() WHERE owner = $1", owner_);
+    held_.clear();
+    return absl::OkStatus();
+  });
+}
+
 absl::Status PgStore::ForEachSession(const std::function<absl::Status(StoredSession)>& visit) {
   std::vector<Key> keys;
   RETURN_IF_ERROR(InTransaction("list the stored sessions", [&](Transaction& txn) {

@@ -65,6 +65,8 @@ class PgStore final : public DurableStore {
   absl::Status ForEachSession(const std::function<absl::Status(StoredSession)>& visit) override;
   absl::StatusOr<StoredSession> LoadSession(absl::string_view tenant,
                                             absl::string_view id) override;
+  // Expires this replica's leases now; they keep its name, so the next holder gets a new epoch.
+  absl::Status ReleaseLeases() override;
 
   const std::string& owner() const { return owner_; }
 

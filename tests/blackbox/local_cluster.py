@@ -85,7 +85,10 @@ class Replica:
                 time.sleep(0.2)
 
     def stop(self):
-        return self.server.stop()
+        """SIGTERM, once; its exit status (again: the first one)."""
+        if not hasattr(self, "exit_code"):
+            self.exit_code = self.server.stop()
+        return self.exit_code
 
 
 def owner_pid(owner):

@@ -198,6 +198,25 @@ class ClusterTest(bb.ServiceTestCase):
             self.assertVerified(stored, s.name)
         channel.close()
 
+        # A replica stopped cleanly (SIGTERM) lets go of its leases: another serves its sessions
+        # at once, not after the expiry.
+        owners = pg.lease_owners()
+        stopping = max(replicas, key=lambda r: sum(
+            1 for o in owners.values() if local_cluster.owner_pid(o) == r.pid))
+        handed = [s for s in sessions
+                  if local_cluster.owner_pid(owners.get(s.id, "")) == stopping.pid]
+        self.assertEqual(stopping.stop(), 0, "a replica did not drain and exit 0")
+        other = next(r for r in replicas if r is not stopping)
+        t0 = time.monotonic()
+        for s in handed:
+            got = other.server.stub.GetSession(bb.svc.GetSessionRequest(name=s.name),
+                                               timeout=bb.LONG)
+            self.assertVerified(got.stats, s.name)
+            self.assertGreaterEqual(got.revision, s.acked, f"{s.name}: acknowledged revision lost")
+        print(f"after a clean stop: its {len(handed)} sessions served by another replica at once "
+              f"({time.monotonic() - t0:.2f} s for all, leases of {LEASE_SECONDS} s)",
+              file=sys.stderr)
+
         moved = [s for s in victim_sessions
                  if local_cluster.owner_pid(owners_down.get(s.id, "")) not in (None, dead_pid)]
         # From the kill to the end of the first call after it that worked (0: no call failed).

@@ -375,8 +375,14 @@ TEST(PgStoreTest, LeaseIsTakenOverAfterExpiryAndTheStaleWriteIsFenced) {
   // Expired with nobody taking it: the holder renews in the same epoch (nothing changed hands).
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   EXPECT_EQ(*b->AcquireLease("t", "s"), *second);
-  ASSERT_TRUE(b->DeleteSession("t", "s").ok());
-  EXPECT_EQ(a->AcquireLease("t", "s").status().code(), absl::StatusCode::kNotFound);
+  // A replica that stops lets go: the other takes the session at once, in a new epoch.
+  ASSERT_TRUE(b->ReleaseLeases().ok());
+  const absl::StatusOr<int64_t> third = a->AcquireLease("t", "s");
+  ASSERT_TRUE(third.ok()) << third.status();
+  EXPECT_NE(*third, *second);
+  EXPECT_EQ(b->AppendRevision("t", "s", {4, "b4", 14, *second}).code(), absl::StatusCode::kAborted);
+  ASSERT_TRUE(a->DeleteSession("t", "s").ok());
+  EXPECT_EQ(b->AcquireLease("t", "s").status().code(), absl::StatusCode::kNotFound);
 }
 
 // The journal of a replica whose lease was taken over (it stalled past the expiry) stops: its
