@@ -279,6 +279,23 @@ absl::Status SessionStore::Restore(absl::string_view tenant, absl::string_view i
   return absl::OkStatus();
 }
 
+std::shared_ptr<SessionEntry> SessionStore::Replace(absl::string_view tenant, absl::string_view id,
+                                                    const std::shared_ptr<SessionEntry>& held,
+                                                    std::shared_ptr<SessionEntry> entry) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  // Absent (also when `held` was deleted meanwhile: the next call's lease finds that out): put in.
+  const auto [it, absent] = sessions_.try_emplace(Key(tenant, id), nullptr);
+  if (absent || it->second == held) it->second = std::move(entry);
+  return it->second;
+}
+
+void SessionStore::Forget(absl::string_view tenant, absl::string_view id,
+                          const std::shared_ptr<SessionEntry>& held) {
+  const std::lock_guard<std::mutex> lock(mu_);
+  const auto it = sessions_.find(Key(tenant, id));
+  if (it != sessions_.end() && it->second == held && !held->tuning()) sessions_.erase(it);
+}
+
 absl::Status SessionStore::Erase(absl::string_view tenant, absl::string_view id,
                                  const std::function<absl::Status()>& before) {
   const std::lock_guard<std::mutex> lock(mu_);
