@@ -60,6 +60,8 @@ class Xoshiro256PlusPlus {
     s_[3] = Rotl(s_[3], 45);
     return result;
   }
+  // Uniform in [0, 1) with 53 random bits.
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   // Uniform in [0, n) (Lemire's multiply-shift; the bias is below 2^-32 for n below 2^32).
   size_t Index(size_t n) {
     return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
