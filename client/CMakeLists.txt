@@ -8,7 +8,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(disktune_mesh_export STATIC mesh_export.cc)
 target_include_directories(disktune_mesh_export PUBLIC ${PROJECT_SOURCE_DIR})
-# The fibre RVE exports (Gmsh geometry, the gmsh command, MSH reading, Abaqus writing).
+# Surface domains read from OFF, OBJ and PLY (the engine's caps through its header alone).
+add_library(disktune_mesh_reader STATIC mesh_reader.cc)
+target_include_directories(disktune_mesh_reader PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(disktune_mesh_reader PUBLIC absl::status absl::statusor absl::strings)
 add_library(disktune_render STATIC render.cc)
 target_include_directories(disktune_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune_render PUBLIC disktune_wkt disktune_geometry PkgConfig::CAIRO)
@@ -52,7 +55,7 @@ add_executable(disktune
 )
 target_include_directories(disktune PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(disktune PRIVATE disktune_client_core disktune_mesh_export disktune_render
-                      disktune_fibre_export)
+                      disktune_fibre_export disktune_mesh_reader)
 
 # The Python workflow: stubs by grpc_tools and the RVE example (ctest).
 add_subdirectory(python)

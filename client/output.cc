@@ -35,9 +35,12 @@ void PrintStats(const v1::PackingStats& s) {
                  ? Format("yes (min distance ratio %.9g >= 1)", s.min_distance_ratio())
                  : Format("NO: %lld conflicting pairs (min distance ratio %.9g < 1)",
                           static_cast<long long>(s.conflict_count()), s.min_distance_ratio()));
-  PrintField("maximal",
-             Format("%s (max gap ratio %.9g %s 1, at %.9g, %.9g)", s.maximal() ? "yes" : "NO",
-                    s.max_gap_ratio(), s.maximal() ? "<=" : ">", s.max_gap_x(), s.max_gap_y()));
+  // Surface sessions place the gap in 3D (max_gap_z, 0 on planar ones).
+  const std::string at =
+      s.max_gap_z() != 0 ? Format("%.9g, %.9g, %.9g", s.max_gap_x(), s.max_gap_y(), s.max_gap_z())
+                         : Format("%.9g, %.9g", s.max_gap_x(), s.max_gap_y());
+  PrintField("maximal", Format("%s (max gap ratio %.9g %s 1, at %s)", s.maximal() ? "yes" : "NO",
+                               s.max_gap_ratio(), s.maximal() ? "<=" : ">", at.c_str()));
   PrintField("revision", std::to_string(s.revision()));
   PrintField("verified in", Format("%.3f s", s.verify_seconds()));
 }
@@ -48,6 +51,10 @@ std::string DomainSummary(const v1::Domain& d) {
       return Format("torus, side %.9g", d.periodic_square().side());
     case v1::Domain::kPolygon:
       return Format("polygon (%zu bytes of WKT)", d.polygon().wkt().size());
+    case v1::Domain::kSurfaceMesh:
+      return Format("surface (%d vertices, %d triangles)",
+                    d.surface_mesh().vertex_coordinates_size() / 3,
+                    d.surface_mesh().triangle_indices_size() / 3);
     default:
       return "(none)";
   }

@@ -8,7 +8,8 @@ namespace v1 = disktune::v1;
 
 bool PointsStreamCheck::Accept(const v1::PointsChunk& chunk) {
   if (chunk.offset() != disks_ || (total_ >= 0 && chunk.total() != total_) ||
-      (revision_ >= 0 && chunk.revision() != revision_) || chunk.xyr_size() % 3 != 0) {
+      (revision_ >= 0 && chunk.revision() != revision_) || chunk.xyr_size() % 3 != 0 ||
+      (chunk.z_size() != 0 && 3 * chunk.z_size() != chunk.xyr_size())) {
     return false;
   }
   total_ = chunk.total();

@@ -18,7 +18,8 @@ namespace disktune::cli {
 class PointsStreamCheck {
  public:
   // False when `chunk` does not continue the stream: its offset is not the count of disks so far,
-  // its total or revision differs from an earlier chunk's, or it holds part of a disk.
+  // its total or revision differs from an earlier chunk's, or it holds part of a disk (a z list,
+  // which surface sessions send, of another length than the disks).
   bool Accept(const disktune::v1::PointsChunk& chunk);
 
   // After the last chunk: false when the disks received are not the total announced.

@@ -23,6 +23,7 @@ case "$mode" in
       gmsh libgmsh-dev
       prometheus-cpp-dev haproxy
       postgresql libpq-dev libpqxx-dev
+      libcgal-demo  # its data.tar.gz holds the surface test meshes (issue 13), read at test time
     )
     ;;
   runtime)

@@ -7,6 +7,7 @@
 
 #include "client/args.h"
 #include "client/commands/commands.h"
+#include "client/mesh_reader.h"
 #include "client/output.h"
 #include "client/sizing_spec.h"
 #include "client/spinner.h"
@@ -42,6 +43,9 @@ class CreateCommand final : public Command {
     c->add_option("--domain-wkt", wkt_file_,
                   "polygon domain: a file holding WKT POLYGON or "
                   "MULTIPOLYGON (outer ring, then holes)");
+    c->add_option("--domain-mesh", mesh_file_,
+                  "surface domain: a triangle mesh in OFF, OBJ or PLY (ASCII or binary "
+                  "little-endian), by its extension; polygons are split into triangles");
     c->add_option("--radius", radius_text_, "uniform sizing: the disk radius R");
     c->add_option("--sizing", sizing_spec_,
                   "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | "
@@ -51,6 +55,7 @@ class CreateCommand final : public Command {
               "Examples:\n"
               "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
+              "  disktune create --domain-mesh bunny.off --radius 0.002\n"
               "  disktune create --domain torus --side 1 --fibre-radius 0.0125 --min-gap 0.000625\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
               "  disktune create --domain torus --side 1 --sizing "
@@ -112,10 +117,20 @@ class CreateCommand final : public Command {
 
  private:
   void SetDomain(v1::Domain* domain) const {
-    if (!wkt_file_.empty() && !domain_kind_.empty()) {
-      throw UsageError{"give either --domain torus --side L or --domain-wkt FILE, not both"};
+    if ((wkt_file_.empty() ? 0 : 1) + (domain_kind_.empty() ? 0 : 1) +
+            (mesh_file_.empty() ? 0 : 1) >
+        1) {
+      throw UsageError{
+          "give one domain: --domain torus --side L, --domain-wkt FILE or --domain-mesh FILE"};
     }
-    if (!wkt_file_.empty()) {
+    if (!mesh_file_.empty()) {
+      absl::StatusOr<MeshData> mesh = ReadMeshFile(mesh_file_);
+      if (!mesh.ok()) throw UsageError{std::string(mesh.status().message())};
+      v1::SurfaceMesh* surface = domain->mutable_surface_mesh();
+      surface->mutable_vertex_coordinates()->Add(mesh->coordinates.begin(),
+                                                 mesh->coordinates.end());
+      surface->mutable_triangle_indices()->Add(mesh->indices.begin(), mesh->indices.end());
+    } else if (!wkt_file_.empty()) {
       std::string wkt = ReadFile(wkt_file_);
       if (!IsUtf8(wkt)) throw UsageError{"the WKT file \"" + wkt_file_ + "\" is not UTF-8 text"};
       domain->mutable_polygon()->set_wkt(std::move(wkt));
@@ -123,11 +138,12 @@ class CreateCommand final : public Command {
       if (side_text_.empty()) throw UsageError{"--domain torus needs --side L"};
       domain->mutable_periodic_square()->set_side(ParseDouble(side_text_, "--side"));
     } else {
-      throw UsageError{"give a domain: --domain torus --side L, or --domain-wkt FILE"};
+      throw UsageError{
+          "give a domain: --domain torus --side L, --domain-wkt FILE or --domain-mesh FILE"};
     }
   }
 
-  std::string domain_kind_, side_text_, wkt_file_, radius_text_, sizing_spec_, id_;
+  std::string domain_kind_, side_text_, wkt_file_, mesh_file_, radius_text_, sizing_spec_, id_;
   std::string fibre_radius_text_, min_gap_text_;
   std::optional<uint64_t> seed_;
   bool conform_boundary_ = false;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "client/commands/commands.h"
 #include "client/csv_writer.h"
@@ -47,26 +48,45 @@ class OutputFile {
 class PointsCommand final : public Command {
  public:
   explicit PointsCommand(CLI::App* app)
-      : Command(app->add_subcommand("points", "write a session's disks as CSV x,y,radius")) {
+      : Command(app->add_subcommand(
+            "points", "write a session's disks as CSV x,y,radius (x,y,z,radius on surfaces)")) {
     AddNameArgument(subcommand(), &name_);
     subcommand()->add_option("--out", out_path_, "CSV file, or - for stdout")->required();
   }
 
   int Run(Client& client, const GlobalOptions&) override {
     OutputFile out(out_path_);
-    CsvWriter csv("x,y,radius");
-    bool written = csv.FlushTo(out.get());
+    // The header waits for the first chunk: surface sessions' chunks carry z as well.
+    std::optional<CsvWriter> csv;
+    bool written = true;
     int64_t disks = 0;
     grpc::Status status;
+    std::vector<double> rows;
     {
       // Not with --out -: the spinner would land among the CSV lines on a terminal.
       const std::optional<Spinner> spinner =
           out.is_stdout() ? std::nullopt : std::make_optional<Spinner>("streaming points");
       status = StreamPoints(client, SessionName(name_), [&](const v1::PointsChunk& chunk) {
-        csv.AppendRows(std::span<const double>(chunk.xyr().data(), chunk.xyr_size()), 3);
-        written = csv.FlushTo(out.get()) && written;
-        disks += chunk.xyr_size() / 3;
+        const bool surface = chunk.z_size() > 0;
+        if (!csv) csv.emplace(surface ? "x,y,z,radius" : "x,y,radius");
+        const int n = chunk.xyr_size() / 3;
+        if (surface) {
+          rows.clear();
+          for (int i = 0; i < n; ++i) {
+            rows.insert(rows.end(),
+                        {chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i), chunk.xyr(3 * i + 2)});
+          }
+          csv->AppendRows(rows, 4);
+        } else {
+          csv->AppendRows(std::span<const double>(chunk.xyr().data(), chunk.xyr_size()), 3);
+        }
+        written = csv->FlushTo(out.get()) && written;
+        disks += n;
       });
+    }
+    if (!csv) {
+      csv.emplace("x,y,radius");
+      written = csv->FlushTo(out.get()) && written;
     }
     written = out.Close() && written;
     if (!status.ok()) return client.Fail(status);

@@ -214,11 +214,92 @@ absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_vie
       if (!domain.ok()) return Prefixed(domain.status(), field);
       return domain;
     }
+    case v1::Domain::kSurfaceMesh: {
+      const std::string field = absl::StrCat(path, ".surface_mesh");
+      if (absl::Status s = SurfaceMeshFromProto(proto.surface_mesh(), field).status(); !s.ok()) {
+        return s;
+      }
+      return absl::UnimplementedError(
+          absl::StrCat(field,
+                       " is a valid surface, but this server does not sample surface domains yet; "
+                       "use periodic_square or polygon"));
+    }
     case v1::Domain::KIND_NOT_SET:
       break;
   }
   return absl::InvalidArgumentError(
-      absl::StrCat(path, " is required: set periodic_square or polygon"));
+      absl::StrCat(path, " is required: set periodic_square, polygon or surface_mesh"));
+}
+
+absl::StatusOr<SurfaceMesh> SurfaceMeshFromProto(const v1::SurfaceMesh& proto,
+                                                 absl::string_view path) {
+  const int coordinates = proto.vertex_coordinates_size();
+  const int indices = proto.triangle_indices_size();
+  // The caps first, from the sizes alone.
+  if (coordinates > 3 * kMaxSurfaceVertices) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ".vertex_coordinates holds ",
+                                                   coordinates / 3, " vertices; at most ",
+                                                   kMaxSurfaceVertices, " are accepted"));
+  }
+  if (indices > 3 * kMaxSurfaceTriangles) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ".triangle_indices holds ", indices / 3,
+                                                   " triangles; at most ", kMaxSurfaceTriangles,
+                                                   " are accepted"));
+  }
+  if (coordinates % 3 != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ".vertex_coordinates must hold x, y, z for each vertex (a multiple of 3), got ",
+        coordinates, " values"));
+  }
+  if (indices % 3 != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ".triangle_indices must hold three indices for each triangle (a multiple of 3), got ",
+        indices, " values"));
+  }
+  std::vector<Point3> vertices(static_cast<size_t>(coordinates / 3));
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    const int k = static_cast<int>(3 * i);
+    vertices[i] = {proto.vertex_coordinates(k), proto.vertex_coordinates(k + 1),
+                   proto.vertex_coordinates(k + 2)};
+  }
+  std::vector<MeshTriangle> triangles(static_cast<size_t>(indices / 3));
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    const int k = static_cast<int>(3 * t);
+    triangles[t] = {proto.triangle_indices(k), proto.triangle_indices(k + 1),
+                    proto.triangle_indices(k + 2)};
+  }
+  absl::StatusOr<SurfaceMesh> mesh = SurfaceMesh::Create(std::move(vertices), std::move(triangles));
+  if (!mesh.ok()) return Prefixed(mesh.status(), path);
+  return mesh;
+}
+
+absl::StatusOr<double> SurfaceRadiusFromProto(const v1::Sizing& proto, absl::string_view path) {
+  switch (proto.kind_case()) {
+    case v1::Sizing::kUniform: {
+      const std::string field = absl::StrCat(path, ".uniform");
+      RETURN_IF_ERROR(RequirePositive(proto.uniform().radius(), field, "radius"));
+      const double r = proto.uniform().radius();
+      if (r < kMinLength || r > kMaxLength) {
+        return absl::InvalidArgumentError(absl::StrCat(field, ".radius must lie in [", kMinLength,
+                                                       ", ", kMaxLength, "], got ", r));
+      }
+      return r;
+    }
+    case v1::Sizing::KIND_NOT_SET:
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, " is required: set uniform (surface domains take uniform sizing)"));
+    default:
+      return absl::UnimplementedError(absl::StrCat(
+          path, ": surface domains take uniform sizing only for now; set ", path, ".uniform"));
+  }
+}
+
+void SurfaceStatsToProto(const SurfacePackingStats& stats, int64_t revision, double verify_seconds,
+                         v1::PackingStats* out) {
+  StatsToProto(stats.stats, revision, verify_seconds, out);
+  out->set_max_gap_x(stats.max_gap_point.x);
+  out->set_max_gap_y(stats.max_gap_point.y);
+  out->set_max_gap_z(stats.max_gap_point.z);
 }
 
 absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Domain& domain,

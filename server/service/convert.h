@@ -14,9 +14,11 @@
 #include "server/engine/analysis/reference_comparison.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
+#include "server/engine/domain/surface_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/engine/packing/packing_stats.h"
+#include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/tuning/density_tuner.h"
 
 namespace disktune {
@@ -28,12 +30,28 @@ inline constexpr int64_t kMaxGridNodes = int64_t{1} << 24;
 
 // INVALID_ARGUMENT with `path` in the message when the kind is missing or a value is out of
 // range; the engine's own checks (WKT syntax, self-intersection, ...) come back prefixed by it.
+// Planar domains. A valid surface_mesh is UNIMPLEMENTED (no planar Domain holds it: surface
+// sessions take SurfaceMeshFromProto); an invalid one INVALID_ARGUMENT as that says.
 absl::StatusOr<Domain> DomainFromProto(const v1::Domain& proto, absl::string_view path);
+
+// The validated mesh of a surface domain: INVALID_ARGUMENT with `path` for counts over the caps
+// (checked first, from the sizes alone), counts not a multiple of 3, and everything
+// SurfaceMesh::Create refuses (which vertex, triangle or edge).
+absl::StatusOr<SurfaceMesh> SurfaceMeshFromProto(const v1::SurfaceMesh& proto,
+                                                 absl::string_view path);
 
 // An unbound sizing function. On the torus the grid spans the whole square (its extent fields are
 // ignored), so `domain` is needed. Binding (and the 1-Lipschitz check over D) is the caller's.
 absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Domain& domain,
                                                absl::string_view path);
+
+// The radius of a surface session: uniform sizing, finite, in [kMinLength, kMaxLength]
+// (INVALID_ARGUMENT otherwise); the other kinds are UNIMPLEMENTED on surfaces for now.
+absl::StatusOr<double> SurfaceRadiusFromProto(const v1::Sizing& proto, absl::string_view path);
+
+// As StatsToProto, with the largest gap's 3D point (max_gap_x, _y, _z).
+void SurfaceStatsToProto(const SurfacePackingStats& stats, int64_t revision, double verify_seconds,
+                         v1::PackingStats* out);
 
 // Longest max_seconds a Tune accepts: a year.
 inline constexpr double kMaxTuneSeconds = 365.0 * 24 * 3600;

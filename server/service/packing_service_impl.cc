@@ -32,6 +32,7 @@
 #include "server/engine/sampling/boundary_sampling.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/engine/sampling/peak_memory.h"
+#include "server/engine/sampling/surface_mps.h"
 #include "server/engine/tuning/density_tuner.h"
 #include "server/engine/tuning/tuning_phase.h"
 #include "server/service/call_control.h"
@@ -62,6 +63,10 @@ constexpr double kGridCellsPerDisk = 16;
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
                                     const SessionEntry& entry, MemoryBudget* budget,
                                     const Tenant* tenant = nullptr) {
+  if (const std::shared_ptr<const SurfaceSession>& surface = entry.surface()) {
+    // Immutable and verified at its create.
+    return CachedStats{entry.revision(), surface->stats.stats, surface->verify_seconds};
+  }
   int64_t revision = 0;
   {
     const std::shared_lock<SessionMutex> lock(entry.mutex());
@@ -96,6 +101,16 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
     return absl::OkStatus();
   };
   return entry.verification().AtLeast(revision, verify, stop, budget != nullptr && entry.tuning());
+}
+
+// FAILED_PRECONDITION for a surface session on the calls that do not serve surfaces yet.
+absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
+                           absl::string_view call) {
+  if (entry.surface() == nullptr) return absl::OkStatus();
+  return absl::FailedPreconditionError(
+      absl::StrCat(name, " is a surface session; ", call,
+                   " is not served on surface sessions yet (CreateSession, GetSession, GetStats, "
+                   "StreamPoints and DeleteSession are)"));
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -253,7 +268,15 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
+  out->set_storage_state(durable_->durable() && entry.surface() == nullptr
+                             ? v1::STORAGE_STATE_STORED
+                             : v1::STORAGE_STATE_MEMORY);
+  if (const std::shared_ptr<const SurfaceSession>& surface = entry.surface()) {
+    out->set_revision(entry.revision());
+    SurfaceStatsToProto(surface->stats, entry.revision(), surface->verify_seconds,
+                        out->mutable_stats());
+    return absl::OkStatus();
+  }
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_, &tenant));
   out->set_revision(stats.revision);
   {
@@ -276,6 +299,9 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   // Cheap refusals first, so a full store or taken id costs no sampling. The slot counts this
   // create against max_sessions until it is stored or fails.
   ASSIGN_OR_RETURN(SessionStore::CreateSlot slot, store_.StartCreate(tenant, request.session_id()));
+  if (session.domain().has_surface_mesh()) {
+    return DoCreateSurfaceSession(context, tenant, session, std::move(slot), response);
+  }
   ASSIGN_OR_RETURN(Domain domain, DomainFromProto(session.domain(), "session.domain"));
   // A fibre session may leave its sizing to the server (r = 2 R + g).
   ASSIGN_OR_RETURN(const v1::Sizing sizing_proto, CreateSizing(session));
@@ -410,6 +436,101 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   return absl::OkStatus();
 }
 
+absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* context,
+                                                        const Tenant& tenant,
+                                                        const v1::Session& session,
+                                                        SessionStore::CreateSlot slot,
+                                                        v1::Session* response) {
+  ASSIGN_OR_RETURN(SurfaceMesh mesh, SurfaceMeshFromProto(session.domain().surface_mesh(),
+                                                          "session.domain.surface_mesh"));
+  if (session.has_fibre()) {
+    return absl::InvalidArgumentError(
+        "session.fibre needs a torus domain; surface sessions take session.sizing.uniform");
+  }
+  if (session.boundary_conforming()) {
+    return absl::InvalidArgumentError(
+        "session.boundary_conforming needs a polygon domain; unset it for surface sessions");
+  }
+  ASSIGN_OR_RETURN(const double radius, SurfaceRadiusFromProto(session.sizing(), "session.sizing"));
+  const double estimate = EstimateSurfaceMpsDiskCount(mesh, radius);
+  if (!(estimate <= static_cast<double>(options_.max_disks_per_session))) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "the packing would hold about %.0f disks, over this server's cap of %d; use a larger "
+        "radius or a smaller surface",
+        estimate, options_.max_disks_per_session));
+  }
+  // The sampler's work follows its first pieces (edges <= r), not only the disks: a coarse mesh
+  // of large or thin triangles at a small radius makes many.
+  const double pieces = EstimateSurfaceMpsPieces(mesh, radius);
+  const double max_pieces =
+      std::min(kMaxSurfaceMpsPieces,
+               kGridCellsPerDisk * static_cast<double>(options_.max_disks_per_session));
+  if (!(pieces <= max_pieces)) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "session.sizing: sampling this surface at r = %.17g needs %.0f pieces of edge <= r, over "
+        "this server's budget of %.0f; use a larger radius or a finer mesh",
+        radius, pieces, max_pieces));
+  }
+  RETURN_IF_ERROR(store_.ClaimDisks(slot, tenant, estimate));
+  const uint64_t seed = session.has_seed() ? session.seed() : RandomSeed();
+  // Pieces (about 80 bytes each, twice while splitting), the centres, the grids and the
+  // verifier's neighbour lists (about 50 neighbours a disk), and the mesh held.
+  const double peak = 2 * 80 * pieces + 400 * estimate +
+                      static_cast<double>(mesh.vertices().size()) * sizeof(Point3) +
+                      static_cast<double>(mesh.triangle_count()) * 80;
+  ASSIGN_OR_RETURN(
+      MemoryBudget::Reservation memory,
+      budget_.Reserve(peak, absl::StrFormat("a surface create of about %.0f disks", estimate),
+                      &tenant));
+  const CallControl call(context, &aborting_);
+  const auto start = SteadyClock::now();
+  absl::StatusOr<SurfacePacking> sampled =
+      SampleSurfaceMaximalPoissonDisks(mesh, radius, seed, call.control());
+  if (!sampled.ok()) return call.Explain(sampled.status());
+  const double generate_seconds = SecondsSince(start);
+  const auto verify_start = SteadyClock::now();
+  absl::StatusOr<SurfacePackingStats> verified =
+      VerifySurfacePacking(mesh, *sampled, call.control());
+  if (!verified.ok()) return call.Explain(verified.status());
+  const PackingStats& stats = verified->stats;
+  if (!stats.conflict_free || !stats.maximal) {
+    return absl::InternalError(absl::StrFormat(
+        "the surface sampler produced a packing that failed verification (conflict_free = %s, "
+        "maximal = %s, min_distance_ratio = %.17g, max_gap_ratio = %.17g, seed = %d); nothing "
+        "was stored; please report this with the request",
+        stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
+        stats.min_distance_ratio, stats.max_gap_ratio, seed));
+  }
+  const double verify_seconds = SecondsSince(verify_start);
+  auto surface = std::make_shared<const SurfaceSession>(
+      SurfaceSession{std::move(mesh), *std::move(sampled), *verified, verify_seconds});
+
+  v1::Session spec;
+  *spec.mutable_domain() = session.domain();
+  *spec.mutable_sizing() = session.sizing();
+  spec.set_seed(seed);
+  *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
+  spec.set_generate_seconds(generate_seconds);
+  if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
+  if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
+  // Held in memory only: the durable store's records are planar packings.
+  auto entry =
+      std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), PlaceholderPacking());
+  entry->set_surface(surface);
+  const std::string id = slot.id();
+  memory.Resize(entry->MemoryBytes());
+  entry->set_memory(std::move(memory));
+  RETURN_IF_ERROR(store_.Insert(std::move(slot), entry).status());
+
+  *response = std::move(spec);
+  response->set_name(absl::StrCat(kNamePrefix, id));
+  response->set_storage_state(v1::STORAGE_STATE_MEMORY);
+  response->set_revision(entry->revision());
+  SurfaceStatsToProto(surface->stats, entry->revision(), surface->verify_seconds,
+                      response->mutable_stats());
+  return absl::OkStatus();
+}
+
 grpc::Status PackingServiceImpl::CreateSession(grpc::ServerContext* context,
                                                const v1::CreateSessionRequest* request,
                                                v1::Session* response) {
@@ -489,6 +610,10 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           v1::PackingStats* response) {
   return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request->name()));
+    if (const std::shared_ptr<const SurfaceSession>& surface = entry->surface()) {
+      SurfaceStatsToProto(surface->stats, entry->revision(), surface->verify_seconds, response);
+      return absl::OkStatus();
+    }
     ASSIGN_OR_RETURN(const CachedStats stats,
                      StatsOf(context, &aborting_, *entry, &budget_, &tenant));
     StatsToProto(stats.stats, stats.revision, stats.verify_seconds, response);
@@ -511,9 +636,21 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, co
   // One snapshot copied under the shared lock: the chunks agree on the revision, and a slow
   // client never holds the lock against writers.
   std::vector<double> xyr;
+  std::vector<double> z;  // surface sessions only
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
-  {
+  if (const std::shared_ptr<const SurfaceSession>& surface = entry->surface()) {
+    // Immutable: no lock needed for the copy.
+    const SurfacePacking& packing = surface->packing;
+    ASSIGN_OR_RETURN(memory,
+                     budget_.Reserve(32.0 * static_cast<double>(packing.centres.size()) + (2 << 20),
+                                     absl::StrCat("a StreamPoints of ", request.name()), &tenant));
+    revision = entry->revision();
+    for (const Point3& c : packing.centres) {
+      xyr.insert(xyr.end(), {c.x, c.y, packing.radius});
+      z.push_back(c.z);
+    }
+  } else {
     const std::shared_lock<SessionMutex> lock(entry->mutex());
     const Packing& packing = entry->packing();
     // The snapshot's 24 bytes a disk, and a chunk in flight.
@@ -530,18 +667,20 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, co
     }
   }
   const int64_t total = static_cast<int64_t>(xyr.size() / 3);
+  const int64_t per_chunk = z.empty() ? kDisksPerChunk : kSurfaceDisksPerChunk;
   int64_t offset = 0;
   do {
     if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
     if (aborting_.load(std::memory_order_relaxed)) {
       return absl::UnavailableError("the server is shutting down and stopped this stream");
     }
-    const int64_t count = std::min<int64_t>(kDisksPerChunk, total - offset);
+    const int64_t count = std::min<int64_t>(per_chunk, total - offset);
     v1::PointsChunk chunk;
     chunk.set_offset(offset);
     chunk.set_total(total);
     chunk.set_revision(revision);
     chunk.mutable_xyr()->Add(xyr.begin() + 3 * offset, xyr.begin() + 3 * (offset + count));
+    if (!z.empty()) chunk.mutable_z()->Add(z.begin() + offset, z.begin() + offset + count);
     if (!writer->Write(chunk)) {
       return absl::CancelledError("the client stopped reading the stream");
     }
@@ -573,6 +712,7 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   }
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
+  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "Tune"));
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
                                            " is being tuned by another call; wait for it or "
@@ -738,6 +878,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
+  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "GetMesh"));
   // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
   // for the call's duration), so a Tune is not held up while the mesh is built.
   std::optional<Packing> snapshot;
@@ -841,6 +982,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
         rdf_max));
   }
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
+  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "Analyze"));
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
   int64_t revision = 0;

@@ -25,6 +25,8 @@ namespace disktune {
 
 // Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
 inline constexpr int kDisksPerChunk = 32768;
+// Surface chunks also carry z: 24576 * 4 doubles = 786,432 bytes.
+inline constexpr int kSurfaceDisksPerChunk = 24576;
 // Triangles per MeshChunk: at worst 15 bytes of indices and 30 of offsets a triangle (varints of
 // 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
 inline constexpr int kTrianglesPerChunk = 20000;
@@ -98,6 +100,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   absl::Status DoCreateSession(grpc::ServerContext* context, const Tenant& tenant,
                                const v1::CreateSessionRequest& request, v1::Session* response);
+  // The rest of a create whose domain is a surface (issue 13), from the claimed slot on.
+  absl::Status DoCreateSurfaceSession(grpc::ServerContext* context, const Tenant& tenant,
+                                      const v1::Session& session, SessionStore::CreateSlot slot,
+                                      v1::Session* response);
   // The Session resource of `entry` at its current revision (verifying it if not yet cached).
   absl::Status FillSession(grpc::ServerContext* context, const Tenant& tenant, absl::string_view id,
                            const SessionEntry& entry, v1::Session* out) const;

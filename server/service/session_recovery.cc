@@ -16,12 +16,6 @@
 namespace disktune {
 namespace {
 
-// The packing of a damaged entry: empty, and never served.
-Packing Placeholder() {
-  const Domain domain = *Domain::PeriodicSquare(1.0);
-  return Packing(domain, *SizingFunction::Uniform(0.125)->BindTo(domain));
-}
-
 // The stored `record` applied to `packing`; `what` names it in the error.
 absl::Status Apply(const StoredRecord& record, absl::string_view what, Packing& packing) {
   absl::StatusOr<PackingChanges> changes = DecodePackingChanges(record.bytes);
@@ -113,7 +107,7 @@ RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& c
   if (!stored.revisions.empty())
     out.revision = std::max(out.revision, stored.revisions.back().revision);
   const auto damaged = [&](const absl::Status& status) {
-    out.entry = std::make_shared<SessionEntry>(stored.tenant, stored.spec, Placeholder());
+    out.entry = std::make_shared<SessionEntry>(stored.tenant, stored.spec, PlaceholderPacking());
     out.entry->set_damage(std::string(status.message()));
     out.entry->set_revision(out.revision);
     out.seconds = seconds();

@@ -9,6 +9,8 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "server/engine/domain/domain.h"
+#include "server/engine/domain/sizing_function.h"
 #include "server/engine/sampling/peak_memory.h"
 #include "server/service/status_util.h"
 
@@ -23,8 +25,21 @@ bool IsIdChar(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') 
 
 }  // namespace
 
+Packing PlaceholderPacking() {
+  const Domain domain = *Domain::PeriodicSquare(1.0);
+  return Packing(domain, *SizingFunction::Uniform(0.125)->BindTo(domain));
+}
+
 int64_t SessionEntry::MemoryBytes() const {
-  return static_cast<int64_t>(PackingBytes(packing_)) +
+  int64_t surface = 0;
+  if (surface_ != nullptr) {
+    const SurfaceMesh& mesh = surface_->mesh;
+    surface = static_cast<int64_t>(
+        mesh.vertices().capacity() * sizeof(Point3) +
+        mesh.triangles().capacity() * (sizeof(MeshTriangle) + sizeof(double)) +
+        surface_->packing.centres.capacity() * (sizeof(Point3) + sizeof(int32_t)));
+  }
+  return static_cast<int64_t>(PackingBytes(packing_)) + surface +
          static_cast<int64_t>(initial_centers_.capacity() * sizeof(Point2) + spec_.capacity());
 }
 

@@ -23,9 +23,12 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "server/engine/domain/surface_mesh.h"
 #include "server/engine/geometry/geometry.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_stats.h"
+#include "server/engine/packing/surface_packing.h"
+#include "server/engine/packing/surface_packing_verifier.h"
 #include "server/service/memory_budget.h"
 #include "server/service/session_journal.h"
 #include "server/service/session_mutex.h"
@@ -33,6 +36,19 @@
 #include "server/service/tenant.h"
 
 namespace disktune {
+
+// A session on a surface domain (issue 13): the mesh, its packing and their verified figures,
+// immutable once created (surface sessions are not tuned yet, and are held in memory only).
+struct SurfaceSession {
+  SurfaceMesh mesh;
+  SurfacePacking packing;
+  SurfacePackingStats stats;
+  double verify_seconds = 0;
+};
+
+// The planar packing of an entry that holds none (a damaged or a surface session): empty, and
+// never served.
+Packing PlaceholderPacking();
 
 class SessionEntry {
  public:
@@ -89,6 +105,11 @@ class SessionEntry {
   const std::string& damage() const { return damage_; }
   void set_damage(std::string damage) { damage_ = std::move(damage); }
 
+  // Set (by the creating call, before the entry is shared) for a surface session, whose planar
+  // packing() is then an empty placeholder; null for planar sessions.
+  const std::shared_ptr<const SurfaceSession>& surface() const { return surface_; }
+  void set_surface(std::shared_ptr<const SurfaceSession> surface) { surface_ = std::move(surface); }
+
   // What the session holds (packing, its domain and sizing copies, initial centres, spec), the
   // figure its memory reservation keeps; read under the lock, or by the creating call.
   int64_t MemoryBytes() const;
@@ -112,9 +133,10 @@ class SessionEntry {
   int64_t revision_ = 1;
   mutable SharedVerification verification_;
   std::atomic<bool> tuning_{false};
-  int64_t tunes_started_ = 0;         // guarded by the tuning claim
-  SessionJournal journal_;            // guarded by the tuning claim
-  std::string damage_;                // set before the entry is shared
+  int64_t tunes_started_ = 0;                      // guarded by the tuning claim
+  SessionJournal journal_;                         // guarded by the tuning claim
+  std::string damage_;                             // set before the entry is shared
+  std::shared_ptr<const SurfaceSession> surface_;  // set before the entry is shared
   MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 

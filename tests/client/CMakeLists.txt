@@ -4,13 +4,14 @@
 add_executable(client_tests
   csv_writer_test.cc
   mesh_export_test.cc
+  mesh_reader_test.cc
   points_stream_test.cc
   render_test.cc
   revision_retry_test.cc
   session_routing_test.cc
 )
 target_link_libraries(client_tests PRIVATE disktune_client_core disktune_mesh_export
-                      disktune_render GTest::gtest GTest::gmock GTest::gtest_main)
+                      disktune_mesh_reader disktune_render GTest::gtest GTest::gmock GTest::gtest_main)
 gtest_discover_tests(client_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS client)
 
 # The fibre RVE exports, meshed by the real gmsh command (skipped when it is not installed); the

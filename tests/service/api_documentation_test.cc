@@ -38,6 +38,11 @@ TEST(ApiDocumentationTest, ProtoCommentsDocumentEveryCapWithItsDefault) {
   EXPECT_THAT(service, HasSubstr("--max-message-bytes (64 MiB by default)"));
   EXPECT_THAT(service, HasSubstr("--max-memory-bytes (by default 75% of"));
   EXPECT_THAT(service, HasSubstr("16 MiB of text and 1,000,000 vertices"));
+  ASSERT_EQ(kMaxSurfaceVertices, 2'000'000);
+  ASSERT_EQ(kMaxSurfaceTriangles, 4'000'000);
+  EXPECT_THAT(service, HasSubstr("a surface mesh: 2,000,000 vertices and 4,000,000 triangles"));
+  EXPECT_THAT(packing, HasSubstr("V <= 2,000,000"));
+  EXPECT_THAT(packing, HasSubstr("1 <= T <= 4,000,000"));
   EXPECT_THAT(packing, HasSubstr("At most 16 MiB of text and"));
   EXPECT_THAT(packing, HasSubstr("at most 1,000,000 vertices over all rings"));
   // Every long call says it may be refused for memory.

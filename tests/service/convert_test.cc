@@ -50,6 +50,49 @@ TEST(ConvertTest, BadDomainsNameTheirFieldPath) {
   EXPECT_THAT(s.message(), HasSubstr("session.domain"));
 }
 
+TEST(ConvertTest, SurfaceMeshesReachTheEngineUnchanged) {
+  v1::SurfaceMesh proto;
+  for (const double c : {0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0}) {
+    proto.add_vertex_coordinates(c);
+  }
+  for (const int i : {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3}) proto.add_triangle_indices(i);
+  absl::StatusOr<SurfaceMesh> mesh = SurfaceMeshFromProto(proto, "session.domain.surface_mesh");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->triangle_count(), 4);
+  EXPECT_EQ(mesh->vertices()[3], (Point3{0, 0, 2}));
+  EXPECT_EQ(mesh->triangles()[1], (MeshTriangle{0, 1, 3}));
+  EXPECT_EQ(mesh->euler_characteristic(), 2);
+
+  v1::Domain domain;
+  *domain.mutable_surface_mesh() = proto;
+  EXPECT_EQ(DomainFromProto(domain, "session.domain").status().code(),
+            absl::StatusCode::kUnimplemented);
+}
+
+TEST(ConvertTest, BadSurfaceMeshesNameTheirFieldAndPlace) {
+  v1::SurfaceMesh proto;
+  for (const double c : {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}) proto.add_vertex_coordinates(c);
+  for (const int i : {0, 1, 2}) proto.add_triangle_indices(i);
+  absl::Status s = SurfaceMeshFromProto(proto, "m").status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("m.vertex_coordinates must hold x, y, z for each vertex"));
+  proto.add_vertex_coordinates(std::numeric_limits<double>::infinity());
+  s = SurfaceMeshFromProto(proto, "m").status();
+  EXPECT_THAT(s.message(), HasSubstr("m: vertex 2 has the coordinate inf"));
+  proto.set_vertex_coordinates(8, 0);
+  proto.add_triangle_indices(2);
+  proto.add_triangle_indices(1);
+  proto.add_triangle_indices(0);
+  s = SurfaceMeshFromProto(proto, "m").status();
+  EXPECT_THAT(s.message(), HasSubstr("m: triangle 1 (2, 1, 0) repeats triangle 0 (0, 1, 2)"));
+  // The caps from the sizes alone.
+  v1::SurfaceMesh huge;
+  huge.mutable_triangle_indices()->Resize(static_cast<int>(3 * kMaxSurfaceTriangles + 3), 0);
+  s = SurfaceMeshFromProto(huge, "m").status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("m.triangle_indices holds 4000001 triangles; at most"));
+}
+
 TEST(ConvertTest, SizingsReachTheEngineUnchanged) {
   const Domain torus = *Domain::PeriodicSquare(1);
   v1::Sizing uniform;

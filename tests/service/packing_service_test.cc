@@ -133,7 +133,8 @@ std::vector<BadCase> BadCreateRequests() {
   add("no session", v1::CreateSessionRequest(), kInvalid, "session is required");
   v1::CreateSessionRequest r = TorusRequest(1, 0.05);
   r.mutable_session()->clear_domain();
-  add("no domain", r, kInvalid, "session.domain is required: set periodic_square or polygon");
+  add("no domain", r, kInvalid,
+      "session.domain is required: set periodic_square, polygon or surface_mesh");
   r = TorusRequest(1, 0.05);
   r.mutable_session()->clear_sizing();
   add("no sizing", r, kInvalid, "session.sizing is required");
@@ -195,6 +196,41 @@ std::vector<BadCase> BadCreateRequests() {
   grid->mutable_values()->erase(grid->mutable_values()->begin(),
                                 grid->mutable_values()->begin() + 4);
   add("steep grid", r, kInvalid, "session.sizing");
+  // Surfaces: the mesh is validated with the place; what surfaces do not take yet is refused.
+  r = TorusRequest(1, 0.05);
+  v1::SurfaceMesh* surface = r.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const double c : {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0}) {
+    surface->add_vertex_coordinates(c);
+  }
+  for (const int i : {0, 1, 2}) surface->add_triangle_indices(i);
+  {
+    v1::CreateSessionRequest radial = r;
+    v1::RadialSizing* sizing = radial.mutable_session()->mutable_sizing()->mutable_radial();
+    sizing->set_r_center(0.05);
+    sizing->set_r_min(0.05);
+    sizing->set_r_max(0.05);
+    add("surface variable sizing", radial, grpc::StatusCode::UNIMPLEMENTED,
+        "session.sizing: surface domains take uniform sizing only for now");
+    v1::CreateSessionRequest fibre = r;
+    fibre.mutable_session()->mutable_fibre()->set_fibre_radius(0.01);
+    add("surface fibre", fibre, kInvalid, "session.fibre needs a torus domain");
+    v1::CreateSessionRequest conforming = r;
+    conforming.mutable_session()->set_boundary_conforming(true);
+    add("surface conforming", conforming, kInvalid, "session.boundary_conforming needs a polygon");
+    v1::CreateSessionRequest tiny = r;
+    tiny.mutable_session()->mutable_sizing()->mutable_uniform()->set_radius(1e-5);
+    add("surface over cap", tiny, grpc::StatusCode::RESOURCE_EXHAUSTED,
+        "over this server's cap of 400000; use a larger radius or a smaller surface");
+  }
+  surface->set_vertex_coordinates(4, kNan);
+  add("surface nan", r, kInvalid, "session.domain.surface_mesh: vertex 1 has the coordinate nan");
+  surface->set_vertex_coordinates(4, 0);
+  surface->set_triangle_indices(2, 3);
+  add("surface index", r, kInvalid,
+      "session.domain.surface_mesh: triangle 0 (0, 1, 3): index 3 is outside [0, 3)");
+  surface->add_triangle_indices(0);
+  add("surface index count", r, kInvalid,
+      "session.domain.surface_mesh.triangle_indices must hold three indices for each triangle");
   add("estimate over cap", TorusRequest(1, 0.0005), grpc::StatusCode::RESOURCE_EXHAUSTED,
       "over this server's cap of 400000; use a larger radius or a smaller domain");
   add("malformed id", TorusRequest(1, 0.05, "Bad_Id"), kInvalid,

@@ -1,0 +1,100 @@
+// Surface sessions through the real CLI and disktuned (issue 13), on models of Debian's
+// libcgal-demo (data/meshes/ of its data.tar.gz, extracted into the build folder at build time by
+// tests/integration/CMakeLists.txt; never committed, never downloaded).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/integration/integration_test_util.h"
+
+namespace disktune::integration {
+namespace {
+
+fs::path Model(const std::string& name) { return fs::path(DISKTUNE_CGAL_MESHES_DIR) / name; }
+
+struct ModelCase {
+  std::string file;
+  std::string radius;  // about 4,000 disks
+};
+
+TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
+  for (const ModelCase& m : {ModelCase{"elephant.off", "0.015"}, ModelCase{"homer.off", "0.013"},
+                             ModelCase{"elk.off", "3.5"}}) {
+    SCOPED_TRACE(m.file);
+    ASSERT_TRUE(fs::exists(Model(m.file))) << Model(m.file) << " is missing: install libcgal-demo "
+                                           << "(deploy/install-deps.sh) and rebuild";
+    const std::string id = "surface-" + m.file.substr(0, m.file.find('.'));
+    const RunResult create = Run({"create", "--domain-mesh", Model(m.file).string(), "--radius",
+                                  m.radius, "--seed", "5", "--id", id});
+    ASSERT_EQ(create.exit_code, 0) << create.err;
+    EXPECT_EQ(create.out, "sessions/" + id + "\n");
+    EXPECT_THAT(create.err, HasSubstr("conflict-free, maximal"));
+    const RunResult stats = Run({"--json", "stats", id});
+    ASSERT_EQ(stats.exit_code, 0) << stats.err;
+    ExpectVerifiedStatsJson(stats.out);
+    const double disks = JsonNumber(stats.out, "disk_count");
+    EXPECT_GT(disks, 3000);
+    EXPECT_LT(disks, 5500);
+    EXPECT_GT(JsonNumber(stats.out, "density"), 0.45);
+    EXPECT_LT(JsonNumber(stats.out, "density"), 0.65);
+
+    const fs::path csv = Dir() / (id + ".csv");
+    const RunResult points = Run({"points", id, "--out", csv.string()});
+    ASSERT_EQ(points.exit_code, 0) << points.err;
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "x,y,z,radius");
+    int64_t rows = 0;
+    while (std::getline(in, line)) {
+      ++rows;
+      if (rows == 1) EXPECT_EQ(std::count(line.begin(), line.end(), ','), 3) << line;
+    }
+    EXPECT_EQ(rows, static_cast<int64_t>(disks));
+
+    // Not served on surfaces yet: a clear refusal, the session intact.
+    const RunResult tune = Run({"tune", id, "--target", "0.6"});
+    EXPECT_EQ(tune.exit_code, 1);
+    EXPECT_THAT(tune.err, HasSubstr("FAILED_PRECONDITION"));
+    EXPECT_THAT(tune.err, HasSubstr("is a surface session; Tune is not served"));
+    const RunResult again = Run({"--json", "stats", id});
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
+    EXPECT_EQ(Run({"delete", id}).exit_code, 0);
+  }
+}
+
+TEST_F(DisktuneTest, BadSurfaceFilesAreRefusedWithThePlace) {
+  // Unreadable: the client says file and line (usage error, exit 2).
+  const fs::path broken = Dir() / "broken.off";
+  WriteText(broken, "OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n");
+  const RunResult read = Run({"create", "--domain-mesh", broken.string(), "--radius", "0.1"});
+  EXPECT_EQ(read.exit_code, 2);
+  EXPECT_THAT(read.err, HasSubstr("broken.off:4: \"zero\" is not a number"));
+  // Readable but not a valid surface: the server says where (INVALID_ARGUMENT, exit 1).
+  const fs::path fins = Dir() / "fins.obj";
+  WriteText(fins, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 2 1 5\n");
+  const RunResult manifold = Run({"create", "--domain-mesh", fins.string(), "--radius", "0.1"});
+  EXPECT_EQ(manifold.exit_code, 1);
+  EXPECT_THAT(manifold.err, HasSubstr("INVALID_ARGUMENT: session.domain.surface_mesh: the edge "
+                                      "(0, 1) is non-manifold"));
+  // An open square as ASCII PLY works.
+  const fs::path square = Dir() / "square.ply";
+  WriteText(square,
+            "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+            "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+            "end_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+  const RunResult ply =
+      Run({"create", "--domain-mesh", square.string(), "--radius", "0.05", "--id", "square"});
+  ASSERT_EQ(ply.exit_code, 0) << ply.err;
+  EXPECT_EQ(Run({"delete", "square"}).exit_code, 0);
+}
+
+}  // namespace
+}  // namespace disktune::integration

@@ -1,0 +1,172 @@
+// Surface sessions through the service (issue 13): create on meshes built here, the verified
+// figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, the calls not
+// served on surfaces yet, and bad meshes refused with the place and nothing stored.
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/engine/surface_test_util.h"
+#include "tests/service/test_server.h"
+
+namespace disktune {
+namespace {
+
+v1::CreateSessionRequest SurfaceRequest(const RawMesh& mesh, double radius, const std::string& id,
+                                        uint64_t seed = 3) {
+  v1::CreateSessionRequest request = TorusRequest(1, radius, id, seed);
+  v1::SurfaceMesh* surface = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : mesh.vertices) {
+    for (const double c : {p.x, p.y, p.z}) surface->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : mesh.triangles) {
+    for (const int32_t i : t) surface->add_triangle_indices(i);
+  }
+  return request;
+}
+
+void ExpectVerified(const v1::PackingStats& stats) {
+  EXPECT_GT(stats.disk_count(), 10);
+  EXPECT_TRUE(stats.conflict_free());
+  EXPECT_TRUE(stats.maximal());
+  EXPECT_GE(stats.min_distance_ratio(), 1);
+  EXPECT_LE(stats.max_gap_ratio(), 1 + 1e-9);
+  EXPECT_GT(stats.density(), 0.4);
+  EXPECT_LT(stats.density(), 0.7);
+  EXPECT_EQ(stats.revision(), 1);
+}
+
+TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
+  TestServer server;
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  const SurfaceMesh mesh = MakeSurface(torus);
+  for (const auto& [id, raw, r] :
+       {std::tuple{"cube", CubeMesh(2), 0.1}, std::tuple{"torus", torus, 0.05},
+        std::tuple{"patch", SquarePatchMesh(1, 3), 0.05}}) {
+    SCOPED_TRACE(id);
+    v1::Session created;
+    ASSERT_TRUE(server.Create(SurfaceRequest(raw, r, id), &created).ok());
+    EXPECT_EQ(created.name(), std::string("sessions/") + id);
+    EXPECT_EQ(created.storage_state(), v1::STORAGE_STATE_MEMORY);
+    EXPECT_EQ(created.seed(), 3u);
+    ExpectVerified(created.stats());
+    v1::Session got;
+    ASSERT_TRUE(server.Get(created.name(), &got).ok());
+    ExpectVerified(got.stats());
+    EXPECT_EQ(got.stats().disk_count(), created.stats().disk_count());
+    EXPECT_EQ(got.domain().surface_mesh().triangle_indices_size(),
+              3 * static_cast<int>(raw.triangles.size()));
+    v1::PackingStats stats;
+    ASSERT_TRUE(server.Stats(created.name(), &stats).ok());
+    ExpectVerified(stats);
+    EXPECT_EQ(stats.max_gap_z(), created.stats().max_gap_z());
+  }
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(server.List(0, "", &list).ok());
+  EXPECT_EQ(list.sessions_size(), 3);
+
+  // The torus's points: 3D, on the surface, conflict-free.
+  std::vector<v1::PointsChunk> chunks;
+  ASSERT_TRUE(server.Points("sessions/torus", &chunks).ok());
+  std::vector<Point3> points;
+  for (const v1::PointsChunk& chunk : chunks) {
+    ASSERT_EQ(3 * chunk.z_size(), chunk.xyr_size());
+    for (int i = 0; i < chunk.z_size(); ++i) {
+      points.push_back({chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i)});
+      EXPECT_EQ(chunk.xyr(3 * i + 2), 0.05);
+    }
+  }
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/torus", &stats).ok());
+  ASSERT_EQ(static_cast<int64_t>(points.size()), stats.disk_count());
+  bool any_z = false;
+  for (size_t i = 0; i < points.size(); ++i) {
+    any_z = any_z || std::abs(points[i].z) > 0.1;
+    double nearest = 1e300;
+    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+      nearest = std::min(nearest,
+                         Distance(points[i], ClosestPointOnTriangle(points[i], mesh.triangle(t))));
+    }
+    EXPECT_LT(nearest, 1e-12);
+    for (size_t j = i + 1; j < points.size(); ++j) EXPECT_GE(Distance(points[i], points[j]), 0.05);
+  }
+  EXPECT_TRUE(any_z);
+
+  // Same seed, same points.
+  v1::Session again;
+  ASSERT_TRUE(server.Create(SurfaceRequest(torus, 0.05, "torus-again"), &again).ok());
+  std::vector<v1::PointsChunk> again_chunks;
+  ASSERT_TRUE(server.Points("sessions/torus-again", &again_chunks).ok());
+  ASSERT_EQ(again_chunks.size(), chunks.size());
+  for (size_t k = 0; k < chunks.size(); ++k) {
+    EXPECT_EQ(std::vector<double>(chunks[k].z().begin(), chunks[k].z().end()),
+              std::vector<double>(again_chunks[k].z().begin(), again_chunks[k].z().end()));
+  }
+  ASSERT_TRUE(server.Delete("sessions/torus-again").ok());
+  ASSERT_TRUE(server.Delete("sessions/cube").ok());
+  EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST(SurfaceSessionTest, CallsNotServedOnSurfacesYetAreFailedPrecondition) {
+  TestServer server;
+  v1::Session created;
+  ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
+  std::vector<v1::TuneProgress> progress;
+  EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/cube", 0.6), &progress),
+                grpc::StatusCode::FAILED_PRECONDITION,
+                "sessions/cube is a surface session; Tune is not served on surface sessions yet");
+  {
+    grpc::ClientContext context;
+    v1::GetMeshRequest request;
+    request.set_name("sessions/cube");
+    auto reader = server.stub().GetMesh(&context, request);
+    v1::MeshChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_STATUS(reader->Finish(), grpc::StatusCode::FAILED_PRECONDITION, "GetMesh is not served");
+  }
+  {
+    grpc::ClientContext context;
+    v1::AnalyzeRequest request;
+    request.set_name("sessions/cube");
+    v1::Analysis analysis;
+    EXPECT_STATUS(server.stub().Analyze(&context, request, &analysis),
+                  grpc::StatusCode::FAILED_PRECONDITION, "Analyze is not served");
+  }
+  // The session is intact.
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
+  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+}
+
+TEST(SurfaceSessionTest, BadMeshesAreRefusedWithThePlaceAndNothingIsStored) {
+  TestServer server;
+  RawMesh fins;
+  fins.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  fins.triangles = {{0, 1, 2}, {0, 1, 3}, {1, 0, 4}};
+  v1::Session out;
+  EXPECT_STATUS(server.Create(SurfaceRequest(fins, 0.1, "fins"), &out),
+                grpc::StatusCode::INVALID_ARGUMENT,
+                "session.domain.surface_mesh: the edge (0, 1) is non-manifold");
+  RawMesh flat = CubeMesh();
+  flat.vertices[7] = flat.vertices[6];
+  EXPECT_STATUS(server.Create(SurfaceRequest(flat, 0.1, "flat"), &out),
+                grpc::StatusCode::INVALID_ARGUMENT, "is degenerate");
+  RawMesh twice = CubeMesh();
+  twice.triangles.push_back(twice.triangles[0]);
+  EXPECT_STATUS(server.Create(SurfaceRequest(twice, 0.1, "twice"), &out),
+                grpc::StatusCode::INVALID_ARGUMENT, "triangle 12 (0, 2, 3) repeats triangle 0");
+  v1::CreateSessionRequest zero = SurfaceRequest(CubeMesh(), 0, "zero");
+  EXPECT_STATUS(server.Create(zero, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "session.sizing.uniform.radius must be > 0");
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(server.List(0, "", &list).ok());
+  EXPECT_EQ(list.sessions_size(), 0);
+  // The ids are free again.
+  EXPECT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.2, "fins"), &out).ok());
+}
+
+}  // namespace
+}  // namespace disktune
