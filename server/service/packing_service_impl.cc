@@ -103,6 +103,18 @@ absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::ato
   return entry.verification().AtLeast(revision, verify, stop, budget != nullptr && entry.tuning());
 }
 
+// INTERNAL for a sampled packing that failed verification: every stored session must be a
+// maximal, conflict-free packing, so anything else is a sampler bug, reported rather than served.
+absl::Status UnverifiedPackingError(absl::string_view sampler, const PackingStats& stats,
+                                    uint64_t seed) {
+  return absl::InternalError(absl::StrFormat(
+      "the %s produced a packing that failed verification (conflict_free = %s, maximal = %s, "
+      "min_distance_ratio = %.17g, max_gap_ratio = %.17g, seed = %d); nothing was stored; please "
+      "report this with the request",
+      sampler, stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
+      stats.min_distance_ratio, stats.max_gap_ratio, seed));
+}
+
 // FAILED_PRECONDITION for a surface session on the calls that do not serve surfaces yet.
 absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
                            absl::string_view call) {
@@ -381,16 +393,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   ReleaseFreedMemory();
   if (!verified.ok()) return call.Explain(verified.status());
   const PackingStats& stats = *verified;
-  // Every stored session must be a maximal, conflict-free packing; anything else is a sampler
-  // bug, reported rather than served.
-  if (!stats.conflict_free || !stats.maximal) {
-    return absl::InternalError(absl::StrFormat(
-        "the sampler produced a packing that failed verification (conflict_free = %s, maximal = "
-        "%s, min_distance_ratio = %.17g, max_gap_ratio = %.17g, seed = %d); nothing was stored; "
-        "please report this with the request",
-        stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
-        stats.min_distance_ratio, stats.max_gap_ratio, seed));
-  }
+  if (!stats.conflict_free || !stats.maximal) return UnverifiedPackingError("sampler", stats, seed);
   const CachedStats cached{1, stats, SecondsSince(verify_start)};
 
   // The resource's immutable fields, kept as bytes so the store stays protobuf-free.
@@ -494,12 +497,7 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   if (!verified.ok()) return call.Explain(verified.status());
   const PackingStats& stats = verified->stats;
   if (!stats.conflict_free || !stats.maximal) {
-    return absl::InternalError(absl::StrFormat(
-        "the surface sampler produced a packing that failed verification (conflict_free = %s, "
-        "maximal = %s, min_distance_ratio = %.17g, max_gap_ratio = %.17g, seed = %d); nothing "
-        "was stored; please report this with the request",
-        stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
-        stats.min_distance_ratio, stats.max_gap_ratio, seed));
+    return UnverifiedPackingError("surface sampler", stats, seed);
   }
   const double verify_seconds = SecondsSince(verify_start);
   auto surface = std::make_shared<const SurfaceSession>(

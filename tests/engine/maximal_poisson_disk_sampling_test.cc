@@ -20,6 +20,7 @@
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/packing/packing_verifier.h"
+#include "tests/engine/welch_t.h"
 
 namespace disktune {
 namespace {
@@ -428,21 +429,6 @@ Statistics Measure(const std::vector<Point2>& c, double r) {
     nn_sum += std::sqrt(best) / r;
   }
   return {static_cast<double>(c.size()), nn_sum / static_cast<double>(c.size())};
-}
-
-// Welch's t statistic for the difference of two means.
-double WelchT(const std::vector<double>& a, const std::vector<double>& b) {
-  auto mean_var = [](const std::vector<double>& v) {
-    double m = 0, q = 0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    for (double x : v) q += (x - m) * (x - m);
-    return std::pair{m, q / static_cast<double>(v.size() - 1)};
-  };
-  const auto [ma, va] = mean_var(a);
-  const auto [mb, vb] = mean_var(b);
-  return (ma - mb) /
-         std::sqrt(va / static_cast<double>(a.size()) + vb / static_cast<double>(b.size()));
 }
 
 TEST(MaximalPoissonDiskSamplingTest, MatchesUnbiasedReferenceDartThrowing) {

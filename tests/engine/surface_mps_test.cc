@@ -15,6 +15,7 @@
 #include "gtest/gtest.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "tests/engine/surface_test_util.h"
+#include "tests/engine/welch_t.h"
 
 namespace disktune {
 namespace {
@@ -309,20 +310,6 @@ Statistics Measure(const std::vector<Point3>& c, double r) {
     sum += std::sqrt(best) / r;
   }
   return {static_cast<double>(c.size()), sum / static_cast<double>(c.size())};
-}
-
-double WelchT(const std::vector<double>& a, const std::vector<double>& b) {
-  auto mean_var = [](const std::vector<double>& v) {
-    double m = 0, q = 0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    for (double x : v) q += (x - m) * (x - m);
-    return std::pair{m, q / static_cast<double>(v.size() - 1)};
-  };
-  const auto [ma, va] = mean_var(a);
-  const auto [mb, vb] = mean_var(b);
-  return (ma - mb) /
-         std::sqrt(va / static_cast<double>(a.size()) + vb / static_cast<double>(b.size()));
 }
 
 TEST(SurfaceMpsTest, MatchesUnbiasedReferenceDartThrowing) {
