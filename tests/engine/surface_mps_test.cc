@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "server/engine/geometry/point_grid3.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "tests/engine/surface_test_util.h"
 #include "tests/engine/welch_t.h"
@@ -154,6 +155,21 @@ TEST(SurfaceMpsTest, VerifierFindsConflictsAndGaps) {
   SurfacePacking bad = packing;
   bad.triangles[0] = 99;
   EXPECT_EQ(VerifySurfacePacking(mesh, bad).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// Cells beyond int64 are clamped, not overflowed: far points share edge cells, and a query near
+// them still visits a superset of the points within its radius.
+TEST(SurfaceMpsTest, PointGridFarFromTheOriginStillFindsNeighbours) {
+  PointGrid3 grid(1);
+  const std::vector<Point3> points = {{1e30, 0, 0}, {1e30, 0.5, 0}, {-1e30, 0, 0}, {0, 0, 0}};
+  for (size_t i = 0; i < points.size(); ++i) grid.Insert(static_cast<int32_t>(i), points[i]);
+  std::vector<int32_t> seen;
+  grid.ForEachNear({1e30, 0.25, 0}, 1, [&](int32_t id) { seen.push_back(id); });
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(seen, (std::vector<int32_t>{0, 1}));
+  seen.clear();
+  grid.ForEachNear({0, 0.5, 0}, 1, [&](int32_t id) { seen.push_back(id); });
+  EXPECT_EQ(seen, (std::vector<int32_t>{3}));
 }
 
 TEST(SurfaceMpsTest, RefusesBadRadiiAndTooManyPiecesBeforeWork) {

@@ -4,6 +4,7 @@
 #ifndef DISKTUNE_SERVER_ENGINE_GEOMETRY_POINT_GRID3_H_
 #define DISKTUNE_SERVER_ENGINE_GEOMETRY_POINT_GRID3_H_
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <utility>
@@ -51,10 +52,14 @@ class PointGrid3 {
       return H::combine(std::move(h), c.i, c.j, c.k);
     }
   };
+  // Clamped to +-2^62 before the cast (a point 1e30 away at a cell side of 1 would overflow
+  // int64): monotone, so a query still visits a superset of the points near it.
+  static int64_t Index(double t) {
+    constexpr double kLimit = 0x1.0p62;
+    return static_cast<int64_t>(std::clamp(std::floor(t), -kLimit, kLimit));
+  }
   Cell CellOf(Point3 p) const {
-    return {static_cast<int64_t>(std::floor(p.x * inverse_side_)),
-            static_cast<int64_t>(std::floor(p.y * inverse_side_)),
-            static_cast<int64_t>(std::floor(p.z * inverse_side_))};
+    return {Index(p.x * inverse_side_), Index(p.y * inverse_side_), Index(p.z * inverse_side_)};
   }
 
   double side_;
