@@ -58,7 +58,7 @@ target_link_libraries(nonobtuse_bench PRIVATE disktune_engine benchmark::benchma
 add_executable(fibre_figures fibre_figures.cc)
 target_link_libraries(fibre_figures PRIVATE disktune_engine disktune_render)
 
-# Issue 13: surface MPS and its verification (~10^4 disks on an icosphere) beside the planar
-# sampler's time for the same disk count.
+# Issue 13: surface MPS, its verification and its restricted Delaunay mesh (~10^4 disks on an
+# icosphere) beside the planar sampler's time for the same disk count.
 add_executable(surface_mps_bench surface_mps_bench.cc)
 target_link_libraries(surface_mps_bench PRIVATE disktune_engine benchmark::benchmark)

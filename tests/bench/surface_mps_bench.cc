@@ -1,13 +1,16 @@
 // Surface MPS (issue 13): a packing of about 10^4 disks on an icosphere of 20,480 triangles, and
-// its verification, beside the planar sampler on a torus with the same disk count in the same
-// run as the baseline (the ratio carries over between machines). Goal: under 2 s.
+// its verification and restricted Delaunay mesh, beside the planar sampler on a torus with the same
+// disk count in the same run as the baseline (the ratio carries over between machines). Goal: under
+// 2 s.
 //   build/tests/bench/surface_mps_bench --benchmark_counters_tabular=true
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "benchmark/benchmark.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
+#include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/engine/sampling/surface_mps.h"
@@ -51,6 +54,24 @@ void BM_SurfaceVerify(benchmark::State& state) {
   state.counters["disks"] = static_cast<double>(packing.centres.size());
 }
 BENCHMARK(BM_SurfaceVerify)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// The restricted Delaunay triangulation of that packing (the surface mesh), with its checks.
+void BM_RestrictedDelaunay(benchmark::State& state) {
+  const SurfaceMesh sphere = MakeSurface(IcosphereMesh(1, 5));
+  const double r = RadiusFor(sphere.area(), static_cast<double>(state.range(0)));
+  const SurfacePacking packing = *SampleSurfaceMaximalPoissonDisks(sphere, r, 1);
+  int64_t triangles = 0;
+  for (auto _ : state) {
+    absl::StatusOr<SurfaceTriangleMesh> mesh = RestrictedDelaunayMesh(sphere, packing);
+    if (!mesh.ok()) {
+      state.SkipWithError(std::string(mesh.status().message()).c_str());
+      break;
+    }
+    triangles = static_cast<int64_t>(mesh->triangles.size());
+  }
+  state.counters["triangles"] = static_cast<double>(triangles);
+}
+BENCHMARK(BM_RestrictedDelaunay)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 // The baseline: the planar sampler, the same disk count on the unit torus.
 void BM_TorusMpsBaseline(benchmark::State& state) {

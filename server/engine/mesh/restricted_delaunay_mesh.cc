@@ -1,0 +1,90 @@
+#include "server/engine/mesh/restricted_delaunay_mesh.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/packing/restricted_voronoi.h"
+
+namespace disktune {
+
+absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& mesh,
+                                                           const SurfacePacking& packing,
+                                                           const RunControl& control) {
+  const std::vector<Point3>& p = packing.centres;
+  const RestrictedVoronoi voronoi(mesh, packing);
+  // (sorted triple, oriented triple): each triple point shows up in each of its three cells.
+  std::vector<std::pair<MeshTriangle, MeshTriangle>> found;
+  RETURN_IF_ERROR(
+      voronoi.ForEachCell(control, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
+        if (i < 0) return;
+        const Triangle3 tri = mesh.triangle(t);
+        const Vector3 normal = Cross(tri.b - tri.a, tri.c - tri.a);
+        for (size_t k = 0; k < cell.size(); ++k) {
+          const int32_t before = cell[(k + cell.size() - 1) % cell.size()].wall;
+          const int32_t after = cell[k].wall;
+          // A vertex between two bisectors: the cells of i, before and after meet there.
+          if (before < 0 || after < 0 || before == after) continue;
+          MeshTriangle oriented{i, before, after};
+          const Point3 a = p[static_cast<size_t>(i)], b = p[static_cast<size_t>(before)],
+                       c = p[static_cast<size_t>(after)];
+          if (Dot(Cross(b - a, c - a), normal) < 0) std::swap(oriented[1], oriented[2]);
+          MeshTriangle key = oriented;
+          std::sort(key.begin(), key.end());
+          found.emplace_back(key, oriented);
+        }
+      }));
+  std::sort(found.begin(), found.end(),
+            [](const auto& x, const auto& y) { return x.first < y.first; });
+  SurfaceTriangleMesh out;
+  out.vertices = p;
+  for (size_t k = 0; k < found.size(); ++k) {
+    if (k == 0 || found[k].first != found[k - 1].first) out.triangles.push_back(found[k].second);
+  }
+  // Edges: at most two triangles each; none on the boundary of a closed input.
+  std::vector<uint64_t> edges;
+  edges.reserve(3 * out.triangles.size());
+  for (const MeshTriangle& f : out.triangles) {
+    for (int e = 0; e < 3; ++e) {
+      const auto lo = static_cast<uint64_t>(std::min(f[e], f[(e + 1) % 3]));
+      const auto hi = static_cast<uint64_t>(std::max(f[e], f[(e + 1) % 3]));
+      edges.push_back((lo << 32) | hi);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  int64_t edge_count = 0, non_manifold = 0;
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    ++edge_count;
+    if (j - i == 1) ++out.boundary_edge_count;
+    if (j - i > 2) ++non_manifold;
+    i = j;
+  }
+  std::vector<uint8_t> used(p.size(), 0);
+  for (const MeshTriangle& f : out.triangles) {
+    for (const int32_t v : f) used[static_cast<size_t>(v)] = 1;
+  }
+  const auto used_count = static_cast<int64_t>(std::count(used.begin(), used.end(), 1));
+  out.euler_characteristic = used_count - edge_count + static_cast<int64_t>(out.triangles.size());
+  // On a closed surface every cell has triple points, so every centre is a vertex (an empty mesh
+  // would otherwise pass for a torus: 0 - 0 + 0).
+  const bool closed = mesh.boundary_edge_count() == 0;
+  const auto centres = static_cast<int64_t>(p.size());
+  if (out.triangles.empty() || non_manifold > 0 ||
+      (closed && (out.boundary_edge_count > 0 || used_count < centres)) ||
+      out.euler_characteristic != mesh.euler_characteristic()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the sampling is too coarse for this surface: its restricted Delaunay triangulation (",
+        out.triangles.size(), " triangles over ", used_count, " of ", centres, " centres) has ",
+        non_manifold, " edges in more than two triangles, ", out.boundary_edge_count,
+        " boundary edges", closed ? " on a closed surface" : "", " and Euler characteristic ",
+        out.euler_characteristic, " where the input's is ", mesh.euler_characteristic(),
+        "; use a smaller radius"));
+  }
+  return out;
+}
+
+}  // namespace disktune

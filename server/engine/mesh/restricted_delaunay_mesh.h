@@ -1,0 +1,39 @@
+// The restricted Delaunay triangulation of a surface packing (issue 13 item 5): the dual of the
+// restricted Voronoi diagram, a triangle (i, j, k) for every point of S where the cells of i, j
+// and k meet, with the centres as its 3D vertices. Checked before it is returned: it must be a
+// 2-manifold (no edge in more than two triangles; on a closed input no boundary edge and every
+// centre a vertex) with the input's Euler characteristic, else the sampling is too coarse.
+#ifndef DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
+#define DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "server/engine/base/run_control.h"
+#include "server/engine/domain/surface_mesh.h"
+#include "server/engine/geometry/geometry3.h"
+#include "server/engine/packing/surface_packing.h"
+
+namespace disktune {
+
+struct SurfaceTriangleMesh {
+  // The packing's centres, in its order (vertex i is centre i).
+  std::vector<Point3> vertices;
+  // Oriented as the input triangle their triple point lies on.
+  std::vector<MeshTriangle> triangles;
+  int64_t boundary_edge_count = 0;
+  int64_t euler_characteristic = 0;
+};
+
+// FAILED_PRECONDITION, saying what is wrong (edges in more than two triangles, boundary edges on
+// a closed surface, the Euler characteristic found against the input's), when the triangulation
+// is not a 2-manifold of the input's topology: the sampling is too coarse; use a smaller radius.
+// CANCELLED or DEADLINE_EXCEEDED when `control` stops it.
+absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& mesh,
+                                                           const SurfacePacking& packing,
+                                                           const RunControl& control = {});
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_

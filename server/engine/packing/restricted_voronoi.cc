@@ -1,0 +1,104 @@
+#include "server/engine/packing/restricted_voronoi.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace disktune {
+namespace {
+
+// The part of the convex polygon `in` (in one plane) where Dot(x, n) <= offset; the new edge
+// along the plane gets `wall`, the others keep theirs (Sutherland-Hodgman with edge labels).
+void ClipByHalfSpace(const std::vector<CellVertex>& in, Vector3 n, double offset, int32_t wall,
+                     std::vector<CellVertex>* out) {
+  out->clear();
+  const size_t k = in.size();
+  for (size_t i = 0; i < k; ++i) {
+    const CellVertex& a = in[i];
+    const CellVertex& b = in[(i + 1) % k];
+    const double fa = Dot(a.p - Point3{}, n) - offset;
+    const double fb = Dot(b.p - Point3{}, n) - offset;
+    if (fa <= 0) out->push_back(a);
+    if (fa <= 0 && fb > 0) {
+      // Leaving: the crossing starts the edge along the plane.
+      if (fa < 0)
+        out->push_back({Lerp(a.p, b.p, fa / (fa - fb)), wall});
+      else
+        out->back().wall = wall;
+    } else if (fa > 0 && fb < 0) {
+      // Entering: the crossing starts the rest of a's edge.
+      out->push_back({Lerp(a.p, b.p, fa / (fa - fb)), a.wall});
+    }
+  }
+}
+
+}  // namespace
+
+RestrictedVoronoi::RestrictedVoronoi(const SurfaceMesh& mesh, const SurfacePacking& packing)
+    : mesh_(mesh), packing_(packing), grid_(packing.radius) {
+  const std::vector<Point3>& p = packing.centres;
+  const double r = packing.radius;
+  for (size_t i = 0; i < p.size(); ++i) grid_.Insert(static_cast<int32_t>(i), p[i]);
+  first_.assign(p.size() + 1, 0);
+  std::vector<std::pair<double, int32_t>> near;
+  for (size_t i = 0; i < p.size(); ++i) {
+    near.clear();
+    grid_.ForEachNear(p[i], 4 * r, [&](int32_t j) {
+      if (static_cast<size_t>(j) == i) return;
+      const double d2 = SquaredDistance(p[i], p[static_cast<size_t>(j)]);
+      if (d2 <= 16 * r * r) near.emplace_back(d2, j);
+    });
+    std::sort(near.begin(), near.end());
+    for (const auto& entry : near) ids_.push_back(entry.second);
+    first_[i + 1] = static_cast<int64_t>(ids_.size());
+  }
+}
+
+absl::Status RestrictedVoronoi::ForEachCell(
+    const RunControl& control,
+    absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
+    const {
+  const std::vector<Point3>& p = packing_.centres;
+  const double r = packing_.radius;
+  std::vector<int32_t> candidates;
+  std::vector<CellVertex> cell, clipped;
+  for (int64_t t = 0; t < mesh_.triangle_count(); ++t) {
+    if ((t & 1023) == 0 && control.ShouldStop()) return control.StopStatus();
+    const Triangle3 tri = mesh_.triangle(t);
+    const Box3 box = tri.Bounds();
+    const Point3 mid = Midpoint(box.lo, box.hi);
+    const double half =
+        0.5 * std::max({box.hi.x - box.lo.x, box.hi.y - box.lo.y, box.hi.z - box.lo.z});
+    candidates.clear();
+    grid_.ForEachNear(mid, half + 2 * r, [&](int32_t i) {
+      const Point3 c = p[static_cast<size_t>(i)];
+      if (SquaredDistance(c, ClosestPointOnTriangle(c, tri)) <= 4 * r * r) candidates.push_back(i);
+    });
+    if (candidates.empty()) {
+      cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
+      visit(t, -1, cell);
+      continue;
+    }
+    for (const int32_t i : candidates) {
+      const Point3 c = p[static_cast<size_t>(i)];
+      cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
+      double reach2 = 0;  // the cell's largest squared distance from c
+      for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
+      for (const int32_t j : neighbours(static_cast<size_t>(i))) {
+        if (cell.empty()) break;
+        const Point3 q = p[static_cast<size_t>(j)];
+        // The bisector of c and q lies |q - c| / 2 from c: past the cell's reach it cuts nothing.
+        if (SquaredDistance(c, q) > 4 * reach2) break;
+        const double offset =
+            0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        ClipByHalfSpace(cell, q - c, offset, j, &clipped);
+        cell.swap(clipped);
+        reach2 = 0;
+        for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
+      }
+      visit(t, i, cell);
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace disktune

@@ -1,0 +1,61 @@
+// The restricted Voronoi diagram of a surface packing: for each input triangle t and each centre
+// i within 2 r of it, the cell of i in t, the convex polygon of t's points no other centre is
+// nearer to (clipped by the bisector planes of i's neighbours within 4 r, nearest first, until
+// the next bisector lies beyond the cell). Within 2 r of its centre a cell is exact: no centre
+// farther than 4 r can be nearer there. The verifier takes the largest gap from its vertices, the
+// restricted Delaunay mesh its triple points (the vertices where three cells meet).
+#ifndef DISKTUNE_SERVER_ENGINE_PACKING_RESTRICTED_VORONOI_H_
+#define DISKTUNE_SERVER_ENGINE_PACKING_RESTRICTED_VORONOI_H_
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "absl/functional/function_ref.h"
+#include "absl/status/status.h"
+#include "server/engine/base/run_control.h"
+#include "server/engine/domain/surface_mesh.h"
+#include "server/engine/geometry/geometry3.h"
+#include "server/engine/geometry/point_grid3.h"
+#include "server/engine/packing/surface_packing.h"
+
+namespace disktune {
+
+// A vertex of a cell, and the wall along the cell's edge from it to the next vertex: a neighbour
+// centre's index (the bisector with it), or kTriangleEdge for an edge of the input triangle.
+struct CellVertex {
+  Point3 p;
+  int32_t wall = 0;
+};
+inline constexpr int32_t kTriangleEdge = -1;
+
+class RestrictedVoronoi {
+ public:
+  // The neighbour lists of every centre within 4 r, nearest first. The packing's triangles
+  // must index the mesh (the verifier checks it first).
+  RestrictedVoronoi(const SurfaceMesh& mesh, const SurfacePacking& packing);
+
+  // Centre i's neighbours within 4 r, nearest first.
+  std::span<const int32_t> neighbours(size_t i) const {
+    return {ids_.data() + first_[i], ids_.data() + first_[i + 1]};
+  }
+
+  // visit(t, i, cell) for every triangle t and every centre i within 2 r of it (a cell may be
+  // empty); `has_centres` is false for a triangle farther than 2 r from every centre, which is
+  // visited once with i = -1. CANCELLED or DEADLINE_EXCEEDED when `control` stops it.
+  absl::Status ForEachCell(
+      const RunControl& control,
+      absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
+      const;
+
+ private:
+  const SurfaceMesh& mesh_;
+  const SurfacePacking& packing_;
+  PointGrid3 grid_;  // the centres, cells of side r
+  std::vector<int64_t> first_;
+  std::vector<int32_t> ids_;
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_PACKING_RESTRICTED_VORONOI_H_
