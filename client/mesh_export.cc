@@ -69,13 +69,19 @@ bool MeshFormatForPath(const std::string& path, MeshFormat* format) {
 
 void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out) {
   const int64_t nv = mesh.vertex_count();
+  const bool has_z = static_cast<int64_t>(mesh.z.size()) == nv;
+  // The vertex's coordinates, space-separated.
+  const auto xyz = [&](int64_t i) {
+    return Number(mesh.xy[2 * i]) + ' ' + Number(mesh.xy[2 * i + 1]) + ' ' +
+           (has_z ? Number(mesh.z[i]) : std::string("0"));
+  };
   const int64_t nt = mesh.triangle_count();
   const auto& t = mesh.triangles;
   switch (format) {
     case MeshFormat::kObj:
       out << "# disktune mesh: " << nv << " vertices, " << nt << " triangles\n";
       for (int64_t i = 0; i < nv; ++i) {
-        out << "v " << Number(mesh.xy[2 * i]) << ' ' << Number(mesh.xy[2 * i + 1]) << " 0\n";
+        out << "v " << xyz(i) << '\n';
       }
       for (int64_t i = 0; i < nt; ++i) {
         out << "f " << t[3 * i] + 1 << ' ' << t[3 * i + 1] + 1 << ' ' << t[3 * i + 2] + 1 << '\n';
@@ -84,7 +90,7 @@ void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out) {
     case MeshFormat::kOff:
       out << "OFF\n" << nv << ' ' << nt << " 0\n";
       for (int64_t i = 0; i < nv; ++i) {
-        out << Number(mesh.xy[2 * i]) << ' ' << Number(mesh.xy[2 * i + 1]) << " 0\n";
+        out << xyz(i) << '\n';
       }
       for (int64_t i = 0; i < nt; ++i) {
         out << "3 " << t[3 * i] << ' ' << t[3 * i + 1] << ' ' << t[3 * i + 2] << '\n';
@@ -94,7 +100,7 @@ void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out) {
       out << "# vtk DataFile Version 3.0\ndisktune mesh\nASCII\nDATASET POLYDATA\nPOINTS " << nv
           << " double\n";
       for (int64_t i = 0; i < nv; ++i) {
-        out << Number(mesh.xy[2 * i]) << ' ' << Number(mesh.xy[2 * i + 1]) << " 0\n";
+        out << xyz(i) << '\n';
       }
       out << "POLYGONS " << nt << ' ' << 4 * nt << '\n';
       for (int64_t i = 0; i < nt; ++i) {

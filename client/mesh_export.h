@@ -13,6 +13,7 @@ namespace disktune {
 struct PlanarMesh {
   std::vector<double> xy;          // 2 per vertex
   std::vector<int32_t> triangles;  // 3 per triangle, 0-based
+  std::vector<double> z;           // 1 per vertex for a surface mesh; empty: z = 0
   int64_t vertex_count() const { return static_cast<int64_t>(xy.size() / 2); }
   int64_t triangle_count() const { return static_cast<int64_t>(triangles.size() / 3); }
 };
@@ -30,8 +31,9 @@ enum class MeshFormat { kObj, kOff, kVtk };
 // By the file name's extension (.obj, .off, .vtk, any case); false for others.
 bool MeshFormatForPath(const std::string& path, MeshFormat* format);
 
-// Writes `mesh` (z = 0) with 17 significant digits: OBJ "v x y 0" and 1-based "f a b c" lines;
-// OFF; legacy VTK 3.0 ASCII POLYDATA (POINTS and POLYGONS), which ParaView reads.
+// Writes `mesh` (its z, or 0 when it has none) with 17 significant digits: OBJ "v x y 0" and
+// 1-based "f a b c" lines; OFF; legacy VTK 3.0 ASCII POLYDATA (POINTS and POLYGONS), which ParaView
+// reads.
 void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out);
 
 }  // namespace disktune

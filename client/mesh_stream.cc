@@ -50,7 +50,7 @@ grpc::Status FetchMeshAndCenters(Client& client, const std::string& name, Sessio
     grpc::Status status = FetchMesh(client, name, mesh);
     if (!status.ok()) return status;
     int64_t points_revision = -1;
-    status = FetchCenters(client, name, &mesh->xy, &points_revision);
+    status = FetchCenters(client, name, &mesh->xy, &points_revision, nullptr, &mesh->z);
     *same_revision = points_revision == mesh->header.revision();
     return status;
   });

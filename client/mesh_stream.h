@@ -19,6 +19,7 @@ struct SessionMesh {
   std::vector<int32_t> triangles;  // 3 vertex indices a triangle
   std::vector<int32_t> offsets;    // 6 a triangle on the torus, else none
   std::vector<double> xy;          // the vertices, 2 a disk (FetchMeshAndCenters only)
+  std::vector<double> z;           // their z on a surface session, else empty (the same)
 };
 
 // The mesh's chunks gathered; DATA_LOSS when they do not join up (offsets, revision, count).

@@ -51,9 +51,10 @@ grpc::Status StreamPoints(Client& client, const std::string& name,
 }
 
 grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<double>* xy,
-                          int64_t* revision, std::vector<double>* radii) {
+                          int64_t* revision, std::vector<double>* radii, std::vector<double>* z) {
   xy->clear();
   if (radii != nullptr) radii->clear();
+  if (z != nullptr) z->clear();
   return StreamPoints(
       client, name,
       [&](const v1::PointsChunk& chunk) {
@@ -62,6 +63,7 @@ grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<d
           xy->push_back(chunk.xyr(k + 1));
           if (radii != nullptr) radii->push_back(chunk.xyr(k + 2));
         }
+        if (z != nullptr) z->insert(z->end(), chunk.z().begin(), chunk.z().end());
       },
       revision);
 }

@@ -42,9 +42,11 @@ grpc::Status StreamPoints(Client& client, const std::string& name,
                           const std::function<void(const disktune::v1::PointsChunk&)>& on_chunk,
                           int64_t* revision = nullptr);
 
-// The session's centres (x, y, 2 a disk), optionally their radii, and their revision.
+// The session's centres (x, y, 2 a disk), optionally their radii and their z (surface sessions;
+// left empty for planar ones), and their revision.
 grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<double>* xy,
-                          int64_t* revision, std::vector<double>* radii = nullptr);
+                          int64_t* revision, std::vector<double>* radii = nullptr,
+                          std::vector<double>* z = nullptr);
 
 }  // namespace disktune::cli
 

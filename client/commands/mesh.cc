@@ -116,6 +116,7 @@ class MeshCommand final : public Command {
           grpc::Status(grpc::StatusCode::DATA_LOSS,
                        "the mesh's indices or offsets do not match the session's points"));
     }
+    planar.z = mesh.z;  // a surface session's (the torus unwraps planar meshes only)
     WriteFile(out_path_, [&](std::ostream& out) { WriteMesh(planar, format, out); });
     std::cerr << "wrote " << planar.vertex_count() << " vertices and " << planar.triangle_count()
               << " triangles to " << out_path_

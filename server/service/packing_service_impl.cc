@@ -28,6 +28,7 @@
 #include "server/engine/base/status_macros.h"
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/boundary_sampling.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
@@ -122,7 +123,7 @@ absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
   return absl::FailedPreconditionError(
       absl::StrCat(name, " is a surface session; ", call,
                    " is not served on surface sessions yet (CreateSession, GetSession, GetStats, "
-                   "StreamPoints and DeleteSession are)"));
+                   "StreamPoints, GetMesh and DeleteSession are)"));
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -876,7 +877,9 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
-  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "GetMesh"));
+  if (entry->surface() != nullptr) {
+    return DoGetSurfaceMesh(context, tenant, request, *entry, writer);
+  }
   // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
   // for the call's duration), so a Tune is not held up while the mesh is built.
   std::optional<Packing> snapshot;
@@ -918,7 +921,16 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
   first.set_vertex_count(static_cast<int64_t>(mesh.vertices.size()));
   first.set_period(mesh.period);
 
-  const int64_t total = mesh.triangle_count();
+  return StreamMeshChunks(context, std::move(first), mesh.triangles, mesh.offsets, mesh.period,
+                          writer);
+}
+
+absl::Status PackingServiceImpl::StreamMeshChunks(
+    grpc::ServerContext* context, v1::MeshChunk first,
+    const std::vector<std::array<int32_t, 3>>& triangles,
+    const std::vector<std::array<PeriodOffset, 3>>& offsets, double period,
+    grpc::ServerWriter<v1::MeshChunk>* writer) const {
+  const auto total = static_cast<int64_t>(triangles.size());
   const int64_t revision = first.revision();
   const int64_t vertex_count = first.vertex_count();
   int64_t offset = 0;
@@ -935,14 +947,14 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
       chunk.set_revision(revision);
       chunk.set_triangle_count(total);
       chunk.set_vertex_count(vertex_count);
-      chunk.set_period(mesh.period);
+      chunk.set_period(period);
     }
     chunk.set_triangle_offset(offset);
     chunk.mutable_triangles()->Reserve(static_cast<int>(3 * count));
     for (int64_t t = offset; t < offset + count; ++t) {
-      for (const int32_t v : mesh.triangles[t]) chunk.add_triangles(v);
-      if (mesh.periodic()) {
-        for (const PeriodOffset& o : mesh.offsets[t]) {
+      for (const int32_t v : triangles[static_cast<size_t>(t)]) chunk.add_triangles(v);
+      if (!offsets.empty()) {
+        for (const PeriodOffset& o : offsets[static_cast<size_t>(t)]) {
           chunk.add_offsets(o.x);
           chunk.add_offsets(o.y);
         }
@@ -952,6 +964,34 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
     offset += count;
   } while (offset < total);
   return absl::OkStatus();
+}
+
+absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
+                                                  const Tenant& tenant,
+                                                  const v1::GetMeshRequest& request,
+                                                  const SessionEntry& entry,
+                                                  grpc::ServerWriter<v1::MeshChunk>* writer) const {
+  const SurfaceSession& surface = *entry.surface();
+  // The neighbour lists (about 50 a disk), the triple points and the mesh.
+  ASSIGN_OR_RETURN(
+      MemoryBudget::Reservation memory,
+      budget_.Reserve(600.0 * static_cast<double>(surface.packing.centres.size()) + (2 << 20),
+                      absl::StrCat("a GetMesh of ", request.name()), &tenant));
+  const CallControl call(context, &aborting_);
+  absl::StatusOr<SurfaceTriangleMesh> mesh =
+      RestrictedDelaunayMesh(surface.mesh, surface.packing, call.control());
+  if (!mesh.ok()) {
+    return absl::IsFailedPrecondition(mesh.status())
+               ? absl::FailedPreconditionError(
+                     absl::StrCat(request.name(), ": ", mesh.status().message()))
+               : call.Explain(mesh.status());
+  }
+  v1::MeshChunk first;
+  MeshQualityToProto(SurfaceMeshQuality(*mesh, surface.packing.radius), first.mutable_quality());
+  first.set_revision(entry.revision());
+  first.set_triangle_count(static_cast<int64_t>(mesh->triangles.size()));
+  first.set_vertex_count(static_cast<int64_t>(mesh->vertices.size()));
+  return StreamMeshChunks(context, std::move(first), mesh->triangles, {}, 0, writer);
 }
 
 grpc::Status PackingServiceImpl::GetMesh(grpc::ServerContext* context,

@@ -2,11 +2,13 @@
 #ifndef DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 #define DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <memory>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
@@ -14,6 +16,7 @@
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
+#include "server/engine/mesh/delaunay_mesh.h"
 #include "server/service/authenticator.h"
 #include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
@@ -118,6 +121,17 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::GetMeshRequest& request,
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  // GetMesh on a surface session: its restricted Delaunay triangulation (FAILED_PRECONDITION
+  // when the sampling is too coarse for it).
+  absl::Status DoGetSurfaceMesh(grpc::ServerContext* context, const Tenant& tenant,
+                                const v1::GetMeshRequest& request, const SessionEntry& entry,
+                                grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  // The mesh's chunks, `first` (with the figures) first, kTrianglesPerChunk triangles each;
+  // `offsets` empty unless periodic.
+  absl::Status StreamMeshChunks(grpc::ServerContext* context, v1::MeshChunk first,
+                                const std::vector<std::array<int32_t, 3>>& triangles,
+                                const std::vector<std::array<PeriodOffset, 3>>& offsets,
+                                double period, grpc::ServerWriter<v1::MeshChunk>* writer) const;
   absl::Status DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::AnalyzeRequest& request, v1::Analysis* response) const;
   // The tenant's entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND (also

@@ -54,6 +54,19 @@ TEST(WriteMeshTest, ObjOffAndVtkText) {
             "double\n0 0 0\n1 0 0\n0 0.5 0\nPOLYGONS 1 4\n3 0 1 2\n");
 }
 
+TEST(WriteMeshTest, SurfaceMeshesCarryTheirZ) {
+  PlanarMesh mesh;
+  mesh.xy = {0, 0, 1, 0, 0, 0.5};
+  mesh.z = {2, 0.25, -1};
+  mesh.triangles = {0, 1, 2};
+  std::ostringstream obj, off;
+  WriteMesh(mesh, MeshFormat::kObj, obj);
+  WriteMesh(mesh, MeshFormat::kOff, off);
+  EXPECT_EQ(obj.str(),
+            "# disktune mesh: 3 vertices, 1 triangles\nv 0 0 2\nv 1 0 0.25\nv 0 0.5 -1\nf 1 2 3\n");
+  EXPECT_EQ(off.str(), "OFF\n3 1 0\n0 0 2\n1 0 0.25\n0 0.5 -1\n3 0 1 2\n");
+}
+
 TEST(MeshFormatTest, ByExtension) {
   MeshFormat format;
   ASSERT_TRUE(MeshFormatForPath("a/b.OBJ", &format));

@@ -58,6 +58,25 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     }
     EXPECT_EQ(rows, static_cast<int64_t>(disks));
 
+    // The restricted Delaunay mesh, in 3D: elephant's comes out a manifold of its topology at
+    // this radius; homer's and elk's thin parts are thinner than r, which GetMesh reports.
+    const fs::path obj = Dir() / (id + ".obj");
+    const RunResult mesh = Run({"mesh", id, "--out", obj.string()});
+    if (m.file == "elephant.off") {
+      ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
+      std::ifstream in_obj(obj);
+      std::string first_line, vertex_line;
+      std::getline(in_obj, first_line);
+      std::getline(in_obj, vertex_line);
+      EXPECT_THAT(first_line, HasSubstr(std::to_string(static_cast<int64_t>(disks)) + " vertices"));
+      EXPECT_EQ(std::count(vertex_line.begin(), vertex_line.end(), ' '), 3) << vertex_line;
+      EXPECT_THAT(vertex_line, ::testing::Not(::testing::EndsWith(" 0"))) << vertex_line;
+    } else {
+      EXPECT_EQ(mesh.exit_code, 1);
+      EXPECT_THAT(mesh.err, HasSubstr("FAILED_PRECONDITION"));
+      EXPECT_THAT(mesh.err, HasSubstr("the sampling is too coarse for this surface"));
+    }
+
     // Not served on surfaces yet: a clear refusal, the session intact.
     const RunResult tune = Run({"tune", id, "--target", "0.6"});
     EXPECT_EQ(tune.exit_code, 1);

@@ -109,7 +109,7 @@ TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
   EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST(SurfaceSessionTest, CallsNotServedOnSurfacesYetAreFailedPrecondition) {
+TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   TestServer server;
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
@@ -117,16 +117,6 @@ TEST(SurfaceSessionTest, CallsNotServedOnSurfacesYetAreFailedPrecondition) {
   EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/cube", 0.6), &progress),
                 grpc::StatusCode::FAILED_PRECONDITION,
                 "sessions/cube is a surface session; Tune is not served on surface sessions yet");
-  {
-    grpc::ClientContext context;
-    v1::GetMeshRequest request;
-    request.set_name("sessions/cube");
-    auto reader = server.stub().GetMesh(&context, request);
-    v1::MeshChunk chunk;
-    while (reader->Read(&chunk)) {
-    }
-    EXPECT_STATUS(reader->Finish(), grpc::StatusCode::FAILED_PRECONDITION, "GetMesh is not served");
-  }
   {
     grpc::ClientContext context;
     v1::AnalyzeRequest request;
@@ -139,6 +129,56 @@ TEST(SurfaceSessionTest, CallsNotServedOnSurfacesYetAreFailedPrecondition) {
   v1::PackingStats stats;
   ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
   EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+}
+
+// The mesh's chunks and its status.
+grpc::Status GetMesh(TestServer& server, const std::string& name,
+                     std::vector<v1::MeshChunk>* chunks) {
+  grpc::ClientContext context;
+  v1::GetMeshRequest request;
+  request.set_name(name);
+  auto reader = server.stub().GetMesh(&context, request);
+  v1::MeshChunk chunk;
+  while (reader->Read(&chunk)) chunks->push_back(chunk);
+  return reader->Finish();
+}
+
+TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
+  TestServer server;
+  const RawMesh sphere = IcosphereMesh(1, 3);
+  v1::Session created;
+  ASSERT_TRUE(server.Create(SurfaceRequest(sphere, 0.1, "sphere"), &created).ok());
+  std::vector<v1::MeshChunk> chunks;
+  ASSERT_TRUE(GetMesh(server, "sessions/sphere", &chunks).ok());
+  ASSERT_FALSE(chunks.empty());
+  const v1::MeshChunk& first = chunks[0];
+  const int64_t n = created.stats().disk_count();
+  EXPECT_EQ(first.vertex_count(), n);
+  EXPECT_EQ(first.period(), 0);
+  EXPECT_EQ(first.revision(), 1);
+  // A closed surface of Euler characteristic 2: 2 N - 4 triangles, 3 N - 6 edges.
+  EXPECT_EQ(first.triangle_count(), 2 * n - 4);
+  EXPECT_EQ(first.quality().edge_count(), 3 * n - 6);
+  EXPECT_EQ(first.quality().boundary_edge_count(), 0);
+  EXPECT_GT(first.quality().min_angle_deg(), 10);
+  EXPECT_LT(first.quality().max_angle_deg(), 150);
+  EXPECT_LE(first.quality().max_edge_length(), 0.2 * (1 + 1e-9));
+  int64_t indices = 0;
+  for (const v1::MeshChunk& chunk : chunks) {
+    for (const int32_t v : chunk.triangles()) {
+      EXPECT_GE(v, 0);
+      EXPECT_LT(v, n);
+    }
+    indices += chunk.triangles_size();
+  }
+  EXPECT_EQ(indices, 3 * first.triangle_count());
+
+  // Too coarse for a torus: refused, saying so.
+  ASSERT_TRUE(
+      server.Create(SurfaceRequest(TorusMesh(1, 0.4, 24, 12), 1.5, "coarse"), &created).ok());
+  chunks.clear();
+  EXPECT_STATUS(GetMesh(server, "sessions/coarse", &chunks), grpc::StatusCode::FAILED_PRECONDITION,
+                "sessions/coarse: the sampling is too coarse for this surface");
 }
 
 TEST(SurfaceSessionTest, BadMeshesAreRefusedWithThePlaceAndNothingIsStored) {

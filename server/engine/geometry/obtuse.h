@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "server/engine/geometry/geometry.h"
+#include "server/engine/geometry/geometry3.h"
 
 namespace disktune {
 
@@ -22,6 +23,13 @@ inline constexpr double kObtuseSlackDeg = 1e-9;
 inline double CornerAngleDeg(Point2 p, Point2 q, Point2 r) {
   const Vector2 u = q - p, w = r - p;
   return std::atan2(std::fabs(Cross(u, w)), Dot(u, w)) * (180 / std::numbers::pi);
+}
+
+// The same in 3D (surface meshes); a name of its own, as brace-initialised points would make an
+// overload ambiguous.
+inline double CornerAngleDeg3D(Point3 p, Point3 q, Point3 r) {
+  const Vector3 u = q - p, w = r - p;
+  return std::atan2(Length(Cross(u, w)), Dot(u, w)) * (180 / std::numbers::pi);
 }
 
 // True when a triangle whose largest angle is `largest_angle_deg` is obtuse: that angle exceeds

@@ -1,11 +1,13 @@
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/obtuse.h"
 #include "server/engine/packing/restricted_voronoi.h"
 
 namespace disktune {
@@ -59,6 +61,7 @@ absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& me
     size_t j = i;
     while (j < edges.size() && edges[j] == edges[i]) ++j;
     ++edge_count;
+    ++out.edge_count;
     if (j - i == 1) ++out.boundary_edge_count;
     if (j - i > 2) ++non_manifold;
     i = j;
@@ -85,6 +88,47 @@ absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& me
         "; use a smaller radius"));
   }
   return out;
+}
+
+MeshQuality SurfaceMeshQuality(const SurfaceTriangleMesh& mesh, double edge_length_unit) {
+  MeshQuality q;
+  q.vertex_count = static_cast<int64_t>(mesh.vertices.size());
+  q.triangle_count = static_cast<int64_t>(mesh.triangles.size());
+  q.edge_count = mesh.edge_count;
+  q.boundary_edge_count = mesh.boundary_edge_count;
+  q.edge_length_unit = edge_length_unit;
+  if (mesh.triangles.empty()) return q;
+  q.min_angle_deg = 180;
+  q.min_edge_length = std::numeric_limits<double>::infinity();
+  double min_angle_sum = 0, edge_sum = 0;
+  int64_t edges_seen = 0;
+  for (const MeshTriangle& f : mesh.triangles) {
+    const Point3 a = mesh.vertices[static_cast<size_t>(f[0])];
+    const Point3 b = mesh.vertices[static_cast<size_t>(f[1])];
+    const Point3 c = mesh.vertices[static_cast<size_t>(f[2])];
+    const double angles[3] = {CornerAngleDeg3D(a, b, c), CornerAngleDeg3D(b, c, a),
+                              CornerAngleDeg3D(c, a, b)};
+    const double smallest = std::min({angles[0], angles[1], angles[2]});
+    const double largest = std::max({angles[0], angles[1], angles[2]});
+    q.min_angle_deg = std::min(q.min_angle_deg, smallest);
+    q.max_angle_deg = std::max(q.max_angle_deg, largest);
+    min_angle_sum += smallest;
+    if (IsObtuseLargestAngle(largest)) ++q.obtuse_count;
+    // Over every triangle side: the extremes are the edges', the mean counts an interior edge
+    // from both of its triangles.
+    for (int e = 0; e < 3; ++e) {
+      const double length = Distance(mesh.vertices[static_cast<size_t>(f[e])],
+                                     mesh.vertices[static_cast<size_t>(f[(e + 1) % 3])]);
+      q.min_edge_length = std::min(q.min_edge_length, length);
+      q.max_edge_length = std::max(q.max_edge_length, length);
+      edge_sum += length;
+      ++edges_seen;
+    }
+  }
+  q.mean_min_angle_deg = min_angle_sum / static_cast<double>(mesh.triangles.size());
+  q.mean_edge_length = edge_sum / static_cast<double>(edges_seen);
+  q.l_min = q.min_edge_length / q.max_edge_length;
+  return q;
 }
 
 }  // namespace disktune

@@ -13,6 +13,7 @@
 #include "server/engine/base/run_control.h"
 #include "server/engine/domain/surface_mesh.h"
 #include "server/engine/geometry/geometry3.h"
+#include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/packing/surface_packing.h"
 
 namespace disktune {
@@ -22,9 +23,15 @@ struct SurfaceTriangleMesh {
   std::vector<Point3> vertices;
   // Oriented as the input triangle their triple point lies on.
   std::vector<MeshTriangle> triangles;
+  int64_t edge_count = 0;
   int64_t boundary_edge_count = 0;
   int64_t euler_characteristic = 0;
 };
+
+// The figures of a surface mesh that need no plane: counts, corner angles (3D), obtuse triangles
+// (obtuse.h's rule), edge lengths over the triangles' sides (so the mean counts an interior edge
+// twice) and their unit. The histograms and the Voronoi aspects are left empty.
+MeshQuality SurfaceMeshQuality(const SurfaceTriangleMesh& mesh, double edge_length_unit);
 
 // FAILED_PRECONDITION, saying what is wrong (edges in more than two triangles, boundary edges on
 // a closed surface, the Euler characteristic found against the input's), when the triangulation
