@@ -19,17 +19,6 @@
 namespace disktune {
 namespace {
 
-grpc::Status Mesh(TestServer& server, const std::string& name, std::vector<v1::MeshChunk>* chunks) {
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-  v1::GetMeshRequest request;
-  request.set_name(name);
-  auto reader = server.stub().GetMesh(&context, request);
-  v1::MeshChunk chunk;
-  while (reader->Read(&chunk)) chunks->push_back(chunk);
-  return reader->Finish();
-}
-
 grpc::Status Analyze(TestServer& server, const std::string& name, v1::Analysis* out,
                      int max_frequency = 0) {
   grpc::ClientContext context;
@@ -46,7 +35,7 @@ TEST(GetMeshTest, PeriodicMpsMeshHasTwoNTrianglesAndAnglesWithinThirtyAndOneTwen
   ASSERT_TRUE(server.Create(TorusRequest(1, 0.02, "mps"), &session).ok());
   const int64_t n = session.stats().disk_count();
   std::vector<v1::MeshChunk> chunks;
-  const grpc::Status status = Mesh(server, "sessions/mps", &chunks);
+  const grpc::Status status = server.Mesh("sessions/mps", &chunks);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ASSERT_FALSE(chunks.empty());
   const v1::MeshQuality& q = chunks[0].quality();
@@ -115,7 +104,7 @@ TEST(GetMeshTest, LargeMeshesComeInChunksUnderOneMebibyte) {
   const int64_t n = session.stats().disk_count();
   ASSERT_GT(2 * n, 2 * kTrianglesPerChunk);  // at least three chunks
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(Mesh(server, "sessions/big", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/big", &chunks).ok());
   EXPECT_EQ(static_cast<int64_t>(chunks.size()),
             (2 * n + kTrianglesPerChunk - 1) / kTrianglesPerChunk);
   int64_t triangles = 0;
@@ -140,7 +129,7 @@ TEST(GetMeshTest, ReferenceComparisonSeesATune) {
   const int64_t n1 = messages.back().disk_count();
   ASSERT_GT(n1, n0);
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(Mesh(server, "sessions/tuned", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/tuned", &chunks).ok());
   const v1::ReferenceComparison& ref = chunks[0].reference();
   EXPECT_EQ(ref.initial_vertex_count(), n0);
   EXPECT_EQ(ref.vertex_count(), n1);
@@ -163,7 +152,7 @@ TEST(GetMeshTest, PolygonMeshIsPlanar) {
   request.set_session_id("square");
   ASSERT_TRUE(server.Create(request, &session).ok());
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(Mesh(server, "sessions/square", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/square", &chunks).ok());
   ASSERT_EQ(chunks.size(), 1u);
   EXPECT_EQ(chunks[0].period(), 0);
   EXPECT_EQ(chunks[0].offsets_size(), 0);
@@ -176,9 +165,9 @@ TEST(GetMeshTest, PolygonMeshIsPlanar) {
 TEST(GetMeshTest, BadNames) {
   TestServer server;
   std::vector<v1::MeshChunk> chunks;
-  EXPECT_STATUS(Mesh(server, "mps", &chunks), grpc::StatusCode::INVALID_ARGUMENT,
+  EXPECT_STATUS(server.Mesh("mps", &chunks), grpc::StatusCode::INVALID_ARGUMENT,
                 "name must be \"sessions/{id}\"");
-  EXPECT_STATUS(Mesh(server, "sessions/nope", &chunks), grpc::StatusCode::NOT_FOUND, "nope");
+  EXPECT_STATUS(server.Mesh("sessions/nope", &chunks), grpc::StatusCode::NOT_FOUND, "nope");
   EXPECT_TRUE(chunks.empty());
 }
 
@@ -272,7 +261,7 @@ TEST(MeshAnalysisDeadlineTest, PassedDeadlinesStopTheCalls) {
   }
   // The session is untouched and still answers.
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(Mesh(server, "sessions/big", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/big", &chunks).ok());
   EXPECT_EQ(chunks[0].quality().triangle_count(), 2 * session.stats().disk_count());
 }
 
@@ -286,7 +275,7 @@ TEST(MeshAnalysisConcurrencyTest, MeshesDuringATuneAreWholeRevisions) {
   int meshes = 0;
   for (int i = 0; i < 5; ++i) {
     std::vector<v1::MeshChunk> chunks;
-    const grpc::Status status = Mesh(server, "sessions/busy", &chunks);
+    const grpc::Status status = server.Mesh("sessions/busy", &chunks);
     ASSERT_TRUE(status.ok()) << status.error_message();
     const v1::MeshQuality& q = chunks[0].quality();
     // Every revision a Tune leaves is maximal and conflict-free: a whole periodic mesh.
@@ -329,7 +318,7 @@ TEST(MeshAnalysisTest, SessionsOfFewerThanSevenDisksHaveNoPsi6) {
   EXPECT_STATUS(Analyze(server, "sessions/tiny", &analysis), grpc::StatusCode::FAILED_PRECONDITION,
                 "psi6 needs at least 7 disks");
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(Mesh(server, "sessions/tiny", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/tiny", &chunks).ok());
   ASSERT_EQ(chunks.size(), 1u);
   EXPECT_EQ(chunks[0].quality().vertex_count(), session.stats().disk_count());
   EXPECT_EQ(chunks[0].triangles_size(), 3 * chunks[0].triangle_count());

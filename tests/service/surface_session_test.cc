@@ -131,25 +131,13 @@ TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
 }
 
-// The mesh's chunks and its status.
-grpc::Status GetMesh(TestServer& server, const std::string& name,
-                     std::vector<v1::MeshChunk>* chunks) {
-  grpc::ClientContext context;
-  v1::GetMeshRequest request;
-  request.set_name(name);
-  auto reader = server.stub().GetMesh(&context, request);
-  v1::MeshChunk chunk;
-  while (reader->Read(&chunk)) chunks->push_back(chunk);
-  return reader->Finish();
-}
-
 TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
   TestServer server;
   const RawMesh sphere = IcosphereMesh(1, 3);
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(sphere, 0.1, "sphere"), &created).ok());
   std::vector<v1::MeshChunk> chunks;
-  ASSERT_TRUE(GetMesh(server, "sessions/sphere", &chunks).ok());
+  ASSERT_TRUE(server.Mesh("sessions/sphere", &chunks).ok());
   ASSERT_FALSE(chunks.empty());
   const v1::MeshChunk& first = chunks[0];
   const int64_t n = created.stats().disk_count();
@@ -177,7 +165,7 @@ TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
   ASSERT_TRUE(
       server.Create(SurfaceRequest(TorusMesh(1, 0.4, 24, 12), 1.5, "coarse"), &created).ok());
   chunks.clear();
-  EXPECT_STATUS(GetMesh(server, "sessions/coarse", &chunks), grpc::StatusCode::FAILED_PRECONDITION,
+  EXPECT_STATUS(server.Mesh("sessions/coarse", &chunks), grpc::StatusCode::FAILED_PRECONDITION,
                 "sessions/coarse: the sampling is too coarse for this surface");
 }
 

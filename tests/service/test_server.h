@@ -101,6 +101,17 @@ class TestServer {
     while (reader->Read(&message)) messages->push_back(message);
     return reader->Finish();
   }
+  // GetMesh's chunks (a 60 s deadline) and its status.
+  grpc::Status Mesh(const std::string& name, std::vector<v1::MeshChunk>* chunks) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    v1::GetMeshRequest request;
+    request.set_name(name);
+    auto reader = stub_->GetMesh(&context, request);
+    v1::MeshChunk chunk;
+    while (reader->Read(&chunk)) chunks->push_back(chunk);
+    return reader->Finish();
+  }
   grpc::Status Points(const std::string& name, std::vector<v1::PointsChunk>* chunks) {
     grpc::ClientContext context;
     v1::StreamPointsRequest request;
