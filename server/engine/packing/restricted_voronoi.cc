@@ -62,7 +62,7 @@ absl::Status RestrictedVoronoi::ForEachCell(
   std::vector<int32_t> candidates;
   std::vector<CellVertex> cell, clipped;
   for (int64_t t = 0; t < mesh_.triangle_count(); ++t) {
-    if ((t & 1023) == 0 && control.ShouldStop()) return control.StopStatus();
+    if (control.ShouldStopAt(t)) return control.StopStatus();
     const Triangle3 tri = mesh_.triangle(t);
     const Box3 box = tri.Bounds();
     const Point3 mid = Midpoint(box.lo, box.hi);
