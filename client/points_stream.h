@@ -18,7 +18,8 @@ namespace disktune::cli {
 class PointsStreamCheck {
  public:
   // False when `chunk` does not continue the stream: its offset is not the count of disks so far,
-  // its total or revision differs from an earlier chunk's, or it holds part of a disk.
+  // its total or revision differs from an earlier chunk's, or it holds part of a disk (a z list,
+  // which surface sessions send, of another length than the disks).
   bool Accept(const disktune::v1::PointsChunk& chunk);
 
   // After the last chunk: false when the disks received are not the total announced.
@@ -41,9 +42,11 @@ grpc::Status StreamPoints(Client& client, const std::string& name,
                           const std::function<void(const disktune::v1::PointsChunk&)>& on_chunk,
                           int64_t* revision = nullptr);
 
-// The session's centres (x, y, 2 a disk), optionally their radii, and their revision.
+// The session's centres (x, y, 2 a disk), optionally their radii and their z (surface sessions;
+// left empty for planar ones), and their revision.
 grpc::Status FetchCenters(Client& client, const std::string& name, std::vector<double>* xy,
-                          int64_t* revision, std::vector<double>* radii = nullptr);
+                          int64_t* revision, std::vector<double>* radii = nullptr,
+                          std::vector<double>* z = nullptr);
 
 }  // namespace disktune::cli
 

@@ -2,12 +2,14 @@
 #ifndef DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 #define DISKTUNE_SERVER_SERVICE_PACKING_SERVICE_IMPL_H_
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <memory>
 #include <ostream>
 #include <semaphore>
 #include <string>
+#include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
@@ -15,6 +17,7 @@
 #include "absl/strings/string_view.h"
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
+#include "server/engine/mesh/delaunay_mesh.h"
 #include "server/service/authenticator.h"
 #include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
@@ -26,6 +29,8 @@ namespace disktune {
 
 // Disks per StreamPoints chunk: 32768 * 3 doubles = 786,432 bytes, under 1 MiB with framing.
 inline constexpr int kDisksPerChunk = 32768;
+// Surface chunks also carry z: 24576 * 4 doubles = 786,432 bytes.
+inline constexpr int kSurfaceDisksPerChunk = 24576;
 // Triangles per MeshChunk: at worst 15 bytes of indices and 30 of offsets a triangle (varints of
 // 5 bytes), 900,000 bytes, under 1 MiB with the first chunk's figures (about 6 kB).
 inline constexpr int kTrianglesPerChunk = 20000;
@@ -102,6 +107,10 @@ class PackingServiceImpl final : public v1::PackingService::Service {
 
   absl::Status DoCreateSession(grpc::ServerContext* context, const Tenant& tenant,
                                const v1::CreateSessionRequest& request, v1::Session* response);
+  // The rest of a create whose domain is a surface (issue 13), from the claimed slot on.
+  absl::Status DoCreateSurfaceSession(grpc::ServerContext* context, const Tenant& tenant,
+                                      const v1::Session& session, SessionStore::CreateSlot slot,
+                                      v1::Session* response);
   // The Session resource of `entry` at its current revision (verifying it if not yet cached).
   absl::Status FillSession(grpc::ServerContext* context, const Tenant& tenant, absl::string_view id,
                            const SessionEntry& entry, v1::Session* out) const;
@@ -116,6 +125,17 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::GetMeshRequest& request,
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  // GetMesh on a surface session: its restricted Delaunay triangulation (FAILED_PRECONDITION
+  // when the sampling is too coarse for it).
+  absl::Status DoGetSurfaceMesh(grpc::ServerContext* context, const Tenant& tenant,
+                                const v1::GetMeshRequest& request, const SessionEntry& entry,
+                                grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  // The mesh's chunks, `first` (with the figures) first, kTrianglesPerChunk triangles each;
+  // `offsets` empty unless periodic.
+  absl::Status StreamMeshChunks(grpc::ServerContext* context, v1::MeshChunk first,
+                                const std::vector<std::array<int32_t, 3>>& triangles,
+                                const std::vector<std::array<PeriodOffset, 3>>& offsets,
+                                double period, grpc::ServerWriter<v1::MeshChunk>* writer) const;
   absl::Status DoAnalyze(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::AnalyzeRequest& request, v1::Analysis* response) const;
   // The tenant's entry `name` ("sessions/{id}") refers to: INVALID_ARGUMENT or NOT_FOUND (also

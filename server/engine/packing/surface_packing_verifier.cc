@@ -1,0 +1,88 @@
+#include "server/engine/packing/surface_packing_verifier.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/tolerance.h"
+#include "server/engine/packing/restricted_voronoi.h"
+
+namespace disktune {
+
+absl::StatusOr<SurfacePackingStats> VerifySurfacePacking(const SurfaceMesh& mesh,
+                                                         const SurfacePacking& packing,
+                                                         const RunControl& control) {
+  const std::vector<Point3>& p = packing.centres;
+  if (packing.triangles.size() != p.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("the packing has ", p.size(), " centres but ",
+                                                   packing.triangles.size(), " triangles"));
+  }
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (packing.triangles[i] < 0 || packing.triangles[i] >= mesh.triangle_count()) {
+      return absl::InvalidArgumentError(absl::StrCat("centre ", i, " is on triangle ",
+                                                     packing.triangles[i], ", outside [0, ",
+                                                     mesh.triangle_count(), ")"));
+    }
+  }
+  const double r = packing.radius;
+  SurfacePackingStats out;
+  PackingStats& stats = out.stats;
+  stats.disk_count = static_cast<int64_t>(p.size());
+  stats.density = static_cast<double>(p.size()) * std::numbers::pi * r * r / 4 / mesh.area();
+
+  const RestrictedVoronoi voronoi(mesh, packing);
+  double min_d2 = std::numeric_limits<double>::infinity();
+  const double conflict2 = r * r * (1 - kEps) * (1 - kEps);
+  for (size_t i = 0; i < p.size(); ++i) {
+    for (const int32_t j : voronoi.neighbours(i)) {
+      const double d2 = SquaredDistance(p[i], p[static_cast<size_t>(j)]);
+      min_d2 = std::min(min_d2, d2);
+      if (static_cast<size_t>(j) > i && d2 < conflict2) ++stats.conflict_count;
+    }
+  }
+  if (p.size() >= 2 && !std::isfinite(min_d2)) {
+    // No two centres within 4 r (separate small components): the closest pair by brute force.
+    for (size_t i = 0; i < p.size(); ++i) {
+      for (size_t j = i + 1; j < p.size(); ++j) {
+        min_d2 = std::min(min_d2, SquaredDistance(p[i], p[j]));
+      }
+    }
+  }
+  stats.min_distance_ratio = std::sqrt(min_d2) / r;
+  stats.conflict_free = stats.conflict_count == 0;
+
+  // Coverage: the largest distance from a cell vertex to its centre; a triangle farther than 2 r
+  // from every centre counts as a gap of 2.
+  double max_gap = 0;
+  RETURN_IF_ERROR(
+      voronoi.ForEachCell(control, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
+        if (i < 0) {
+          if (max_gap < 2) {
+            max_gap = 2;
+            out.max_gap_point = cell[0].p;
+            out.max_gap_triangle = t;
+          }
+          return;
+        }
+        const Point3 c = p[static_cast<size_t>(i)];
+        for (const CellVertex& v : cell) {
+          const double gap = Distance(v.p, c) / r;
+          if (gap > max_gap) {
+            max_gap = gap;
+            out.max_gap_point = v.p;
+            out.max_gap_triangle = t;
+          }
+        }
+      }));
+  stats.max_gap_ratio = max_gap;
+  stats.maximal = max_gap <= 1 + kEps;
+  return out;
+}
+
+}  // namespace disktune
