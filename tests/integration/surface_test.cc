@@ -54,7 +54,9 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     int64_t rows = 0;
     while (std::getline(in, line)) {
       ++rows;
-      if (rows == 1) EXPECT_EQ(std::count(line.begin(), line.end(), ','), 3) << line;
+      if (rows == 1) {
+        EXPECT_EQ(std::count(line.begin(), line.end(), ','), 3) << line;
+      }
     }
     EXPECT_EQ(rows, static_cast<int64_t>(disks));
 
