@@ -28,7 +28,7 @@ case "$mode" in
     ;;
   runtime)
     pkgs=(libgrpc++1.51 libgrpc29 libprotobuf32 libgmp10 libmpfr6 libcairo2 libsqlite3-0
-          libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0)
+          libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libpqxx-6.4 libpq5)
     ;;
   proxy)
     pkgs=(haproxy)
