@@ -33,6 +33,7 @@ add_library(disktune_service STATIC
   status_util.cc
   stored_records.cc
   tenant.cc
+  timed_store.cc
   transport_security.cc
   tune_driver.cc
 )

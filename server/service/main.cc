@@ -24,6 +24,7 @@
 #include "server/service/reflection_guard.h"
 #include "server/service/server_metrics.h"
 #include "server/service/server_options.h"
+#include "server/service/timed_store.h"
 #include "server/service/transport_security.h"
 
 namespace {
@@ -167,19 +168,29 @@ int main(int argc, char** argv) {
   std::cout << "disktuned: sessions are kept in " << (*store)->Describe() << std::endl;
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  disktune::PackingServiceImpl service(options, authenticator, *std::move(store));
+  // Before the store and the server, which count into it, and outliving them (the process ends
+  // by _Exit). The endpoint starts serving only once the service exists.
+  disktune::PackingServiceImpl* held = nullptr;
+  disktune::ServerMetrics metrics([&held] {
+    if (held == nullptr) return disktune::HeldFigures{};
+    return disktune::HeldFigures{.sessions = held->session_count(),
+                                 .disks = held->disk_count(),
+                                 .memory_reserved_bytes = held->memory_in_use(),
+                                 .memory_budget_bytes = held->memory_budget().limit(),
+                                 .tune_changes = held->tune_changes()};
+  });
+  // Store latency: every operation of a durable store is timed (the in-memory one has none).
+  std::unique_ptr<disktune::DurableStore> timed_store = *std::move(store);
+  if (timed_store->durable()) {
+    timed_store = std::make_unique<disktune::TimedStore>(
+        std::move(timed_store), options.store.empty() ? "sqlite" : "postgresql", metrics);
+  }
+  disktune::PackingServiceImpl service(options, authenticator, std::move(timed_store));
+  held = &service;
   if (const absl::Status restored = service.RestoreSessions(std::cout); !restored.ok()) {
     std::cerr << "disktuned: could not restore the stored sessions: " << restored.message() << "\n";
     return 1;
   }
-  // Before the server, which counts into it, and outliving it (the process ends by _Exit).
-  disktune::ServerMetrics metrics([&service] {
-    return disktune::HeldFigures{.sessions = service.session_count(),
-                                 .disks = service.disk_count(),
-                                 .memory_reserved_bytes = service.memory_in_use(),
-                                 .memory_budget_bytes = service.memory_budget().limit(),
-                                 .tune_changes = service.tune_changes()};
-  });
   int metrics_port = 0;
   if (!options.metrics_address.empty()) {
     const absl::StatusOr<int> bound = metrics.Serve(options.metrics_address);

@@ -157,9 +157,17 @@ class MetricsTest(bb.ServiceTestCase):
         self.assertEqual(self.delta(before, after, "disktune_tune_changes_total"),
                          progress[-1].applied)
 
-        # The store family has no series until a store reports (prometheus-cpp leaves a family
-        # without series out of the exposition).
-        self.assertFalse([k for k in held if k[0].startswith("disktune_store_")])
+        # Store latency: the SQLite store's operations, one observation each, matching the calls
+        # (the three creates, the one delete, the one restore at start, the Tune's revisions).
+        def store_count(operation):
+            return held.get(key("disktune_store_operation_duration_seconds_count", store="sqlite",
+                                operation=operation), 0)
+        self.assertEqual(store_count("create"), 3)
+        self.assertEqual(store_count("delete"), 1)
+        self.assertEqual(store_count("restore"), 1)
+        self.assertGreaterEqual(store_count("commit"), 1)
+        self.assertEqual(held[key("disktune_store_operation_duration_seconds_bucket", store="sqlite",
+                                  operation="create", le="+Inf")], 3)
         self.assertIn("disktune_rpcs_total", families)
 
     def test_unknown_methods_share_one_label(self):

@@ -2,11 +2,14 @@
 // counter follows the service's count, and the store family appears once a store reports.
 #include "server/service/server_metrics.h"
 
+#include <memory>
 #include <string>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/service/rpc_metrics.h"
+#include "server/service/timed_store.h"
 
 namespace disktune {
 namespace {
@@ -44,6 +47,35 @@ TEST(ServerMetricsTest, StoreLatencyAppearsOnceAStoreReports) {
                               ",store=\"sqlite\"} 2\n"));
   EXPECT_THAT(text, HasSubstr("disktune_store_operation_duration_seconds_bucket{operation=\""
                               "commit\",store=\"sqlite\",le=\"0.0025\"} 1\n"));
+}
+
+// The store latency disktuned reports: every operation of the wrapped store, by name, its result
+// passed through unchanged.
+TEST(ServerMetricsTest, TimedStoreObservesEveryOperationOfItsStore) {
+  ServerMetrics metrics([] { return HeldFigures{}; });
+  TimedStore store(std::make_unique<VolatileStore>(), "sqlite", metrics);
+  EXPECT_FALSE(store.durable());
+  StoredSession session;
+  session.id = "s1";
+  EXPECT_TRUE(store.CreateSession(session).ok());
+  StoredRecord record;
+  for (const int64_t revision : {2, 3}) {
+    record.revision = revision;
+    EXPECT_TRUE(store.AppendRevision("", "s1", record).ok());
+  }
+  EXPECT_TRUE(store.DeleteSession("", "s1").ok());
+  EXPECT_EQ(store.LoadSession("", "s1").status().code(),
+            VolatileStore().LoadSession("", "s1").status().code());
+  const std::string text = metrics.Scrape();
+  const auto count = [](const char* operation, int n) {
+    return absl::StrCat("disktune_store_operation_duration_seconds_count{operation=\"", operation,
+                        "\",store=\"sqlite\"} ", n, "\n");
+  };
+  EXPECT_THAT(text, HasSubstr(count("create", 1)));
+  EXPECT_THAT(text, HasSubstr(count("commit", 2)));
+  EXPECT_THAT(text, HasSubstr(count("delete", 1)));
+  EXPECT_THAT(text, HasSubstr(count("load", 1)));
+  EXPECT_THAT(text, Not(HasSubstr("operation=\"checkpoint\"")));
 }
 
 TEST(RpcMetricsTest, LabelsAreOnlyThoseOfImplementedMethods) {
