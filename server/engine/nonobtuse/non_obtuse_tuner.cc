@@ -145,6 +145,7 @@ struct NonObtuseTuner::State {
   std::vector<Target> targets;
   size_t next = 0;
   int64_t pass_repairs = 0;
+  int idle_passes = 0;  // passes in a row that repaired nothing
   bool started = false;
   RunControl::Clock::time_point start;
 };
@@ -161,16 +162,19 @@ absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
   }
   if (options.max_passes < 1) return absl::InvalidArgumentError("max_passes must be >= 1");
+  if (options.max_idle_passes < 1) {
+    return absl::InvalidArgumentError("max_idle_passes must be >= 1");
+  }
   if (packing.size() < 3) {
     return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
   }
   ASSIGN_OR_RETURN(ObtuseRepair repair, ObtuseRepair::Create(packing));
   ASSIGN_OR_RETURN(LiveTriangulation mesh, LiveTriangulation::Build(packing, control));
   ASSIGN_OR_RETURN(MeshQuality initial, QualityOf(packing, control));
-  auto state = std::unique_ptr<State>(new State{options, std::move(mesh), std::move(repair),
-                                                TuningRng(options.seed), std::move(initial),
-                                                /*targets=*/{}, /*next=*/0, /*pass_repairs=*/0,
-                                                /*started=*/false, /*start=*/{}});
+  auto state = std::unique_ptr<State>(new State{
+      options, std::move(mesh), std::move(repair), TuningRng(options.seed), std::move(initial),
+      /*targets=*/{}, /*next=*/0, /*pass_repairs=*/0,
+      /*idle_passes=*/0, /*started=*/false, /*start=*/{}});
   NonObtuseTuner tuner(std::move(state));
   tuner.progress_.disk_count = packing.size();
   tuner.progress_.density = packing.density();
@@ -287,8 +291,10 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
         }
       }
       if (s.next >= s.targets.size()) {
-        // A pass that repaired nothing will not do better the next time.
-        if (s.pass_repairs == 0 || progress_.passes >= o.max_passes) {
+        // Passes that repaired nothing: the next one works harder and draws again (resampling
+        // is random), but a few in a row will not do better.
+        s.idle_passes = s.pass_repairs == 0 ? s.idle_passes + 1 : 0;
+        if (s.idle_passes >= o.max_idle_passes || progress_.passes >= o.max_passes) {
           return Finish(packing, NonObtuseStop::kObtuseLeft, control);
         }
         if (!StartPass(packing)) return Finish(packing, NonObtuseStop::kNonObtuse, control);

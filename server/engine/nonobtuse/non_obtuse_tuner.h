@@ -31,9 +31,10 @@ struct NonObtuseOptions {
   int64_t max_changes = 0;
   std::chrono::nanoseconds max_duration{0};
   uint64_t seed = 0;
-  // Passes over the obtuse triangles left before giving up on them (a pass that repairs none
-  // ends the tuning at once).
+  // Passes over the obtuse triangles left before giving up on them.
   int max_passes = 120;
+  // Passes in a row that repair nothing before giving up on what is left.
+  int max_idle_passes = 3;
 };
 
 enum class NonObtuseStop {

@@ -257,6 +257,31 @@ bool ObtuseRepair::Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, T
   return false;
 }
 
+std::vector<Point2> ObtuseRepair::RemoveHolders(Packing& packing, LiveTriangulation& mesh,
+                                                std::vector<int32_t>& holders) {
+  std::vector<Point2> removed;
+  std::sort(holders.begin(), holders.end(), std::greater<>());
+  // Largest index first: each removal's swap then moves a disk that is not a holder.
+  for (const int32_t h : holders) {
+    removed.push_back(packing.center(h));
+    mesh.Removing(packing, h);
+    packing.Remove(h);
+  }
+  added_.clear();
+  return removed;
+}
+
+bool ObtuseRepair::UndoReplacement(Packing& packing, LiveTriangulation& mesh,
+                                   std::span<const Point2> removed) {
+  for (auto it = added_.rbegin(); it != added_.rend(); ++it) {
+    mesh.Removing(packing, *it);
+    packing.Remove(*it);
+  }
+  added_.clear();
+  for (const Point2 p : removed) mesh.Added(packing, packing.Add(p));
+  return false;
+}
+
 bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
                           int obtuse, TuningRng& rng, RepairOutcome* out) {
   const Domain& domain = packing.domain();
@@ -285,24 +310,8 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
     void_.corners.clear();
   }
   const Point2 v_local = finder_.ToLocal(reference, v_stored);
-  std::vector<Point2> removed;
-  std::sort(holders.begin(), holders.end(), std::greater<>());
-  // Largest index first: each removal's swap then moves a disk that is not a holder.
-  for (const int32_t h : holders) {
-    removed.push_back(packing.center(h));
-    mesh.Removing(packing, h);
-    packing.Remove(h);
-  }
-  added_.clear();
-  const auto undo = [&] {
-    for (auto it = added_.rbegin(); it != added_.rend(); ++it) {
-      mesh.Removing(packing, *it);
-      packing.Remove(*it);
-    }
-    added_.clear();
-    for (const Point2 p : removed) mesh.Added(packing, packing.Add(p));
-    return false;
-  };
+  const std::vector<Point2> removed = RemoveHolders(packing, mesh, holders);
+  const auto undo = [&] { return UndoReplacement(packing, mesh, removed); };
   if (!Placeable(packing, mesh, v_stored, -1)) return undo();
   added_.push_back(packing.Add(v_stored));
   mesh.Added(packing, added_.back());
@@ -357,25 +366,13 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
   const ObtuseTally before = TallyNear(packing, mesh, center, reach);
   finder_.Find(packing, holders, &void_);
   const Point2 reference = void_.reference;
-  std::vector<Point2> removed;  // local coordinates (the void's frame)
-  std::vector<double> removed_radius;
   std::sort(holders.begin(), holders.end(), std::greater<>());
-  for (const int32_t h : holders) {
-    removed.push_back(finder_.ToLocal(reference, packing.center(h)));
-    removed_radius.push_back(packing.radius(h));
-    mesh.Removing(packing, h);
-    packing.Remove(h);
-  }
-  added_.clear();
-  const auto undo = [&] {
-    for (auto it = added_.rbegin(); it != added_.rend(); ++it) {
-      mesh.Removing(packing, *it);
-      packing.Remove(*it);
-    }
-    added_.clear();
-    for (const Point2 p : removed) mesh.Added(packing, packing.Add(domain.Wrap(p)));
-    return false;
-  };
+  std::vector<double> removed_radius;
+  for (const int32_t h : holders) removed_radius.push_back(packing.radius(h));
+  const std::vector<Point2> stored_removed = RemoveHolders(packing, mesh, holders);
+  std::vector<Point2> removed;  // local coordinates (the void's frame)
+  for (const Point2 p : stored_removed) removed.push_back(finder_.ToLocal(reference, p));
+  const auto undo = [&] { return UndoReplacement(packing, mesh, stored_removed); };
   const auto place = [&](Point2 local) {
     const Point2 stored = domain.Wrap(local);
     if (!Placeable(packing, mesh, stored, -1)) return false;

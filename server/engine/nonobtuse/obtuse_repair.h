@@ -105,6 +105,13 @@ class ObtuseRepair {
               TuningRng& rng, RepairOutcome* out);
   bool Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
                 double reach_radii, int slack, TuningRng& rng, RepairOutcome* out);
+  // Removes `holders` (sorted, largest index first) and returns their stored centres; added_ is
+  // cleared for the disks that replace them.
+  std::vector<Point2> RemoveHolders(Packing& packing, LiveTriangulation& mesh,
+                                    std::vector<int32_t>& holders);
+  // Undoes a replacement: removes added_ and puts the removed centres back (at new indices).
+  // Returns false, for `return UndoReplacement(...)` in the operations.
+  bool UndoReplacement(Packing& packing, LiveTriangulation& mesh, std::span<const Point2> removed);
   // Whether the stored point x may take disk `moving`'s centre (or a new one, moving = -1):
   // in D, not on the mesh's vertices or constraints, in no other disk.
   bool Placeable(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
