@@ -282,6 +282,20 @@ bool ObtuseRepair::UndoReplacement(Packing& packing, LiveTriangulation& mesh,
   return false;
 }
 
+bool ObtuseRepair::KeepReplacement(RepairKind kind, size_t taken_count, int64_t obtuse_change,
+                                   RepairOutcome* out) {
+  const auto put = static_cast<int32_t>(added_.size());
+  const auto taken = static_cast<int32_t>(taken_count);
+  out->kind = kind;
+  out->attempt = {.applied = true,
+                  .injected = std::max(0, put - taken),
+                  .ejected = std::max(0, taken - put),
+                  .moved = std::min(put, taken)};
+  out->obtuse_change = obtuse_change;
+  added_.clear();
+  return true;
+}
+
 bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
                           int obtuse, TuningRng& rng, RepairOutcome* out) {
   const Domain& domain = packing.domain();
@@ -331,16 +345,7 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
   if (!mesh.valid()) return undo();
   const ObtuseTally after = TallyNear(packing, mesh, v_stored, reach);
   if (!after.Improves(before)) return undo();
-  const auto put = static_cast<int32_t>(added_.size());
-  const auto taken = static_cast<int32_t>(holders.size());
-  out->kind = RepairKind::kInjection;
-  out->attempt = {.applied = true,
-                  .injected = std::max(0, put - taken),
-                  .ejected = std::max(0, taken - put),
-                  .moved = std::min(put, taken)};
-  out->obtuse_change = after.count - before.count;
-  added_.clear();
-  return true;
+  return KeepReplacement(RepairKind::kInjection, holders.size(), after.count - before.count, out);
 }
 
 bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
@@ -413,16 +418,7 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
                       after.max_deg <= before.max_deg;
   if (after.min_deg < std::min(before.min_deg, 30.0)) return undo();
   if (!after.Improves(before) && !kicked) return undo();
-  const auto put = static_cast<int32_t>(added_.size());
-  const auto taken = static_cast<int32_t>(holders.size());
-  out->kind = RepairKind::kResampling;
-  out->attempt = {.applied = true,
-                  .injected = std::max(0, put - taken),
-                  .ejected = std::max(0, taken - put),
-                  .moved = std::min(put, taken)};
-  out->obtuse_change = after.count - before.count;
-  added_.clear();
-  return true;
+  return KeepReplacement(RepairKind::kResampling, holders.size(), after.count - before.count, out);
 }
 
 RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,

@@ -112,6 +112,9 @@ class ObtuseRepair {
   // Undoes a replacement: removes added_ and puts the removed centres back (at new indices).
   // Returns false, for `return UndoReplacement(...)` in the operations.
   bool UndoReplacement(Packing& packing, LiveTriangulation& mesh, std::span<const Point2> removed);
+  // Keeps a replacement of `taken` disks by added_: fills *out (a disk put for one taken counts
+  // as moved) and returns true.
+  bool KeepReplacement(RepairKind kind, size_t taken, int64_t obtuse_change, RepairOutcome* out);
   // Whether the stored point x may take disk `moving`'s centre (or a new one, moving = -1):
   // in D, not on the mesh's vertices or constraints, in no other disk.
   bool Placeable(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
