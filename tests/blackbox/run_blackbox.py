@@ -41,6 +41,8 @@ def load_stubs(stub_dir):
         sys.exit(f"run_blackbox: {ARGS.server} is not an executable; build the target disktuned")
     sys.path.insert(0, stub_dir)
     global grpc, pb, svc, svc_grpc, health_pb2
+    # No fork happens under gRPC here (see guarded): its fork handlers are not wanted.
+    os.environ.setdefault("GRPC_ENABLE_FORK_SUPPORT", "false")
     import grpc  # noqa: F401
     from disktune.v1 import packing_pb2 as pb
     from disktune.v1 import packing_service_pb2 as svc
@@ -51,12 +53,13 @@ def load_stubs(stub_dir):
     spec.loader.exec_module(health_pb2)
 
 
-def die_with_parent():
-    """In the child before exec: SIGKILL when this runner dies (ctest's timeout included), so no
-    disktuned outlives the suite."""
-    import ctypes
-    PR_SET_PDEATHSIG = 1
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+def guarded(command):
+    """`command` run so that it gets SIGKILL when this runner dies (ctest's timeout included), and
+    no disktuned outlives the suite: setpriv sets the death signal and execs it. Not a preexec_fn:
+    that makes Python fork() where it would vfork(), and a fork runs gRPC's fork handlers, which
+    wait for its thread pool to go idle (it may not while calls to a killed server are winding
+    down: the suite hung there)."""
+    return ["setpriv", "--pdeathsig", "KILL", "--", *command]
 
 
 def start_watchdog():
@@ -82,9 +85,9 @@ class Server:
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [ARGS.server, "--address", address, "--port-file", port_file,
-             "--data-dir", os.path.join(self.tmp.name, "data"), *extra_args],
-            stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
+            guarded([ARGS.server, "--address", address, "--port-file", port_file,
+                     "--data-dir", os.path.join(self.tmp.name, "data"), *extra_args]),
+            stdout=self.log, stderr=subprocess.STDOUT)
         SERVERS.append(self)
         deadline = time.monotonic() + 15
         port = None

@@ -44,9 +44,9 @@ class Server:
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [*prefix, ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file,
-             "--data-dir", data_dir, *extra_args],
-            stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=bb.die_with_parent)
+            bb.guarded([*prefix, ARGS.server, "--address", "127.0.0.1:0", "--port-file",
+                        port_file, "--data-dir", data_dir, *extra_args]),
+            stdout=self.log, stderr=subprocess.STDOUT)
         bb.SERVERS.append(self)
         self.address = None
         if not expect_start:
@@ -86,9 +86,16 @@ class Server:
             raise
         return self.proc.returncode, self.output()
 
-    def stop(self):
+    def close_channel(self):
         if self.address is not None:
             self.channel.close()
+
+    def stop(self, close_channel=True):
+        """SIGTERM; SIGKILL after 15 s. `close_channel=False` when other threads may still use
+        the channel: grpcio can crash if a channel is closed under a call in another thread
+        (grpc/grpc#19235), so the caller joins them first and then calls close_channel()."""
+        if close_channel:
+            self.close_channel()
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:
@@ -97,12 +104,13 @@ class Server:
                 self.kill()
         return self.proc.returncode
 
-    def kill(self):
+    def kill(self, close_channel=True):
+        """SIGKILL; `close_channel` as for stop()."""
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
-        if self.address is not None:
-            self.channel.close()
+        if close_channel:
+            self.close_channel()
 
 
 def points_of(stub, name, metadata=None):
@@ -244,13 +252,15 @@ class TuneKillTest(DurabilityTestCase):
                     t.start()
                 delay = RNG.uniform(0.05, 2.5)
                 time.sleep(delay)
+                # The channel is closed only once the readers are done with it.
                 if sigterm:
-                    self.assertEqual(server.stop(), 0, server.output())
+                    self.assertEqual(server.stop(close_channel=False), 0, server.output())
                 else:
-                    server.kill()  # SIGKILL
+                    server.kill(close_channel=False)  # SIGKILL
                 stop.set()
                 for t in threads:
                     t.join(timeout=LONG)
+                server.close_channel()
                 state = sessions[name]
                 state["told"] = max(state["told"], observer.told)
                 state["points"].update(observer.seen_points)
@@ -293,7 +303,12 @@ class CreateKillTest(DurabilityTestCase):
             # on a loaded machine): some kills find it absent, some whole.
             time.sleep(RNG.uniform(0.05, 1.0 + 1.5 * kill))
             finished = call.done()
-            server.kill()
+            server.kill(close_channel=False)
+            try:  # the call ends (UNAVAILABLE) before its channel is closed
+                call.result(timeout=SHORT)
+            except (bb.grpc.RpcError, bb.grpc.FutureTimeoutError):
+                pass
+            server.close_channel()
             server = Server(self.data)
             try:
                 got = server.stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
@@ -613,9 +628,8 @@ class MountNamespace:
 
     def __init__(self, path, size):
         self.path = path
-        self.holder = subprocess.Popen(["unshare", "-m", "--propagation", "private", "sleep",
-                                        "600"], stderr=subprocess.DEVNULL,
-                                       preexec_fn=bb.die_with_parent)
+        self.holder = subprocess.Popen(bb.guarded(["unshare", "-m", "--propagation", "private",
+                                                   "sleep", "600"]), stderr=subprocess.DEVNULL)
         time.sleep(0.2)
         ok = self.holder.poll() is None and self.run("mount", "-t", "tmpfs", "-o",
                                                      f"size={size}", "tmpfs", path) == 0

@@ -50,9 +50,8 @@ class Proxy:
             for i, replica in enumerate(replicas):
                 env[f"DISKTUNE_REPLICA_{i}"] = replica.address
             with open(self.log_path, "wb") as log:
-                self.proc = subprocess.Popen([ARGS.haproxy, "-db", "-f", ARGS.config], env=env,
-                                             stdout=log, stderr=subprocess.STDOUT,
-                                             preexec_fn=bb.die_with_parent)
+                self.proc = subprocess.Popen(bb.guarded([ARGS.haproxy, "-db", "-f", ARGS.config]),
+                                             env=env, stdout=log, stderr=subprocess.STDOUT)
             self.address = f"127.0.0.1:{port}"
             bb.SERVERS.append(self)  # the suite's watchdog kills it too
             if self.wait_listening(port) and self.serves_health():
