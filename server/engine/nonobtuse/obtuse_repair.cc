@@ -349,12 +349,14 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
 }
 
 bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
-                            int obtuse, double reach_radii, int slack, TuningRng& rng,
-                            RepairOutcome* out) {
+                            int obtuse, double reach_radii, int slack, bool at_vertex,
+                            TuningRng& rng, RepairOutcome* out) {
   const Domain& domain = packing.domain();
   const double r = packing.max_radius();
   const int32_t c = face.vertex[obtuse];
-  const Point2 center = domain.Wrap(Circumcenter(face) + (packing.center(c) - face.corner[obtuse]));
+  const Point2 center =
+      at_vertex ? packing.center(c)
+                : domain.Wrap(Circumcenter(face) + (packing.center(c) - face.corner[obtuse]));
   std::vector<int32_t> holders;
   // In radii at the triangle (with variable sizing r_max would take in far too many disks).
   const double r_here = packing.sizing().uniform() ? r : packing.sizing().Radius(center);
@@ -455,15 +457,24 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   }
   if (effort < options_.resampling_from_effort) return out;
   const int tries = options_.resampling_tries * effort;
+  // An obtuse angle at a pinned disk: every other draw is around that disk, whose fan of
+  // triangles needs one more interior neighbour (the circumcentre lies beyond the long edge).
+  const bool pinned = packing.pinned(c);
   for (int k = 0; k < tries; ++k) {
     const double reach_radii = 1.2 + 1.8 * k / tries;
-    if (Resample(packing, mesh, face, obtuse, reach_radii, 0, rng, &out) || !refind()) return out;
+    const bool at_vertex = pinned && k % 2 == 1;
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 0, at_vertex, rng, &out) || !refind()) {
+      return out;
+    }
   }
   // Then kicks: no better locally, but unstuck.
   if (effort < options_.kick_from_effort) return out;
   for (int k = 0; k < tries; ++k) {
     const double reach_radii = 1.0 + 0.6 * k / tries;
-    if (Resample(packing, mesh, face, obtuse, reach_radii, 3, rng, &out) || !refind()) return out;
+    const bool at_vertex = pinned && k % 2 == 1;
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 3, at_vertex, rng, &out) || !refind()) {
+      return out;
+    }
   }
   return out;
 }

@@ -103,8 +103,11 @@ class ObtuseRepair {
              RepairOutcome* out);
   bool Inject(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
               TuningRng& rng, RepairOutcome* out);
+  // The mobile disks within reach_radii of the face's circumcentre, or of its obtuse vertex when
+  // `at_vertex` (a pinned one: the disks around it must change for it to get another neighbour),
+  // drawn again.
   bool Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
-                double reach_radii, int slack, TuningRng& rng, RepairOutcome* out);
+                double reach_radii, int slack, bool at_vertex, TuningRng& rng, RepairOutcome* out);
   // Removes `holders` (sorted, largest index first) and returns their stored centres; added_ is
   // cleared for the disks that replace them.
   std::vector<Point2> RemoveHolders(Packing& packing, LiveTriangulation& mesh,
