@@ -58,6 +58,8 @@ class CreateCommand final : public Command {
               "  disktune create --domain-mesh bunny.off --radius 0.002\n"
               "  disktune create --domain torus --side 1 --fibre-radius 0.0125 --min-gap 0.000625\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
+              "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary "
+              "--max-subsegment 1.414\n"
               "  disktune create --domain torus --side 1 --sizing "
               "radial:0.5,0.5,0.005,0.05,0.005,0.02\n");
     c->add_option("--fibre-radius", fibre_radius_text_,
@@ -72,6 +74,10 @@ class CreateCommand final : public Command {
     c->add_flag("--conform-boundary", conform_boundary_,
                 "polygon domains: pin disks at every vertex and along every edge first, so "
                 "that tuning keeps them and `mesh` conforms to the boundary");
+    c->add_option("--max-subsegment", max_subsegment_text_,
+                  "with --conform-boundary: no boundary sub-segment (between pinned disks) "
+                  "longer than this many radii, in [1.02, 2] (the edges with a longer one are "
+                  "sampled again); about 1.414 before `tune --non-obtuse`");
   }
 
   int Run(Client& client, const GlobalOptions& global) override {
@@ -99,6 +105,10 @@ class CreateCommand final : public Command {
     }
     if (seed_.has_value()) session->set_seed(*seed_);
     session->set_boundary_conforming(conform_boundary_);
+    if (!max_subsegment_text_.empty()) {
+      if (!conform_boundary_) throw UsageError{"--max-subsegment needs --conform-boundary"};
+      session->set_boundary_max_subsegment(ParseDouble(max_subsegment_text_, "--max-subsegment"));
+    }
     v1::Session response;
     grpc::Status status;
     {
@@ -144,7 +154,7 @@ class CreateCommand final : public Command {
   }
 
   std::string domain_kind_, side_text_, wkt_file_, mesh_file_, radius_text_, sizing_spec_, id_;
-  std::string fibre_radius_text_, min_gap_text_;
+  std::string fibre_radius_text_, min_gap_text_, max_subsegment_text_;
   std::optional<uint64_t> seed_;
   bool conform_boundary_ = false;
 };

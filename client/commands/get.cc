@@ -40,8 +40,12 @@ void PrintSession(const v1::Session& s) {
   PrintField("sizing", SizingSummary(s.sizing()));
   PrintField("seed", std::to_string(s.seed()));
   if (s.boundary_conforming()) {
-    PrintField("boundary", Format("conforming, %lld pinned disks",
-                                  static_cast<long long>(s.pinned_disk_count())));
+    PrintField(
+        "boundary",
+        Format("conforming, %lld pinned disks%s", static_cast<long long>(s.pinned_disk_count()),
+               s.boundary_max_subsegment() > 0
+                   ? Format(", sub-segments of at most %g r", s.boundary_max_subsegment()).c_str()
+                   : ""));
   }
   PrintField("created", google::protobuf::util::TimeUtil::ToString(s.create_time()));
   PrintField("generated in", Format("%.3f s", s.generate_seconds()));

@@ -382,6 +382,19 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
         "session.boundary_conforming needs a polygon domain (session.domain.wkt): the torus has "
         "no boundary to conform to; unset it for torus sessions");
   }
+  const double max_subsegment = session.boundary_max_subsegment();
+  if (max_subsegment != 0 && !session.boundary_conforming()) {
+    return absl::InvalidArgumentError(
+        "session.boundary_max_subsegment needs session.boundary_conforming (it shapes the pinned "
+        "boundary disks); set both or neither");
+  }
+  if (max_subsegment != 0 &&
+      !(max_subsegment >= kMinMaxSubsegmentRadii && max_subsegment <= kMaxMaxSubsegmentRadii)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "session.boundary_max_subsegment must be 0 (unset) or in [%g, %g] radii, not %.17g "
+        "(about 1.414 for non-obtuse meshes)",
+        kMinMaxSubsegmentRadii, kMaxMaxSubsegmentRadii, max_subsegment));
+  }
 
   // Reserved before the sampler allocates; what the session goes on holding is kept below.
   ASSIGN_OR_RETURN(
@@ -393,7 +406,8 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   const auto start = SteadyClock::now();
   absl::StatusOr<Packing> sampled =
       session.boundary_conforming()
-          ? SampleBoundaryConformingPacking(domain, *bound, seed, call.control())
+          ? SampleBoundaryConformingPacking(domain, *bound, seed, call.control(), {},
+                                            {.max_subsegment_radii = max_subsegment})
           : SampleMaximalPoissonDisks(domain, *bound, seed, call.control());
   if (!sampled.ok()) return call.Explain(sampled.status());
   Packing packing = *std::move(sampled);
@@ -416,6 +430,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   if (session.has_fibre()) *spec.mutable_fibre() = session.fibre();
   spec.set_seed(seed);
   spec.set_boundary_conforming(session.boundary_conforming());
+  spec.set_boundary_max_subsegment(max_subsegment);
   *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
   spec.set_generate_seconds(generate_seconds);
   // A caller that gave up during verification gets CANCELLED / DEADLINE_EXCEEDED and must not
@@ -463,9 +478,11 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
     return absl::InvalidArgumentError(
         "session.fibre needs a torus domain; surface sessions take session.sizing.uniform");
   }
-  if (session.boundary_conforming()) {
+  if (session.boundary_conforming() || session.boundary_max_subsegment() != 0) {
     return absl::InvalidArgumentError(
-        "session.boundary_conforming needs a polygon domain; unset it for surface sessions");
+        absl::StrCat(session.boundary_conforming() ? "session.boundary_conforming"
+                                                   : "session.boundary_max_subsegment",
+                     " needs a polygon domain; unset it for surface sessions"));
   }
   ASSIGN_OR_RETURN(const double radius, SurfaceRadiusFromProto(session.sizing(), "session.sizing"));
   const double estimate = EstimateSurfaceMpsDiskCount(mesh, radius);

@@ -1,7 +1,9 @@
 // Issue 11 item 4 (the Table 3 half): non-obtuse tuning of the issue's cases, over seeds, with the
 // paper's Table 3 columns. Not a Google Benchmark: it prints one table row per case and seed, and
 // a summary line per case.
-//   build/tests/bench/nonobtuse_figures [--seeds 10] [--case SUBSTRING]
+//   build/tests/bench/nonobtuse_figures [--seeds 10] [--case SUBSTRING] [--max-subsegment X]
+// --max-subsegment: the polygons' boundary sampled with sub-segments of at most X radii
+// (BoundarySamplingOptions; 0, the default, as the plain maximal sampling).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -55,14 +57,16 @@ Domain DomainOf(const Case& c) {
   return *std::move(domain);
 }
 
-absl::StatusOr<Packing> Initial(const Case& c, const Domain& domain, uint64_t seed) {
+absl::StatusOr<Packing> Initial(const Case& c, const Domain& domain, uint64_t seed,
+                                double max_subsegment) {
   auto unbound = c.radial ? SizingFunction::Radial({0.5, 0.5}, 0.005, 0.05, 0.005, 0.02)
                           : SizingFunction::Uniform(0.01);
   if (!unbound.ok()) return unbound.status();
   auto sizing = unbound->BindTo(domain);
   if (!sizing.ok()) return sizing.status();
   if (c.shape == nullptr) return SampleMaximalPoissonDisks(domain, *sizing, seed);
-  return SampleBoundaryConformingPacking(domain, *sizing, seed);
+  return SampleBoundaryConformingPacking(domain, *sizing, seed, {}, {},
+                                         {.max_subsegment_radii = max_subsegment});
 }
 
 double LowPower(const Packing& packing) {
@@ -77,7 +81,7 @@ struct Totals {
   int64_t obtuse_left = 0, relocations = 0, ejections = 0, injections = 0, resamplings = 0;
 };
 
-int Main(int seeds, const char* filter) {
+int Main(int seeds, const char* filter, double max_subsegment) {
   std::printf(
       "| case | seed | v initial | v tuned | %% change | theta_min init | theta_min tuned | "
       "theta_max init | theta_max tuned | L_min init | L_min tuned | d_H %% | d_RMS %% | obtuse "
@@ -90,7 +94,7 @@ int Main(int seeds, const char* filter) {
     const Domain domain = DomainOf(c);
     Totals totals;
     for (int seed = 1; seed <= seeds; ++seed) {
-      auto packing = Initial(c, domain, static_cast<uint64_t>(seed));
+      auto packing = Initial(c, domain, static_cast<uint64_t>(seed), max_subsegment);
       if (!packing.ok()) {
         std::fprintf(stderr, "%s seed %d: %s\n", c.name, seed,
                      std::string(packing.status().message()).c_str());
@@ -180,16 +184,20 @@ int Main(int seeds, const char* filter) {
 int main(int argc, char** argv) {
   int seeds = 10;
   const char* filter = nullptr;
+  double max_subsegment = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
       seeds = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--case") == 0 && i + 1 < argc) {
       filter = argv[++i];
+    } else if (std::strcmp(argv[i], "--max-subsegment") == 0 && i + 1 < argc) {
+      max_subsegment = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s [--seeds N] [--case SUBSTRING]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--seeds N] [--case SUBSTRING] [--max-subsegment X]\n",
+                   argv[0]);
       return 2;
     }
   }
   if (seeds < 1) seeds = 1;
-  return disktune::Main(seeds, filter);
+  return disktune::Main(seeds, filter, max_subsegment);
 }

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "tests/engine/boundary_test_util.h"
 #include "tests/engine/packing_test_util.h"
 
@@ -173,6 +174,64 @@ TEST(SampleBoundaryTest, FirstEdgeSampleIsUniformOverTheUncoveredBoundary) {
   // Binomial(4000, 1/4): sd 27; uniform mean 0.5 with sd 0.0046.
   for (const int n : per_edge) EXPECT_NEAR(n, kRuns / 4, 5 * 27);
   EXPECT_NEAR(offset_sum / kRuns, 0.5, 5 * 0.0046);
+}
+
+// The longest sub-segment of a sampling, in radii (the smaller of its ends' radii), over every
+// ring; and how many are longer than `bound` radii.
+std::pair<double, int> LongestSubsegment(const Domain& domain, const SizingFunction& sizing,
+                                         const BoundarySampling& s, double bound) {
+  double longest = 0;
+  int over = 0;
+  for (const Segment2& g : BoundarySubsegments(domain, s.centers)) {
+    const double ratio = Distance(g.a, g.b) / std::min(sizing.Radius(g.a), sizing.Radius(g.b));
+    longest = std::max(longest, ratio);
+    over += ratio > bound ? 1 : 0;
+  }
+  return {longest, over};
+}
+
+TEST(SampleBoundaryTest, RespacedEdgesKeepTheInvariantsAndTheBound) {
+  constexpr double kBound = 1.41421356;
+  const BoundarySamplingOptions options{.max_subsegment_radii = kBound};
+  for (const char* shape : kShapes) {
+    const Domain domain = FromWktFile(shape);
+    for (const bool radial : {false, true}) {
+      const SizingFunction sizing = radial ? Radial(domain) : Uniform(domain, 0.01);
+      int over_plain = 0, over_respaced = 0;
+      for (uint64_t seed = 1; seed <= 3; ++seed) {
+        const std::string where =
+            absl::StrCat(shape, radial ? " radial" : " r 0.01", " seed ", seed);
+        const auto plain = SampleBoundary(domain, sizing, seed);
+        const auto s = SampleBoundary(domain, sizing, seed, options);
+        ASSERT_TRUE(plain.ok() && s.ok()) << where;
+        ExpectPinnedInvariants(domain, sizing, *s, where);
+        EXPECT_EQ(s->vertex_count, plain->vertex_count) << where;
+        over_plain += LongestSubsegment(domain, sizing, *plain, kBound).second;
+        const auto [longest, over] = LongestSubsegment(domain, sizing, *s, kBound);
+        over_respaced += over;
+        // The L-shape's edges are long and its corners right angles: every edge is re-spaced.
+        if (std::string(shape) == "l_shape_holes.wkt") {
+          EXPECT_LE(longest, kBound) << where;
+        }
+        // Deterministic per seed.
+        const auto again = SampleBoundary(domain, sizing, seed, options);
+        ASSERT_TRUE(again.ok());
+        EXPECT_EQ(again->centers, s->centers) << where;
+      }
+      EXPECT_GT(over_plain, 0) << shape;
+      EXPECT_LT(over_respaced, over_plain) << shape << (radial ? " radial" : "");
+    }
+  }
+}
+
+TEST(SampleBoundaryTest, RespacingBoundsAreChecked) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = Uniform(domain, 0.02);
+  for (const double bad : {0.5, 1.0, 1.01, 2.01, -1.0, std::nan("")}) {
+    const auto s = SampleBoundary(domain, sizing, 1, {.max_subsegment_radii = bad});
+    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument) << bad;
+  }
+  EXPECT_TRUE(SampleBoundary(domain, sizing, 1, {.max_subsegment_radii = 2}).ok());
 }
 
 TEST(SampleBoundaryTest, TorusIsRefused) {

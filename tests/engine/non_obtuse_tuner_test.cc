@@ -129,6 +129,36 @@ TEST(NonObtuseTunerTest, TorusEndsNonObtuse) {
   }
 }
 
+// With the boundary's sub-segments at most sqrt(2) r, the L-shape with holes (right-angled
+// corners only) ends with no obtuse triangle, uniform and radial, theta_min >= 30 when uniform.
+TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  for (const uint64_t seed : {1u, 2u}) {
+    for (const bool radial : {false, true}) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + (radial ? " radial" : " uniform"));
+      const SizingFunction sizing =
+          radial ? *SizingFunction::Radial({0.5, 0.5}, 0.01, 0.05, 0.01, 0.03)->BindTo(domain)
+                 : *SizingFunction::Uniform(0.02)->BindTo(domain);
+      Packing packing = *SampleBoundaryConformingPacking(domain, sizing, seed, {}, {},
+                                                         {.max_subsegment_radii = 1.41421356});
+      const std::vector<Point2> pinned = SortedPinned(packing);
+      NonObtuseOptions options;
+      options.seed = seed;
+      auto tuner = NonObtuseTuner::Create(packing, options);
+      ASSERT_TRUE(tuner.ok()) << tuner.status();
+      auto result = tuner->RunToStop(packing, RunControl());
+      ASSERT_TRUE(result.ok()) << result.status();
+      ExpectValid(packing, "tuned");
+      EXPECT_EQ(SortedPinned(packing), pinned);
+      EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse) << result->reason;
+      EXPECT_EQ(MeshObtuse(packing), 0);
+      if (!radial) {
+        EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+      }
+    }
+  }
+}
+
 TEST(NonObtuseTunerTest, PinnedDisksStayAndForcedTrianglesAreExplained) {
   // The comb's teeth end in 8-degree corners whose first pinned disks on either side form an
   // obtuse triangle no tuning may change.

@@ -163,6 +163,47 @@ TEST(BoundaryConformingTest, TheDiskCapCountsThePinnedDisks) {
                 "over this server's cap of 800");
 }
 
+// boundary_max_subsegment: refused without boundary_conforming and outside [1.02, 2] (nothing
+// stored), echoed by GetSession, and every sub-segment of the square's pinned disks within it.
+TEST(BoundaryConformingTest, MaxSubsegmentIsCheckedAndBoundsTheSubsegments) {
+  TestServer server;
+  v1::Session session;
+  v1::CreateSessionRequest plain = WktRequest(kWkt, 0.02);
+  plain.set_session_id("p");
+  plain.mutable_session()->set_boundary_max_subsegment(1.414);
+  EXPECT_STATUS(server.Create(plain, &session), grpc::StatusCode::INVALID_ARGUMENT,
+                "boundary_max_subsegment needs session.boundary_conforming");
+  for (const double bad : {0.9, 1.0, 2.5, -1.0, std::nan("")}) {
+    v1::CreateSessionRequest request = ConformingRequest("b", 0.02);
+    request.mutable_session()->set_boundary_max_subsegment(bad);
+    EXPECT_STATUS(server.Create(request, &session), grpc::StatusCode::INVALID_ARGUMENT,
+                  "session.boundary_max_subsegment must be 0 (unset) or in [1.02, 2]");
+  }
+  EXPECT_STATUS(server.Get("sessions/b", &session), grpc::StatusCode::NOT_FOUND, "");
+
+  const std::string square = "POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))";
+  const Domain domain = *Domain::FromWkt(square);
+  v1::CreateSessionRequest request = WktRequest(square, 0.02);
+  request.set_session_id("s");
+  request.mutable_session()->set_boundary_conforming(true);
+  request.mutable_session()->set_boundary_max_subsegment(1.414);
+  ASSERT_TRUE(server.Create(request, &session).ok());
+  EXPECT_DOUBLE_EQ(session.boundary_max_subsegment(), 1.414);
+  EXPECT_TRUE(session.stats().conflict_free());
+  EXPECT_TRUE(session.stats().maximal());
+  v1::Session got;
+  ASSERT_TRUE(server.Get("sessions/s", &got).ok());
+  EXPECT_DOUBLE_EQ(got.boundary_max_subsegment(), 1.414);
+  const std::vector<Point2> pinned = OnBoundary(domain, Points(server, "sessions/s"));
+  EXPECT_EQ(static_cast<int64_t>(pinned.size()), session.pinned_disk_count());
+  const std::vector<Segment2> segments = BoundarySubsegments(domain, pinned);
+  ASSERT_FALSE(segments.empty());
+  for (const Segment2& g : segments) {
+    EXPECT_LE(Distance(g.a, g.b), 1.414 * 0.02);
+    EXPECT_GE(Distance(g.a, g.b), 0.02);
+  }
+}
+
 TEST(BoundaryConformingTest, PlainPolygonSessionsPinNothing) {
   TestServer server;
   v1::CreateSessionRequest request = WktRequest(kWkt, 0.03);

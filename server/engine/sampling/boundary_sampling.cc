@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -25,8 +26,17 @@ constexpr double kNegligible = 1e-10;
 // (About 100 bytes a piece while sampling.)
 constexpr double kMaxPieces = 16.0 * 1024 * 1024;
 
-// The boundary's own stream: a seed's MPS stream (Xoshiro256PlusPlus) starts elsewhere.
+// The boundary's own stream: a seed's MPS stream (Xoshiro256PlusPlus) starts elsewhere; the
+// re-spacing of edges (BoundarySamplingOptions) has another, so that it leaves the first draws
+// as they were.
 constexpr uint64_t kBoundaryStream = 0x6a09e667f3bcc908ULL;
+constexpr uint64_t kRespacingStream = 0xbb67ae8584caa73bULL;
+// Re-spaced sub-segments are drawn between (1 + kGapMargin) and (max - kGapMargin) radii at their
+// middle, so that the radii at their ends (variable sizing changes them a little) rarely break
+// the bounds; the exact checks come after.
+constexpr double kGapMargin = 0.01;
+// Draws of the sub-segment lengths before taking equal ones.
+constexpr int kGapDraws = 64;
 
 // A Fenwick tree of the uncovered lengths of the pieces: draws a piece with probability
 // proportional to its uncovered length in O(log n).
@@ -116,6 +126,7 @@ double PieceCount(const Domain& domain, double r_min) {
 
 // Edge pieces and their uncovered parts, in the edge's arc length.
 struct Piece {
+  int32_t edge;   // index into Domain::boundary()
   Point2 a;       // the edge's start
   Vector2 u;      // the edge's unit direction
   Point2 middle;  // of the piece
@@ -130,10 +141,13 @@ double UncoveredLength(const Piece& piece) {
 
 class BoundarySampler {
  public:
-  BoundarySampler(const Domain& domain, const SizingFunction& sizing, uint64_t seed)
+  BoundarySampler(const Domain& domain, const SizingFunction& sizing, uint64_t seed,
+                  const BoundarySamplingOptions& options)
       : domain_(domain),
         sizing_(sizing),
+        options_(options),
         random_(seed ^ kBoundaryStream),
+        respacing_random_(seed ^ kRespacingStream),
         r_min_(sizing.min_radius()),
         r_max_(sizing.max_radius()),
         pinned_buckets_(sizing.max_radius()),
@@ -147,13 +161,14 @@ class BoundarySampler {
           "boundary sampling would need ", pieces, " edge pieces: the smallest radius ", r_min_,
           " is too small for a boundary this long; use a larger radius"));
     }
-    for (const Segment2& e : domain_.boundary()) {
+    for (size_t edge = 0; edge < domain_.boundary().size(); ++edge) {
+      const Segment2& e = domain_.boundary()[edge];
       const double length = Distance(e.a, e.b);
       const Vector2 u = (1 / length) * (e.b - e.a);
       const int n = std::max(1, static_cast<int>(std::ceil(length / piece_length)));
       for (int k = 0; k < n; ++k) {
         const double lo = length * k / n, hi = k + 1 == n ? length : length * (k + 1) / n;
-        Piece piece{e.a, u, e.a + (0.5 * (lo + hi)) * u, {{lo, hi}}};
+        Piece piece{static_cast<int32_t>(edge), e.a, u, e.a + (0.5 * (lo + hi)) * u, {{lo, hi}}};
         piece_buckets_.Insert(piece.middle, static_cast<int32_t>(pieces_.size()));
         pieces_.push_back(std::move(piece));
       }
@@ -165,7 +180,7 @@ class BoundarySampler {
       for (const Ring& ring : polygon.rings) {
         for (const Point2& v : ring) {
           if (Uncovered(v)) {
-            Pin(v);
+            Pin(v, -1);
             ++result.vertex_count;
           } else {
             ++result.skipped_vertex_count;
@@ -207,7 +222,7 @@ class BoundarySampler {
       const double t = std::clamp(lo + u, lo, hi);
       const Point2 x = piece.a + t * piece.u;
       if (Uncovered(x)) {
-        Pin(x);
+        Pin(x, piece.edge);
         misses = 0;
         continue;
       }
@@ -219,7 +234,11 @@ class BoundarySampler {
         misses = 0;
       }
     }
-    result.centers = std::move(pinned_);
+    if (options_.max_subsegment_radii > 0) {
+      result.centers = Respaced(options_.max_subsegment_radii);
+    } else {
+      result.centers = std::move(pinned_);
+    }
     return result;
   }
 
@@ -237,12 +256,14 @@ class BoundarySampler {
     return uncovered;
   }
 
-  // Pins a disk at p and removes its interior from every piece it reaches.
-  void Pin(Point2 p) {
+  // Pins a disk at p (on boundary edge `edge`, -1 for a polygon vertex) and removes its interior
+  // from every piece it reaches.
+  void Pin(Point2 p, int32_t edge) {
     const double r = Radius(p);
     pinned_buckets_.Insert(p, static_cast<int32_t>(pinned_.size()));
     pinned_.push_back(p);
     pinned_radius_.push_back(r);
+    pinned_edge_.push_back(edge);
     piece_buckets_.ForEachNear(p, r + piece_half_, [&](int32_t i) {
       Piece& piece = pieces_[i];
       const Vector2 d = p - piece.a;
@@ -268,13 +289,230 @@ class BoundarySampler {
     });
   }
 
+  // Whether p is a pinned polygon vertex.
+  bool PinnedVertex(Point2 p) const {
+    bool found = false;
+    pinned_buckets_.ForEachNear(
+        p, 0, [&](int32_t j) { found = found || (pinned_edge_[j] < 0 && pinned_[j] == p); });
+    return found;
+  }
+
+  // The arc length along e (from e.a, unit direction u, length `length`) at which the integral of
+  // dt / r(t) reaches each of `targets` (increasing, in radii), by the midpoint rule in steps of
+  // half the smallest radius: with variable sizing r changes by at most that much times its
+  // slope within a step. Also returns the whole integral in *total when `targets` is empty.
+  std::vector<double> ArcAtRadii(Point2 a, Vector2 u, double length,
+                                 std::span<const double> targets, double* total) const {
+    std::vector<double> arcs;
+    const bool uniform = sizing_.uniform();
+    const int steps =
+        uniform ? 1 : std::max(1, static_cast<int>(std::ceil(length / (0.5 * r_min_))));
+    const double h = length / steps;
+    double tau = 0;
+    size_t next = 0;
+    for (int k = 0; k < steps; ++k) {
+      const double r = Radius(a + ((k + 0.5) * h) * u);
+      const double step_tau = h / r;
+      while (next < targets.size() && targets[next] <= tau + step_tau) {
+        arcs.push_back(k * h + (targets[next] - tau) * r);
+        ++next;
+      }
+      tau += step_tau;
+    }
+    if (total != nullptr) *total = tau;
+    return arcs;
+  }
+
+  // Draws n sub-segment lengths in radii summing to `tau`, each within [lo, hi]: uniform excess
+  // shares, else (after kGapDraws tries) equal lengths, which n was chosen to allow.
+  std::vector<double> GapLengths(int n, double tau, double lo, double hi) {
+    std::vector<double> gaps(static_cast<size_t>(n));
+    const double excess = tau - n * lo;
+    for (int draw = 0; draw < kGapDraws; ++draw) {
+      double sum = 0;
+      for (double& g : gaps) sum += (g = respacing_random_.Uniform());
+      if (!(sum > 0)) continue;
+      bool ok = true;
+      for (double& g : gaps) {
+        g = lo + excess * g / sum;
+        ok = ok && g <= hi;
+      }
+      if (ok) return gaps;
+    }
+    std::fill(gaps.begin(), gaps.end(), tau / n);
+    return gaps;
+  }
+
+  // x may take a re-spaced edge sample: no live pinned disk other than `replaced` conflicts with
+  // it (|x - p_j| >= min(r_x, r_j)).
+  bool Free(Point2 x, double r, std::span<const int32_t> replaced,
+            const std::vector<bool>& alive) const {
+    bool free = true;
+    pinned_buckets_.ForEachNear(x, r_max_, [&](int32_t j) {
+      if (!free || !alive[j]) return;
+      if (std::find(replaced.begin(), replaced.end(), j) != replaced.end()) return;
+      const double rj = std::min(r, pinned_radius_[j]);
+      if (SquaredDistance(x, pinned_[j]) < rj * rj) free = false;
+    });
+    return free;
+  }
+
+  // Whether the part of edge f inside disk (o, r_o) is covered by the live pinned disks other
+  // than `replaced`, and by `fresh` (not yet pinned): what a re-spaced edge must leave covered on
+  // the other edges its old samples reached (a narrow slot's far side, a flat corner's neighbour).
+  bool StillCovered(int32_t f, Point2 o, double r_o, std::span<const int32_t> replaced,
+                    std::span<const Point2> fresh, const std::vector<bool>& alive) const {
+    const Segment2& edge = domain_.boundary()[f];
+    const double length = Distance(edge.a, edge.b);
+    const Vector2 u = (1 / length) * (edge.b - edge.a);
+    const auto chord = [&](Point2 p, double r, double* c0, double* c1) {
+      const double across = Cross(u, p - edge.a);
+      if (across * across >= r * r) return false;
+      const double half = std::sqrt(r * r - across * across);
+      const double along = Dot(p - edge.a, u);
+      *c0 = std::max(0.0, along - half);
+      *c1 = std::min(length, along + half);
+      return *c0 < *c1;
+    };
+    double lo = 0, hi = 0;
+    if (!chord(o, r_o, &lo, &hi)) return true;
+    std::vector<std::pair<double, double>> chords;
+    double c0 = 0, c1 = 0;
+    pinned_buckets_.ForEachNear(o, r_o + r_max_, [&](int32_t j) {
+      if (!alive[j] || std::find(replaced.begin(), replaced.end(), j) != replaced.end()) return;
+      if (chord(pinned_[j], pinned_radius_[j], &c0, &c1)) chords.emplace_back(c0, c1);
+    });
+    for (const Point2 p : fresh) {
+      if (chord(p, Radius(p), &c0, &c1)) chords.emplace_back(c0, c1);
+    }
+    std::sort(chords.begin(), chords.end());
+    double reached = lo;
+    for (const auto& [a, b] : chords) {
+      if (reached >= hi) break;
+      if (a > reached) return false;
+      reached = std::max(reached, b);
+    }
+    return reached >= hi;
+  }
+
+  // New edge samples for edge e (the ones now there: `mine`, sorted along it) with every
+  // sub-segment between 1 and max_radii radii, conflict-free, and leaving every boundary point
+  // covered; empty when none are found. The lengths are drawn in radii at their middle; variable
+  // sizing makes the ends' radii differ a little, so a draw that breaks the bound exactly is
+  // tried again with a tighter one.
+  std::vector<Point2> RespacedEdge(int32_t e, double max_radii, std::span<const int32_t> mine,
+                                   const std::vector<bool>& alive) {
+    const Point2 a = domain_.boundary()[e].a, b = domain_.boundary()[e].b;
+    const double length = Distance(a, b);
+    const Vector2 u = (1 / length) * (b - a);
+    double tau = 0;
+    ArcAtRadii(a, u, length, {}, &tau);
+    const double lo = 1 + kGapMargin;
+    constexpr int kTightenings = 6;
+    for (int attempt = 0; attempt < kTightenings; ++attempt) {
+      const double hi = max_radii - kGapMargin * (1 + 3 * attempt);
+      if (!(hi > lo)) break;
+      const int n_min = static_cast<int>(std::ceil(tau / hi));
+      const int n_max = static_cast<int>(std::floor(tau / lo));
+      if (n_min > n_max || n_min < 2) continue;
+      const int n = std::clamp(static_cast<int>(mine.size()) + 1, n_min, n_max);
+      const std::vector<double> gaps = GapLengths(n, tau, lo, hi);
+      std::vector<double> targets;
+      double sum = 0;
+      for (int k = 0; k + 1 < n; ++k) targets.push_back(sum += gaps[k]);
+      const std::vector<double> arcs = ArcAtRadii(a, u, length, targets, nullptr);
+      if (arcs.size() != targets.size()) continue;
+      std::vector<Point2> fresh;
+      for (const double t : arcs) fresh.push_back(a + std::clamp(t, 0.0, length) * u);
+      // The exact checks: each sub-segment conflict-free, covered by its two disks and within
+      // the bound; every new point free of the other pinned disks.
+      bool ok = true;
+      Point2 previous = a;
+      for (size_t k = 0; ok && k <= fresh.size(); ++k) {
+        const Point2 p = k < fresh.size() ? fresh[k] : b;
+        const double rp = Radius(previous), rq = Radius(p);
+        const double d = Distance(previous, p);
+        ok = d >= std::min(rp, rq) && d < rp + rq && d <= max_radii * std::min(rp, rq);
+        if (ok && k < fresh.size()) ok = Free(p, rq, mine, alive);
+        previous = p;
+      }
+      if (!ok) continue;
+      // What the old samples covered on other edges stays covered.
+      std::vector<int32_t> near;
+      for (size_t k = 0; ok && k < mine.size(); ++k) {
+        const Point2 o = pinned_[mine[k]];
+        const double r_o = pinned_radius_[mine[k]];
+        domain_.EdgesNear(Box2{{o.x - r_o, o.y - r_o}, {o.x + r_o, o.y + r_o}}, &near);
+        for (const int32_t f : near) {
+          if (f != e && !StillCovered(f, o, r_o, mine, fresh, alive)) {
+            ok = false;
+            break;
+          }
+        }
+      }
+      if (ok) return fresh;
+    }
+    return {};
+  }
+
+  // The pinned points after re-spacing every edge that has a sub-segment longer than
+  // `max_radii` radii and pinned vertices at both ends (see BoundarySamplingOptions).
+  std::vector<Point2> Respaced(double max_radii) {
+    const std::vector<Segment2>& edges = domain_.boundary();
+    std::vector<std::vector<int32_t>> on_edge(edges.size());
+    for (size_t i = 0; i < pinned_.size(); ++i) {
+      if (pinned_edge_[i] >= 0) on_edge[pinned_edge_[i]].push_back(static_cast<int32_t>(i));
+    }
+    std::vector<bool> alive(pinned_.size(), true);
+    for (size_t e = 0; e < edges.size(); ++e) {
+      const Point2 a = edges[e].a, b = edges[e].b;
+      const Vector2 u = b - a;
+      std::vector<int32_t>& mine = on_edge[e];
+      std::sort(mine.begin(), mine.end(), [&](int32_t i, int32_t j) {
+        return Dot(pinned_[i] - a, u) < Dot(pinned_[j] - a, u);
+      });
+      // Whether a sub-segment of the chain a, mine..., b is too long.
+      bool too_long = false;
+      Point2 previous = a;
+      for (size_t k = 0; k <= mine.size(); ++k) {
+        const Point2 p = k < mine.size() ? pinned_[mine[k]] : b;
+        const double r = std::min(Radius(previous), Radius(p));
+        too_long = too_long || Distance(previous, p) > max_radii * r;
+        previous = p;
+      }
+      if (!too_long || !PinnedVertex(a) || !PinnedVertex(b)) continue;
+      const std::vector<Point2> fresh =
+          RespacedEdge(static_cast<int32_t>(e), max_radii, mine, alive);
+      if (fresh.empty()) continue;
+      for (const int32_t i : mine) alive[i] = false;
+      mine.clear();
+      for (const Point2 p : fresh) {
+        const int32_t id = static_cast<int32_t>(pinned_.size());
+        pinned_buckets_.Insert(p, id);
+        pinned_.push_back(p);
+        pinned_radius_.push_back(Radius(p));
+        pinned_edge_.push_back(static_cast<int32_t>(e));
+        alive.push_back(true);
+        mine.push_back(id);
+      }
+    }
+    std::vector<Point2> kept;
+    for (size_t i = 0; i < pinned_.size(); ++i) {
+      if (alive[i]) kept.push_back(pinned_[i]);
+    }
+    return kept;
+  }
+
   const Domain& domain_;
   const SizingFunction& sizing_;
+  const BoundarySamplingOptions options_;
   SplitMix64 random_;
+  SplitMix64 respacing_random_;
   const double r_min_, r_max_;
   double piece_half_ = 0;
   std::vector<Point2> pinned_;
   std::vector<double> pinned_radius_;
+  std::vector<int32_t> pinned_edge_;  // -1 for a polygon vertex
   Buckets pinned_buckets_;
   std::vector<Piece> pieces_;
   Buckets piece_buckets_;
@@ -295,7 +533,8 @@ double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& 
 }
 
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
-                                                const SizingFunction& bound_sizing, uint64_t seed) {
+                                                const SizingFunction& bound_sizing, uint64_t seed,
+                                                const BoundarySamplingOptions& options) {
   if (domain.periodic()) {
     return absl::InvalidArgumentError(
         "boundary sampling needs a polygon domain: the torus has no boundary");
@@ -304,15 +543,24 @@ absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
       !(bound_sizing.max_radius() >= bound_sizing.min_radius())) {
     return absl::FailedPreconditionError("the sizing function is not bound to the domain");
   }
-  BoundarySampler sampler(domain, bound_sizing, seed);
+  const double max_radii = options.max_subsegment_radii;
+  static_assert(kMinMaxSubsegmentRadii >= 1 + 2 * kGapMargin);
+  if (!(max_radii == 0 ||
+        (max_radii >= kMinMaxSubsegmentRadii && max_radii <= kMaxMaxSubsegmentRadii))) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the longest boundary sub-segment must be 0 (as sampled) or in [", kMinMaxSubsegmentRadii,
+        ", ", kMaxMaxSubsegmentRadii, "] radii, not ", max_radii));
+  }
+  BoundarySampler sampler(domain, bound_sizing, seed, options);
   return sampler.Run();
 }
 
-absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
-                                                        const SizingFunction& bound_sizing,
-                                                        uint64_t seed, const RunControl& control,
-                                                        const MpsOptions& options) {
-  absl::StatusOr<BoundarySampling> boundary = SampleBoundary(domain, bound_sizing, seed);
+absl::StatusOr<Packing> SampleBoundaryConformingPacking(
+    const Domain& domain, const SizingFunction& bound_sizing, uint64_t seed,
+    const RunControl& control, const MpsOptions& options,
+    const BoundarySamplingOptions& boundary_options) {
+  absl::StatusOr<BoundarySampling> boundary =
+      SampleBoundary(domain, bound_sizing, seed, boundary_options);
   if (!boundary.ok()) return boundary.status();
   if (control.ShouldStop()) return control.StopStatus();
   return SampleMaximalPoissonDisks(domain, bound_sizing, boundary->centers, seed, control, options);

@@ -33,6 +33,22 @@ struct BoundarySampling {
   int64_t skipped_vertex_count = 0;
 };
 
+struct BoundarySamplingOptions {
+  // 0: the plain maximal sampling, whose sub-segments (between consecutive pinned points) reach
+  // 2 r. Otherwise, in (1, 2): the edges whose sub-segments are longer than this many radii get
+  // their edge samples drawn again, so that every sub-segment along them is between 1 and this
+  // many radii (the lengths random, their count as before where it allows). For non-obtuse
+  // meshes: beside a sub-segment near 2 r long, the disk that covers the boundary's middle must
+  // come so close to it that its angle is obtuse; sqrt(2) leaves room. Only edges between two
+  // pinned polygon vertices, and only where the new samples conflict with no other pinned disk;
+  // the rest is left as drawn (an edge shorter than this many radii, for one, is one sub-segment).
+  double max_subsegment_radii = 0;
+};
+// The bounds of max_subsegment_radii (besides 0): above 1 by a margin that leaves the drawn
+// lengths room (see kGapMargin), and at most 2, the plain sampling's own bound.
+inline constexpr double kMinMaxSubsegmentRadii = 1.02;
+inline constexpr double kMaxMaxSubsegmentRadii = 2.0;
+
 // An upper bound on SampleBoundary's disk count, cheap enough to check a cap first: consecutive
 // pinned points along an edge are at least r_min apart, so at most perimeter / r_min + vertices.
 double EstimateBoundaryDiskCount(const Domain& domain, const SizingFunction& bound_sizing);
@@ -53,19 +69,22 @@ double EstimateBoundarySamplingWork(const Domain& domain, const SizingFunction& 
 // holes are handled: a point covered from another edge is never drawn). Results: no two pinned
 // disks conflict (|p_i - p_j| >= min(r_i, r_j)) and every boundary point lies in a pinned disk.
 // Deterministic for (domain, sizing, seed). `bound_sizing` must be bound to `domain`.
-// Errors: INVALID_ARGUMENT on the torus, FAILED_PRECONDITION for an unbound sizing,
-// RESOURCE_EXHAUSTED when the boundary is too long for the smallest radius.
+// With options.max_subsegment_radii, the edges with a longer sub-segment are then sampled again
+// as that option says (the result no longer unbiased there, still conflict-free and covering).
+// Errors: INVALID_ARGUMENT on the torus or for max_subsegment_radii not 0 nor in (1, 2),
+// FAILED_PRECONDITION for an unbound sizing, RESOURCE_EXHAUSTED when the boundary is too long for
+// the smallest radius.
 absl::StatusOr<BoundarySampling> SampleBoundary(const Domain& domain,
-                                                const SizingFunction& bound_sizing, uint64_t seed);
+                                                const SizingFunction& bound_sizing, uint64_t seed,
+                                                const BoundarySamplingOptions& options = {});
 
 // A boundary-conforming packing of a polygon domain: SampleBoundary's disks as pinned disks, then
 // an unbiased MPS of the rest of D around them (SampleMaximalPoissonDisks with pinned disks).
 // Conflict-free and maximal as any MPS. Errors as the two calls.
-absl::StatusOr<Packing> SampleBoundaryConformingPacking(const Domain& domain,
-                                                        const SizingFunction& bound_sizing,
-                                                        uint64_t seed,
-                                                        const RunControl& control = {},
-                                                        const MpsOptions& options = {});
+absl::StatusOr<Packing> SampleBoundaryConformingPacking(
+    const Domain& domain, const SizingFunction& bound_sizing, uint64_t seed,
+    const RunControl& control = {}, const MpsOptions& options = {},
+    const BoundarySamplingOptions& boundary_options = {});
 
 // The boundary sub-segments between consecutive pinned points along every ring of D, in ring
 // order: the edges a boundary-conforming mesh must have. A pinned point belongs to an edge when it
