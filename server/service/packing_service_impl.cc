@@ -228,8 +228,10 @@ absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
     if (entry.damage().empty()) {
       ++restored;
       log << "disktuned: restored " << name << " at revision " << recovered.revision << " ("
-          << entry.packing().size() << " disks, rebuilt and verified in "
-          << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
+          << (entry.surface() != nullptr
+                  ? absl::StrCat(entry.surface()->packing.centres.size(), " disks on a surface")
+                  : absl::StrCat(entry.packing().size(), " disks"))
+          << ", rebuilt and verified in " << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
     } else {
       ++damaged;
       log << "disktuned: DAMAGED " << name << " (stored up to revision " << recovered.revision
@@ -293,9 +295,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  out->set_storage_state(durable_->durable() && entry.surface() == nullptr
-                             ? v1::STORAGE_STATE_STORED
-                             : v1::STORAGE_STATE_MEMORY);
+  out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
   if (const std::shared_ptr<const SurfaceSession>& surface = entry.surface()) {
     out->set_revision(entry.revision());
     SurfaceStatsToProto(surface->stats, entry.revision(), surface->verify_seconds,
@@ -524,18 +524,26 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   spec.set_generate_seconds(generate_seconds);
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
-  // Held in memory only: the durable store's records are planar packings.
   auto entry =
       std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), PlaceholderPacking());
   entry->set_surface(surface);
   const std::string id = slot.id();
+  // Stored (all or nothing: the spec with the mesh, and the packing whole) before anyone can see
+  // it, as a planar session is.
+  RETURN_IF_ERROR(entry->journal().CreateSurface(*durable_, entry->tenant(), id, entry->spec(),
+                                                 surface->packing));
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
-  RETURN_IF_ERROR(store_.Insert(std::move(slot), entry).status());
+  if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
+      !inserted.ok()) {
+    (void)durable_->DeleteSession(entry->tenant(), id);
+    return inserted.status();
+  }
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
-  response->set_storage_state(v1::STORAGE_STATE_MEMORY);
+  response->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED
+                                                  : v1::STORAGE_STATE_MEMORY);
   response->set_revision(entry->revision());
   SurfaceStatsToProto(surface->stats, entry->revision(), surface->verify_seconds,
                       response->mutable_stats());

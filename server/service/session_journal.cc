@@ -30,6 +30,22 @@ absl::Status SessionJournal::Create(DurableStore& store, absl::string_view tenan
   return absl::OkStatus();
 }
 
+absl::Status SessionJournal::CreateSurface(DurableStore& store, absl::string_view tenant,
+                                           absl::string_view id, std::string spec,
+                                           const SurfacePacking& packing) {
+  digest_ = SurfacePackingDigest(packing);
+  log_bytes_ = 0;
+  if (!store.durable()) return absl::OkStatus();
+  StoredSession session;
+  session.tenant = std::string(tenant);
+  session.id = std::string(id);
+  session.spec = std::move(spec);
+  session.initial = {1, EncodeSurfacePacking(packing), digest_};
+  RETURN_IF_ERROR(store.CreateSession(session));
+  ASSIGN_OR_RETURN(lease_epoch_, store.AcquireLease(tenant, id));
+  return absl::OkStatus();
+}
+
 absl::StatusOr<bool> SessionJournal::Commit(DurableStore& store, absl::string_view tenant,
                                             absl::string_view id, Packing& packing,
                                             int64_t revision, bool changed) {

@@ -13,6 +13,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "server/engine/packing/packing.h"
+#include "server/engine/packing/surface_packing.h"
 #include "server/service/durable_store.h"
 
 namespace disktune {
@@ -34,6 +35,10 @@ class SessionJournal {
   // lease on a shared store.
   absl::Status Create(DurableStore& store, absl::string_view tenant, absl::string_view id,
                       std::string spec, const Packing& packing);
+  // The same for a surface session (issue 13): its packing stored whole (EncodeSurfacePacking)
+  // as revision 1. Surface sessions are not tuned yet, so nothing is committed after it.
+  absl::Status CreateSurface(DurableStore& store, absl::string_view tenant, absl::string_view id,
+                             std::string spec, const SurfacePacking& packing);
   // Stores the changes `packing` tracked since the last commit as revision `revision`, if there
   // are any or `changed` says the slice changed the packing (true then: a revision was made).
   // When the store fails, the changes are undone (the packing is back at the last stored

@@ -10,6 +10,7 @@
 #include "disktune/v1/packing.pb.h"
 #include "server/engine/base/status_macros.h"
 #include "server/engine/packing/packing_verifier.h"
+#include "server/engine/packing/surface_packing_verifier.h"
 #include "server/service/convert.h"
 #include "server/service/stored_records.h"
 
@@ -95,6 +96,65 @@ absl::StatusOr<Rebuilt> Rebuild(const StoredSession& stored) {
   return rebuilt;
 }
 
+// A surface session (issue 13): its mesh from the spec, its packing whole from the initial record
+// or the checkpoint (surface sessions store no change logs), checked against the stored digest
+// and the spec's radius, then verified on the mesh.
+absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const StoredSession& stored,
+                                                                     const v1::Session& spec,
+                                                                     const RunControl& control,
+                                                                     int64_t* revision) {
+  absl::StatusOr<SurfaceMesh> mesh =
+      SurfaceMeshFromProto(spec.domain().surface_mesh(), "domain.surface_mesh");
+  if (!mesh.ok()) return absl::DataLossError(absl::StrCat("its mesh: ", mesh.status().message()));
+  absl::StatusOr<double> radius = SurfaceRadiusFromProto(spec.sizing(), "sizing");
+  if (!radius.ok())
+    return absl::DataLossError(absl::StrCat("its sizing: ", radius.status().message()));
+  const bool from_checkpoint = stored.checkpoint.has_value();
+  const StoredRecord& record = from_checkpoint ? *stored.checkpoint : stored.initial;
+  const std::string what = from_checkpoint
+                               ? absl::StrCat("its checkpoint at revision ", record.revision)
+                               : std::string("its initial points");
+  for (const StoredRecord& log : stored.revisions) {
+    if (log.revision > record.revision) {
+      return absl::DataLossError(absl::StrCat(
+          "its change log of revision ", log.revision,
+          " cannot be read: this server stores surface packings whole, never as change logs"));
+    }
+  }
+  absl::StatusOr<SurfacePacking> packing = DecodeSurfacePacking(record.bytes);
+  if (!packing.ok())
+    return absl::DataLossError(absl::StrCat(what, ": ", packing.status().message()));
+  if (SurfacePackingDigest(*packing) != record.digest) {
+    return absl::DataLossError(
+        absl::StrCat(what, ": the rebuilt packing's digest differs from the stored one"));
+  }
+  if (packing->radius != *radius) {
+    return absl::DataLossError(absl::StrFormat("%s: radius %.17g, its request's is %.17g", what,
+                                               packing->radius, *radius));
+  }
+  const auto verify_start = std::chrono::steady_clock::now();
+  absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(*mesh, *packing, control);
+  if (!stats.ok()) {
+    if (absl::IsInvalidArgument(stats.status())) {
+      return absl::DataLossError(absl::StrCat(what, ": ", stats.status().message()));
+    }
+    return stats.status();
+  }
+  if (!stats->stats.conflict_free || !stats->stats.maximal) {
+    return absl::DataLossError(absl::StrFormat(
+        "its surface packing at revision %d fails verification (conflict_free = %s, maximal = %s, "
+        "min_distance_ratio = %.17g, max_gap_ratio = %.17g)",
+        record.revision, stats->stats.conflict_free ? "true" : "false",
+        stats->stats.maximal ? "true" : "false", stats->stats.min_distance_ratio,
+        stats->stats.max_gap_ratio));
+  }
+  const double verify_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - verify_start).count();
+  *revision = record.revision;
+  return std::make_shared<const SurfaceSession>(
+      SurfaceSession{*std::move(mesh), *std::move(packing), *stats, verify_seconds});
+}
+
 }  // namespace
 
 RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& control) {
@@ -113,6 +173,20 @@ RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& c
     out.seconds = seconds();
     return out;
   };
+  if (v1::Session spec; spec.ParseFromString(stored.spec) && spec.domain().has_surface_mesh()) {
+    int64_t revision = 1;
+    absl::StatusOr<std::shared_ptr<const SurfaceSession>> surface =
+        RebuildSurface(stored, spec, control, &revision);
+    if (!surface.ok()) return damaged(surface.status());
+    out.revision = revision;
+    out.entry = std::make_shared<SessionEntry>(stored.tenant, stored.spec, PlaceholderPacking());
+    out.entry->set_surface(*std::move(surface));
+    out.entry->set_revision(revision);
+    out.entry->set_tunes_started(stored.tunes_started);
+    out.entry->journal() = SessionJournal(SurfacePackingDigest(out.entry->surface()->packing), 0);
+    out.seconds = seconds();
+    return out;
+  }
   absl::StatusOr<Rebuilt> rebuilt = Rebuild(stored);
   if (!rebuilt.ok()) return damaged(rebuilt.status());
   const auto verify_start = std::chrono::steady_clock::now();

@@ -38,7 +38,7 @@
 namespace disktune {
 
 // A session on a surface domain (issue 13): the mesh, its packing and their verified figures,
-// immutable once created (surface sessions are not tuned yet, and are held in memory only).
+// immutable once created (surface sessions are not tuned yet); stored whole in the durable store.
 struct SurfaceSession {
   SurfaceMesh mesh;
   SurfacePacking packing;

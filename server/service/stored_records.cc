@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -17,11 +18,14 @@ static_assert(std::endian::native == std::endian::little,
               "the stored record format is little-endian; add byte swaps for this machine");
 
 constexpr char kMagic[4] = {'D', 'T', 'P', 'C'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 1;         // a planar packing's changes
+constexpr uint32_t kSurfaceVersion = 2;  // a whole surface packing
 constexpr size_t kHeaderBytes = 4 + 4 + 8 + 8 + 8 + 8;
 constexpr size_t kSlotBytes = 4 + 8 + 8;
 constexpr size_t kTrailerBytes = 4;
 constexpr uint32_t kPinnedBit = uint32_t{1} << 31;
+constexpr size_t kSurfaceHeaderBytes = 4 + 4 + 8 + 8;
+constexpr size_t kSurfaceCentreBytes = 4 + 8 + 8 + 8;
 
 template <typename T>
 void Put(char*& out, T value) {
@@ -97,9 +101,15 @@ absl::StatusOr<PackingChanges> DecodePackingChanges(absl::string_view bytes) {
   }
   in += 4;
   const auto version = Get<uint32_t>(in);
+  if (version == kSurfaceVersion) {
+    return absl::DataLossError(
+        "a surface packing record (version 2) where a planar packing's changes (version 1) "
+        "belong");
+  }
   if (version != kVersion) {
     return absl::DataLossError(absl::StrCat("a packing record of version ", version,
-                                            "; this server reads version ", kVersion));
+                                            "; this server reads versions ", kVersion, " and ",
+                                            kSurfaceVersion));
   }
   uint32_t stored_crc;
   std::memcpy(&stored_crc, bytes.data() + bytes.size() - kTrailerBytes, sizeof stored_crc);
@@ -155,6 +165,99 @@ uint64_t PackingDigest(const Packing& packing) {
 uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes) {
   for (const DiskSlot& s : changes.before) digest -= SlotHash(s.index, s.center, s.pinned);
   for (const DiskSlot& s : changes.after) digest += SlotHash(s.index, s.center, s.pinned);
+  return digest;
+}
+
+std::string EncodeSurfacePacking(const SurfacePacking& packing) {
+  const size_t count = std::min(packing.centres.size(), packing.triangles.size());
+  std::string bytes(kSurfaceHeaderBytes + count * kSurfaceCentreBytes + kTrailerBytes, '\0');
+  char* out = bytes.data();
+  std::memcpy(out, kMagic, 4);
+  out += 4;
+  Put(out, kSurfaceVersion);
+  Put(out, packing.radius);
+  Put(out, static_cast<uint64_t>(count));
+  for (size_t k = 0; k < count; ++k) {
+    Put(out, static_cast<uint32_t>(packing.triangles[k]));
+    Put(out, packing.centres[k].x);
+    Put(out, packing.centres[k].y);
+    Put(out, packing.centres[k].z);
+  }
+  Put(out, Crc32(bytes.data(), bytes.size() - kTrailerBytes));
+  return bytes;
+}
+
+absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes) {
+  if (bytes.size() < kSurfaceHeaderBytes + kTrailerBytes) {
+    return absl::DataLossError(absl::StrCat("a surface packing record of ", bytes.size(),
+                                            " bytes is shorter than its header (",
+                                            kSurfaceHeaderBytes + kTrailerBytes, ")"));
+  }
+  const char* in = bytes.data();
+  if (std::memcmp(in, kMagic, 4) != 0) {
+    return absl::DataLossError("not a packing record (wrong magic bytes)");
+  }
+  in += 4;
+  const auto version = Get<uint32_t>(in);
+  if (version == kVersion) {
+    return absl::DataLossError(
+        "a planar packing record (version 1) where a surface packing (version 2) belongs");
+  }
+  if (version != kSurfaceVersion) {
+    return absl::DataLossError(absl::StrCat("a packing record of version ", version,
+                                            "; this server reads versions ", kVersion, " and ",
+                                            kSurfaceVersion));
+  }
+  uint32_t stored_crc;
+  std::memcpy(&stored_crc, bytes.data() + bytes.size() - kTrailerBytes, sizeof stored_crc);
+  if (Crc32(bytes.data(), bytes.size() - kTrailerBytes) != stored_crc) {
+    return absl::DataLossError("a surface packing record fails its checksum (CRC-32)");
+  }
+  SurfacePacking packing;
+  packing.radius = Get<double>(in);
+  if (!std::isfinite(packing.radius) || !(packing.radius > 0)) {
+    return absl::DataLossError("a surface packing record with a radius not finite and positive");
+  }
+  const auto count = Get<uint64_t>(in);
+  const size_t payload = bytes.size() - kSurfaceHeaderBytes - kTrailerBytes;
+  // Checked before allocating: the count must be what the bytes hold.
+  if (count > static_cast<uint64_t>(std::numeric_limits<int32_t>::max()) ||
+      payload % kSurfaceCentreBytes != 0 || count != payload / kSurfaceCentreBytes) {
+    return absl::DataLossError(absl::StrCat("a surface packing record of ", count,
+                                            " centres holds ", payload, " bytes of them"));
+  }
+  packing.centres.resize(count);
+  packing.triangles.resize(count);
+  for (size_t k = 0; k < count; ++k) {
+    const auto triangle = Get<uint32_t>(in);
+    Point3& c = packing.centres[k];
+    c.x = Get<double>(in);
+    c.y = Get<double>(in);
+    c.z = Get<double>(in);
+    if (triangle > static_cast<uint32_t>(std::numeric_limits<int32_t>::max())) {
+      return absl::DataLossError(
+          absl::StrCat("a surface packing record names triangle ", triangle, " at centre ", k));
+    }
+    packing.triangles[k] = static_cast<int32_t>(triangle);
+    if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z)) {
+      return absl::DataLossError(
+          absl::StrCat("a surface packing record has a centre not finite at ", k));
+    }
+  }
+  return packing;
+}
+
+uint64_t SurfacePackingDigest(const SurfacePacking& packing) {
+  uint64_t digest = SplitMix64Hash(std::bit_cast<uint64_t>(packing.radius));
+  const size_t count = std::min(packing.centres.size(), packing.triangles.size());
+  for (size_t k = 0; k < count; ++k) {
+    const Point3 c = packing.centres[k];
+    uint64_t h = SplitMix64Hash(static_cast<uint64_t>(k) * 0x9e3779b97f4a7c15ULL ^
+                                static_cast<uint64_t>(static_cast<uint32_t>(packing.triangles[k])));
+    h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.x));
+    h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.y));
+    digest += SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.z));
+  }
   return digest;
 }
 

@@ -12,10 +12,11 @@
 #include "absl/strings/string_view.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_changes.h"
+#include "server/engine/packing/surface_packing.h"
 
 namespace disktune {
 
-// Little-endian: "DTPC", version, base size, size, r^2 sum, slot count, then per slot the index
+// Little-endian: "DTPC", version 1, base size, size, r^2 sum, slot count, then per slot the index
 // (bit 31: pinned), x and y (20 bytes), and a CRC-32 of everything before it. `before` is not
 // written (replaying needs only `after`).
 std::string EncodePackingChanges(const PackingChanges& changes);
@@ -31,6 +32,20 @@ absl::StatusOr<PackingChanges> DecodePackingChanges(absl::string_view bytes);
 // so that AdvanceDigest updates it from a slice's changes in O(changes).
 uint64_t PackingDigest(const Packing& packing);
 uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes);
+
+// A surface session's packing (issue 13), always whole (its initial points, or a checkpoint):
+// little-endian "DTPC", version 2, the radius, the centre count, then per centre the input
+// triangle it lies on (uint32) and x, y, z (28 bytes), and a CRC-32 of everything before it.
+// Version 1 records (planar) are untouched: each decoder refuses the other's version by name.
+std::string EncodeSurfacePacking(const SurfacePacking& packing);
+// Decodes untrusted bytes as EncodeSurfacePacking wrote them: DATA_LOSS naming what is wrong
+// (length, magic, version, checksum, the radius, the count against the bytes that hold the
+// centres, which is checked before anything is allocated, a coordinate not finite), never a crash.
+// Whether the centres lie on the session's mesh and verify is the restore's to check.
+absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes);
+// A digest of a surface packing: the radius and every centre's index, triangle and coordinate
+// bits.
+uint64_t SurfacePackingDigest(const SurfacePacking& packing);
 
 }  // namespace disktune
 

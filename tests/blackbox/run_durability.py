@@ -11,6 +11,7 @@ random kill moments (printed at the start otherwise). The full and read-only cas
 mount namespace (`unshare -m`, root); they are skipped where that is not allowed.
 """
 
+import math
 import os
 import random
 import shutil
@@ -507,6 +508,90 @@ class NonObtuseKillTest(DurabilityTestCase):
                              final.non_obtuse.quality.obtuse_count, str(chunks[0].quality))
             self.assertEqual(chunks[0].quality.max_angle_deg,
                              final.non_obtuse.quality.max_angle_deg)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+
+
+def torus_surface(nu=48, nv=24, major=1.0, minor=0.4):
+    """A closed triangulated torus in 3D (a surface domain, issue 13)."""
+    mesh = bb.pb.SurfaceMesh()
+    for i in range(nu):
+        u = 2 * math.pi * i / nu
+        for j in range(nv):
+            v = 2 * math.pi * j / nv
+            mesh.vertex_coordinates.extend([(major + minor * math.cos(v)) * math.cos(u),
+                                            (major + minor * math.cos(v)) * math.sin(u),
+                                            minor * math.sin(v)])
+    for i in range(nu):
+        for j in range(nv):
+            a, b = i * nv + j, ((i + 1) % nu) * nv + j
+            c, d = ((i + 1) % nu) * nv + (j + 1) % nv, i * nv + (j + 1) % nv
+            mesh.triangle_indices.extend([a, b, c, a, c, d])
+    return bb.pb.Domain(surface_mesh=mesh)
+
+
+def surface_points_of(stub, name):
+    """(revision, x y z r of every centre as a tuple) of one StreamPoints call on a surface."""
+    revision, xyzr = None, []
+    for chunk in stub.StreamPoints(bb.svc.StreamPointsRequest(name=name), timeout=LONG):
+        if revision is None:
+            revision = chunk.revision
+        assert len(chunk.z) * 3 == len(chunk.xyr)
+        for i, z in enumerate(chunk.z):
+            xyzr.extend([chunk.xyr[3 * i], chunk.xyr[3 * i + 1], z, chunk.xyr[3 * i + 2]])
+    return revision, tuple(xyzr)
+
+
+class SurfaceKillTest(DurabilityTestCase):
+    """Surface sessions (issue 13) are stored too: after a SIGKILL and a restart each one is
+    served again, STORED and verified, its centres bit for bit; a SIGKILL during a surface Create
+    leaves it either absent or whole."""
+
+    def test_surface_sessions_survive_sigkill(self):
+        server = Server(self.data)
+        try:
+            made = {}
+            for seed, r in ((1, 0.03), (2, 0.05)):
+                s = server.stub.CreateSession(
+                    bb.create_req(torus_surface(), bb.uniform(r), f"surface{seed}", seed=seed),
+                    timeout=LONG)
+                self.assertEqual(s.storage_state, bb.pb.STORAGE_STATE_STORED)
+                self.assertVerified(s.stats, s.name)
+                made[s.name] = (s.stats.disk_count, surface_points_of(server.stub, s.name))
+            # A third one killed at a random moment of its Create.
+            call = server.stub.CreateSession.future(
+                bb.create_req(torus_surface(), bb.uniform(0.02), "surface3", seed=3),
+                timeout=LONG)
+            time.sleep(RNG.uniform(0.05, 2.0))
+            finished = call.done()
+        finally:
+            server.kill()  # SIGKILL
+        server = Server(self.data)
+        try:
+            for name, (count, (revision, xyzr)) in made.items():
+                got = server.stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
+                self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED, name)
+                self.assertVerified(got.stats, name)
+                self.assertEqual(got.stats.disk_count, count, name)
+                self.assertEqual(got.revision, revision, name)
+                again = surface_points_of(server.stub, name)
+                self.assertEqual(again[0], revision, name)
+                self.assertEqual(xyr_bytes(again[1]), xyr_bytes(xyzr),
+                                 f"{name}: centres differ after the restart")
+            try:
+                got = server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/surface3"),
+                                             timeout=LONG)
+                self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED)
+                self.assertVerified(got.stats, "surface3")
+                outcome = "whole"
+            except bb.grpc.RpcError as e:
+                self.assertEqual(e.code(), bb.grpc.StatusCode.NOT_FOUND, e.details())
+                self.assertFalse(finished and call.exception() is None,
+                                 "surface3 was acknowledged and is gone")
+                outcome = "absent"
+            self.assertIn("disks on a surface", server.output())
+            print(f"\n  surface sessions restored bit for bit: {len(made)}; "
+                  f"killed during Create: {outcome}", file=sys.stderr)
         finally:
             self.assertEqual(server.stop(), 0, server.output())
 

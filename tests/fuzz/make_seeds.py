@@ -45,9 +45,19 @@ def store_record(base_size, size, radius_square_sum, slots):
     return body + struct.pack("<I", zlib.crc32(body))
 
 
+def surface_record(radius, centres):
+    """A surface packing record (stored_records.cc, version 2): "DTPC", version 2, the radius,
+    the count, per centre its triangle and x, y, z, then a CRC-32."""
+    body = b"DTPC" + struct.pack("<IdQ", 2, radius, len(centres))
+    for triangle, x, y, z in centres:
+        body += struct.pack("<Iddd", triangle, x, y, z)
+    return body + struct.pack("<I", zlib.crc32(body))
+
+
 def store_seeds():
     """Records for the store decoder: the first byte is the target's mode (bit 0: fix the CRC,
-    bit 1: apply to the packing of four disks instead of an empty one)."""
+    bit 1: apply to the packing of four disks instead of an empty one, bit 2: decode as a
+    surface packing)."""
     folder = os.path.join(HERE, "corpus/store_decoder")
     r2 = 0.05 * 0.05
     grid = [(0.125, 0.125), (0.625, 0.125), (0.125, 0.625), (0.625, 0.625)]
@@ -64,6 +74,13 @@ def store_seeds():
         write(folder, bytes([mode]) + record)
     write(folder, b"\x01" + records[1][1][:-4] + b"\0\0\0\0")  # a CRC to be fixed
     write(folder, b"\x00DTPC")
+    for mode, record in [
+        (4, surface_record(0.1, [])),
+        (4, surface_record(0.1, [(0, 0.5, 0.25, 0.0), (3, -1.0, 2.0, 0.125)])),
+        (5, surface_record(0.05, [(7, 0.0, 0.0, 1.0)])[:-4] + b"\0\0\0\0"),
+        (4, store_record(0, 1, 0.0025, [(0, 0.5, 0.5, False)])),
+    ]:
+        write(folder, bytes([mode]) + record)
 
 
 def main():

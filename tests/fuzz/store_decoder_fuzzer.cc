@@ -3,9 +3,10 @@
 // picks how the rest is used:
 //   bit 0: the rest as is (set: the fuzzer's CRC-32 is replaced by the right one, so that the
 //          checks past the checksum are reached too);
-//   bit 1: what a decoded record is applied to: an empty packing, or one of four disks.
-// Every failure must be a status. A record that decodes must encode to the same bytes, and
-// Packing::ApplyChanges must take it or refuse it with a status, leaving the packing as the
+//   bit 1: what a decoded record is applied to: an empty packing, or one of four disks;
+//   bit 2: the rest decoded as a surface packing (DecodeSurfacePacking, version 2) instead.
+// Every failure must be a status (DATA_LOSS). A record that decodes must encode to the same bytes,
+// and Packing::ApplyChanges must take it or refuse it with a status, leaving the packing as the
 // record says when it takes it.
 #include <zlib.h>
 
@@ -47,6 +48,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                                                    reinterpret_cast<const Bytef*>(bytes.data()),
                                                    bytes.size() - kTrailerBytes));
     std::memcpy(bytes.data() + bytes.size() - kTrailerBytes, &crc, sizeof crc);  // little-endian
+  }
+  if ((mode & 4) != 0) {
+    const absl::StatusOr<disktune::SurfacePacking> surface = disktune::DecodeSurfacePacking(bytes);
+    if (!surface.ok()) {
+      if (surface.status().code() != absl::StatusCode::kDataLoss) __builtin_trap();
+      return 0;
+    }
+    if (surface->centres.size() != surface->triangles.size()) __builtin_trap();
+    if (disktune::EncodeSurfacePacking(*surface) != bytes) __builtin_trap();
+    (void)disktune::SurfacePackingDigest(*surface);
+    return 0;
   }
   const absl::StatusOr<disktune::PackingChanges> changes = disktune::DecodePackingChanges(bytes);
   if (!changes.ok()) {

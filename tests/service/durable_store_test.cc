@@ -13,11 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
+#include "server/engine/sampling/surface_mps.h"
+#include "server/service/session_recovery.h"
 #include "server/service/sqlite_store.h"
 #include "server/service/stored_records.h"
+#include "tests/engine/surface_test_util.h"
 #include "tests/service/test_server.h"
 
 namespace disktune {
@@ -79,6 +83,99 @@ TEST(StoredRecordsTest, DigestFollowsChanges) {
   const PackingChanges changes = packing.TakeChanges();
   EXPECT_EQ(AdvanceDigest(before, changes), PackingDigest(packing));
   EXPECT_NE(PackingDigest(packing), before);
+}
+
+SurfacePacking SmallSurfacePacking(uint64_t seed) {
+  const SurfaceMesh mesh = MakeSurface(TorusMesh(1, 0.4, 24, 12));
+  return *SampleSurfaceMaximalPoissonDisks(mesh, 0.1, seed);
+}
+
+// Surface records (version 2): bit for bit back, every damaged byte and every cut refused, never
+// taken for a planar record nor the other way round.
+TEST(StoredRecordsTest, SurfaceRoundTripAndEveryDamagedByteIsRefused) {
+  for (const uint64_t seed : {1, 2, 3}) {
+    const SurfacePacking packing = SmallSurfacePacking(seed);
+    ASSERT_GT(packing.centres.size(), 50u);
+    const std::string bytes = EncodeSurfacePacking(packing);
+    absl::StatusOr<SurfacePacking> decoded = DecodeSurfacePacking(bytes);
+    ASSERT_TRUE(decoded.ok()) << decoded.status();
+    EXPECT_EQ(decoded->radius, packing.radius);
+    EXPECT_EQ(decoded->centres, packing.centres);
+    EXPECT_EQ(decoded->triangles, packing.triangles);
+    EXPECT_EQ(SurfacePackingDigest(*decoded), SurfacePackingDigest(packing));
+    EXPECT_EQ(EncodeSurfacePacking(*decoded), bytes);
+    for (size_t at = 0; at < bytes.size(); ++at) {
+      std::string damaged = bytes;
+      damaged[at] = static_cast<char>(damaged[at] ^ 0x10);
+      const absl::StatusOr<SurfacePacking> refused = DecodeSurfacePacking(damaged);
+      ASSERT_FALSE(refused.ok()) << "byte " << at;
+      EXPECT_EQ(refused.status().code(), absl::StatusCode::kDataLoss);
+    }
+    for (size_t size = 0; size < bytes.size(); size += 5) {
+      EXPECT_FALSE(DecodeSurfacePacking(bytes.substr(0, size)).ok()) << size;
+    }
+    EXPECT_THAT(std::string(DecodePackingChanges(bytes).status().message()),
+                HasSubstr("surface packing record"));
+  }
+  EXPECT_THAT(std::string(DecodeSurfacePacking(EncodePacking(SmallPacking(3))).status().message()),
+              HasSubstr("planar packing record"));
+  // A moved centre changes the digest; so does a different triangle.
+  SurfacePacking moved = SmallSurfacePacking(1);
+  const uint64_t digest = SurfacePackingDigest(moved);
+  moved.centres[7].z = std::nextafter(moved.centres[7].z, 1e300);
+  EXPECT_NE(SurfacePackingDigest(moved), digest);
+}
+
+// A stored surface session comes back verified; a damaged record, a digest that does not match
+// and a packing that no longer verifies (a centre dropped, re-encoded with its own digest) are
+// each kept as damaged, with the reason.
+TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.1, "torus", 5);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : torus.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : torus.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  const SurfacePacking packing = SmallSurfacePacking(5);
+  StoredSession stored;
+  stored.id = "torus";
+  stored.spec = request.session().SerializeAsString();
+  stored.initial = {1, EncodeSurfacePacking(packing), SurfacePackingDigest(packing)};
+  {
+    const RecoveredSession whole = RecoverSession(stored, RunControl());
+    ASSERT_TRUE(whole.entry->damage().empty()) << whole.entry->damage();
+    ASSERT_NE(whole.entry->surface(), nullptr);
+    EXPECT_EQ(whole.entry->surface()->packing.centres, packing.centres);
+    EXPECT_EQ(whole.entry->surface()->packing.triangles, packing.triangles);
+    EXPECT_TRUE(whole.entry->surface()->stats.stats.conflict_free);
+    EXPECT_TRUE(whole.entry->surface()->stats.stats.maximal);
+    EXPECT_EQ(whole.revision, 1);
+  }
+  StoredSession flipped = stored;
+  flipped.initial.bytes[40] = static_cast<char>(flipped.initial.bytes[40] ^ 1);
+  EXPECT_THAT(RecoverSession(flipped, RunControl()).entry->damage(), HasSubstr("checksum"));
+  StoredSession wrong_digest = stored;
+  wrong_digest.initial.digest ^= 1;
+  EXPECT_THAT(RecoverSession(wrong_digest, RunControl()).entry->damage(), HasSubstr("digest"));
+  SurfacePacking holed = packing;
+  holed.centres.erase(holed.centres.begin() + 10);
+  holed.triangles.erase(holed.triangles.begin() + 10);
+  StoredSession not_maximal = stored;
+  not_maximal.initial = {1, EncodeSurfacePacking(holed), SurfacePackingDigest(holed)};
+  EXPECT_THAT(RecoverSession(not_maximal, RunControl()).entry->damage(),
+              HasSubstr("fails verification"));
+  SurfacePacking off_mesh = packing;
+  off_mesh.triangles[0] = 1 << 30;
+  StoredSession bad_triangle = stored;
+  bad_triangle.initial = {1, EncodeSurfacePacking(off_mesh), SurfacePackingDigest(off_mesh)};
+  EXPECT_FALSE(RecoverSession(bad_triangle, RunControl()).entry->damage().empty());
+  StoredSession planar_record = stored;
+  planar_record.initial = {1, EncodePacking(SmallPacking(3)), 0};
+  EXPECT_THAT(RecoverSession(planar_record, RunControl()).entry->damage(),
+              HasSubstr("planar packing record"));
 }
 
 TEST(SqliteStoreTest, StoresAndReadsBack) {
@@ -218,6 +315,83 @@ TEST(DurableSessionTest, RestartRestoresEverySessionBitForBit) {
   }
   v1::Session gone;
   EXPECT_EQ(server.Get("sessions/gone", &gone).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// Surface sessions (issue 13) are STORED and come back after a restart verified, with the same
+// centres bit for bit; one deleted stays deleted.
+TEST(DurableSessionTest, SurfaceSessionsComeBackBitForBit) {
+  const TempDir dir;
+  const auto surface_request = [](const RawMesh& mesh, double radius, const std::string& id,
+                                  uint64_t seed) {
+    v1::CreateSessionRequest request = TorusRequest(1, radius, id, seed);
+    v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+    for (const Point3& p : mesh.vertices) {
+      for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+    }
+    for (const MeshTriangle& t : mesh.triangles) {
+      for (const int32_t i : t) proto->add_triangle_indices(i);
+    }
+    return request;
+  };
+  const auto points = [](TestServer& server, const std::string& name) {
+    std::vector<v1::PointsChunk> chunks;
+    EXPECT_TRUE(server.Points(name, &chunks).ok());
+    std::vector<double> xyzr;
+    for (const v1::PointsChunk& chunk : chunks) {
+      EXPECT_EQ(3 * chunk.z_size(), chunk.xyr_size());
+      for (int i = 0; i < chunk.z_size(); ++i) {
+        xyzr.insert(xyzr.end(),
+                    {chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i), chunk.xyr(3 * i + 2)});
+      }
+    }
+    return xyzr;
+  };
+  std::map<std::string, std::pair<v1::PackingStats, std::vector<double>>> before;
+  {
+    TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+    for (const uint64_t seed : {1, 2}) {
+      for (const auto& [id, mesh, r] : {std::tuple{"torus", TorusMesh(1, 0.4, 24, 12), 0.05},
+                                        std::tuple{"sphere", IcosphereMesh(1, 3), 0.1},
+                                        std::tuple{"patch", SquarePatchMesh(1, 3), 0.05}}) {
+        const std::string name = absl::StrCat(id, "-", seed);
+        v1::Session created;
+        ASSERT_TRUE(server.Create(surface_request(mesh, r, name, seed), &created).ok()) << name;
+        EXPECT_EQ(created.storage_state(), v1::STORAGE_STATE_STORED);
+        v1::Session got;
+        ASSERT_TRUE(server.Get(created.name(), &got).ok());
+        EXPECT_EQ(got.storage_state(), v1::STORAGE_STATE_STORED);
+        before[created.name()] = {created.stats(), points(server, created.name())};
+      }
+    }
+    ASSERT_TRUE(server.Delete("sessions/patch-2").ok());
+    before.erase("sessions/patch-2");
+  }
+  TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+  std::ostringstream log;
+  ASSERT_TRUE(server.mutable_service().RestoreSessions(log).ok());
+  EXPECT_THAT(log.str(), HasSubstr("5 restored"));
+  EXPECT_THAT(log.str(), HasSubstr("disks on a surface"));
+  for (const auto& [name, state] : before) {
+    SCOPED_TRACE(name);
+    v1::Session got;
+    ASSERT_TRUE(server.Get(name, &got).ok());
+    EXPECT_EQ(got.storage_state(), v1::STORAGE_STATE_STORED);
+    EXPECT_TRUE(got.domain().has_surface_mesh());
+    EXPECT_TRUE(got.stats().conflict_free() && got.stats().maximal());
+    EXPECT_EQ(got.stats().disk_count(), state.first.disk_count());
+    EXPECT_EQ(got.stats().min_distance_ratio(), state.first.min_distance_ratio());
+    EXPECT_EQ(got.stats().max_gap_ratio(), state.first.max_gap_ratio());
+    const std::vector<double> xyzr = points(server, name);
+    ASSERT_EQ(xyzr.size(), state.second.size());
+    EXPECT_EQ(std::memcmp(xyzr.data(), state.second.data(), xyzr.size() * sizeof(double)), 0)
+        << "the centres differ after the restart";
+    std::vector<v1::MeshChunk> chunks;
+    if (name.find("sphere") != std::string::npos) {
+      EXPECT_TRUE(server.Mesh(name, &chunks).ok());
+    }
+  }
+  v1::Session gone;
+  EXPECT_EQ(server.Get("sessions/patch-2", &gone).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
 TEST(DurableSessionTest, InMemoryStoreSaysSo) {

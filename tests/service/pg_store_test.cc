@@ -28,6 +28,7 @@
 #include "server/service/session_journal.h"
 #include "server/service/sqlite_store.h"
 #include "server/service/stored_records.h"
+#include "tests/engine/surface_test_util.h"
 #include "tests/service/test_server.h"
 
 namespace disktune {
@@ -468,6 +469,50 @@ TEST(PgStoreTest, ASessionMovesToAnotherReplicaBitForBitOnceTheLeaseExpires) {
   // Deleted on a: gone on b too.
   ASSERT_TRUE(a.Delete(created.name()).ok());
   EXPECT_EQ(b.Get(created.name(), &got).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// A surface session (issue 13) on the shared store: stored, then served by the other replica
+// once the lease expires, verified, with the same centres bit for bit.
+TEST(PgStoreTest, ASurfaceSessionMovesToAnotherReplicaBitForBit) {
+  SKIP_WITHOUT_POSTGRES();
+  const std::string url = TestPostgres::Get().NewDatabase();
+  TestServer a(TestServer::DefaultOptions(), 0, OpenPg(url, 1.0, "replica-a"));
+  TestServer b(TestServer::DefaultOptions(), 0, OpenPg(url, 1.0, "replica-b"));
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.05, "torus", 7);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : torus.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : torus.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  v1::Session created;
+  ASSERT_TRUE(a.Create(request, &created).ok());
+  EXPECT_EQ(created.storage_state(), v1::STORAGE_STATE_STORED);
+  const auto points = [](TestServer& server, const std::string& name) {
+    std::vector<v1::PointsChunk> chunks;
+    EXPECT_TRUE(server.Points(name, &chunks).ok());
+    std::vector<double> xyz;
+    for (const v1::PointsChunk& chunk : chunks) {
+      for (int i = 0; i < chunk.z_size(); ++i) {
+        xyz.insert(xyz.end(), {chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i)});
+      }
+    }
+    return xyz;
+  };
+  const std::vector<double> before = points(a, created.name());
+  ASSERT_FALSE(before.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  v1::Session got;
+  ASSERT_TRUE(b.Get(created.name(), &got).ok());
+  EXPECT_EQ(got.storage_state(), v1::STORAGE_STATE_STORED);
+  EXPECT_TRUE(got.stats().conflict_free() && got.stats().maximal());
+  EXPECT_EQ(got.stats().disk_count(), created.stats().disk_count());
+  const std::vector<double> moved = points(b, created.name());
+  ASSERT_EQ(moved.size(), before.size());
+  EXPECT_EQ(std::memcmp(moved.data(), before.data(), moved.size() * sizeof(double)), 0);
+  ASSERT_TRUE(b.Delete(created.name()).ok());
 }
 
 }  // namespace
