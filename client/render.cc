@@ -10,11 +10,14 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <numeric>
 #include <utility>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "server/engine/domain/wkt_reader.h"
 #include "server/engine/geometry/geometry.h"
+#include "server/engine/geometry/geometry3.h"
 #include "server/engine/geometry/obtuse.h"
 
 namespace disktune {
@@ -614,6 +617,94 @@ bool RenderSpectrumImage(const PlotText& text, int side, const std::vector<float
   cairo_paint(cr);
   cairo_restore(cr);
   frame.Draw(cr, text, canvas.width);
+  return drawing.Finish(error);
+}
+
+bool RenderSurfaceMesh(const std::vector<double>& xyz, const std::vector<int32_t>& triangles,
+                       const std::array<double, 3>& view, const Canvas& canvas,
+                       std::string* error) {
+  if (!CheckCanvas(canvas, error)) return false;
+  const auto vertices = static_cast<int64_t>(xyz.size() / 3);
+  if (xyz.size() % 3 != 0 || triangles.size() % 3 != 0) {
+    *error = "the surface mesh's vertices or triangles are not in threes";
+    return false;
+  }
+  for (const int32_t v : triangles) {
+    if (v < 0 || v >= vertices) {
+      *error = "the mesh refers to vertex " + std::to_string(v) + " of " + std::to_string(vertices);
+      return false;
+    }
+  }
+  const Vector3 look{view[0], view[1], view[2]};
+  const double look_length = Length(look);
+  if (!std::isfinite(look_length) || !(look_length > 0)) {
+    *error = "the view direction must be finite and not 0";
+    return false;
+  }
+  // The eye's frame: w towards the eye, u to the right, v up (y up unless looking along y).
+  const Vector3 w = (-1.0 / look_length) * look;
+  const Vector3 up = std::abs(w.y) > 0.99 ? Vector3{0, 0, 1} : Vector3{0, 1, 0};
+  Vector3 u = Cross(up, w);
+  u = (1.0 / Length(u)) * u;
+  const Vector3 v = Cross(w, u);
+  const auto point = [&](int32_t k) {
+    const size_t i = 3 * static_cast<size_t>(k);
+    return Point3{xyz[i], xyz[i + 1], xyz[i + 2]};
+  };
+  const auto along = [](Point3 p, Vector3 axis) { return Dot(p - Point3{}, axis); };
+  double lo_u = std::numeric_limits<double>::infinity(), hi_u = -lo_u, lo_v = lo_u, hi_v = -lo_u;
+  for (const int32_t k : triangles) {
+    const Point3 p = point(k);
+    lo_u = std::min(lo_u, along(p, u)), hi_u = std::max(hi_u, along(p, u));
+    lo_v = std::min(lo_v, along(p, v)), hi_v = std::max(hi_v, along(p, v));
+  }
+  const size_t count = triangles.size() / 3;
+  Drawing drawing(canvas);
+  cairo_t* cr = drawing.cr();
+  if (count == 0) return drawing.Finish(error);
+  const double margin = 0.04 * std::min(canvas.width, canvas.height);
+  const double span = std::max({hi_u - lo_u, hi_v - lo_v, 1e-300});
+  const double scale =
+      std::min(canvas.width - 2 * margin, canvas.height - 2 * margin) / std::max(span, 1e-300);
+  const double cx = 0.5 * (lo_u + hi_u), cy = 0.5 * (lo_v + hi_v);
+  const auto screen_x = [&](Point3 p) { return 0.5 * canvas.width + scale * (along(p, u) - cx); };
+  const auto screen_y = [&](Point3 p) { return 0.5 * canvas.height - scale * (along(p, v) - cy); };
+  // Painter's order: the farthest triangles (least mean depth towards the eye) first.
+  std::vector<double> depth(count);
+  for (size_t t = 0; t < count; ++t) {
+    depth[t] = along(point(triangles[3 * t]), w) + along(point(triangles[3 * t + 1]), w) +
+               along(point(triangles[3 * t + 2]), w);
+  }
+  std::vector<size_t> order(count);
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return depth[a] < depth[b]; });
+  const double edge_width = count > 20000 ? 0.15 : count > 2000 ? 0.3 : 0.6;
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  for (const size_t t : order) {
+    const Point3 a = point(triangles[3 * t]), b = point(triangles[3 * t + 1]),
+                 c = point(triangles[3 * t + 2]);
+    const Vector3 n = Cross(b - a, c - a);
+    const double n_length = Length(n);
+    const double facing = n_length > 0 ? std::abs(Dot(n, w)) / n_length : 0;
+    const double light = 0.25 + 0.75 * facing;
+    const double largest =
+        std::max({CornerAngleDeg3D(a, b, c), CornerAngleDeg3D(b, c, a), CornerAngleDeg3D(c, a, b)});
+    cairo_move_to(cr, screen_x(a), screen_y(a));
+    cairo_line_to(cr, screen_x(b), screen_y(b));
+    cairo_line_to(cr, screen_x(c), screen_y(c));
+    cairo_close_path(cr);
+    if (IsObtuseLargestAngle(largest)) {
+      cairo_set_source_rgb(cr, 0.8 + 0.2 * light, 0.05 * light, 0.05 * light);
+    } else {
+      const double grey = 0.2 + 0.7 * light;
+      cairo_set_source_rgb(cr, grey, grey, grey);
+    }
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0.12, 0.12, 0.12);
+    cairo_set_line_width(cr, edge_width);
+    cairo_stroke(cr);
+  }
   return drawing.Finish(error);
 }
 

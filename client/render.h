@@ -6,6 +6,7 @@
 #ifndef DISKTUNE_CLIENT_RENDER_H_
 #define DISKTUNE_CLIENT_RENDER_H_
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -58,6 +59,15 @@ bool RenderPacking(const Outline& outline, const std::vector<double>& xy,
 bool RenderMesh(const Outline& outline, const std::vector<double>& xy,
                 const std::vector<int32_t>& triangles, const std::vector<int32_t>& offsets,
                 double period, const Canvas& canvas, std::string* error);
+
+// A surface session's mesh (3D vertices: 3 values a vertex in `xyz`, 3 indices a triangle) as a
+// shaded orthographic view seen along `view` (the direction the eye looks in; any length but 0):
+// each triangle flat-shaded by how squarely its normal faces the eye (either side), drawn far
+// ones first (painter's order by mean depth), obtuse ones (obtuse.h's rule, in 3D: the same
+// triangles the server's obtuse_count counts) red, the others grey, edges thin and dark. Fitted
+// to the canvas with its aspect kept.
+bool RenderSurfaceMesh(const std::vector<double>& xyz, const std::vector<int32_t>& triangles,
+                       const std::array<double, 3>& view, const Canvas& canvas, std::string* error);
 
 struct PlotText {
   std::string title;

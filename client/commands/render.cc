@@ -3,6 +3,7 @@
 // histogram, or the Analyze plots and spectrum image.
 #include "client/render.h"
 
+#include <array>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -20,14 +21,18 @@ namespace {
 
 namespace v1 = disktune::v1;
 
-// The domain outline of the session (torus square or the WKT's rings).
-grpc::Status FetchOutline(Client& client, const std::string& name, Outline* outline) {
+// The domain outline of the session (torus square or the WKT's rings); none for a surface
+// session (*surface set).
+grpc::Status FetchOutline(Client& client, const std::string& name, Outline* outline,
+                          bool* surface) {
   v1::GetSessionRequest request;
   request.set_name(name);
   v1::Session session;
   const grpc::Status status = client.Call(&v1::PackingService::Stub::GetSession, request, &session);
   if (!status.ok()) return status;
   *outline = Outline();
+  *surface = session.domain().has_surface_mesh();
+  if (*surface) return grpc::Status::OK;
   if (session.domain().has_periodic_square()) {
     outline->torus_side = session.domain().periodic_square().side();
   } else if (!ReadOutlineWkt(session.domain().polygon().wkt(), outline).ok()) {
@@ -45,12 +50,38 @@ struct Drawn {
 };
 
 // `packing` and `mesh`: the session's disks or triangles in its outline.
+// On a surface session: `mesh` as a shaded orthographic view along `view`.
 Drawn DrawGeometry(Client& client, const std::string& name, const std::string& what,
-                   const Canvas& canvas) {
+                   const std::array<double, 3>& view, const Canvas& canvas) {
   Drawn drawn;
   Outline outline;
-  drawn.status = FetchOutline(client, name, &outline);
+  bool surface = false;
+  drawn.status = FetchOutline(client, name, &outline, &surface);
   if (!drawn.status.ok()) return drawn;
+  if (surface) {
+    if (what != "mesh") {
+      drawn.status = grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                                  "a surface session is drawn as --what mesh (a shaded view of "
+                                  "its restricted Delaunay mesh), not --what " +
+                                      what);
+      return drawn;
+    }
+    SessionMesh mesh;
+    drawn.status = FetchMeshAndCenters(client, name, &mesh);
+    if (!drawn.status.ok()) return drawn;
+    if (mesh.z.size() != mesh.xy.size() / 2) {
+      drawn.status = grpc::Status(grpc::StatusCode::DATA_LOSS,
+                                  "the surface session's points came without their z");
+      return drawn;
+    }
+    std::vector<double> xyz;
+    xyz.reserve(3 * mesh.z.size());
+    for (size_t i = 0; i < mesh.z.size(); ++i) {
+      xyz.insert(xyz.end(), {mesh.xy[2 * i], mesh.xy[2 * i + 1], mesh.z[i]});
+    }
+    drawn.ok = RenderSurfaceMesh(xyz, mesh.triangles, view, canvas, &drawn.error);
+    return drawn;
+  }
   if (what == "packing") {
     std::vector<double> xy, radii;
     int64_t revision = -1;
@@ -242,6 +273,12 @@ class RenderCommand final : public Command {
                   "height in pixels (default: the width for packing, mesh and spectrum, 5/8 "
                   "of it for the plots)")
         ->check(CLI::Range(16, 8192));
+    c->add_option("--view", view_,
+                  "surface sessions: the direction the eye looks along, X,Y,Z (default 0,0,-1: "
+                  "from +z, y up)")
+        ->delimiter(',')
+        ->expected(3)
+        ->check(CLI::Number);
     AddAnalyzeOptions(c, &analyze_options_);
     c->footer(
         "What is drawn (--what):\n"
@@ -250,7 +287,9 @@ class RenderCommand final : public Command {
         "              disks across an edge show on both sides\n"
         "  mesh        the Delaunay triangles, obtuse ones filled red (the paper's Figures 8 and\n"
         "              9); torus triangles drawn with their periodic offsets, clipped to the "
-        "square\n"
+        "square;\n"
+        "              a surface session's restricted Delaunay mesh as a shaded orthographic\n"
+        "              view along --view (flat shading, far triangles first, obtuse ones red)\n"
         "  angles      the histogram of triangle angles (degrees)\n"
         "  power       the radial power against frequency / sqrt(N) (torus only)\n"
         "  anisotropy  the anisotropy in dB against frequency / sqrt(N) (torus only)\n"
@@ -268,6 +307,7 @@ class RenderCommand final : public Command {
         "--timeout is given.\n"
         "Examples:\n"
         "  disktune render my-session --what mesh --out mesh.svg\n"
+        "  disktune render my-surface --what mesh --out homer.png --view 1,-0.5,-1\n"
         "  disktune render my-session --what spectrum --out spectrum.png --max-frequency 200\n");
   }
 
@@ -279,14 +319,18 @@ class RenderCommand final : public Command {
     if (!ImageFormatForPath(out_, &canvas.format)) {
       throw UsageError{"--out must name a .svg or .png file, got \"" + out_ + "\""};
     }
+    if (view_.size() != 3) {
+      throw UsageError{"--view takes three numbers, X,Y,Z"};
+    }
     const bool square = what_ == "packing" || what_ == "mesh" || what_ == "spectrum";
     canvas.path = out_;
     canvas.width = width_ > 0 ? width_ : 800;
     canvas.height = height_ > 0 ? height_ : (square ? canvas.width : canvas.width * 5 / 8);
     if (canvas.height < 16) canvas.height = 16;
     const Drawn drawn =
-        what_ == "packing" || what_ == "mesh" ? DrawGeometry(client, name, what_, canvas)
-        : what_ == "angles"                   ? DrawAngles(client, name, canvas)
+        what_ == "packing" || what_ == "mesh"
+            ? DrawGeometry(client, name, what_, {view_[0], view_[1], view_[2]}, canvas)
+        : what_ == "angles" ? DrawAngles(client, name, canvas)
                             : DrawAnalysis(client, name, what_, analyze_options_, canvas);
     if (!drawn.status.ok()) return client.Fail(drawn.status);
     if (!drawn.ok) throw UsageError{drawn.error};
@@ -301,6 +345,7 @@ class RenderCommand final : public Command {
   std::string out_;
   int width_ = 0;
   int height_ = 0;
+  std::vector<double> view_ = {0, 0, -1};
   AnalyzeOptions analyze_options_;
 };
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -257,6 +258,57 @@ TEST(RenderTest, OutlinesAreReadByTheServersWktReader) {
   EXPECT_FALSE(ReadOutlineWkt("LINESTRING (0 0, 1 0, 1 1)", &outline).ok());
   EXPECT_FALSE(ReadOutlineWkt("POLYGON ((0 0, 1 0, 0 1)) trailing", &outline).ok());
   EXPECT_FALSE(ReadOutlineWkt("POLYGON ((0 0 0, 1 0 0, 0 1 0))", &outline).ok());
+}
+
+// Surface meshes (issue 13): a shaded orthographic view. An octahedron (all angles 60) has no
+// red; a mesh with an obtuse triangle has red where it is; the nearer of two overlapping
+// triangles is the one seen (painter's order), from either side.
+TEST(RenderTest, SurfaceMeshIsShadedAndObtuseTrianglesAreRed) {
+  std::string error;
+  const std::vector<double> octahedron = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+  const std::vector<int32_t> faces = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                      2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+  const Canvas acute = PngCanvas("surface_acute.png", 200, 160);
+  ASSERT_TRUE(RenderSurfaceMesh(octahedron, faces, {1, -0.7, -0.4}, acute, &error)) << error;
+  const Png shaded(acute.path);
+  ASSERT_TRUE(shaded.ok());
+  EXPECT_EQ(shaded.width(), 200);
+  EXPECT_EQ(shaded.height(), 160);
+  EXPECT_GT(shaded.Count(NotWhite), 5000);
+  EXPECT_EQ(shaded.Count(Red), 0);
+  // Flat shading: faces turned differently to the eye get different greys.
+  const auto grey = [](uint32_t c) { return c != 0xFFFFFF && (c >> 16) == (c & 0xFF); };
+  std::set<uint32_t> greys;
+  for (int y = 0; y < shaded.height(); y += 2) {
+    for (int x = 0; x < shaded.width(); x += 2) {
+      if (grey(shaded.at(x, y))) greys.insert(shaded.at(x, y));
+    }
+  }
+  EXPECT_GE(greys.size(), 3u);
+
+  // Two overlapping triangles in the planes z = 0 (acute) and z = 1 (obtuse, nearer from +z).
+  const std::vector<double> two = {-1, -1, 0, 1, -1, 0, 0, 1,   0,   // acute
+                                   -1, 0,  1, 1, 0,  1, 0, 0.1, 1};  // obtuse, about 168 degrees
+  const std::vector<int32_t> both = {0, 1, 2, 3, 4, 5};
+  const Canvas front = PngCanvas("surface_front.png", 200, 200);
+  ASSERT_TRUE(RenderSurfaceMesh(two, both, {0, 0, -1}, front, &error)) << error;
+  const Png from_front(front.path);
+  ASSERT_TRUE(from_front.ok());
+  EXPECT_GT(from_front.Count(Red), 100);
+  // (0, 0.02) in the world is on both triangles: the obtuse one in front.
+  const auto centre = [](const Png& png) { return png.at(png.width() / 2, png.height() / 2 - 2); };
+  EXPECT_TRUE(Red(centre(from_front))) << std::hex << centre(from_front);
+  const Canvas back = PngCanvas("surface_back.png", 200, 200);
+  ASSERT_TRUE(RenderSurfaceMesh(two, both, {0, 0, 1}, back, &error)) << error;
+  const Png from_back(back.path);
+  ASSERT_TRUE(from_back.ok());
+  EXPECT_GT(from_back.Count(Red), 0);  // the obtuse one's tips stick out past the acute one
+  EXPECT_FALSE(Red(centre(from_back))) << std::hex << centre(from_back);
+
+  EXPECT_FALSE(RenderSurfaceMesh(two, {0, 1, 9}, {0, 0, -1}, front, &error));
+  EXPECT_NE(error.find("vertex 9"), std::string::npos) << error;
+  EXPECT_FALSE(RenderSurfaceMesh(two, both, {0, 0, 0}, front, &error));
+  EXPECT_FALSE(RenderSurfaceMesh({1, 2}, {}, {0, 0, 1}, front, &error));
 }
 
 }  // namespace
