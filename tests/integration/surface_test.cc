@@ -20,12 +20,15 @@ fs::path Model(const std::string& name) { return fs::path(DISKTUNE_CGAL_MESHES_D
 
 struct ModelCase {
   std::string file;
-  std::string radius;  // about 4,000 disks
+  std::string radius;
+  double min_disks, max_disks;
 };
 
 TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
-  for (const ModelCase& m : {ModelCase{"elephant.off", "0.015"}, ModelCase{"homer.off", "0.013"},
-                             ModelCase{"elk.off", "3.5"}}) {
+  // About 4,000 disks on the elephant, 10,000 on homer and 7,400 on elk.
+  for (const ModelCase& m :
+       {ModelCase{"elephant.off", "0.015", 3000, 5500},
+        ModelCase{"homer.off", "0.008", 9000, 11500}, ModelCase{"elk.off", "2.5", 6500, 8500}}) {
     SCOPED_TRACE(m.file);
     ASSERT_TRUE(fs::exists(Model(m.file))) << Model(m.file) << " is missing: install libcgal-demo "
                                            << "(deploy/install-deps.sh) and rebuild";
@@ -39,8 +42,8 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     ASSERT_EQ(stats.exit_code, 0) << stats.err;
     ExpectVerifiedStatsJson(stats.out);
     const double disks = JsonNumber(stats.out, "disk_count");
-    EXPECT_GT(disks, 3000);
-    EXPECT_LT(disks, 5500);
+    EXPECT_GT(disks, m.min_disks);
+    EXPECT_LT(disks, m.max_disks);
     EXPECT_GT(JsonNumber(stats.out, "density"), 0.45);
     EXPECT_LT(JsonNumber(stats.out, "density"), 0.65);
 
@@ -60,24 +63,31 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     }
     EXPECT_EQ(rows, static_cast<int64_t>(disks));
 
-    // The restricted Delaunay mesh, in 3D: elephant's comes out a manifold of its topology at
-    // this radius; homer's and elk's thin parts are thinner than r, which GetMesh reports.
+    // The restricted Delaunay mesh, in 3D, a 2-manifold of the input's topology on all three:
+    // homer's and elk's thin parts (thinner than r) too, each restricted cell keeping only its
+    // piece connected to its centre.
     const fs::path obj = Dir() / (id + ".obj");
     const RunResult mesh = Run({"mesh", id, "--out", obj.string()});
-    if (m.file == "elephant.off") {
-      ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
-      std::ifstream in_obj(obj);
-      std::string first_line, vertex_line;
-      std::getline(in_obj, first_line);
-      std::getline(in_obj, vertex_line);
-      EXPECT_THAT(first_line, HasSubstr(std::to_string(static_cast<int64_t>(disks)) + " vertices"));
-      EXPECT_EQ(std::count(vertex_line.begin(), vertex_line.end(), ' '), 3) << vertex_line;
-      EXPECT_THAT(vertex_line, ::testing::Not(::testing::EndsWith(" 0"))) << vertex_line;
-    } else {
-      EXPECT_EQ(mesh.exit_code, 1);
-      EXPECT_THAT(mesh.err, HasSubstr("FAILED_PRECONDITION"));
-      EXPECT_THAT(mesh.err, HasSubstr("the sampling is too coarse for this surface"));
-    }
+    ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
+    std::ifstream in_obj(obj);
+    std::string first_line, vertex_line;
+    std::getline(in_obj, first_line);
+    std::getline(in_obj, vertex_line);
+    EXPECT_THAT(first_line, HasSubstr(std::to_string(static_cast<int64_t>(disks)) + " vertices"));
+    EXPECT_EQ(std::count(vertex_line.begin(), vertex_line.end(), ' '), 3) << vertex_line;
+    EXPECT_THAT(vertex_line, ::testing::Not(::testing::EndsWith(" 0"))) << vertex_line;
+    // Closed: 2 V - 2 chi triangles (chi = V - E + F and 3 F = 2 E), with the input's chi:
+    // elephant -4, homer 2, elk 0 (GetMesh refuses any other).
+    const int64_t chi = m.file == "elephant.off" ? -4 : m.file == "homer.off" ? 2 : 0;
+    int64_t faces = 0;
+    for (std::string row; std::getline(in_obj, row);) faces += row.rfind("f ", 0) == 0 ? 1 : 0;
+    EXPECT_EQ(faces, 2 * static_cast<int64_t>(disks) - 2 * chi);
+    // The shaded view of it, obtuse triangles red (the client tests check the picture).
+    const fs::path png = Dir() / (id + ".png");
+    const RunResult render = Run({"render", id, "--what", "mesh", "--out", png.string(), "--width",
+                                  "300", "--view", "1,-0.5,-1"});
+    ASSERT_EQ(render.exit_code, 0) << render.err;
+    EXPECT_GT(fs::file_size(png), 1000u);
 
     // Not served on surfaces yet: a clear refusal, the session intact.
     const RunResult tune = Run({"tune", id, "--target", "0.6"});
@@ -87,6 +97,22 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     const RunResult again = Run({"--json", "stats", id});
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
+    EXPECT_EQ(Run({"delete", id}).exit_code, 0);
+  }
+}
+
+// A sampling truly too coarse for the surface (homer with about 37 disks): GetMesh says so
+// instead of returning a broken mesh, on every seed.
+TEST_F(DisktuneTest, SurfaceMeshOfATooCoarseSamplingIsRefused) {
+  for (const std::string seed : {"1", "5"}) {
+    const std::string id = "coarse-homer-" + seed;
+    const RunResult create = Run({"create", "--domain-mesh", Model("homer.off").string(),
+                                  "--radius", "0.12", "--seed", seed, "--id", id});
+    ASSERT_EQ(create.exit_code, 0) << create.err;
+    const RunResult mesh = Run({"mesh", id, "--out", (Dir() / (id + ".obj")).string()});
+    EXPECT_EQ(mesh.exit_code, 1);
+    EXPECT_THAT(mesh.err, HasSubstr("FAILED_PRECONDITION"));
+    EXPECT_THAT(mesh.err, HasSubstr("the sampling is too coarse for this surface"));
     EXPECT_EQ(Run({"delete", id}).exit_code, 0);
   }
 }

@@ -1,8 +1,13 @@
 // The restricted Delaunay triangulation of a surface packing (issue 13 item 5): the dual of the
 // restricted Voronoi diagram, a triangle (i, j, k) for every point of S where the cells of i, j
-// and k meet, with the centres as its 3D vertices. Checked before it is returned: it must be a
-// 2-manifold (no edge in more than two triangles; on a closed input no boundary edge and every
-// centre a vertex) with the input's Euler characteristic, else the sampling is too coarse.
+// and k meet, with the centres as its 3D vertices. Where S is thinner than the centres' spacing
+// (homer's and elk's thin parts) the cell of a centre can come in several pieces, reaching across
+// to the other side: each cell keeps only its piece connected (across input edges) to its centre,
+// the others go to the next nearest centres (issue 13, "keep the connected part of each restricted
+// cell"), so that the triple points are those of a diagram of connected cells. Checked before it
+// is returned: it must be a 2-manifold (no edge in more than two triangles; on a closed input no
+// boundary edge and every centre a vertex) with the input's Euler characteristic, else the
+// sampling is too coarse.
 #ifndef DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
 #define DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
 

@@ -54,7 +54,7 @@ RestrictedVoronoi::RestrictedVoronoi(const SurfaceMesh& mesh, const SurfacePacki
 }
 
 absl::Status RestrictedVoronoi::ForEachCell(
-    const RunControl& control,
+    const RunControl& control, const std::vector<std::vector<int32_t>>* excluded,
     absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
     const {
   const std::vector<Point3>& p = packing_.centres;
@@ -68,8 +68,17 @@ absl::Status RestrictedVoronoi::ForEachCell(
     const Point3 mid = Midpoint(box.lo, box.hi);
     const double half =
         0.5 * std::max({box.hi.x - box.lo.x, box.hi.y - box.lo.y, box.hi.z - box.lo.z});
+    const std::vector<int32_t>* left_out =
+        excluded != nullptr && !(*excluded)[static_cast<size_t>(t)].empty()
+            ? &(*excluded)[static_cast<size_t>(t)]
+            : nullptr;
+    const auto is_left_out = [&](int32_t i) {
+      return left_out != nullptr &&
+             std::find(left_out->begin(), left_out->end(), i) != left_out->end();
+    };
     candidates.clear();
     grid_.ForEachNear(mid, half + 2 * r, [&](int32_t i) {
+      if (is_left_out(i)) return;
       const Point3 c = p[static_cast<size_t>(i)];
       if (SquaredDistance(c, ClosestPointOnTriangle(c, tri)) <= 4 * r * r) candidates.push_back(i);
     });
@@ -88,6 +97,7 @@ absl::Status RestrictedVoronoi::ForEachCell(
         const Point3 q = p[static_cast<size_t>(j)];
         // The bisector of c and q lies |q - c| / 2 from c: past the cell's reach it cuts nothing.
         if (SquaredDistance(c, q) > 4 * reach2) break;
+        if (is_left_out(j)) continue;
         const double offset =
             0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
         ClipByHalfSpace(cell, q - c, offset, j, &clipped);

@@ -46,6 +46,15 @@ class RestrictedVoronoi {
   absl::Status ForEachCell(
       const RunControl& control,
       absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
+      const {
+    return ForEachCell(control, nullptr, visit);
+  }
+  // The same with some centres left out of some triangles: `excluded`, when not null, holds per
+  // triangle the centres that neither get a cell there nor clip the others' cells there (the
+  // restricted Delaunay mesh drops the pieces of a cell not connected to its centre this way).
+  absl::Status ForEachCell(
+      const RunControl& control, const std::vector<std::vector<int32_t>>* excluded,
+      absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
       const;
 
  private:
