@@ -46,6 +46,18 @@ absl::Status SessionJournal::CreateSurface(DurableStore& store, absl::string_vie
   return absl::OkStatus();
 }
 
+absl::Status SessionJournal::CommitSurface(DurableStore& store, absl::string_view tenant,
+                                           absl::string_view id, const SurfacePacking& packing,
+                                           int64_t revision) {
+  const uint64_t digest = SurfacePackingDigest(packing);
+  if (store.durable()) {
+    RETURN_IF_ERROR(store.AppendRevision(
+        tenant, id, {revision, EncodeSurfacePacking(packing), digest, lease_epoch_}));
+  }
+  digest_ = digest;
+  return absl::OkStatus();
+}
+
 absl::StatusOr<bool> SessionJournal::Commit(DurableStore& store, absl::string_view tenant,
                                             absl::string_view id, Packing& packing,
                                             int64_t revision, bool changed) {

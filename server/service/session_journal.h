@@ -36,9 +36,14 @@ class SessionJournal {
   absl::Status Create(DurableStore& store, absl::string_view tenant, absl::string_view id,
                       std::string spec, const Packing& packing);
   // The same for a surface session (issue 13): its packing stored whole (EncodeSurfacePacking)
-  // as revision 1. Surface sessions are not tuned yet, so nothing is committed after it.
+  // as revision 1.
   absl::Status CreateSurface(DurableStore& store, absl::string_view tenant, absl::string_view id,
                              std::string spec, const SurfacePacking& packing);
+  // A surface session's packing at `revision` (the one after the last stored), stored whole as
+  // that revision's record: a restart serves the last one stored (RecoverSession). Nothing is
+  // stored when the store keeps nothing. Under the session's lease on a shared store.
+  absl::Status CommitSurface(DurableStore& store, absl::string_view tenant, absl::string_view id,
+                             const SurfacePacking& packing, int64_t revision);
   // Stores the changes `packing` tracked since the last commit as revision `revision`, if there
   // are any or `changed` says the slice changed the packing (true then: a revision was made).
   // When the store fails, the changes are undone (the packing is back at the last stored

@@ -96,9 +96,9 @@ absl::StatusOr<Rebuilt> Rebuild(const StoredSession& stored) {
   return rebuilt;
 }
 
-// A surface session (issue 13): its mesh from the spec, its packing whole from the initial record
-// or the checkpoint (surface sessions store no change logs), checked against the stored digest
-// and the spec's radius, then verified on the mesh.
+// A surface session (issue 13): its mesh from the spec, its packing whole from its last record
+// (surface records are whole packings, never change logs: the initial one, a checkpoint or a
+// revision), checked against the stored digest and the spec's radius, then verified on the mesh.
 absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const StoredSession& stored,
                                                                      const v1::Session& spec,
                                                                      const RunControl& control,
@@ -109,18 +109,22 @@ absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const Store
   absl::StatusOr<double> radius = SurfaceRadiusFromProto(spec.sizing(), "sizing");
   if (!radius.ok())
     return absl::DataLossError(absl::StrCat("its sizing: ", radius.status().message()));
-  const bool from_checkpoint = stored.checkpoint.has_value();
-  const StoredRecord& record = from_checkpoint ? *stored.checkpoint : stored.initial;
-  const std::string what = from_checkpoint
-                               ? absl::StrCat("its checkpoint at revision ", record.revision)
-                               : std::string("its initial points");
+  // Every surface record is a whole packing: the state is the last of the initial one, the
+  // checkpoint and the revisions after it (each of which must follow the one before).
+  const StoredRecord* last = stored.checkpoint.has_value() ? &*stored.checkpoint : &stored.initial;
   for (const StoredRecord& log : stored.revisions) {
-    if (log.revision > record.revision) {
-      return absl::DataLossError(absl::StrCat(
-          "its change log of revision ", log.revision,
-          " cannot be read: this server stores surface packings whole, never as change logs"));
+    if (log.revision <= last->revision) continue;  // before the checkpoint
+    if (log.revision != last->revision + 1) {
+      return absl::DataLossError(absl::StrCat("its revision ", last->revision + 1,
+                                              " is missing (the next stored is ", log.revision,
+                                              ")"));
     }
+    last = &log;
   }
+  const StoredRecord& record = *last;
+  const std::string what = &record == &stored.initial
+                               ? std::string("its initial points")
+                               : absl::StrCat("its surface packing at revision ", record.revision);
   absl::StatusOr<SurfacePacking> packing = DecodeSurfacePacking(record.bytes);
   if (!packing.ok())
     return absl::DataLossError(absl::StrCat(what, ": ", packing.status().message()));

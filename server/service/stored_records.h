@@ -33,9 +33,9 @@ absl::StatusOr<PackingChanges> DecodePackingChanges(absl::string_view bytes);
 uint64_t PackingDigest(const Packing& packing);
 uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes);
 
-// A surface session's packing (issue 13), always whole (its initial points, or a checkpoint):
-// little-endian "DTPC", version 2, the radius, the centre count, then per centre the input
-// triangle it lies on (uint32) and x, y, z (28 bytes), and a CRC-32 of everything before it.
+// A surface session's packing (issue 13), always whole (its initial points, a revision or a
+// checkpoint): little-endian "DTPC", version 2, the radius, the centre count, then per centre the
+// input triangle it lies on (uint32) and x, y, z (28 bytes), and a CRC-32 of everything before it.
 // Version 1 records (planar) are untouched: each decoder refuses the other's version by name.
 std::string EncodeSurfacePacking(const SurfacePacking& packing);
 // Decodes untrusted bytes as EncodeSurfacePacking wrote them: DATA_LOSS naming what is wrong

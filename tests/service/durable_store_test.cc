@@ -172,6 +172,21 @@ TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
   StoredSession bad_triangle = stored;
   bad_triangle.initial = {1, EncodeSurfacePacking(off_mesh), SurfacePackingDigest(off_mesh)};
   EXPECT_FALSE(RecoverSession(bad_triangle, RunControl()).entry->damage().empty());
+  // Revisions are whole packings too: the last one is served; a gap is damage.
+  const SurfacePacking next = SmallSurfacePacking(6);
+  StoredSession revised = stored;
+  revised.revisions.push_back({2, EncodeSurfacePacking(next), SurfacePackingDigest(next)});
+  {
+    const RecoveredSession later = RecoverSession(revised, RunControl());
+    ASSERT_TRUE(later.entry->damage().empty()) << later.entry->damage();
+    EXPECT_EQ(later.revision, 2);
+    EXPECT_EQ(later.entry->revision(), 2);
+    EXPECT_EQ(later.entry->surface()->packing.centres, next.centres);
+  }
+  StoredSession gap = revised;
+  gap.revisions[0].revision = 3;
+  EXPECT_THAT(RecoverSession(gap, RunControl()).entry->damage(),
+              HasSubstr("revision 2 is missing"));
   StoredSession planar_record = stored;
   planar_record.initial = {1, EncodePacking(SmallPacking(3)), 0};
   EXPECT_THAT(RecoverSession(planar_record, RunControl()).entry->damage(),
@@ -315,6 +330,42 @@ TEST(DurableSessionTest, RestartRestoresEverySessionBitForBit) {
   }
   v1::Session gone;
   EXPECT_EQ(server.Get("sessions/gone", &gone).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// The journal of a surface session on the SQLite store: created at revision 1, a later revision
+// stored whole; read back, the last one is served, verified.
+TEST(SqliteStoreTest, SurfaceJournalStoresWholePackings) {
+  const TempDir dir;
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.1, "torus", 5);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : torus.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : torus.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  const SurfacePacking first = SmallSurfacePacking(5), second = SmallSurfacePacking(7);
+  {
+    std::unique_ptr<DurableStore> store = OpenStore(dir);
+    ASSERT_NE(store, nullptr);
+    SessionJournal journal;
+    ASSERT_TRUE(journal
+                    .CreateSurface(*store, "", "torus", request.session().SerializeAsString(),
+                                   first)
+                    .ok());
+    EXPECT_EQ(journal.digest(), SurfacePackingDigest(first));
+    ASSERT_TRUE(journal.CommitSurface(*store, "", "torus", second, 2).ok());
+    EXPECT_EQ(journal.digest(), SurfacePackingDigest(second));
+  }
+  std::unique_ptr<DurableStore> store = OpenStore(dir);
+  absl::StatusOr<StoredSession> stored = store->LoadSession("", "torus");
+  ASSERT_TRUE(stored.ok()) << stored.status();
+  const RecoveredSession recovered = RecoverSession(*stored, RunControl());
+  ASSERT_TRUE(recovered.entry->damage().empty()) << recovered.entry->damage();
+  EXPECT_EQ(recovered.revision, 2);
+  EXPECT_EQ(recovered.entry->surface()->packing.centres, second.centres);
+  EXPECT_EQ(recovered.entry->surface()->packing.triangles, second.triangles);
 }
 
 // Surface sessions (issue 13) are STORED and come back after a restart verified, with the same
