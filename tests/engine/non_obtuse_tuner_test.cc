@@ -159,6 +159,31 @@ TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
   }
 }
 
+// The same packing and seed tune to the same disks whatever ran before in the process (no
+// state outlives a tuner: a server tunes many sessions).
+TEST(NonObtuseTunerTest, DeterministicWhateverRanBefore) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction radial =
+      *SizingFunction::Radial({0.5, 0.5}, 0.005, 0.05, 0.005, 0.02)->BindTo(domain);
+  const SizingFunction uniform = *SizingFunction::Uniform(0.01)->BindTo(domain);
+  const auto tuned = [&](const SizingFunction& sizing, std::vector<Point2>* created) {
+    Packing packing = *SampleBoundaryConformingPacking(domain, sizing, 1);
+    if (created != nullptr) *created = packing.centers();
+    NonObtuseOptions options;
+    options.seed = 1;
+    auto tuner = NonObtuseTuner::Create(packing, options);
+    EXPECT_TRUE(tuner.ok()) << tuner.status();
+    EXPECT_TRUE(tuner->RunToStop(packing, RunControl()).ok());
+    return packing.centers();
+  };
+  std::vector<Point2> created_first, created_again;
+  const std::vector<Point2> first = tuned(radial, &created_first);
+  tuned(uniform, nullptr);
+  const std::vector<Point2> again = tuned(radial, &created_again);
+  EXPECT_EQ(created_first, created_again);
+  EXPECT_EQ(first, again);
+}
+
 TEST(NonObtuseTunerTest, PinnedDisksStayAndForcedTrianglesAreExplained) {
   // The comb's teeth end in 8-degree corners whose first pinned disks on either side form an
   // obtuse triangle no tuning may change.

@@ -127,16 +127,18 @@ class TriangulationImpl : public LiveTriangulation::Impl {
 
   void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
                          absl::FunctionRef<void(const MeshFace&)> f) const override {
+    // In the order met around the vertices, each once. Not sorted by handle: a handle is an
+    // address, whose order depends on what the process allocated before, and the repairs must
+    // not (the same packing and seed tune alike in any process).
     faces_.clear();
     for (const int32_t i : vertices) {
       auto c = t_.incident_faces(handles_[i]), done = c;
       if (c == nullptr) continue;
       do {
-        faces_.push_back(c);
+        const Face_handle h = c;
+        if (std::find(faces_.begin(), faces_.end(), h) == faces_.end()) faces_.push_back(h);
       } while (++c != done);
     }
-    std::sort(faces_.begin(), faces_.end());
-    faces_.erase(std::unique(faces_.begin(), faces_.end()), faces_.end());
     MeshFace face;
     for (const Face_handle h : faces_) {
       if (Face(packing, h, &face)) f(face);
