@@ -1,0 +1,1015 @@
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <new>
+#include <numbers>
+#include <optional>
+#include <span>
+#include <utility>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/engine/base/random.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/geometry/obtuse.h"
+#include "server/engine/geometry/tolerance.h"
+#include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/obtuse_repair.h"
+#include "server/engine/packing/restricted_voronoi.h"
+
+namespace disktune {
+namespace {
+
+// The faces a change alters, and the points it may uncover, lie on the input triangles within
+// kFaceReach r of a changed position (old or new): a maximal packing's triple points are within
+// r (1 + kEps) of their three centres, a new centre removes a face only by coming nearer to its
+// triple point than they are, and a point uncovered by a removal or a move was within
+// r (1 + kEps) of the old position. So the restricted Voronoi cells are recomputed there only.
+constexpr double kFaceReach = 1.1;
+// The faces across an edge of a changed face have their triple points within 3 r of the change:
+// the edge-manifold check looks that far (cells are not recomputed there, the live ones serve).
+constexpr double kManifoldReach = 3.2;
+// How far past the opposite edge's sphere a relocation pushes the obtuse vertex, as fractions of
+// its radius (as the planar repair).
+constexpr double kPushes[] = {0.02, 0.08, 0.2};
+// Random relocations: offsets up to this times r around the centre, this many per unit effort.
+constexpr double kJiggle = 0.35;
+constexpr int kRelocationSamples = 6;
+// Neighbour attraction in an ejection: the neighbours move this share of the way to the ejected
+// centre (the first strength that is kept wins).
+constexpr double kAttract[] = {0.25, 0.45};
+// At most this many disks hold a triple point in an injection (a maximal packing has about 3).
+constexpr size_t kMaxHolders = 8;
+// An injection or a resampling that needs more new disks than this is undone.
+constexpr int kMaxNewDisks = 32;
+// Local resampling: from this effort on, this many draws times the effort, over the disks within
+// a reach of the triple point growing from 1.2 to 3 r over the draws, at most kResamplingDisks.
+constexpr int kResamplingFromEffort = 2;
+constexpr int kResamplingTries = 6;
+constexpr size_t kResamplingDisks = 24;
+
+struct GridCell {
+  int64_t i = 0;
+  int64_t j = 0;
+  int64_t k = 0;
+  friend bool operator==(const GridCell&, const GridCell&) = default;
+  template <typename H>
+  friend H AbslHashValue(H h, const GridCell& c) {
+    return H::combine(std::move(h), c.i, c.j, c.k);
+  }
+};
+
+int64_t GridIndex(double t) {
+  constexpr double kLimit = 0x1.0p62;
+  return static_cast<int64_t>(std::clamp(std::floor(t), -kLimit, kLimit));
+}
+
+GridCell CellOf(Point3 p, double inverse_side) {
+  return {GridIndex(p.x * inverse_side), GridIndex(p.y * inverse_side),
+          GridIndex(p.z * inverse_side)};
+}
+
+// A hashed grid of ids that may be removed (PointGrid3 only grows): the live centres, or the
+// input triangles by their boxes.
+class IdGrid {
+ public:
+  explicit IdGrid(double side) : inverse_side_(1 / side) {}
+  void Insert(int32_t id, Point3 p) { cells_[CellOf(p, inverse_side_)].push_back(id); }
+  void InsertBox(int32_t id, const Box3& box) {
+    const GridCell lo = CellOf(box.lo, inverse_side_), hi = CellOf(box.hi, inverse_side_);
+    for (int64_t i = lo.i; i <= hi.i; ++i) {
+      for (int64_t j = lo.j; j <= hi.j; ++j) {
+        for (int64_t k = lo.k; k <= hi.k; ++k) cells_[GridCell{i, j, k}].push_back(id);
+      }
+    }
+  }
+  void Remove(int32_t id, Point3 p) {
+    const auto it = cells_.find(CellOf(p, inverse_side_));
+    if (it == cells_.end()) return;
+    std::vector<int32_t>& ids = it->second;
+    const auto at = std::find(ids.begin(), ids.end(), id);
+    if (at != ids.end()) {
+      *at = ids.back();
+      ids.pop_back();
+    }
+    if (ids.empty()) cells_.erase(it);
+  }
+  // visit(id) for every id in a cell meeting the cube [p - radius, p + radius] (an id inserted
+  // by its box may be visited more than once).
+  template <typename Visit>
+  void ForEachNear(Point3 p, double radius, Visit&& visit) const {
+    const GridCell lo = CellOf({p.x - radius, p.y - radius, p.z - radius}, inverse_side_);
+    const GridCell hi = CellOf({p.x + radius, p.y + radius, p.z + radius}, inverse_side_);
+    for (int64_t i = lo.i; i <= hi.i; ++i) {
+      for (int64_t j = lo.j; j <= hi.j; ++j) {
+        for (int64_t k = lo.k; k <= hi.k; ++k) {
+          const auto it = cells_.find(GridCell{i, j, k});
+          if (it == cells_.end()) continue;
+          for (const int32_t id : it->second) visit(id);
+        }
+      }
+    }
+  }
+
+ private:
+  double inverse_side_;
+  absl::flat_hash_map<GridCell, std::vector<int32_t>> cells_;
+};
+
+// A side for the triangle grid: r, or larger when the triangles are so much larger than r that
+// their boxes would fill too many cells.
+double TriangleGridSide(const SurfaceMesh& mesh, double r) {
+  const double limit = 16.0 * static_cast<double>(mesh.triangle_count()) + 1e6;
+  double side = r;
+  for (int round = 0; round < 40; ++round) {
+    double cells = 0;
+    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+      const Box3 b = mesh.triangle(t).Bounds();
+      cells += (std::floor((b.hi.x - b.lo.x) / side) + 2) *
+               (std::floor((b.hi.y - b.lo.y) / side) + 2) *
+               (std::floor((b.hi.z - b.lo.z) / side) + 2);
+      if (cells > limit) break;
+    }
+    if (cells <= limit) break;
+    side *= 2;
+  }
+  return side;
+}
+
+// A face of the live mesh: a restricted Delaunay triangle, found at its triple point.
+struct Face {
+  MeshTriangle key;       // sorted
+  MeshTriangle oriented;  // as the input triangle's normal
+  Point3 x;               // the triple point (a restricted Voronoi vertex)
+  int32_t triangle = 0;   // the input triangle it lies on
+  int obtuse = -1;        // the index in `oriented` of the obtuse corner, or -1
+  double max_deg = 0;
+  double min_deg = 0;
+};
+
+struct Target {
+  int32_t vertex = -1;
+  Point3 position;
+};
+
+void AddToTally(const Face& f, ObtuseTally* tally) {
+  tally->max_deg = std::max(tally->max_deg, f.max_deg);
+  tally->min_deg = std::min(tally->min_deg, f.min_deg);
+  if (f.obtuse >= 0) {
+    ++tally->count;
+    tally->excess_deg += f.max_deg - 90;
+  }
+}
+
+}  // namespace
+
+struct SurfaceNonObtuseTuner::State {
+  SurfaceMesh mesh;
+  double r = 0;
+  NonObtuseOptions options;
+  bool closed = false;
+  // Centres by stable id; a removed one stays as a tombstone (alive 0) until packing().
+  std::vector<Point3> pos;
+  std::vector<int32_t> tri;
+  std::vector<uint8_t> alive;
+  int64_t alive_count = 0;
+  IdGrid centres;
+  IdGrid triangles;
+  // The live mesh: the faces found on each input triangle.
+  std::vector<std::vector<Face>> faces;
+  TuningRng rng;
+  MeshQuality initial_quality;
+  std::vector<Target> targets;
+  size_t next = 0;
+  int64_t pass_repairs = 0;
+  int idle_passes = 0;
+  bool started = false;
+  RunControl::Clock::time_point start;
+
+  // The changes of the operation under way, to undo.
+  enum class Change { kMoved, kAdded, kRemoved };
+  struct Logged {
+    Change change;
+    int32_t id;
+    Point3 pos;
+    int32_t tri;
+  };
+  std::vector<Logged> log;
+
+  // Scratch.
+  std::vector<uint32_t> seen, taken;
+  uint32_t seen_stamp = 0, taken_stamp = 0;
+  absl::flat_hash_map<int32_t, std::vector<int32_t>> neighbour_cache;
+  std::vector<std::pair<double, int32_t>> near;
+  std::vector<int32_t> candidates;
+  std::vector<CellVertex> cell, clipped;
+
+  // The result of recomputing the cells of the triangles near the change.
+  struct Evaluation {
+    std::vector<int32_t> tris;
+    std::vector<std::vector<Face>> after;
+    bool covered = true;
+    double gap2 = 0;
+    Point3 far;
+    int32_t far_tri = -1;
+  } eval;
+
+  State(SurfaceMesh m, double radius, const NonObtuseOptions& o)
+      : mesh(std::move(m)),
+        r(radius),
+        options(o),
+        closed(mesh.boundary_edge_count() == 0),
+        centres(radius),
+        triangles(TriangleGridSide(mesh, radius)),
+        rng(o.seed) {
+    const auto n = static_cast<size_t>(mesh.triangle_count());
+    faces.resize(n);
+    seen.assign(n, 0);
+    taken.assign(n, 0);
+    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+      triangles.InsertBox(static_cast<int32_t>(t), mesh.triangle(t).Bounds());
+    }
+  }
+
+  // The input triangles within `reach` of one of `points`, each once, into *out.
+  void TrianglesNear(std::span<const Point3> points, double reach, std::vector<int32_t>* out) {
+    out->clear();
+    if (++taken_stamp == 0) std::fill(taken.begin(), taken.end(), 0), taken_stamp = 1;
+    const double reach2 = reach * reach;
+    for (const Point3& p : points) {
+      if (++seen_stamp == 0) std::fill(seen.begin(), seen.end(), 0), seen_stamp = 1;
+      triangles.ForEachNear(p, reach, [&](int32_t t) {
+        const auto k = static_cast<size_t>(t);
+        if (seen[k] == seen_stamp || taken[k] == taken_stamp) return;
+        seen[k] = seen_stamp;
+        if (SquaredDistance(p, ClosestPointOnTriangle(p, mesh.triangle(t))) <= reach2) {
+          taken[k] = taken_stamp;
+          out->push_back(t);
+        }
+      });
+    }
+    std::sort(out->begin(), out->end());
+  }
+
+  // The nearest point of the input triangles within r of `target`, and its triangle.
+  std::optional<std::pair<Point3, int32_t>> Project(Point3 target) const {
+    double best = r * r;
+    std::optional<std::pair<Point3, int32_t>> out;
+    triangles.ForEachNear(target, r, [&](int32_t t) {
+      const Point3 q = ClosestPointOnTriangle(target, mesh.triangle(t));
+      const double d2 = SquaredDistance(q, target);
+      if (d2 < best || (d2 == best && out.has_value() && t < out->second)) {
+        best = d2;
+        out = std::make_pair(q, t);
+      }
+    });
+    return out;
+  }
+
+  // Whether a centre (`moving`, or a new one: -1) may be put at x: no other live centre within r.
+  bool Placeable(Point3 x, int32_t moving) const {
+    bool ok = true;
+    const double r2 = r * r;
+    centres.ForEachNear(x, r, [&](int32_t j) {
+      if (j != moving && SquaredDistance(x, pos[static_cast<size_t>(j)]) < r2) ok = false;
+    });
+    return ok;
+  }
+
+  // Live centre i's live neighbours within 4 r, nearest first (as RestrictedVoronoi's lists).
+  const std::vector<int32_t>& Neighbours(int32_t i) {
+    const auto [it, inserted] = neighbour_cache.try_emplace(i);
+    if (!inserted) return it->second;
+    const Point3 c = pos[static_cast<size_t>(i)];
+    near.clear();
+    centres.ForEachNear(c, 4 * r, [&](int32_t j) {
+      if (j == i) return;
+      const double d2 = SquaredDistance(c, pos[static_cast<size_t>(j)]);
+      if (d2 <= 16 * r * r) near.emplace_back(d2, j);
+    });
+    std::sort(near.begin(), near.end());
+    it->second.reserve(near.size());
+    for (const auto& entry : near) it->second.push_back(entry.second);
+    return it->second;
+  }
+
+  Face MakeFace(MeshTriangle oriented, Point3 x, int32_t t) const {
+    Face f;
+    f.oriented = oriented;
+    f.key = oriented;
+    std::sort(f.key.begin(), f.key.end());
+    f.x = x;
+    f.triangle = t;
+    const Point3 a = pos[static_cast<size_t>(oriented[0])];
+    const Point3 b = pos[static_cast<size_t>(oriented[1])];
+    const Point3 c = pos[static_cast<size_t>(oriented[2])];
+    const double angles[3] = {CornerAngleDeg3D(a, b, c), CornerAngleDeg3D(b, c, a),
+                              CornerAngleDeg3D(c, a, b)};
+    int largest = 0;
+    for (int k = 1; k < 3; ++k) {
+      if (angles[k] > angles[largest]) largest = k;
+    }
+    f.max_deg = angles[largest];
+    f.min_deg = std::min({angles[0], angles[1], angles[2]});
+    f.obtuse = IsObtuseLargestAngle(f.max_deg) ? largest : -1;
+    return f;
+  }
+
+  // The restricted Voronoi cells on input triangle t (as RestrictedVoronoi::ForEachCell): its
+  // faces into *out, its largest gap into *gap2 / *far (infinite, at the centroid, when no centre
+  // is within 2 r of it).
+  void ComputeTriangle(int32_t t, std::vector<Face>* out, double* gap2, Point3* far) {
+    out->clear();
+    const Triangle3 tri = mesh.triangle(t);
+    const Box3 box = tri.Bounds();
+    const Point3 mid = Midpoint(box.lo, box.hi);
+    const double half =
+        0.5 * std::max({box.hi.x - box.lo.x, box.hi.y - box.lo.y, box.hi.z - box.lo.z});
+    candidates.clear();
+    centres.ForEachNear(mid, half + 2 * r, [&](int32_t i) {
+      const Point3 c = pos[static_cast<size_t>(i)];
+      if (SquaredDistance(c, ClosestPointOnTriangle(c, tri)) <= 4 * r * r) candidates.push_back(i);
+    });
+    *gap2 = 0;
+    if (candidates.empty()) {
+      *gap2 = std::numeric_limits<double>::infinity();
+      *far = {(tri.a.x + tri.b.x + tri.c.x) / 3, (tri.a.y + tri.b.y + tri.c.y) / 3,
+              (tri.a.z + tri.b.z + tri.c.z) / 3};
+      return;
+    }
+    std::sort(candidates.begin(), candidates.end());
+    const Vector3 normal = Cross(tri.b - tri.a, tri.c - tri.a);
+    for (const int32_t i : candidates) {
+      const Point3 c = pos[static_cast<size_t>(i)];
+      cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
+      double reach2 = 0;
+      for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
+      for (const int32_t j : Neighbours(i)) {
+        if (cell.empty()) break;
+        const Point3 q = pos[static_cast<size_t>(j)];
+        if (SquaredDistance(c, q) > 4 * reach2) break;
+        const double offset =
+            0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        ClipCell(q - c, offset, j);
+        reach2 = 0;
+        for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
+      }
+      for (size_t k = 0; k < cell.size(); ++k) {
+        const double d2 = SquaredDistance(cell[k].p, c);
+        if (d2 > *gap2) *gap2 = d2, *far = cell[k].p;
+        const int32_t before = cell[(k + cell.size() - 1) % cell.size()].wall;
+        const int32_t after = cell[k].wall;
+        if (before < 0 || after < 0 || before == after) continue;
+        MeshTriangle oriented{i, before, after};
+        const Point3 a = c, b = pos[static_cast<size_t>(before)],
+                     d = pos[static_cast<size_t>(after)];
+        if (Dot(Cross(b - a, d - a), normal) < 0) std::swap(oriented[1], oriented[2]);
+        out->push_back(MakeFace(oriented, cell[k].p, t));
+      }
+    }
+    std::sort(out->begin(), out->end(), [](const Face& a, const Face& b) { return a.key < b.key; });
+    out->erase(std::unique(out->begin(), out->end(),
+                           [](const Face& a, const Face& b) { return a.key == b.key; }),
+               out->end());
+  }
+
+  // Sutherland-Hodgman of `cell` by Dot(x, n) <= offset, the new edge labelled `wall` (as
+  // restricted_voronoi.cc).
+  void ClipCell(Vector3 n, double offset, int32_t wall) {
+    clipped.clear();
+    const size_t k = cell.size();
+    for (size_t i = 0; i < k; ++i) {
+      const CellVertex& a = cell[i];
+      const CellVertex& b = cell[(i + 1) % k];
+      const double fa = Dot(a.p - Point3{}, n) - offset;
+      const double fb = Dot(b.p - Point3{}, n) - offset;
+      if (fa <= 0) clipped.push_back(a);
+      if (fa <= 0 && fb > 0) {
+        if (fa < 0)
+          clipped.push_back({Lerp(a.p, b.p, fa / (fa - fb)), wall});
+        else
+          clipped.back().wall = wall;
+      } else if (fa > 0 && fb < 0) {
+        clipped.push_back({Lerp(a.p, b.p, fa / (fa - fb)), a.wall});
+      }
+    }
+    cell.swap(clipped);
+  }
+
+  // --- Changes, logged for undo ---
+  void Move(int32_t id, Point3 p, int32_t t) {
+    const auto k = static_cast<size_t>(id);
+    log.push_back({Change::kMoved, id, pos[k], tri[k]});
+    centres.Remove(id, pos[k]);
+    pos[k] = p;
+    tri[k] = t;
+    centres.Insert(id, p);
+  }
+  int32_t Add(Point3 p, int32_t t) {
+    const auto id = static_cast<int32_t>(pos.size());
+    pos.push_back(p);
+    tri.push_back(t);
+    alive.push_back(1);
+    ++alive_count;
+    centres.Insert(id, p);
+    log.push_back({Change::kAdded, id, p, t});
+    return id;
+  }
+  void Remove(int32_t id) {
+    const auto k = static_cast<size_t>(id);
+    log.push_back({Change::kRemoved, id, pos[k], tri[k]});
+    centres.Remove(id, pos[k]);
+    alive[k] = 0;
+    --alive_count;
+  }
+  void Rollback() {
+    for (auto it = log.rbegin(); it != log.rend(); ++it) {
+      const auto k = static_cast<size_t>(it->id);
+      switch (it->change) {
+        case Change::kMoved:
+          centres.Remove(it->id, pos[k]);
+          pos[k] = it->pos;
+          tri[k] = it->tri;
+          centres.Insert(it->id, it->pos);
+          break;
+        case Change::kAdded:  // the last id: later additions were undone first
+          centres.Remove(it->id, pos[k]);
+          pos.pop_back();
+          tri.pop_back();
+          alive.pop_back();
+          --alive_count;
+          break;
+        case Change::kRemoved:
+          alive[k] = 1;
+          ++alive_count;
+          centres.Insert(it->id, pos[k]);
+          break;
+      }
+    }
+    log.clear();
+  }
+  // The positions the logged changes touched, old and new.
+  std::vector<Point3> ChangedPoints() const {
+    std::vector<Point3> out;
+    for (const Logged& l : log) {
+      out.push_back(l.pos);
+      if (l.change == Change::kMoved) out.push_back(pos[static_cast<size_t>(l.id)]);
+    }
+    return out;
+  }
+
+  // Recomputes the cells of the triangles near the logged changes into eval.
+  void Evaluate() {
+    neighbour_cache.clear();
+    const std::vector<Point3> points = ChangedPoints();
+    TrianglesNear(points, kFaceReach * r, &eval.tris);
+    eval.after.resize(eval.tris.size());
+    eval.covered = true;
+    eval.gap2 = 0;
+    eval.far_tri = -1;
+    const double limit = r * (1 + kEps);
+    for (size_t k = 0; k < eval.tris.size(); ++k) {
+      double gap2;
+      Point3 far;
+      ComputeTriangle(eval.tris[k], &eval.after[k], &gap2, &far);
+      if (gap2 > eval.gap2) eval.gap2 = gap2, eval.far = far, eval.far_tri = eval.tris[k];
+    }
+    eval.covered = eval.gap2 <= limit * limit;
+  }
+
+  // The tally of the faces over eval.tris, live (before) or recomputed (after), each face once.
+  ObtuseTally TallyOf(bool after) const {
+    std::vector<const Face*> all;
+    for (size_t k = 0; k < eval.tris.size(); ++k) {
+      const std::vector<Face>& list =
+          after ? eval.after[k] : faces[static_cast<size_t>(eval.tris[k])];
+      for (const Face& f : list) all.push_back(&f);
+    }
+    std::sort(all.begin(), all.end(), [](const Face* a, const Face* b) { return a->key < b->key; });
+    ObtuseTally tally;
+    for (size_t k = 0; k < all.size(); ++k) {
+      if (k > 0 && all[k]->key == all[k - 1]->key) continue;
+      AddToTally(*all[k], &tally);
+    }
+    return tally;
+  }
+
+  // Whether the mesh stays edge-manifold where it changed: every edge of a face that appeared or
+  // vanished is, after the change, in two faces or none (closed input) or at most two (open), and
+  // on a closed input every moved or new centre is a vertex.
+  bool ManifoldAfter() {
+    std::vector<MeshTriangle> before_keys, after_keys, changed;
+    for (size_t k = 0; k < eval.tris.size(); ++k) {
+      for (const Face& f : faces[static_cast<size_t>(eval.tris[k])]) before_keys.push_back(f.key);
+      for (const Face& f : eval.after[k]) after_keys.push_back(f.key);
+    }
+    for (auto* keys : {&before_keys, &after_keys}) {
+      std::sort(keys->begin(), keys->end());
+      keys->erase(std::unique(keys->begin(), keys->end()), keys->end());
+    }
+    std::set_symmetric_difference(before_keys.begin(), before_keys.end(), after_keys.begin(),
+                                  after_keys.end(), std::back_inserter(changed));
+    if (changed.empty()) return true;
+    if (closed) {
+      for (const Logged& l : log) {
+        if (l.change == Change::kRemoved) continue;
+        const bool found = std::any_of(after_keys.begin(), after_keys.end(), [&](const auto& f) {
+          return f[0] == l.id || f[1] == l.id || f[2] == l.id;
+        });
+        if (!found && alive[static_cast<size_t>(l.id)]) return false;
+      }
+    }
+    // The edges to count, then every face of the changed mesh within reach counted on them.
+    std::vector<uint64_t> edges;
+    const auto edge_key = [](int32_t a, int32_t b) {
+      const auto lo = static_cast<uint64_t>(std::min(a, b));
+      const auto hi = static_cast<uint64_t>(std::max(a, b));
+      return (lo << 32) | hi;
+    };
+    for (const MeshTriangle& f : changed) {
+      for (int e = 0; e < 3; ++e) {
+        const int32_t a = f[e], b = f[(e + 1) % 3];
+        if (alive[static_cast<size_t>(a)] && alive[static_cast<size_t>(b)]) {
+          edges.push_back(edge_key(a, b));
+        }
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    if (edges.empty()) return true;
+    std::vector<int32_t> in_region = eval.tris;  // sorted
+    std::vector<int32_t> wide;
+    TrianglesNear(ChangedPoints(), kManifoldReach * r, &wide);
+    std::vector<MeshTriangle> view = after_keys;
+    for (const int32_t t : wide) {
+      if (std::binary_search(in_region.begin(), in_region.end(), t)) continue;
+      for (const Face& f : faces[static_cast<size_t>(t)]) view.push_back(f.key);
+    }
+    std::sort(view.begin(), view.end());
+    view.erase(std::unique(view.begin(), view.end()), view.end());
+    std::vector<int> count(edges.size(), 0);
+    for (const MeshTriangle& f : view) {
+      for (int e = 0; e < 3; ++e) {
+        const uint64_t key = edge_key(f[e], f[(e + 1) % 3]);
+        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+        if (it != edges.end() && *it == key) ++count[static_cast<size_t>(it - edges.begin())];
+      }
+    }
+    for (const int c : count) {
+      if (c > 2 || (closed && c == 1)) return false;
+    }
+    return true;
+  }
+
+  // Keeps the logged changes when the packing stays maximal near them (eval must be current),
+  // the faces there get less obtuse and stay edge-manifold; else undoes them. The obtuse change
+  // when kept.
+  std::optional<int64_t> Decide(PhaseAttempt* attempt) {
+    if (!eval.covered) return Fail();
+    const ObtuseTally before = TallyOf(false), after = TallyOf(true);
+    if (!after.Improves(before)) return Fail();
+    if (!ManifoldAfter()) return Fail();
+    int32_t moved = 0, added = 0, removed = 0;
+    for (const Logged& l : log) {
+      if (l.change == Change::kMoved) ++moved;
+      if (l.change == Change::kAdded) ++added;
+      if (l.change == Change::kRemoved) ++removed;
+    }
+    // A moved centre moved once counts once; a disk put for one taken counts as moved.
+    std::vector<int32_t> ids;
+    for (const Logged& l : log) {
+      if (l.change == Change::kMoved) ids.push_back(l.id);
+    }
+    std::sort(ids.begin(), ids.end());
+    moved = static_cast<int32_t>(std::unique(ids.begin(), ids.end()) - ids.begin());
+    attempt->applied = true;
+    attempt->moved = moved + std::min(added, removed);
+    attempt->injected = std::max(0, added - removed);
+    attempt->ejected = std::max(0, removed - added);
+    for (size_t k = 0; k < eval.tris.size(); ++k) {
+      faces[static_cast<size_t>(eval.tris[k])] = std::move(eval.after[k]);
+    }
+    log.clear();
+    return after.count - before.count;
+  }
+  std::nullopt_t Fail() {
+    Rollback();
+    return std::nullopt;
+  }
+
+  // Fills what the logged changes left uncovered at its farthest points (each a restricted
+  // Voronoi vertex, farther than r from every centre: no conflict), at most `max_new` disks.
+  // Leaves eval current; false when it cannot.
+  bool Fill(int max_new) {
+    for (int added = 0;; ++added) {
+      Evaluate();
+      if (eval.covered) return true;
+      if (added >= max_new || eval.far_tri < 0) return false;
+      if (!Placeable(eval.far, -1)) return false;
+      Add(eval.far, eval.far_tri);
+    }
+  }
+
+  // --- The operations, each on an obtuse face; the obtuse change when kept ---
+  std::optional<int64_t> TryMove(int32_t c, Point3 target, PhaseAttempt* attempt) {
+    const auto projected = Project(target);
+    if (!projected.has_value()) return std::nullopt;
+    const auto [x, t] = *projected;
+    if (SquaredDistance(x, pos[static_cast<size_t>(c)]) <= kRoundOff * r * r) return std::nullopt;
+    if (!Placeable(x, c)) return std::nullopt;
+    Move(c, x, t);
+    Evaluate();
+    return Decide(attempt);
+  }
+
+  std::optional<int64_t> Relocate(const Face& face, int corner, int effort, PhaseAttempt* attempt) {
+    const int32_t c = face.oriented[static_cast<size_t>(corner)];
+    const Point3 p = pos[static_cast<size_t>(c)];
+    if (corner == face.obtuse) {
+      // Out of the sphere on the opposite edge as diameter: the angle at c becomes at most 90.
+      const Point3 a = pos[static_cast<size_t>(face.oriented[(corner + 1) % 3])];
+      const Point3 b = pos[static_cast<size_t>(face.oriented[(corner + 2) % 3])];
+      const Point3 m = Midpoint(a, b);
+      const double rho = 0.5 * Distance(a, b);
+      const Vector3 out = p - m;
+      const double len = Length(out);
+      if (len > kRoundOff * r) {
+        for (const double push : kPushes) {
+          const auto kept = TryMove(c, m + (rho * (1 + push) / len) * out, attempt);
+          if (kept.has_value()) return kept;
+        }
+      }
+    }
+    for (int s = 0; s < kRelocationSamples * effort; ++s) {
+      Vector3 d;
+      do {
+        d = {UniformReal(rng, -1, 1), UniformReal(rng, -1, 1), UniformReal(rng, -1, 1)};
+      } while (SquaredLength(d) > 1);
+      const auto kept = TryMove(c, p + (kJiggle * r) * d, attempt);
+      if (kept.has_value()) return kept;
+    }
+    return std::nullopt;
+  }
+
+  std::optional<int64_t> Eject(int32_t p, PhaseAttempt* attempt) {
+    const Point3 old = pos[static_cast<size_t>(p)];
+    for (const double pull : kAttract) {
+      std::vector<std::pair<double, int32_t>> around;
+      centres.ForEachNear(old, 2 * r, [&](int32_t j) {
+        const double d2 = SquaredDistance(old, pos[static_cast<size_t>(j)]);
+        if (j != p && d2 <= 4 * r * r) around.emplace_back(d2, j);
+      });
+      std::sort(around.begin(), around.end());
+      Remove(p);
+      for (const auto& [d2, q] : around) {
+        const Point3 at = pos[static_cast<size_t>(q)];
+        const auto projected = Project(Lerp(at, old, pull));
+        if (projected.has_value() && Placeable(projected->first, q)) {
+          Move(q, projected->first, projected->second);
+        }
+      }
+      Evaluate();
+      const auto kept = Decide(attempt);
+      if (kept.has_value()) return kept;
+    }
+    return std::nullopt;
+  }
+
+  std::optional<int64_t> Inject(const Face& face, PhaseAttempt* attempt) {
+    std::vector<int32_t> holders;
+    centres.ForEachNear(face.x, r, [&](int32_t j) {
+      if (SquaredDistance(face.x, pos[static_cast<size_t>(j)]) < r * r) holders.push_back(j);
+    });
+    if (holders.size() > kMaxHolders) return std::nullopt;
+    std::sort(holders.begin(), holders.end());
+    for (const int32_t h : holders) Remove(h);
+    if (!Placeable(face.x, -1)) return Fail();
+    Add(face.x, face.triangle);
+    if (!Fill(kMaxNewDisks)) return Fail();
+    return Decide(attempt);
+  }
+
+  std::optional<int64_t> Resample(const Face& face, double reach_radii, PhaseAttempt* attempt) {
+    std::vector<std::pair<double, int32_t>> around;
+    const double reach = reach_radii * r;
+    centres.ForEachNear(face.x, reach, [&](int32_t j) {
+      const double d2 = SquaredDistance(face.x, pos[static_cast<size_t>(j)]);
+      if (d2 <= reach * reach) around.emplace_back(d2, j);
+    });
+    std::sort(around.begin(), around.end());
+    if (around.size() > kResamplingDisks) around.resize(kResamplingDisks);
+    if (around.empty()) return std::nullopt;
+    for (const auto& entry : around) Remove(entry.second);
+    // Darts uniform over the input triangles near the freed region.
+    std::vector<int32_t> region;
+    const Point3 x = face.x;
+    TrianglesNear(std::span<const Point3>(&x, 1), reach + r, &region);
+    std::vector<double> cumulative;
+    double total = 0;
+    for (const int32_t t : region) cumulative.push_back(total += mesh.triangle_area(t));
+    for (size_t dart = 0; dart < 4 * around.size() && total > 0; ++dart) {
+      const double u = UniformReal(rng, 0, total);
+      const size_t k = static_cast<size_t>(std::min<ptrdiff_t>(
+          std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin(),
+          static_cast<ptrdiff_t>(region.size()) - 1));
+      const Triangle3 t = mesh.triangle(region[k]);
+      double s = UniformUnit(rng), v = UniformUnit(rng);
+      if (s + v > 1) s = 1 - s, v = 1 - v;
+      const Point3 p = t.a + s * (t.b - t.a) + v * (t.c - t.a);
+      if (Placeable(p, -1)) Add(p, region[k]);
+    }
+    if (!Fill(kMaxNewDisks)) return Fail();
+    return Decide(attempt);
+  }
+};
+
+SurfaceNonObtuseTuner::SurfaceNonObtuseTuner(std::unique_ptr<State> state)
+    : state_(std::move(state)) {}
+SurfaceNonObtuseTuner::SurfaceNonObtuseTuner(SurfaceNonObtuseTuner&&) noexcept = default;
+SurfaceNonObtuseTuner& SurfaceNonObtuseTuner::operator=(SurfaceNonObtuseTuner&&) noexcept = default;
+SurfaceNonObtuseTuner::~SurfaceNonObtuseTuner() = default;
+
+absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const SurfaceMesh& mesh,
+                                                                    const SurfacePacking& packing,
+                                                                    const NonObtuseOptions& options,
+                                                                    const RunControl& control) {
+  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
+    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
+  }
+  if (options.max_passes < 1) return absl::InvalidArgumentError("max_passes must be >= 1");
+  if (options.max_idle_passes < 1) {
+    return absl::InvalidArgumentError("max_idle_passes must be >= 1");
+  }
+  if (packing.centres.size() != packing.triangles.size()) {
+    return absl::InvalidArgumentError("the packing's centres and triangles differ in number");
+  }
+  for (size_t i = 0; i < packing.triangles.size(); ++i) {
+    if (packing.triangles[i] < 0 || packing.triangles[i] >= mesh.triangle_count()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("centre ", i, ": triangle ", packing.triangles[i], " is out of range"));
+    }
+  }
+  if (packing.centres.size() < 4) {
+    return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
+  }
+  if (packing.centres.size() >= static_cast<size_t>(std::numeric_limits<int32_t>::max() / 2)) {
+    return absl::FailedPreconditionError("the packing has too many disks to tune");
+  }
+  try {
+    ASSIGN_OR_RETURN(SurfaceTriangleMesh initial, RestrictedDelaunayMesh(mesh, packing, control));
+    auto state = std::make_unique<State>(mesh, packing.radius, options);
+    State& s = *state;
+    s.pos = packing.centres;
+    s.tri = packing.triangles;
+    s.alive.assign(s.pos.size(), 1);
+    s.alive_count = static_cast<int64_t>(s.pos.size());
+    for (size_t i = 0; i < s.pos.size(); ++i) s.centres.Insert(static_cast<int32_t>(i), s.pos[i]);
+    double gap2;
+    Point3 far;
+    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+      if (control.ShouldStopAt(t)) return control.StopStatus();
+      s.ComputeTriangle(static_cast<int32_t>(t), &s.faces[static_cast<size_t>(t)], &gap2, &far);
+    }
+    s.neighbour_cache.clear();
+    s.initial_quality = SurfaceMeshQuality(initial, packing.radius);
+    SurfaceNonObtuseTuner tuner(std::move(state));
+    tuner.progress_.disk_count = tuner.state_->alive_count;
+    tuner.progress_.density = static_cast<double>(tuner.state_->alive_count) *
+                              (std::numbers::pi / 4) * packing.radius * packing.radius /
+                              mesh.area();
+    tuner.progress_.obtuse_count = tuner.state_->initial_quality.obtuse_count;
+    tuner.progress_.max_angle_deg = tuner.state_->initial_quality.max_angle_deg;
+    return tuner;
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while building the surface mesh to tune");
+  }
+}
+
+SurfacePacking SurfaceNonObtuseTuner::packing() const {
+  const State& s = *state_;
+  SurfacePacking out;
+  out.radius = s.r;
+  out.centres.reserve(static_cast<size_t>(s.alive_count));
+  out.triangles.reserve(static_cast<size_t>(s.alive_count));
+  for (size_t i = 0; i < s.pos.size(); ++i) {
+    if (!s.alive[i]) continue;
+    out.centres.push_back(s.pos[i]);
+    out.triangles.push_back(s.tri[i]);
+  }
+  return out;
+}
+
+bool SurfaceNonObtuseTuner::StartPass() {
+  State& s = *state_;
+  s.targets.clear();
+  s.next = 0;
+  s.pass_repairs = 0;
+  std::vector<const Face*> all;
+  for (const std::vector<Face>& list : s.faces) {
+    for (const Face& f : list) all.push_back(&f);
+  }
+  std::sort(all.begin(), all.end(), [](const Face* a, const Face* b) { return a->key < b->key; });
+  int64_t obtuse = 0;
+  double max_angle = 0;
+  for (size_t k = 0; k < all.size(); ++k) {
+    if (k > 0 && all[k]->key == all[k - 1]->key) continue;
+    const Face& f = *all[k];
+    max_angle = std::max(max_angle, f.max_deg);
+    if (f.obtuse < 0) continue;
+    ++obtuse;
+    const int32_t v = f.oriented[static_cast<size_t>(f.obtuse)];
+    s.targets.push_back({v, s.pos[static_cast<size_t>(v)]});
+  }
+  progress_.obtuse_count = obtuse;
+  progress_.max_angle_deg = max_angle;
+  std::sort(s.targets.begin(), s.targets.end(),
+            [](const Target& a, const Target& b) { return a.vertex < b.vertex; });
+  s.targets.erase(
+      std::unique(s.targets.begin(), s.targets.end(),
+                  [](const Target& a, const Target& b) { return a.vertex == b.vertex; }),
+      s.targets.end());
+  for (size_t i = s.targets.size(); i > 1; --i) {
+    std::swap(s.targets[i - 1], s.targets[UniformIndex(s.rng, i)]);
+  }
+  ++progress_.passes;
+  return !s.targets.empty();
+}
+
+absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::Finish(NonObtuseStop stop) {
+  State& s = *state_;
+  SurfaceNonObtuseResult result;
+  progress_.disk_count = s.alive_count;
+  progress_.density =
+      static_cast<double>(s.alive_count) * (std::numbers::pi / 4) * s.r * s.r / s.mesh.area();
+  progress_.elapsed_seconds =
+      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  result.initial_quality = s.initial_quality;
+  if (stop == NonObtuseStop::kCancelled || stop == NonObtuseStop::kDeadlineExceeded) {
+    result.stop = stop;
+    result.progress = progress_;
+    return result;
+  }
+  const SurfacePacking packed = packing();
+  ASSIGN_OR_RETURN(const SurfaceTriangleMesh mesh, RestrictedDelaunayMesh(s.mesh, packed));
+  result.final_quality = SurfaceMeshQuality(mesh, s.r);
+  for (const MeshTriangle& f : mesh.triangles) {
+    const Point3 a = mesh.vertices[static_cast<size_t>(f[0])];
+    const Point3 b = mesh.vertices[static_cast<size_t>(f[1])];
+    const Point3 c = mesh.vertices[static_cast<size_t>(f[2])];
+    const double largest =
+        std::max({CornerAngleDeg3D(a, b, c), CornerAngleDeg3D(b, c, a), CornerAngleDeg3D(c, a, b)});
+    if (!IsObtuseLargestAngle(largest)) continue;
+    if (result.obtuse_left.size() >= kMaxTrianglesReported) break;
+    result.obtuse_left.push_back({f, {a, b, c}, largest});
+  }
+  const int64_t left = result.final_quality.obtuse_count;
+  progress_.obtuse_count = left;
+  progress_.max_angle_deg = result.final_quality.max_angle_deg;
+  if (left == 0 && stop == NonObtuseStop::kObtuseLeft) stop = NonObtuseStop::kNonObtuse;
+  if (left > 0 && stop == NonObtuseStop::kNonObtuse) stop = NonObtuseStop::kObtuseLeft;
+  if (left > 0) {
+    const SurfaceObtuseTriangle& e = result.obtuse_left.front();
+    result.reason = absl::StrFormat(
+        "%d obtuse triangle%s left (largest angle %.2f degrees): they resisted relocation, "
+        "ejection, injection and local resampling of their vertices, e.g. (%.6g, %.6g, %.6g), "
+        "(%.6g, %.6g, %.6g), (%.6g, %.6g, %.6g), %.2f degrees",
+        left, left == 1 ? " is" : "s are", progress_.max_angle_deg, e.corner[0].x, e.corner[0].y,
+        e.corner[0].z, e.corner[1].x, e.corner[1].y, e.corner[1].z, e.corner[2].x, e.corner[2].y,
+        e.corner[2].z, e.max_angle_deg);
+  }
+  result.stop = stop;
+  result.progress = progress_;
+  return result;
+}
+
+absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run(
+    const RunControl& control, RunControl::Clock::time_point slice_end) {
+  State& s = *state_;
+  const auto now = RunControl::Clock::now;
+  try {
+    if (!s.started) {
+      s.started = true;
+      s.start = now();
+      if (!StartPass()) return Finish(NonObtuseStop::kNonObtuse);
+    }
+    const NonObtuseOptions& o = s.options;
+    for (int64_t k = 0;; ++k) {
+      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
+        return Finish(NonObtuseStop::kBudgetExhausted);
+      }
+      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
+        return Finish(NonObtuseStop::kBudgetExhausted);
+      }
+      if (control.ShouldStop()) {
+        return Finish(control.StopStatus().code() == absl::StatusCode::kCancelled
+                          ? NonObtuseStop::kCancelled
+                          : NonObtuseStop::kDeadlineExceeded);
+      }
+      const auto t = now();
+      if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
+        return Finish(NonObtuseStop::kBudgetExhausted);
+      }
+      if (k > 0 && t >= slice_end) {
+        progress_.disk_count = s.alive_count;
+        progress_.density =
+            static_cast<double>(s.alive_count) * (std::numbers::pi / 4) * s.r * s.r / s.mesh.area();
+        progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
+        return std::nullopt;
+      }
+      if (s.next >= s.targets.size()) {
+        s.idle_passes = s.pass_repairs == 0 ? s.idle_passes + 1 : 0;
+        if (s.idle_passes >= o.max_idle_passes || progress_.passes >= o.max_passes) {
+          return Finish(NonObtuseStop::kObtuseLeft);
+        }
+        if (!StartPass()) return Finish(NonObtuseStop::kNonObtuse);
+        continue;
+      }
+      const Target target = s.targets[s.next++];
+      const auto v = static_cast<size_t>(target.vertex);
+      if (!s.alive[v] || !(s.pos[v] == target.position)) continue;
+      // Its obtuse face now, preferring one where it is the obtuse corner.
+      std::vector<int32_t> near;
+      const Point3 at = target.position;
+      s.TrianglesNear(std::span<const Point3>(&at, 1), kFaceReach * s.r, &near);
+      std::optional<Face> face;
+      for (const int32_t tr : near) {
+        for (const Face& f : s.faces[static_cast<size_t>(tr)]) {
+          if (f.obtuse < 0) continue;
+          const bool has =
+              f.key[0] == target.vertex || f.key[1] == target.vertex || f.key[2] == target.vertex;
+          if (!has) continue;
+          const bool at_obtuse = f.oriented[static_cast<size_t>(f.obtuse)] == target.vertex;
+          if (!face.has_value() ||
+              (at_obtuse && face->oriented[static_cast<size_t>(face->obtuse)] != target.vertex)) {
+            face = f;
+          }
+        }
+      }
+      if (!face.has_value()) continue;
+      const int effort = static_cast<int>(std::min<int64_t>(8, 1 + progress_.passes / 2));
+      PhaseAttempt attempt;
+      RepairKind kind = RepairKind::kNone;
+      std::optional<int64_t> change;
+      // 1. relocation: the obtuse vertex, then the other two.
+      for (int j = 0; j < 3 && !change.has_value(); ++j) {
+        change = s.Relocate(*face, (face->obtuse + j) % 3, effort, &attempt);
+      }
+      if (change.has_value()) kind = RepairKind::kRelocation;
+      // 2. ejection of the obtuse vertex.
+      if (!change.has_value()) {
+        change = s.Eject(face->oriented[static_cast<size_t>(face->obtuse)], &attempt);
+        if (change.has_value()) kind = RepairKind::kEjection;
+      }
+      // 3. injection at the triple point.
+      if (!change.has_value()) {
+        change = s.Inject(*face, &attempt);
+        if (change.has_value()) kind = RepairKind::kInjection;
+      }
+      // 4. local resampling, on later passes.
+      if (!change.has_value() && effort >= kResamplingFromEffort) {
+        const int tries = kResamplingTries * effort;
+        for (int j = 0; j < tries && !change.has_value(); ++j) {
+          change = s.Resample(*face, 1.2 + 1.8 * j / std::max(1, tries - 1), &attempt);
+        }
+        if (change.has_value()) kind = RepairKind::kResampling;
+      }
+      progress_ += attempt;
+      if (change.has_value()) {
+        progress_.obtuse_count += *change;
+        ++s.pass_repairs;
+      }
+      switch (kind) {
+        case RepairKind::kRelocation:
+          ++progress_.relocations;
+          break;
+        case RepairKind::kEjection:
+          ++progress_.ejections;
+          break;
+        case RepairKind::kInjection:
+          ++progress_.injections;
+          break;
+        case RepairKind::kResampling:
+          ++progress_.resamplings;
+          break;
+        case RepairKind::kNone:
+          break;
+      }
+    }
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while tuning the surface mesh");
+  }
+}
+
+absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::RunToStop(const RunControl& control) {
+  for (;;) {
+    ASSIGN_OR_RETURN(std::optional<SurfaceNonObtuseResult> result,
+                     Run(control, RunControl::Clock::time_point::max()));
+    if (result.has_value()) return *std::move(result);
+  }
+}
+
+}  // namespace disktune
