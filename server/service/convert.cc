@@ -535,4 +535,21 @@ void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision,
   }
 }
 
+void SurfaceNonObtuseResultToProto(const SurfaceNonObtuseResult& result, int64_t revision,
+                                   v1::TuneProgress* out) {
+  NonObtuseProgressToProto(result.progress, revision, out);
+  out->set_stop_reason(StopReasonToProto(result.stop));
+  out->set_stop_detail(result.reason);
+  v1::NonObtuseProgress* n = out->mutable_non_obtuse();
+  MeshQualityToProto(result.initial_quality, n->mutable_initial_quality());
+  MeshQualityToProto(result.final_quality, n->mutable_quality());
+  for (const SurfaceObtuseTriangle& t : result.obtuse_left) {
+    for (const Point3& p : t.corner) {
+      n->add_obtuse_left_xyz(p.x);
+      n->add_obtuse_left_xyz(p.y);
+      n->add_obtuse_left_xyz(p.z);
+    }
+  }
+}
+
 }  // namespace disktune

@@ -17,6 +17,7 @@
 #include "server/engine/domain/surface_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/packing_stats.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/tuning/density_tuner.h"
@@ -94,6 +95,9 @@ v1::StopReason StopReasonToProto(NonObtuseStop stop);
 void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revision,
                               v1::TuneProgress* out);
 void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision, v1::TuneProgress* out);
+// The same for a surface session: the obtuse triangles left in obtuse_left_xyz.
+void SurfaceNonObtuseResultToProto(const SurfaceNonObtuseResult& result, int64_t revision,
+                                   v1::TuneProgress* out);
 
 }  // namespace disktune
 

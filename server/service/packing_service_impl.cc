@@ -29,6 +29,7 @@
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/boundary_sampling.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
@@ -65,9 +66,10 @@ constexpr double kGridCellsPerDisk = 16;
 absl::StatusOr<CachedStats> StatsOf(grpc::ServerContext* context, const std::atomic<bool>* aborting,
                                     const SessionEntry& entry, MemoryBudget* budget,
                                     const Tenant* tenant = nullptr) {
-  if (const std::shared_ptr<const SurfaceSession>& surface = entry.surface()) {
-    // Immutable and verified at its create.
-    return CachedStats{entry.revision(), surface->stats.stats, surface->verify_seconds};
+  if (entry.is_surface()) {
+    // Each revision's figures are verified before it is set (at its create or by its Tune).
+    const auto [surface, revision] = entry.SurfaceSnapshot();
+    return CachedStats{revision, surface->stats.stats, surface->verify_seconds};
   }
   int64_t revision = 0;
   {
@@ -120,11 +122,12 @@ absl::Status UnverifiedPackingError(absl::string_view sampler, const PackingStat
 // FAILED_PRECONDITION for a surface session on the calls that do not serve surfaces yet.
 absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
                            absl::string_view call) {
-  if (entry.surface() == nullptr) return absl::OkStatus();
+  if (!entry.is_surface()) return absl::OkStatus();
   return absl::FailedPreconditionError(
       absl::StrCat(name, " is a surface session; ", call,
                    " is not served on surface sessions yet (CreateSession, GetSession, GetStats, "
-                   "StreamPoints, GetMesh and DeleteSession are)"));
+                   "StreamPoints, GetMesh, DeleteSession and Tune with TUNE_OBJECTIVE_NON_OBTUSE "
+                   "are)"));
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -293,13 +296,12 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  out->set_storage_state(durable_->durable() && entry.surface() == nullptr
-                             ? v1::STORAGE_STATE_STORED
-                             : v1::STORAGE_STATE_MEMORY);
-  if (const std::shared_ptr<const SurfaceSession>& surface = entry.surface()) {
-    out->set_revision(entry.revision());
-    SurfaceStatsToProto(surface->stats, entry.revision(), surface->verify_seconds,
-                        out->mutable_stats());
+  out->set_storage_state(durable_->durable() && !entry.is_surface() ? v1::STORAGE_STATE_STORED
+                                                                    : v1::STORAGE_STATE_MEMORY);
+  if (entry.is_surface()) {
+    const auto [surface, revision] = entry.SurfaceSnapshot();
+    out->set_revision(revision);
+    SurfaceStatsToProto(surface->stats, revision, surface->verify_seconds, out->mutable_stats());
     return absl::OkStatus();
   }
   ASSIGN_OR_RETURN(const CachedStats stats, StatsOf(context, &aborting_, entry, &budget_, &tenant));
@@ -623,8 +625,9 @@ grpc::Status PackingServiceImpl::GetStats(grpc::ServerContext* context,
                                           v1::PackingStats* response) {
   return Serve(*context, [&](const Tenant& tenant) -> absl::Status {
     ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request->name()));
-    if (const std::shared_ptr<const SurfaceSession>& surface = entry->surface()) {
-      SurfaceStatsToProto(surface->stats, entry->revision(), surface->verify_seconds, response);
+    if (entry->is_surface()) {
+      const auto [surface, revision] = entry->SurfaceSnapshot();
+      SurfaceStatsToProto(surface->stats, revision, surface->verify_seconds, response);
       return absl::OkStatus();
     }
     ASSIGN_OR_RETURN(const CachedStats stats,
@@ -652,13 +655,14 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, co
   std::vector<double> z;  // surface sessions only
   int64_t revision = 0;
   MemoryBudget::Reservation memory;
-  if (const std::shared_ptr<const SurfaceSession>& surface = entry->surface()) {
-    // Immutable: no lock needed for the copy.
+  if (entry->is_surface()) {
+    // Each revision's session is immutable: copied from it without the lock.
+    const auto [surface, surface_revision] = entry->SurfaceSnapshot();
     const SurfacePacking& packing = surface->packing;
     ASSIGN_OR_RETURN(memory,
                      budget_.Reserve(32.0 * static_cast<double>(packing.centres.size()) + (2 << 20),
                                      absl::StrCat("a StreamPoints of ", request.name()), &tenant));
-    revision = entry->revision();
+    revision = surface_revision;
     for (const Point3& c : packing.centres) {
       xyr.insert(xyr.end(), {c.x, c.y, packing.radius});
       z.push_back(c.z);
@@ -740,7 +744,15 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   }
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
-  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "Tune"));
+  if (entry->is_surface()) {
+    if (!non_obtuse) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          request.name(),
+          " is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE there, not the density "
+          "objective yet"));
+    }
+    return DoTuneSurface(context, tenant, request, *mesh_options, entry, id, writer);
+  }
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
                                            " is being tuned by another call; wait for it or "
@@ -896,6 +908,91 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   return absl::OkStatus();
 }
 
+absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, const Tenant& tenant,
+                                               const v1::TuneRequest& request,
+                                               NonObtuseOptions options,
+                                               const std::shared_ptr<SessionEntry>& entry,
+                                               const std::string& id,
+                                               grpc::ServerWriter<v1::TuneProgress>* writer) {
+  if (request.target_fibre_volume_fraction() != 0) {
+    return absl::InvalidArgumentError(
+        "target_fibre_volume_fraction is a target of the density objective; leave it 0 with "
+        "TUNE_OBJECTIVE_NON_OBTUSE");
+  }
+  if (!entry->TryStartTuning()) {
+    return absl::AbortedError(absl::StrCat("session ", request.name(),
+                                           " is being tuned by another call; wait for it or "
+                                           "cancel it"));
+  }
+  const TuningClaim claim(entry.get());
+  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(tenant.name, id);
+  if (!stored.ok() || *stored != entry) {
+    return absl::NotFoundError(absl::StrCat("session \"", request.name(), "\" was deleted"));
+  }
+  v1::Session spec;
+  if (!spec.ParseFromString(entry->spec())) {
+    return absl::InternalError("a stored session could not be decoded");
+  }
+  const CallControl call(context, &aborting_);
+  // The claim: this call alone writes the surface session, so it reads it without the lock.
+  const std::shared_ptr<const SurfaceSession> surface = entry->surface();
+  const int64_t revision = entry->revision();
+  // The tuner's copy, its live mesh (about as much as a GetMesh) and a revision in flight.
+  const auto disks = static_cast<double>(surface->packing.centres.size());
+  ASSIGN_OR_RETURN(
+      MemoryBudget::Reservation memory,
+      budget_.Reserve(
+          1400.0 * disks + 160.0 * static_cast<double>(surface->mesh.triangle_count()) + (4 << 20),
+          absl::StrCat("a Tune of ", request.name()), &tenant));
+  options.seed =
+      SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
+  std::optional<SurfaceNonObtuseTuner> tuner;
+  {
+    absl::StatusOr<SurfaceNonObtuseTuner> created =
+        SurfaceNonObtuseTuner::Create(surface->mesh, surface->packing, options, call.control());
+    if (!created.ok()) {
+      return absl::IsFailedPrecondition(created.status())
+                 ? absl::FailedPreconditionError(
+                       absl::StrCat(request.name(), ": ", created.status().message()))
+                 : call.Explain(created.status());
+    }
+    tuner.emplace(*std::move(created));
+  }
+  // Surface sessions are held in memory only: the count is not stored.
+  entry->count_tune_started();
+  std::optional<SurfaceNonObtuseResult> result;
+  int64_t counted_changes = 0;
+  const auto count_changes = [&] {
+    const int64_t applied = tuner->progress().applied;
+    tune_changes_.fetch_add(applied - counted_changes, std::memory_order_relaxed);
+    counted_changes = applied;
+  };
+  absl::StatusOr<DrivenTune> driven = DriveSurfaceTune(
+      *entry, *tuner, revision, call, *context,
+      [&](int64_t at) {
+        count_changes();
+        v1::TuneProgress message;
+        NonObtuseProgressToProto(tuner->progress(), at, &message);
+        return writer->Write(message);
+      },
+      &result);
+  count_changes();
+  tuner.reset();  // its live mesh is freed before the final message
+  ReleaseFreedMemory();
+  {
+    const std::unique_lock<SessionMutex> lock(entry->mutex());
+    entry->UpdateMemory();
+  }
+  if (!driven.ok()) return driven.status();
+  v1::TuneProgress last;
+  SurfaceNonObtuseResultToProto(*result, driven->revision, &last);
+  last.set_done(true);
+  const auto [now, now_revision] = entry->SurfaceSnapshot();
+  SurfaceStatsToProto(now->stats, now_revision, now->verify_seconds, last.mutable_stats());
+  if (!writer->Write(last)) return absl::CancelledError("the client stopped reading the stream");
+  return absl::OkStatus();
+}
+
 grpc::Status PackingServiceImpl::Tune(grpc::ServerContext* context, const v1::TuneRequest* request,
                                       grpc::ServerWriter<v1::TuneProgress>* writer) {
   return Serve(*context,
@@ -906,7 +1003,7 @@ absl::Status PackingServiceImpl::DoGetMesh(grpc::ServerContext* context, const T
                                            const v1::GetMeshRequest& request,
                                            grpc::ServerWriter<v1::MeshChunk>* writer) const {
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
-  if (entry->surface() != nullptr) {
+  if (entry->is_surface()) {
     return DoGetSurfaceMesh(context, tenant, request, *entry, writer);
   }
   // A copy of the packing taken under the shared lock (one revision; Packing::MemoryBytes more
@@ -1000,7 +1097,8 @@ absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
                                                   const v1::GetMeshRequest& request,
                                                   const SessionEntry& entry,
                                                   grpc::ServerWriter<v1::MeshChunk>* writer) const {
-  const SurfaceSession& surface = *entry.surface();
+  const auto [snapshot, revision] = entry.SurfaceSnapshot();
+  const SurfaceSession& surface = *snapshot;
   // The neighbour lists (about 50 a disk), the triple points and the mesh.
   ASSIGN_OR_RETURN(
       MemoryBudget::Reservation memory,
@@ -1017,7 +1115,7 @@ absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
   }
   v1::MeshChunk first;
   MeshQualityToProto(SurfaceMeshQuality(*mesh, surface.packing.radius), first.mutable_quality());
-  first.set_revision(entry.revision());
+  first.set_revision(revision);
   first.set_triangle_count(static_cast<int64_t>(mesh->triangles.size()));
   first.set_vertex_count(static_cast<int64_t>(mesh->vertices.size()));
   return StreamMeshChunks(context, std::move(first), mesh->triangles, {}, 0, writer);

@@ -18,6 +18,7 @@
 #include "disktune/v1/packing_service.grpc.pb.h"
 #include "grpcpp/server.h"
 #include "server/engine/mesh/delaunay_mesh.h"
+#include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/service/authenticator.h"
 #include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
@@ -122,6 +123,11 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
   absl::Status DoTune(grpc::ServerContext* context, const Tenant& tenant,
                       const v1::TuneRequest& request, grpc::ServerWriter<v1::TuneProgress>* writer);
+  // Tune on a surface session (non-obtuse objective only), after DoTune's checks and turn.
+  absl::Status DoTuneSurface(grpc::ServerContext* context, const Tenant& tenant,
+                             const v1::TuneRequest& request, NonObtuseOptions options,
+                             const std::shared_ptr<SessionEntry>& entry, const std::string& id,
+                             grpc::ServerWriter<v1::TuneProgress>* writer);
   absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::GetMeshRequest& request,
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;

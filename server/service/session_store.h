@@ -18,6 +18,7 @@
 #include <set>
 #include <shared_mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -37,8 +38,9 @@
 
 namespace disktune {
 
-// A session on a surface domain (issue 13): the mesh, its packing and their verified figures,
-// immutable once created (surface sessions are not tuned yet, and are held in memory only).
+// A session on a surface domain (issue 13): the mesh, its packing and their verified figures, one
+// immutable value per revision (a Tune sets a new one for each revision it makes; surface
+// sessions are held in memory only).
 struct SurfaceSession {
   SurfaceMesh mesh;
   SurfacePacking packing;
@@ -106,9 +108,27 @@ class SessionEntry {
   void set_damage(std::string damage) { damage_ = std::move(damage); }
 
   // Set (by the creating call, before the entry is shared) for a surface session, whose planar
-  // packing() is then an empty placeholder; null for planar sessions.
+  // packing() is then an empty placeholder; null for planar sessions. Whether it is one never
+  // changes; the value does: the call holding the tuning claim replaces it (ReplaceSurface) with
+  // each revision, so others read it through SurfaceSnapshot().
+  bool is_surface() const { return is_surface_; }
+  void set_surface(std::shared_ptr<const SurfaceSession> surface) {
+    surface_ = std::move(surface);
+    is_surface_ = surface_ != nullptr;
+  }
+  // The surface session and its revision, one consistent pair taken under the shared lock (the
+  // caller must not hold the lock).
+  std::pair<std::shared_ptr<const SurfaceSession>, int64_t> SurfaceSnapshot() const {
+    const std::shared_lock<SessionMutex> lock(mu_);
+    return {surface_, revision_};
+  }
+  // For the lock's holder (or the tuning claim's, which alone writes it).
   const std::shared_ptr<const SurfaceSession>& surface() const { return surface_; }
-  void set_surface(std::shared_ptr<const SurfaceSession> surface) { surface_ = std::move(surface); }
+  // Under the exclusive lock, by the call holding the tuning claim: the next revision's session.
+  void ReplaceSurface(std::shared_ptr<const SurfaceSession> surface, int64_t revision) {
+    surface_ = std::move(surface);
+    revision_ = revision;
+  }
 
   // What the session holds (packing, its domain and sizing copies, initial centres, spec), the
   // figure its memory reservation keeps; read under the lock, or by the creating call.
@@ -136,7 +156,8 @@ class SessionEntry {
   int64_t tunes_started_ = 0;                      // guarded by the tuning claim
   SessionJournal journal_;                         // guarded by the tuning claim
   std::string damage_;                             // set before the entry is shared
-  std::shared_ptr<const SurfaceSession> surface_;  // set before the entry is shared
+  std::shared_ptr<const SurfaceSession> surface_;  // guarded by mu_ once shared
+  bool is_surface_ = false;                        // set before the entry is shared
   MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 

@@ -32,6 +32,31 @@ class TrackedChanges {
   SessionEntry* const entry_;
 };
 
+// How a Tune that ran its slices ends: its revision, or the error that says why it stopped early
+// and at which revision the session was left.
+absl::StatusOr<DrivenTune> EndOfTune(bool client_gone, bool cancelled, bool deadline_exceeded,
+                                     int64_t revision, SteadyClock::time_point start,
+                                     const CallControl& call, const grpc::ServerContext& context) {
+  const auto stopped_at = [&] {
+    return absl::StrFormat("the session was left valid at revision %d", revision);
+  };
+  const bool stopped = client_gone || cancelled || deadline_exceeded;
+  if (!stopped) return DrivenTune{revision};
+  if (call.aborting()) {
+    return absl::UnavailableError(
+        absl::StrCat("the server is shutting down and stopped this Tune; ", stopped_at()));
+  }
+  // gRPC reports a passed deadline as a cancelled context too; tell the two apart by the clock.
+  if (!client_gone &&
+      (deadline_exceeded || context.deadline() <= std::chrono::system_clock::now())) {
+    return absl::DeadlineExceededError(
+        absl::StrCat("the deadline passed after ", absl::StrFormat("%.3f", SecondsSince(start)),
+                     " s of tuning; ", stopped_at(),
+                     "; give a longer deadline (disktune --timeout) or a max_seconds budget"));
+  }
+  return absl::CancelledError(absl::StrCat("the call was cancelled; ", stopped_at()));
+}
+
 }  // namespace
 
 absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
@@ -93,24 +118,66 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
     }
   }
 
-  const auto stopped_at = [&] {
-    return absl::StrFormat("the session was left valid at revision %d", revision);
-  };
-  const bool stopped = client_gone || work.Cancelled() || work.DeadlineExceeded();
-  if (!stopped) return DrivenTune{revision};
-  if (call.aborting()) {
-    return absl::UnavailableError(
-        absl::StrCat("the server is shutting down and stopped this Tune; ", stopped_at()));
+  return EndOfTune(client_gone, !client_gone && work.Cancelled(),
+                   !client_gone && work.DeadlineExceeded(), revision, start, call, context);
+}
+
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtuseTuner& tuner,
+                                            int64_t revision, const CallControl& call,
+                                            const grpc::ServerContext& context,
+                                            absl::FunctionRef<bool(int64_t revision)> report,
+                                            std::optional<SurfaceNonObtuseResult>* result) {
+  const auto start = SteadyClock::now();
+  const SurfaceMesh mesh = entry.surface()->mesh;  // the claim: no other writer
+  bool client_gone = false;
+  auto last_sent = SteadyClock::now() - kTuneProgressInterval;
+  int64_t applied = tuner.progress().applied;
+  for (;;) {
+    absl::StatusOr<std::optional<SurfaceNonObtuseResult>> ran =
+        tuner.Run(call.control(), SteadyClock::now() + kSurfaceTuneSlice);
+    if (!ran.ok()) {
+      return absl::Status(ran.status().code(),
+                          absl::StrFormat("%s; the session was left valid at revision %d",
+                                          ran.status().message(), revision));
+    }
+    if (tuner.progress().applied != applied) {
+      applied = tuner.progress().applied;
+      // Verified whatever the call's state: the slice is short and its packing must be served
+      // whole or not at all.
+      SurfacePacking packing = tuner.packing();
+      const auto verify_start = SteadyClock::now();
+      absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(mesh, packing);
+      if (!stats.ok()) return stats.status();
+      if (!stats->stats.conflict_free || !stats->stats.maximal) {
+        return absl::InternalError(absl::StrFormat(
+            "surface tuning made a packing that failed verification (conflict_free = %s, maximal "
+            "= %s, min_distance_ratio = %.17g, max_gap_ratio = %.17g); it was not kept: the "
+            "session was left at revision %d; please report this with the session's create "
+            "request and this Tune request",
+            stats->stats.conflict_free ? "true" : "false", stats->stats.maximal ? "true" : "false",
+            stats->stats.min_distance_ratio, stats->stats.max_gap_ratio, revision));
+      }
+      auto next = std::make_shared<const SurfaceSession>(
+          SurfaceSession{mesh, std::move(packing), *std::move(stats), SecondsSince(verify_start)});
+      const std::unique_lock<SessionMutex> lock(entry.mutex());
+      entry.ReplaceSurface(std::move(next), ++revision);
+    }
+    if (ran->has_value()) {
+      *result = std::move(**ran);
+      break;
+    }
+    const auto now = SteadyClock::now();
+    if (now - last_sent >= kTuneProgressInterval) {
+      last_sent = now;
+      if (!report(revision)) {
+        client_gone = true;
+        break;
+      }
+    }
   }
-  // gRPC reports a passed deadline as a cancelled context too; tell the two apart by the clock.
-  if (!client_gone &&
-      (work.DeadlineExceeded() || context.deadline() <= std::chrono::system_clock::now())) {
-    return absl::DeadlineExceededError(
-        absl::StrCat("the deadline passed after ", absl::StrFormat("%.3f", SecondsSince(start)),
-                     " s of tuning; ", stopped_at(),
-                     "; give a longer deadline (disktune --timeout) or a max_seconds budget"));
-  }
-  return absl::CancelledError(absl::StrCat("the call was cancelled; ", stopped_at()));
+  const bool cancelled = result->has_value() && (*result)->stop == NonObtuseStop::kCancelled;
+  const bool deadline = result->has_value() && (*result)->stop == NonObtuseStop::kDeadlineExceeded;
+  return EndOfTune(client_gone, cancelled, deadline, revision, start, call, context);
 }
 
 }  // namespace disktune

@@ -17,6 +17,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/tuning/density_tuner.h"
 #include "server/service/call_control.h"
 #include "server/service/durable_store.h"
@@ -28,6 +29,9 @@ namespace disktune {
 inline constexpr std::chrono::milliseconds kTuneSlice{50};
 // Progress messages go out at most this often.
 inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
+// A surface session's slices (DriveSurfaceTune): each revision is verified in full before it is
+// set, about 15 ms at 10^4 disks, so its slices are longer.
+inline constexpr std::chrono::milliseconds kSurfaceTuneSlice{250};
 
 // What a Tune runs, one sub-slice at a time.
 class TuneWork {
@@ -111,6 +115,19 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
                                      DurableStore& durable, TuneWork& work, int64_t revision,
                                      const CallControl& call, const grpc::ServerContext& context,
                                      absl::FunctionRef<bool(int64_t revision)> report);
+
+// The same protocol for a surface session (held in memory only, no change log): `tuner` (made
+// from the entry's surface session at `revision`) works on its own copy of the packing without
+// the lock, a slice of kSurfaceTuneSlice at a time; after each slice that changed the packing,
+// the new packing is verified in full (outside the lock) and set as the next revision under the
+// exclusive lock, so that readers and progress messages only ever see verified revisions. A
+// revision that fails verification is never set: INTERNAL, the session left at the last one.
+// Stops as DriveTune; *result gets the tuner's result when it stopped by itself.
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtuseTuner& tuner,
+                                            int64_t revision, const CallControl& call,
+                                            const grpc::ServerContext& context,
+                                            absl::FunctionRef<bool(int64_t revision)> report,
+                                            std::optional<SurfaceNonObtuseResult>* result);
 
 }  // namespace disktune
 

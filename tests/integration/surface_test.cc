@@ -79,11 +79,11 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
       EXPECT_THAT(mesh.err, HasSubstr("the sampling is too coarse for this surface"));
     }
 
-    // Not served on surfaces yet: a clear refusal, the session intact.
+    // The density objective is not served on surfaces yet: a clear refusal, the session intact.
     const RunResult tune = Run({"tune", id, "--target", "0.6"});
     EXPECT_EQ(tune.exit_code, 1);
     EXPECT_THAT(tune.err, HasSubstr("FAILED_PRECONDITION"));
-    EXPECT_THAT(tune.err, HasSubstr("is a surface session; Tune is not served"));
+    EXPECT_THAT(tune.err, HasSubstr("is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE"));
     const RunResult again = Run({"--json", "stats", id});
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
@@ -115,6 +115,48 @@ TEST_F(DisktuneTest, BadSurfaceFilesAreRefusedWithThePlace) {
       Run({"create", "--domain-mesh", square.string(), "--radius", "0.05", "--id", "square"});
   ASSERT_EQ(ply.exit_code, 0) << ply.err;
   EXPECT_EQ(Run({"delete", "square"}).exit_code, 0);
+}
+
+// Non-obtuse tuning on a surface (issue 13 item 4) through the CLI: the elephant's mesh ends with
+// fewer obtuse triangles (none at this radius), every revision verified, and GetMesh agrees.
+TEST_F(DisktuneTest, SurfaceNonObtuseTuneEndsVerifiedWithFewerObtuseTriangles) {
+  const fs::path model = Model("elephant.off");
+  ASSERT_TRUE(fs::exists(model)) << model << " is missing: install libcgal-demo "
+                                 << "(deploy/install-deps.sh) and rebuild";
+  const RunResult create = Run({"create", "--domain-mesh", model.string(), "--radius", "0.011",
+                                "--seed", "3", "--id", "elephant-tune"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  const RunResult before = Run({"--json", "mesh", "elephant-tune"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const double obtuse_before = JsonNumber(before.out, "obtuse_count");
+  EXPECT_GT(obtuse_before, 500);
+
+  const RunResult tune = Run({"tune", "elephant-tune", "--non-obtuse"});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("relocations"));
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
+
+  const RunResult stats = Run({"--json", "stats", "elephant-tune"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_THAT(stats.out, HasSubstr("\"conflict_free\": true"));
+  EXPECT_THAT(stats.out, HasSubstr("\"maximal\": true"));
+  EXPECT_GT(JsonNumber(stats.out, "revision"), 1);
+  const RunResult after = Run({"--json", "mesh", "elephant-tune"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  const double obtuse_after = JsonNumber(after.out, "obtuse_count");
+  EXPECT_LT(obtuse_after, obtuse_before);
+  EXPECT_EQ(JsonNumber(after.out, "vertex_count"), JsonNumber(stats.out, "disk_count"));
+  if (obtuse_after == 0) {
+    EXPECT_THAT(tune.out, HasSubstr("non-obtuse (no mesh angle above 90 degrees)"));
+    // A second non-obtuse Tune has nothing to do.
+    const RunResult again = Run({"--json", "tune", "elephant-tune", "--non-obtuse"});
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"STOP_REASON_NON_OBTUSE\""));
+  } else {
+    EXPECT_THAT(tune.out, HasSubstr("why:"));
+  }
+  EXPECT_EQ(Run({"delete", "elephant-tune"}).exit_code, 0);
 }
 
 }  // namespace

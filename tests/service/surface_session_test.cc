@@ -1,6 +1,6 @@
 // Surface sessions through the service (issue 13): create on meshes built here, the verified
-// figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, the calls not
-// served on surfaces yet, and bad meshes refused with the place and nothing stored.
+// figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, non-obtuse Tune,
+// the calls not served on surfaces yet, and bad meshes refused with the place and nothing stored.
 #include <cmath>
 #include <set>
 #include <string>
@@ -109,14 +109,15 @@ TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
   EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
+TEST(SurfaceSessionTest, DensityTuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   TestServer server;
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
   std::vector<v1::TuneProgress> progress;
   EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/cube", 0.6), &progress),
                 grpc::StatusCode::FAILED_PRECONDITION,
-                "sessions/cube is a surface session; Tune is not served on surface sessions yet");
+                "sessions/cube is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE there, "
+                "not the density objective yet");
   {
     grpc::ClientContext context;
     v1::AnalyzeRequest request;
@@ -129,6 +130,65 @@ TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   v1::PackingStats stats;
   ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
   EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+}
+
+TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
+  TestServer server;
+  for (const uint64_t seed : {3, 4}) {
+    SCOPED_TRACE(seed);
+    const std::string id = seed == 3 ? "sphere" : "torus";
+    const RawMesh raw = seed == 3 ? IcosphereMesh(1, 3) : TorusMesh(1, 0.4, 48, 24);
+    v1::Session created;
+    ASSERT_TRUE(server.Create(SurfaceRequest(raw, 0.07, id, seed), &created).ok());
+    const std::string name = created.name();
+    std::vector<v1::MeshChunk> before;
+    ASSERT_TRUE(server.Mesh(name, &before).ok());
+    const int64_t obtuse_before = before[0].quality().obtuse_count();
+    ASSERT_GT(obtuse_before, 0);
+
+    v1::TuneRequest request;
+    request.set_name(name);
+    request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+    std::vector<v1::TuneProgress> messages;
+    ASSERT_TRUE(server.Tune(request, &messages).ok());
+    ASSERT_FALSE(messages.empty());
+    const v1::TuneProgress& last = messages.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.phase(), v1::TUNE_PHASE_NON_OBTUSE);
+    EXPECT_TRUE(last.stats().conflict_free());
+    EXPECT_TRUE(last.stats().maximal());
+    EXPECT_GT(last.stats().revision(), 1);
+    EXPECT_EQ(last.stats().revision(), last.revision());
+    const v1::NonObtuseProgress& n = last.non_obtuse();
+    EXPECT_EQ(n.initial_quality().obtuse_count(), obtuse_before);
+    EXPECT_LT(n.quality().obtuse_count(), obtuse_before);
+    EXPECT_EQ(n.obtuse_left_xy_size(), 0);
+    EXPECT_EQ(n.obtuse_left_xyz_size(), 9 * n.quality().obtuse_count());
+    EXPECT_EQ(last.stop_reason() == v1::STOP_REASON_NON_OBTUSE, n.quality().obtuse_count() == 0)
+        << last.stop_detail();
+    for (const v1::TuneProgress& m : messages) {
+      EXPECT_LE(m.revision(), last.revision());
+    }
+
+    // The session now holds the tuned revision: its stats, points and mesh agree.
+    v1::PackingStats stats;
+    ASSERT_TRUE(server.Stats(name, &stats).ok());
+    EXPECT_EQ(stats.revision(), last.revision());
+    EXPECT_EQ(stats.disk_count(), last.stats().disk_count());
+    EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+    std::vector<v1::MeshChunk> after;
+    ASSERT_TRUE(server.Mesh(name, &after).ok());
+    EXPECT_EQ(after[0].revision(), last.revision());
+    EXPECT_EQ(after[0].vertex_count(), stats.disk_count());
+    EXPECT_EQ(after[0].quality().obtuse_count(), n.quality().obtuse_count());
+    EXPECT_EQ(after[0].quality().triangle_count(), n.quality().triangle_count());
+    EXPECT_LE(after[0].quality().max_angle_deg(), n.quality().max_angle_deg());
+    std::vector<v1::PointsChunk> points;
+    ASSERT_TRUE(server.Points(name, &points).ok());
+    ASSERT_FALSE(points.empty());
+    EXPECT_EQ(points[0].total(), stats.disk_count());
+    EXPECT_EQ(points[0].revision(), last.revision());
+  }
 }
 
 TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
