@@ -62,3 +62,11 @@ target_link_libraries(fibre_figures PRIVATE disktune_engine disktune_render)
 # icosphere) beside the planar sampler's time for the same disk count.
 add_executable(surface_mps_bench surface_mps_bench.cc)
 target_link_libraries(surface_mps_bench PRIVATE disktune_engine benchmark::benchmark)
+
+# Not a Google Benchmark: issue 13's Table 3 columns (uniform sizing) for the CGAL models, MPS
+# then non-obtuse tuning on each surface.
+add_executable(surface_figures surface_figures.cc)
+target_link_libraries(surface_figures PRIVATE disktune_engine disktune_mesh_reader)
+include(${PROJECT_SOURCE_DIR}/tests/cgal_models.cmake)
+disktune_cgal_models(surface_figures ${CMAKE_CURRENT_BINARY_DIR}/cgal_meshes elephant.off
+                     bunny00.off elk.off homer.off eight.off camel.off cow.off)

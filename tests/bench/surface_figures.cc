@@ -1,0 +1,164 @@
+// Issue 13 item 6 (the uniform half of Table 3): for each CGAL model (libcgal-demo's
+// data/meshes/, extracted at build time), an MPS of about --disks disks (uniform radius), its
+// restricted Delaunay mesh, non-obtuse tuning (SurfaceNonObtuseTuner) and the paper's columns:
+// vertices before and after, theta_min and theta_max before and after, obtuse triangles before
+// and after, d_H and d_RMS between the tuned and the initial centres (3D nearest neighbours, as
+// analysis/point_set_distance.h does in the plane: its symmetric Hausdorff and RMS) as % of the
+// bounding-box diagonal, and the seconds of the MPS and of the tuning. Not a Google Benchmark.
+// A model whose mesh is not a manifold at that count (thin parts) is sampled again with twice the
+// disks, up to 4x.
+//   build/tests/bench/surface_figures [--disks 10000] [--seeds 1] [--model SUBSTRING]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "client/mesh_reader.h"
+#include "server/engine/domain/surface_mesh.h"
+#include "server/engine/geometry/point_grid3.h"
+#include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
+#include "server/engine/packing/surface_packing_verifier.h"
+#include "server/engine/sampling/surface_mps.h"
+
+namespace disktune {
+namespace {
+
+constexpr const char* kModels[] = {"elephant.off", "bunny00.off", "elk.off", "homer.off",
+                                   "eight.off",    "camel.off",   "cow.off"};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+absl::StatusOr<SurfaceMesh> ReadModel(const std::string& name) {
+  const std::string path = std::string(DISKTUNE_CGAL_MESHES_DIR) + "/" + name;
+  absl::StatusOr<cli::MeshData> data = cli::ReadMeshFile(path);
+  if (!data.ok()) return data.status();
+  std::vector<Point3> vertices;
+  std::vector<MeshTriangle> triangles;
+  for (size_t i = 0; i + 2 < data->coordinates.size(); i += 3) {
+    vertices.push_back({data->coordinates[i], data->coordinates[i + 1], data->coordinates[i + 2]});
+  }
+  for (size_t i = 0; i + 2 < data->indices.size(); i += 3) {
+    triangles.push_back({data->indices[i], data->indices[i + 1], data->indices[i + 2]});
+  }
+  return SurfaceMesh::Create(std::move(vertices), std::move(triangles));
+}
+
+// From each point of `a` to the nearest of `b` (both maximal packings of radius r of one surface:
+// the nearest is within r (1 + eps), searched within 2 r, then everywhere).
+void Directed(const std::vector<Point3>& a, const std::vector<Point3>& b, double r, double* max,
+              double* sum2) {
+  PointGrid3 grid(r);
+  for (size_t i = 0; i < b.size(); ++i) grid.Insert(static_cast<int32_t>(i), b[i]);
+  for (const Point3& p : a) {
+    double best = 4 * r * r;
+    bool found = false;
+    grid.ForEachNear(p, 2 * r, [&](int32_t j) {
+      const double d2 = SquaredDistance(p, b[static_cast<size_t>(j)]);
+      if (d2 <= best) best = d2, found = true;
+    });
+    if (!found) {
+      best = 1e300;
+      for (const Point3& q : b) best = std::min(best, SquaredDistance(p, q));
+    }
+    *max = std::max(*max, std::sqrt(best));
+    *sum2 += best;
+  }
+}
+
+int Main(int argc, char** argv) {
+  double disks = 10000;
+  int seeds = 1;
+  const char* only = nullptr;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--disks") == 0 && i + 1 < argc) {
+      disks = std::atof(argv[++i]);
+    } else if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
+      seeds = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--model") == 0 && i + 1 < argc) {
+      only = argv[++i];
+    } else {
+      std::fprintf(stderr, "usage: %s [--disks N] [--seeds K] [--model SUBSTRING]\n", argv[0]);
+      return 2;
+    }
+  }
+  std::printf("%-9s %4s %9s %6s %6s %7s %6s %6s %6s %6s %5s %5s %6s %6s %6s %6s %s\n", "model",
+              "seed", "r/diag", "v0", "v", "dv%", "tmin0", "tmin", "tmax0", "tmax", "obt0", "obt",
+              "dH%", "dRMS%", "mps_s", "tune_s", "stop");
+  for (const char* model : kModels) {
+    if (only != nullptr && std::strstr(model, only) == nullptr) continue;
+    absl::StatusOr<SurfaceMesh> mesh = ReadModel(model);
+    if (!mesh.ok()) {
+      std::printf("%s: %s\n", model, std::string(mesh.status().message()).c_str());
+      continue;
+    }
+    const double diagonal = mesh->bounding_box().Diagonal();
+    const std::string name(model, std::strchr(model, '.'));
+    for (int seed = 1; seed <= seeds; ++seed) {
+      double want = disks;
+      for (int tries = 0; tries < 3; ++tries, want *= 2) {
+        const double r0 = 0.01 * diagonal;
+        const double r = r0 * std::sqrt(EstimateSurfaceMpsDiskCount(*mesh, r0) / want);
+        const auto mps_start = std::chrono::steady_clock::now();
+        absl::StatusOr<SurfacePacking> initial =
+            SampleSurfaceMaximalPoissonDisks(*mesh, r, static_cast<uint64_t>(seed));
+        const double mps_seconds = Seconds(mps_start);
+        if (!initial.ok()) {
+          std::printf("%s: %s\n", model, std::string(initial.status().message()).c_str());
+          break;
+        }
+        const auto tune_start = std::chrono::steady_clock::now();
+        NonObtuseOptions options;
+        options.seed = static_cast<uint64_t>(seed);
+        absl::StatusOr<SurfaceNonObtuseTuner> tuner =
+            SurfaceNonObtuseTuner::Create(*mesh, *initial, options);
+        if (!tuner.ok()) {
+          std::printf("%-9s %4d %9.5f %6zu  (%s; twice the disks)\n", name.c_str(), seed,
+                      r / diagonal, initial->centres.size(),
+                      std::string(tuner.status().message().substr(0, 160)).c_str());
+          continue;
+        }
+        absl::StatusOr<SurfaceNonObtuseResult> result = tuner->RunToStop(RunControl());
+        const double tune_seconds = Seconds(tune_start);
+        if (!result.ok()) {
+          std::printf("%s: %s\n", model, std::string(result.status().message()).c_str());
+          break;
+        }
+        const SurfacePacking tuned = tuner->packing();
+        absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(*mesh, tuned);
+        const bool verified = stats.ok() && stats->stats.conflict_free && stats->stats.maximal;
+        double d_h = 0, sum2 = 0;
+        Directed(tuned.centres, initial->centres, r, &d_h, &sum2);
+        Directed(initial->centres, tuned.centres, r, &d_h, &sum2);
+        const double d_rms =
+            std::sqrt(sum2 / static_cast<double>(tuned.centres.size() + initial->centres.size()));
+        const MeshQuality& q0 = result->initial_quality;
+        const MeshQuality& q1 = result->final_quality;
+        const auto v0 = static_cast<double>(initial->centres.size());
+        const auto v1 = static_cast<double>(tuned.centres.size());
+        std::printf(
+            "%-9s %4d %9.5f %6.0f %6.0f %+7.2f %6.2f %6.2f %6.2f %6.2f %5lld %5lld %6.3f %6.3f "
+            "%6.2f %6.2f %s%s\n",
+            name.c_str(), seed, r / diagonal, v0, v1, 100 * (v1 / v0 - 1), q0.min_angle_deg,
+            q1.min_angle_deg, q0.max_angle_deg, q1.max_angle_deg,
+            static_cast<long long>(q0.obtuse_count), static_cast<long long>(q1.obtuse_count),
+            100 * d_h / diagonal, 100 * d_rms / diagonal, mps_seconds, tune_seconds,
+            std::string(NonObtuseStopName(result->stop)).c_str(), verified ? "" : " NOT VERIFIED");
+        std::fflush(stdout);
+        break;
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace disktune
+
+int main(int argc, char** argv) { return disktune::Main(argc, argv); }
