@@ -1,9 +1,12 @@
 // Surface sessions through the service (issue 13): create on meshes built here, the verified
 // figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, non-obtuse Tune,
 // the calls not served on surfaces yet, and bad meshes refused with the place and nothing stored.
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "gmock/gmock.h"
@@ -189,6 +192,53 @@ TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
     EXPECT_EQ(points[0].total(), stats.disk_count());
     EXPECT_EQ(points[0].revision(), last.revision());
   }
+}
+
+TEST(SurfaceSessionTest, NonObtuseTuneStopsAtTheDeadlineWithEveryRevisionVerified) {
+  TestServer server;
+  v1::Session created;
+  ASSERT_TRUE(server.Create(SurfaceRequest(IcosphereMesh(1, 3), 0.018, "big"), &created).ok());
+  v1::TuneRequest request;
+  request.set_name("sessions/big");
+  request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+  // Readers beside the Tune see verified revisions that only go up.
+  std::atomic<bool> tuning{true};
+  std::vector<v1::PackingStats> seen;
+  std::thread reader([&] {
+    while (tuning.load()) {
+      v1::PackingStats stats;
+      if (server.Stats("sessions/big", &stats).ok()) seen.push_back(stats);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  std::vector<v1::TuneProgress> messages;
+  const grpc::Status status = server.Tune(request, &messages, std::chrono::milliseconds(3000));
+  tuning.store(false);
+  reader.join();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  ASSERT_FALSE(seen.empty());
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_TRUE(seen[k].conflict_free() && seen[k].maximal()) << "revision " << seen[k].revision();
+    if (k > 0) {
+      EXPECT_GE(seen[k].revision(), seen[k - 1].revision());
+    }
+  }
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/big", &stats).ok());
+  EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  EXPECT_GT(stats.revision(), 1);
+  std::vector<v1::MeshChunk> mesh;
+  ASSERT_TRUE(server.Mesh("sessions/big", &mesh).ok());
+  EXPECT_EQ(mesh[0].revision(), stats.revision());
+  EXPECT_EQ(mesh[0].vertex_count(), stats.disk_count());
+  // A budget ends it with a final message instead.
+  v1::TuneRequest budgeted = request;
+  budgeted.set_max_attempts(10);
+  messages.clear();
+  ASSERT_TRUE(server.Tune(budgeted, &messages).ok());
+  EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
+  EXPECT_EQ(messages.back().attempts(), 10);
+  EXPECT_TRUE(messages.back().stats().conflict_free() && messages.back().stats().maximal());
 }
 
 TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
