@@ -1,5 +1,3 @@
-#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
-
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -19,6 +17,8 @@
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/nonobtuse/obtuse_repair.h"
+#include "server/engine/nonobtuse/surface_density_tuner.h"
+#include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/restricted_voronoi.h"
 
 namespace disktune {
@@ -165,12 +165,11 @@ void AddToTally(const Face& f, ObtuseTally* tally) {
   }
 }
 
-}  // namespace
-
-struct SurfaceNonObtuseTuner::State {
+// A surface packing being tuned and its live restricted Delaunay mesh, with the local operations
+// both surface tuners share (each logged, to keep or undo as a whole).
+struct SurfaceLive {
   SurfaceMesh mesh;
   double r = 0;
-  NonObtuseOptions options;
   bool closed = false;
   // Centres by stable id; a removed one stays as a tombstone (alive 0) until packing().
   std::vector<Point3> pos;
@@ -182,13 +181,6 @@ struct SurfaceNonObtuseTuner::State {
   // The live mesh: the faces found on each input triangle.
   std::vector<std::vector<Face>> faces;
   TuningRng rng;
-  MeshQuality initial_quality;
-  std::vector<Target> targets;
-  size_t next = 0;
-  int64_t pass_repairs = 0;
-  int idle_passes = 0;
-  bool started = false;
-  RunControl::Clock::time_point start;
 
   // The changes of the operation under way, to undo.
   enum class Change { kMoved, kAdded, kRemoved };
@@ -218,14 +210,13 @@ struct SurfaceNonObtuseTuner::State {
     int32_t far_tri = -1;
   } eval;
 
-  State(SurfaceMesh m, double radius, const NonObtuseOptions& o)
+  SurfaceLive(SurfaceMesh m, double radius, uint64_t seed)
       : mesh(std::move(m)),
         r(radius),
-        options(o),
         closed(mesh.boundary_edge_count() == 0),
         centres(radius),
         triangles(TriangleGridSide(mesh, radius)),
-        rng(o.seed) {
+        rng(seed) {
     const auto n = static_cast<size_t>(mesh.triangle_count());
     faces.resize(n);
     seen.assign(n, 0);
@@ -565,19 +556,29 @@ struct SurfaceNonObtuseTuner::State {
     return true;
   }
 
+  enum class Criterion { kLessObtuse, kMoreDisks, kFewerDisks };
   // Keeps the logged changes when the packing stays maximal near them (eval must be current),
   // the faces there get less obtuse and stay edge-manifold; else undoes them. The obtuse change
   // when kept.
-  std::optional<int64_t> Decide(PhaseAttempt* attempt) {
+  // With kMoreDisks or kFewerDisks (density tuning) the criterion is the net disk count instead,
+  // and the mesh is not judged.
+  std::optional<int64_t> Decide(PhaseAttempt* attempt,
+                                Criterion criterion = Criterion::kLessObtuse) {
     if (!eval.covered) return Fail();
-    const ObtuseTally before = TallyOf(false), after = TallyOf(true);
-    if (!after.Improves(before)) return Fail();
-    if (!ManifoldAfter()) return Fail();
     int32_t moved = 0, added = 0, removed = 0;
     for (const Logged& l : log) {
       if (l.change == Change::kMoved) ++moved;
       if (l.change == Change::kAdded) ++added;
       if (l.change == Change::kRemoved) ++removed;
+    }
+    ObtuseTally before, after;
+    if (criterion == Criterion::kLessObtuse) {
+      before = TallyOf(false);
+      after = TallyOf(true);
+      if (!after.Improves(before)) return Fail();
+      if (!ManifoldAfter()) return Fail();
+    } else if (criterion == Criterion::kMoreDisks ? added <= removed : added >= removed) {
+      return Fail();
     }
     // A moved centre moved once counts once; a disk put for one taken counts as moved.
     std::vector<int32_t> ids;
@@ -594,7 +595,7 @@ struct SurfaceNonObtuseTuner::State {
       faces[static_cast<size_t>(eval.tris[k])] = std::move(eval.after[k]);
     }
     log.clear();
-    return after.count - before.count;
+    return criterion == Criterion::kLessObtuse ? after.count - before.count : added - removed;
   }
   std::nullopt_t Fail() {
     Rollback();
@@ -655,7 +656,8 @@ struct SurfaceNonObtuseTuner::State {
     return std::nullopt;
   }
 
-  std::optional<int64_t> Eject(int32_t p, PhaseAttempt* attempt) {
+  std::optional<int64_t> Eject(int32_t p, PhaseAttempt* attempt,
+                               Criterion criterion = Criterion::kLessObtuse) {
     const Point3 old = pos[static_cast<size_t>(p)];
     for (const double pull : kAttract) {
       std::vector<std::pair<double, int32_t>> around;
@@ -673,13 +675,14 @@ struct SurfaceNonObtuseTuner::State {
         }
       }
       Evaluate();
-      const auto kept = Decide(attempt);
+      const auto kept = Decide(attempt, criterion);
       if (kept.has_value()) return kept;
     }
     return std::nullopt;
   }
 
-  std::optional<int64_t> Inject(const Face& face, PhaseAttempt* attempt) {
+  std::optional<int64_t> Inject(const Face& face, PhaseAttempt* attempt,
+                                Criterion criterion = Criterion::kLessObtuse) {
     std::vector<int32_t> holders;
     centres.ForEachNear(face.x, r, [&](int32_t j) {
       if (SquaredDistance(face.x, pos[static_cast<size_t>(j)]) < r * r) holders.push_back(j);
@@ -690,7 +693,7 @@ struct SurfaceNonObtuseTuner::State {
     if (!Placeable(face.x, -1)) return Fail();
     Add(face.x, face.triangle);
     if (!Fill(kMaxNewDisks)) return Fail();
-    return Decide(attempt);
+    return Decide(attempt, criterion);
   }
 
   std::optional<int64_t> Resample(const Face& face, double reach_radii, PhaseAttempt* attempt) {
@@ -725,6 +728,77 @@ struct SurfaceNonObtuseTuner::State {
     if (!Fill(kMaxNewDisks)) return Fail();
     return Decide(attempt);
   }
+
+  // Takes `packing`'s centres and builds the live mesh.
+  absl::Status Build(const SurfacePacking& packing, const RunControl& control) {
+    pos = packing.centres;
+    tri = packing.triangles;
+    alive.assign(pos.size(), 1);
+    alive_count = static_cast<int64_t>(pos.size());
+    for (size_t i = 0; i < pos.size(); ++i) centres.Insert(static_cast<int32_t>(i), pos[i]);
+    double gap2;
+    Point3 far;
+    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+      if (control.ShouldStopAt(t)) return control.StopStatus();
+      ComputeTriangle(static_cast<int32_t>(t), &faces[static_cast<size_t>(t)], &gap2, &far);
+    }
+    neighbour_cache.clear();
+    return absl::OkStatus();
+  }
+
+  // The live centres in a dense order.
+  SurfacePacking Packed() const {
+    SurfacePacking out;
+    out.radius = r;
+    out.centres.reserve(static_cast<size_t>(alive_count));
+    out.triangles.reserve(static_cast<size_t>(alive_count));
+    for (size_t i = 0; i < pos.size(); ++i) {
+      if (!alive[i]) continue;
+      out.centres.push_back(pos[i]);
+      out.triangles.push_back(tri[i]);
+    }
+    return out;
+  }
+
+  // N pi (r / 2)^2 / area(S).
+  double Density() const {
+    return static_cast<double>(alive_count) * (std::numbers::pi / 4) * r * r / mesh.area();
+  }
+};
+
+// Both tuners' checks of a packing given to Create.
+absl::Status CheckSurfacePacking(const SurfaceMesh& mesh, const SurfacePacking& packing) {
+  if (packing.centres.size() != packing.triangles.size()) {
+    return absl::InvalidArgumentError("the packing's centres and triangles differ in number");
+  }
+  for (size_t i = 0; i < packing.triangles.size(); ++i) {
+    if (packing.triangles[i] < 0 || packing.triangles[i] >= mesh.triangle_count()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("centre ", i, ": triangle ", packing.triangles[i], " is out of range"));
+    }
+  }
+  if (packing.centres.size() < 4) {
+    return absl::FailedPreconditionError("the packing has too few disks to tune");
+  }
+  if (packing.centres.size() >= static_cast<size_t>(std::numeric_limits<int32_t>::max() / 2)) {
+    return absl::FailedPreconditionError("the packing has too many disks to tune");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+struct SurfaceNonObtuseTuner::State : SurfaceLive {
+  State(SurfaceMesh m, double radius, const NonObtuseOptions& o)
+      : SurfaceLive(std::move(m), radius, o.seed), options(o) {}
+  NonObtuseOptions options;
+  MeshQuality initial_quality;
+  std::vector<Target> targets;
+  size_t next = 0;
+  int64_t pass_repairs = 0;
+  int idle_passes = 0;
+  bool started = false;
+  RunControl::Clock::time_point start;
 };
 
 SurfaceNonObtuseTuner::SurfaceNonObtuseTuner(std::unique_ptr<State> state)
@@ -744,43 +818,16 @@ absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const Surfac
   if (options.max_idle_passes < 1) {
     return absl::InvalidArgumentError("max_idle_passes must be >= 1");
   }
-  if (packing.centres.size() != packing.triangles.size()) {
-    return absl::InvalidArgumentError("the packing's centres and triangles differ in number");
-  }
-  for (size_t i = 0; i < packing.triangles.size(); ++i) {
-    if (packing.triangles[i] < 0 || packing.triangles[i] >= mesh.triangle_count()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("centre ", i, ": triangle ", packing.triangles[i], " is out of range"));
-    }
-  }
-  if (packing.centres.size() < 4) {
-    return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
-  }
-  if (packing.centres.size() >= static_cast<size_t>(std::numeric_limits<int32_t>::max() / 2)) {
-    return absl::FailedPreconditionError("the packing has too many disks to tune");
-  }
+  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing));
   try {
     ASSIGN_OR_RETURN(SurfaceTriangleMesh initial, RestrictedDelaunayMesh(mesh, packing, control));
     auto state = std::make_unique<State>(mesh, packing.radius, options);
     State& s = *state;
-    s.pos = packing.centres;
-    s.tri = packing.triangles;
-    s.alive.assign(s.pos.size(), 1);
-    s.alive_count = static_cast<int64_t>(s.pos.size());
-    for (size_t i = 0; i < s.pos.size(); ++i) s.centres.Insert(static_cast<int32_t>(i), s.pos[i]);
-    double gap2;
-    Point3 far;
-    for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
-      if (control.ShouldStopAt(t)) return control.StopStatus();
-      s.ComputeTriangle(static_cast<int32_t>(t), &s.faces[static_cast<size_t>(t)], &gap2, &far);
-    }
-    s.neighbour_cache.clear();
+    RETURN_IF_ERROR(s.Build(packing, control));
     s.initial_quality = SurfaceMeshQuality(initial, packing.radius);
     SurfaceNonObtuseTuner tuner(std::move(state));
     tuner.progress_.disk_count = tuner.state_->alive_count;
-    tuner.progress_.density = static_cast<double>(tuner.state_->alive_count) *
-                              (std::numbers::pi / 4) * packing.radius * packing.radius /
-                              mesh.area();
+    tuner.progress_.density = tuner.state_->Density();
     tuner.progress_.obtuse_count = tuner.state_->initial_quality.obtuse_count;
     tuner.progress_.max_angle_deg = tuner.state_->initial_quality.max_angle_deg;
     return tuner;
@@ -789,19 +836,7 @@ absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const Surfac
   }
 }
 
-SurfacePacking SurfaceNonObtuseTuner::packing() const {
-  const State& s = *state_;
-  SurfacePacking out;
-  out.radius = s.r;
-  out.centres.reserve(static_cast<size_t>(s.alive_count));
-  out.triangles.reserve(static_cast<size_t>(s.alive_count));
-  for (size_t i = 0; i < s.pos.size(); ++i) {
-    if (!s.alive[i]) continue;
-    out.centres.push_back(s.pos[i]);
-    out.triangles.push_back(s.tri[i]);
-  }
-  return out;
-}
+SurfacePacking SurfaceNonObtuseTuner::packing() const { return state_->Packed(); }
 
 bool SurfaceNonObtuseTuner::StartPass() {
   State& s = *state_;
@@ -843,8 +878,7 @@ absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::Finish(NonObtuseSt
   State& s = *state_;
   SurfaceNonObtuseResult result;
   progress_.disk_count = s.alive_count;
-  progress_.density =
-      static_cast<double>(s.alive_count) * (std::numbers::pi / 4) * s.r * s.r / s.mesh.area();
+  progress_.density = s.Density();
   progress_.elapsed_seconds =
       std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
   result.initial_quality = s.initial_quality;
@@ -915,8 +949,7 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
       }
       if (k > 0 && t >= slice_end) {
         progress_.disk_count = s.alive_count;
-        progress_.density =
-            static_cast<double>(s.alive_count) * (std::numbers::pi / 4) * s.r * s.r / s.mesh.area();
+        progress_.density = s.Density();
         progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
         return std::nullopt;
       }
@@ -1007,6 +1040,177 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
 absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::RunToStop(const RunControl& control) {
   for (;;) {
     ASSIGN_OR_RETURN(std::optional<SurfaceNonObtuseResult> result,
+                     Run(control, RunControl::Clock::time_point::max()));
+    if (result.has_value()) return *std::move(result);
+  }
+}
+
+// --- Density tuning ---
+
+struct SurfaceDensityTuner::State : SurfaceLive {
+  State(SurfaceMesh m, double radius, const TuningOptions& o)
+      : SurfaceLive(std::move(m), radius, o.seed), options(o) {}
+  TuningOptions options;
+  bool up = true;            // towards a higher density
+  double unit = 0;           // one disk's worth of density
+  int64_t window_start = 0;  // attempts at the window's start
+  int64_t window_applied = 0;
+  bool started = false;
+  RunControl::Clock::time_point start;
+
+  // A void corner: of a few faces drawn, the triple point farthest from its centres.
+  std::optional<Face> LargestVoidDrawn() {
+    std::optional<Face> best;
+    double best_d2 = -1;
+    for (int k = 0; k < 32 && !(best.has_value() && k >= 8); ++k) {
+      const std::vector<Face>& list = faces[UniformIndex(rng, faces.size())];
+      if (list.empty()) continue;
+      const Face& f = list[UniformIndex(rng, list.size())];
+      const double d2 = SquaredDistance(f.x, pos[static_cast<size_t>(f.key[0])]);
+      if (d2 > best_d2) best_d2 = d2, best = f;
+    }
+    return best;
+  }
+
+  // A disk in a dense spot: of a few drawn, the one with the most neighbours within 1.5 r.
+  int32_t DenseDiskDrawn() {
+    int32_t best = -1;
+    int best_count = -1;
+    for (int k = 0; k < 64 && !(best >= 0 && k >= 6); ++k) {
+      const auto i = static_cast<int32_t>(UniformIndex(rng, pos.size()));
+      if (!alive[static_cast<size_t>(i)]) continue;
+      int count = 0;
+      const Point3 c = pos[static_cast<size_t>(i)];
+      centres.ForEachNear(c, 1.5 * r, [&](int32_t j) {
+        if (j != i && SquaredDistance(c, pos[static_cast<size_t>(j)]) < 2.25 * r * r) ++count;
+      });
+      if (count > best_count) best_count = count, best = i;
+    }
+    return best;
+  }
+};
+
+SurfaceDensityTuner::SurfaceDensityTuner(std::unique_ptr<State> state) : state_(std::move(state)) {}
+SurfaceDensityTuner::SurfaceDensityTuner(SurfaceDensityTuner&&) noexcept = default;
+SurfaceDensityTuner& SurfaceDensityTuner::operator=(SurfaceDensityTuner&&) noexcept = default;
+SurfaceDensityTuner::~SurfaceDensityTuner() = default;
+
+absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceMesh& mesh,
+                                                                const SurfacePacking& packing,
+                                                                const TuningOptions& options,
+                                                                const RunControl& control) {
+  if (!(options.target_density >= kSparsestDensity && options.target_density <= kDensestDensity)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("target_density must be in [%.17g, %.17g], got %.17g", kSparsestDensity,
+                        kDensestDensity, options.target_density));
+  }
+  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
+    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
+  }
+  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing));
+  try {
+    auto state = std::make_unique<State>(mesh, packing.radius, options);
+    State& s = *state;
+    RETURN_IF_ERROR(s.Build(packing, control));
+    s.unit = (std::numbers::pi / 4) * s.r * s.r / mesh.area();
+    s.up = s.Density() < options.target_density;
+    const TuningPhase phase =
+        s.up ? TuningPhase::kInjectVoidDiameter : TuningPhase::kEjectNeighborAttractor;
+    if (options.phase.has_value() && *options.phase != phase) {
+      const bool injection = *options.phase == TuningPhase::kInjectVoidDiameter ||
+                             *options.phase == TuningPhase::kInjectNeighborRepeller ||
+                             *options.phase == TuningPhase::kInjectCrystalGrowth;
+      if (injection != s.up) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "the phase %s the density, but the target %.6g is %s the packing's %.6g",
+            injection ? "raises" : "lowers", options.target_density, s.up ? "above" : "below",
+            s.Density()));
+      }
+      return absl::UnimplementedError(
+          "on surfaces only inject_void_diameter and eject_neighbor_attractor are served yet");
+    }
+    SurfaceDensityTuner tuner(std::move(state));
+    tuner.progress_.phase = phase;
+    tuner.progress_.disk_count = tuner.state_->alive_count;
+    tuner.progress_.density = tuner.state_->Density();
+    return tuner;
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while building the surface to tune");
+  }
+}
+
+SurfacePacking SurfaceDensityTuner::packing() const { return state_->Packed(); }
+
+TuningResult SurfaceDensityTuner::Finish(TuningStop stop) {
+  State& s = *state_;
+  progress_.disk_count = s.alive_count;
+  progress_.density = s.Density();
+  progress_.elapsed_seconds =
+      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  return TuningResult{stop, progress_};
+}
+
+absl::StatusOr<std::optional<TuningResult>> SurfaceDensityTuner::Run(
+    const RunControl& control, RunControl::Clock::time_point slice_end) {
+  State& s = *state_;
+  const auto now = RunControl::Clock::now;
+  try {
+    if (!s.started) {
+      s.started = true;
+      s.start = now();
+    }
+    const TuningOptions& o = s.options;
+    for (int64_t k = 0;; ++k) {
+      const double density = s.Density();
+      if (s.up ? density >= o.target_density - s.unit : density <= o.target_density + s.unit) {
+        return Finish(TuningStop::kTargetReached);
+      }
+      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
+        return Finish(TuningStop::kBudgetExhausted);
+      }
+      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
+        return Finish(TuningStop::kBudgetExhausted);
+      }
+      if (control.ShouldStop()) {
+        return Finish(control.StopStatus().code() == absl::StatusCode::kCancelled
+                          ? TuningStop::kCancelled
+                          : TuningStop::kDeadlineExceeded);
+      }
+      const auto t = now();
+      if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
+        return Finish(TuningStop::kBudgetExhausted);
+      }
+      if (k > 0 && t >= slice_end) {
+        progress_.disk_count = s.alive_count;
+        progress_.density = density;
+        progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
+        return std::nullopt;
+      }
+      // A window that kept nothing: saturated.
+      const int64_t window = std::max<int64_t>(500, s.alive_count / 10);
+      if (progress_.attempts - s.window_start >= window) {
+        if (progress_.applied == s.window_applied) return Finish(TuningStop::kSaturated);
+        s.window_start = progress_.attempts;
+        s.window_applied = progress_.applied;
+      }
+      PhaseAttempt attempt;
+      if (s.up) {
+        const std::optional<Face> face = s.LargestVoidDrawn();
+        if (face.has_value()) s.Inject(*face, &attempt, SurfaceLive::Criterion::kMoreDisks);
+      } else {
+        const int32_t p = s.DenseDiskDrawn();
+        if (p >= 0) s.Eject(p, &attempt, SurfaceLive::Criterion::kFewerDisks);
+      }
+      progress_ += attempt;
+    }
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while tuning the surface");
+  }
+}
+
+absl::StatusOr<TuningResult> SurfaceDensityTuner::RunToStop(const RunControl& control) {
+  for (;;) {
+    ASSIGN_OR_RETURN(std::optional<TuningResult> result,
                      Run(control, RunControl::Clock::time_point::max()));
     if (result.has_value()) return *std::move(result);
   }

@@ -1,0 +1,62 @@
+// Density tuning on a surface domain (issue 13 item 4; paper sections 2 and 3 carried to S, "a
+// local void is restricted to the input triangulation"): towards a higher density, void-diameter
+// injection (a disk at the corner of the largest of a few voids drawn: the restricted Voronoi
+// vertex farthest from its centres; the disks holding it are removed and what they leave
+// uncovered is filled at its farthest points; kept when the disks grew in number); towards a
+// lower one, neighbour-attractor ejection (a disk from a dense spot removed and its neighbours
+// drawn towards it; kept when its void stays covered). Every kept operation leaves the packing
+// conflict-free and maximal, checked on the restricted Voronoi cells of the input triangles near
+// it as the surface non-obtuse tuner does (it shares that machinery: surface_tuning.cc).
+#ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
+#define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
+
+#include <memory>
+#include <optional>
+
+#include "absl/status/statusor.h"
+#include "server/engine/base/run_control.h"
+#include "server/engine/domain/surface_mesh.h"
+#include "server/engine/packing/surface_packing.h"
+#include "server/engine/tuning/density_tuner.h"
+
+namespace disktune {
+
+class SurfaceDensityTuner {
+ public:
+  // `options` as for DensityTuner: target_density in [kSparsestDensity, kDensestDensity] and
+  // budgets >= 0 (INVALID_ARGUMENT otherwise); phase unset (the direction's phase), or
+  // kInjectVoidDiameter / kEjectNeighborAttractor in the target's direction (INVALID_ARGUMENT the
+  // wrong way; UNIMPLEMENTED for the other phases, not carried to surfaces yet). The stall
+  // settings and threads are not used: a window of max(500, N / 10) attempts that keeps nothing
+  // ends the tuning as saturated. The packing must be maximal and conflict-free on `mesh`.
+  static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceMesh& mesh,
+                                                    const SurfacePacking& packing,
+                                                    const TuningOptions& options,
+                                                    const RunControl& control = {});
+
+  SurfaceDensityTuner(SurfaceDensityTuner&&) noexcept;
+  SurfaceDensityTuner& operator=(SurfaceDensityTuner&&) noexcept;
+  ~SurfaceDensityTuner();
+
+  // Runs until a stop or `slice_end`: a result when it stopped (the target within one disk's
+  // worth of density, pi r^2 / 4 / area, or saturated, a budget, cancelled, the deadline),
+  // nullopt when only the slice ended. packing() is the packing so far either way.
+  absl::StatusOr<std::optional<TuningResult>> Run(const RunControl& control,
+                                                  RunControl::Clock::time_point slice_end);
+  absl::StatusOr<TuningResult> RunToStop(const RunControl& control);
+
+  SurfacePacking packing() const;
+  const TuningProgress& progress() const { return progress_; }
+
+ private:
+  struct State;
+  explicit SurfaceDensityTuner(std::unique_ptr<State> state);
+  TuningResult Finish(TuningStop stop);
+
+  std::unique_ptr<State> state_;
+  TuningProgress progress_;
+};
+
+}  // namespace disktune
+
+#endif  // DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
