@@ -29,6 +29,7 @@
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/surface_density_tuner.h"
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/boundary_sampling.h"
@@ -126,8 +127,7 @@ absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
   return absl::FailedPreconditionError(
       absl::StrCat(name, " is a surface session; ", call,
                    " is not served on surface sessions yet (CreateSession, GetSession, GetStats, "
-                   "StreamPoints, GetMesh, DeleteSession and Tune with TUNE_OBJECTIVE_NON_OBTUSE "
-                   "are)"));
+                   "StreamPoints, GetMesh, DeleteSession and Tune are)"));
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -745,13 +745,8 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
   if (entry->is_surface()) {
-    if (!non_obtuse) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          request.name(),
-          " is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE there, not the density "
-          "objective yet"));
-    }
-    return DoTuneSurface(context, tenant, request, *mesh_options, entry, id, writer);
+    return DoTuneSurface(context, tenant, request, mesh_options, density_options, entry, id,
+                         writer);
   }
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
@@ -910,14 +905,15 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
 
 absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, const Tenant& tenant,
                                                const v1::TuneRequest& request,
-                                               NonObtuseOptions options,
+                                               const std::optional<NonObtuseOptions>& mesh_options,
+                                               const std::optional<TuningOptions>& density_options,
                                                const std::shared_ptr<SessionEntry>& entry,
                                                const std::string& id,
                                                grpc::ServerWriter<v1::TuneProgress>* writer) {
   if (request.target_fibre_volume_fraction() != 0) {
     return absl::InvalidArgumentError(
-        "target_fibre_volume_fraction is a target of the density objective; leave it 0 with "
-        "TUNE_OBJECTIVE_NON_OBTUSE");
+        "target_fibre_volume_fraction needs a fibre session; surface sessions take "
+        "target_density or TUNE_OBJECTIVE_NON_OBTUSE");
   }
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
@@ -937,55 +933,90 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
   // The claim: this call alone writes the surface session, so it reads it without the lock.
   const std::shared_ptr<const SurfaceSession> surface = entry->surface();
   const int64_t revision = entry->revision();
-  // The tuner's copy, its live mesh (about as much as a GetMesh) and a revision in flight.
   const auto disks = static_cast<double>(surface->packing.centres.size());
+  double grown = 0;  // disks a density target adds, about
+  if (density_options.has_value()) {
+    const double density = surface->stats.stats.density;
+    const double target = density_options->target_density;
+    grown = density > 0 && target > density ? disks * (target / density - 1) : 0.0;
+    const auto held = static_cast<double>(store_.TenantDisks(tenant.name));
+    if (tenant.quota.max_disks > 0 &&
+        !(held + grown <= static_cast<double>(tenant.quota.max_disks))) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "tuning %s to density %.4g would add about %.0f disks to the %.0f tenant %s holds, over "
+          "its quota of max_disks %d; aim lower or delete sessions",
+          request.name(), target, grown, held, tenant.name, tenant.quota.max_disks));
+    }
+  }
+  // The tuner's copy, its live mesh (about as much as a GetMesh) and a revision in flight.
   ASSIGN_OR_RETURN(
       MemoryBudget::Reservation memory,
-      budget_.Reserve(
-          1400.0 * disks + 160.0 * static_cast<double>(surface->mesh.triangle_count()) + (4 << 20),
-          absl::StrCat("a Tune of ", request.name()), &tenant));
-  options.seed =
+      budget_.Reserve(1400.0 * (disks + grown) +
+                          160.0 * static_cast<double>(surface->mesh.triangle_count()) + (4 << 20),
+                      absl::StrCat("a Tune of ", request.name()), &tenant));
+  const uint64_t seed =
       SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
-  std::optional<SurfaceNonObtuseTuner> tuner;
-  {
+  const auto refused = [&](const absl::Status& status) {
+    return absl::IsFailedPrecondition(status)
+               ? absl::FailedPreconditionError(absl::StrCat(request.name(), ": ", status.message()))
+               : call.Explain(status);
+  };
+  std::optional<SurfaceNonObtuseTuneWork> mesh;
+  std::optional<SurfaceDensityTuneWork> density;
+  if (mesh_options.has_value()) {
+    NonObtuseOptions options = *mesh_options;
+    options.seed = seed;
     absl::StatusOr<SurfaceNonObtuseTuner> created =
         SurfaceNonObtuseTuner::Create(surface->mesh, surface->packing, options, call.control());
-    if (!created.ok()) {
-      return absl::IsFailedPrecondition(created.status())
-                 ? absl::FailedPreconditionError(
-                       absl::StrCat(request.name(), ": ", created.status().message()))
-                 : call.Explain(created.status());
-    }
-    tuner.emplace(*std::move(created));
+    if (!created.ok()) return refused(created.status());
+    mesh.emplace(*std::move(created));
+  } else {
+    TuningOptions options = *density_options;
+    options.seed = seed;
+    absl::StatusOr<SurfaceDensityTuner> created =
+        SurfaceDensityTuner::Create(surface->mesh, surface->packing, options, call.control());
+    if (!created.ok()) return refused(created.status());
+    density.emplace(*std::move(created));
   }
   // Surface sessions are held in memory only: the count is not stored.
   entry->count_tune_started();
-  std::optional<SurfaceNonObtuseResult> result;
+  SurfaceTuneWork& work = mesh.has_value() ? static_cast<SurfaceTuneWork&>(*mesh) : *density;
   int64_t counted_changes = 0;
   const auto count_changes = [&] {
-    const int64_t applied = tuner->progress().applied;
+    const int64_t applied = work.applied();
     tune_changes_.fetch_add(applied - counted_changes, std::memory_order_relaxed);
     counted_changes = applied;
   };
-  absl::StatusOr<DrivenTune> driven = DriveSurfaceTune(
-      *entry, *tuner, revision, call, *context,
-      [&](int64_t at) {
+  absl::StatusOr<DrivenTune> driven =
+      DriveSurfaceTune(*entry, work, revision, call, *context, [&](int64_t at) {
         count_changes();
         v1::TuneProgress message;
-        NonObtuseProgressToProto(tuner->progress(), at, &message);
+        if (mesh.has_value()) {
+          NonObtuseProgressToProto(mesh->progress(), at, &message);
+        } else {
+          TuneProgressToProto(density->progress(), at, &message);
+        }
         return writer->Write(message);
-      },
-      &result);
+      });
   count_changes();
-  tuner.reset();  // its live mesh is freed before the final message
+  v1::TuneProgress last;
+  if (driven.ok()) {
+    if (mesh.has_value()) {
+      SurfaceNonObtuseResultToProto(mesh->result(), driven->revision, &last);
+    } else {
+      TuneProgressToProto(density->result().progress, driven->revision, &last);
+      last.set_stop_reason(StopReasonToProto(density->result().stop));
+    }
+  }
+  // The tuner's live mesh is freed before the final message.
+  mesh.reset();
+  density.reset();
   ReleaseFreedMemory();
   {
     const std::unique_lock<SessionMutex> lock(entry->mutex());
     entry->UpdateMemory();
   }
   if (!driven.ok()) return driven.status();
-  v1::TuneProgress last;
-  SurfaceNonObtuseResultToProto(*result, driven->revision, &last);
   last.set_done(true);
   const auto [now, now_revision] = entry->SurfaceSnapshot();
   SurfaceStatsToProto(now->stats, now_revision, now->verify_seconds, last.mutable_stats());

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <semaphore>
 #include <string>
@@ -19,6 +20,7 @@
 #include "grpcpp/server.h"
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
+#include "server/engine/tuning/density_tuner.h"
 #include "server/service/authenticator.h"
 #include "server/service/durable_store.h"
 #include "server/service/memory_budget.h"
@@ -123,9 +125,12 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
   absl::Status DoTune(grpc::ServerContext* context, const Tenant& tenant,
                       const v1::TuneRequest& request, grpc::ServerWriter<v1::TuneProgress>* writer);
-  // Tune on a surface session (non-obtuse objective only), after DoTune's checks and turn.
+  // Tune on a surface session, after DoTune's checks and turn: non-obtuse (`mesh_options`) or
+  // density (`density_options`) tuning.
   absl::Status DoTuneSurface(grpc::ServerContext* context, const Tenant& tenant,
-                             const v1::TuneRequest& request, NonObtuseOptions options,
+                             const v1::TuneRequest& request,
+                             const std::optional<NonObtuseOptions>& mesh_options,
+                             const std::optional<TuningOptions>& density_options,
                              const std::shared_ptr<SessionEntry>& entry, const std::string& id,
                              grpc::ServerWriter<v1::TuneProgress>* writer);
   absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,

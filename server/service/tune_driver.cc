@@ -122,29 +122,29 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
                    !client_gone && work.DeadlineExceeded(), revision, start, call, context);
 }
 
-absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtuseTuner& tuner,
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork& work,
                                             int64_t revision, const CallControl& call,
                                             const grpc::ServerContext& context,
-                                            absl::FunctionRef<bool(int64_t revision)> report,
-                                            std::optional<SurfaceNonObtuseResult>* result) {
+                                            absl::FunctionRef<bool(int64_t revision)> report) {
   const auto start = SteadyClock::now();
   const SurfaceMesh mesh = entry.surface()->mesh;  // the claim: no other writer
   bool client_gone = false;
+  bool done = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
-  int64_t applied = tuner.progress().applied;
-  for (;;) {
-    absl::StatusOr<std::optional<SurfaceNonObtuseResult>> ran =
-        tuner.Run(call.control(), SteadyClock::now() + kSurfaceTuneSlice);
+  int64_t applied = work.applied();
+  while (!done) {
+    absl::StatusOr<bool> ran = work.Run(call.control(), SteadyClock::now() + kSurfaceTuneSlice);
     if (!ran.ok()) {
       return absl::Status(ran.status().code(),
                           absl::StrFormat("%s; the session was left valid at revision %d",
                                           ran.status().message(), revision));
     }
-    if (tuner.progress().applied != applied) {
-      applied = tuner.progress().applied;
+    done = *ran;
+    if (work.applied() != applied) {
+      applied = work.applied();
       // Verified whatever the call's state: the slice is short and its packing must be served
       // whole or not at all.
-      SurfacePacking packing = tuner.packing();
+      SurfacePacking packing = work.packing();
       const auto verify_start = SteadyClock::now();
       absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(mesh, packing);
       if (!stats.ok()) return stats.status();
@@ -162,10 +162,7 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtus
       const std::unique_lock<SessionMutex> lock(entry.mutex());
       entry.ReplaceSurface(std::move(next), ++revision);
     }
-    if (ran->has_value()) {
-      *result = std::move(**ran);
-      break;
-    }
+    if (done) break;
     const auto now = SteadyClock::now();
     if (now - last_sent >= kTuneProgressInterval) {
       last_sent = now;
@@ -175,9 +172,8 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtus
       }
     }
   }
-  const bool cancelled = result->has_value() && (*result)->stop == NonObtuseStop::kCancelled;
-  const bool deadline = result->has_value() && (*result)->stop == NonObtuseStop::kDeadlineExceeded;
-  return EndOfTune(client_gone, cancelled, deadline, revision, start, call, context);
+  return EndOfTune(client_gone, !client_gone && work.Cancelled(),
+                   !client_gone && work.DeadlineExceeded(), revision, start, call, context);
 }
 
 }  // namespace disktune

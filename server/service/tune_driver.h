@@ -17,6 +17,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
+#include "server/engine/nonobtuse/surface_density_tuner.h"
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/tuning/density_tuner.h"
 #include "server/service/call_control.h"
@@ -116,18 +117,76 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
                                      const CallControl& call, const grpc::ServerContext& context,
                                      absl::FunctionRef<bool(int64_t revision)> report);
 
-// The same protocol for a surface session (held in memory only, no change log): `tuner` (made
-// from the entry's surface session at `revision`) works on its own copy of the packing without
-// the lock, a slice of kSurfaceTuneSlice at a time; after each slice that changed the packing,
-// the new packing is verified in full (outside the lock) and set as the next revision under the
-// exclusive lock, so that readers and progress messages only ever see verified revisions. A
-// revision that fails verification is never set: INTERNAL, the session left at the last one.
-// Stops as DriveTune; *result gets the tuner's result when it stopped by itself.
-absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceNonObtuseTuner& tuner,
+// What a Tune on a surface session runs: a surface tuner, one slice at a time, on its own copy of
+// the packing.
+class SurfaceTuneWork {
+ public:
+  virtual ~SurfaceTuneWork() = default;
+  // Until `slice_end` or a stop: true once the work stopped.
+  virtual absl::StatusOr<bool> Run(const RunControl& control,
+                                   RunControl::Clock::time_point slice_end) = 0;
+  virtual SurfacePacking packing() const = 0;
+  virtual int64_t applied() const = 0;
+  virtual bool Cancelled() const = 0;
+  virtual bool DeadlineExceeded() const = 0;
+};
+
+class SurfaceNonObtuseTuneWork final : public SurfaceTuneWork {
+ public:
+  explicit SurfaceNonObtuseTuneWork(SurfaceNonObtuseTuner tuner) : tuner_(std::move(tuner)) {}
+  absl::StatusOr<bool> Run(const RunControl& control,
+                           RunControl::Clock::time_point slice_end) override {
+    absl::StatusOr<std::optional<SurfaceNonObtuseResult>> result = tuner_.Run(control, slice_end);
+    if (!result.ok()) return result.status();
+    if (result->has_value()) result_ = std::move(*result);
+    return result_.has_value();
+  }
+  SurfacePacking packing() const override { return tuner_.packing(); }
+  int64_t applied() const override { return tuner_.progress().applied; }
+  bool Cancelled() const override { return result_->stop == NonObtuseStop::kCancelled; }
+  bool DeadlineExceeded() const override {
+    return result_->stop == NonObtuseStop::kDeadlineExceeded;
+  }
+  const NonObtuseProgress& progress() const { return tuner_.progress(); }
+  const SurfaceNonObtuseResult& result() const { return *result_; }
+
+ private:
+  SurfaceNonObtuseTuner tuner_;
+  std::optional<SurfaceNonObtuseResult> result_;
+};
+
+class SurfaceDensityTuneWork final : public SurfaceTuneWork {
+ public:
+  explicit SurfaceDensityTuneWork(SurfaceDensityTuner tuner) : tuner_(std::move(tuner)) {}
+  absl::StatusOr<bool> Run(const RunControl& control,
+                           RunControl::Clock::time_point slice_end) override {
+    absl::StatusOr<std::optional<TuningResult>> result = tuner_.Run(control, slice_end);
+    if (!result.ok()) return result.status();
+    if (result->has_value()) result_ = std::move(*result);
+    return result_.has_value();
+  }
+  SurfacePacking packing() const override { return tuner_.packing(); }
+  int64_t applied() const override { return tuner_.progress().applied; }
+  bool Cancelled() const override { return result_->stop == TuningStop::kCancelled; }
+  bool DeadlineExceeded() const override { return result_->stop == TuningStop::kDeadlineExceeded; }
+  const TuningProgress& progress() const { return tuner_.progress(); }
+  const TuningResult& result() const { return *result_; }
+
+ private:
+  SurfaceDensityTuner tuner_;
+  std::optional<TuningResult> result_;
+};
+
+// The same protocol for a surface session (held in memory only, no change log): `work` (made
+// from the entry's surface session at `revision`) runs without the lock, a slice of
+// kSurfaceTuneSlice at a time; after each slice that changed the packing, the new packing is
+// verified in full (outside the lock) and set as the next revision under the exclusive lock, so
+// that readers and progress messages only ever see verified revisions. A revision that fails
+// verification is never set: INTERNAL, the session left at the last one. Stops as DriveTune.
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork& work,
                                             int64_t revision, const CallControl& call,
                                             const grpc::ServerContext& context,
-                                            absl::FunctionRef<bool(int64_t revision)> report,
-                                            std::optional<SurfaceNonObtuseResult>* result);
+                                            absl::FunctionRef<bool(int64_t revision)> report);
 
 }  // namespace disktune
 

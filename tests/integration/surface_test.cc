@@ -79,11 +79,11 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
       EXPECT_THAT(mesh.err, HasSubstr("the sampling is too coarse for this surface"));
     }
 
-    // The density objective is not served on surfaces yet: a clear refusal, the session intact.
-    const RunResult tune = Run({"tune", id, "--target", "0.6"});
+    // A phase not carried to surfaces yet: a clear refusal, the session intact.
+    const RunResult tune = Run({"tune", id, "--target", "0.6", "--phase", "inject_crystal_growth"});
     EXPECT_EQ(tune.exit_code, 1);
-    EXPECT_THAT(tune.err, HasSubstr("FAILED_PRECONDITION"));
-    EXPECT_THAT(tune.err, HasSubstr("is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE"));
+    EXPECT_THAT(tune.err, HasSubstr("UNIMPLEMENTED"));
+    EXPECT_THAT(tune.err, HasSubstr("on surfaces only inject_void_diameter"));
     const RunResult again = Run({"--json", "stats", id});
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
@@ -117,8 +117,9 @@ TEST_F(DisktuneTest, BadSurfaceFilesAreRefusedWithThePlace) {
   EXPECT_EQ(Run({"delete", "square"}).exit_code, 0);
 }
 
-// Non-obtuse tuning on a surface (issue 13 item 4) through the CLI: the elephant's mesh ends with
-// fewer obtuse triangles (none at this radius), every revision verified, and GetMesh agrees.
+// Tuning on a surface (issue 13 item 4) through the CLI: the elephant's mesh ends with fewer
+// obtuse triangles (none at this radius), every revision verified, and GetMesh agrees; then a
+// density target.
 TEST_F(DisktuneTest, SurfaceNonObtuseTuneEndsVerifiedWithFewerObtuseTriangles) {
   const fs::path model = Model("elephant.off");
   ASSERT_TRUE(fs::exists(model)) << model << " is missing: install libcgal-demo "
@@ -156,6 +157,13 @@ TEST_F(DisktuneTest, SurfaceNonObtuseTuneEndsVerifiedWithFewerObtuseTriangles) {
   } else {
     EXPECT_THAT(tune.out, HasSubstr("why:"));
   }
+  // The density objective on the same surface: void-diameter injection to 0.58.
+  const RunResult denser = Run({"tune", "elephant-tune", "--target", "0.58"});
+  ASSERT_EQ(denser.exit_code, 0) << denser.err;
+  const RunResult denser_stats = Run({"--json", "stats", "elephant-tune"});
+  ASSERT_EQ(denser_stats.exit_code, 0) << denser_stats.err;
+  EXPECT_THAT(denser_stats.out, HasSubstr("\"maximal\": true"));
+  EXPECT_NEAR(JsonNumber(denser_stats.out, "density"), 0.58, 0.005);
   EXPECT_EQ(Run({"delete", "elephant-tune"}).exit_code, 0);
 }
 

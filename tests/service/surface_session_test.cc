@@ -112,15 +112,36 @@ TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
   EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST(SurfaceSessionTest, DensityTuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
+TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPrecondition) {
   TestServer server;
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
+  for (const double target : {0.6, 0.5}) {
+    SCOPED_TRACE(target);
+    std::vector<v1::TuneProgress> progress;
+    ASSERT_TRUE(server.Tune(TuneRequestFor("sessions/cube", target), &progress).ok());
+    const v1::TuneProgress& last = progress.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_TARGET_REACHED);
+    EXPECT_EQ(last.phase(), target > 0.55 ? v1::TUNE_PHASE_INJECT_VOID_DIAMETER
+                                          : v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR);
+    EXPECT_TRUE(last.stats().conflict_free() && last.stats().maximal());
+    // Within a disk's worth (pi r^2 / 4 over the cube's area 6, 0.0013), or a few for the disks
+    // an injection's fill may add at once.
+    EXPECT_NEAR(last.stats().density(), target, 0.01);
+    v1::PackingStats stats;
+    ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
+    EXPECT_EQ(stats.revision(), last.stats().revision());
+    EXPECT_EQ(stats.disk_count(), last.stats().disk_count());
+  }
+  v1::PackingStats tuned;
+  ASSERT_TRUE(server.Stats("sessions/cube", &tuned).ok());
+  // The phases not carried to surfaces yet.
+  v1::TuneRequest crystal = TuneRequestFor("sessions/cube", 0.7);
+  crystal.set_phase(v1::TUNE_PHASE_INJECT_CRYSTAL_GROWTH);
   std::vector<v1::TuneProgress> progress;
-  EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/cube", 0.6), &progress),
-                grpc::StatusCode::FAILED_PRECONDITION,
-                "sessions/cube is a surface session; Tune serves TUNE_OBJECTIVE_NON_OBTUSE there, "
-                "not the density objective yet");
+  EXPECT_STATUS(server.Tune(crystal, &progress), grpc::StatusCode::UNIMPLEMENTED,
+                "on surfaces only inject_void_diameter and eject_neighbor_attractor are served");
   {
     grpc::ClientContext context;
     v1::AnalyzeRequest request;
@@ -132,7 +153,8 @@ TEST(SurfaceSessionTest, DensityTuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   // The session is intact.
   v1::PackingStats stats;
   ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
-  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+  EXPECT_EQ(stats.disk_count(), tuned.disk_count());
+  EXPECT_EQ(stats.revision(), tuned.revision());
 }
 
 TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
