@@ -6,13 +6,16 @@
 // analysis/point_set_distance.h does in the plane: its symmetric Hausdorff and RMS) as % of the
 // bounding-box diagonal, and the seconds of the MPS and of the tuning. Not a Google Benchmark.
 // A model whose mesh is not a manifold at that count (thin parts) is sampled again with twice the
-// disks, up to 4x.
+// disks, up to 4x. With --density TARGET, each row is followed by density tuning of the same MPS
+// (SurfaceDensityTuner) to TARGET: the density and disks before and after, its stop and seconds.
 //   build/tests/bench/surface_figures [--disks 10000] [--seeds 1] [--model SUBSTRING]
+//                                     [--density TARGET]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -21,6 +24,7 @@
 #include "server/engine/domain/surface_mesh.h"
 #include "server/engine/geometry/point_grid3.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/surface_density_tuner.h"
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
@@ -76,6 +80,7 @@ int Main(int argc, char** argv) {
   double disks = 10000;
   int seeds = 1;
   const char* only = nullptr;
+  double density_target = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--disks") == 0 && i + 1 < argc) {
       disks = std::atof(argv[++i]);
@@ -83,8 +88,12 @@ int Main(int argc, char** argv) {
       seeds = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--model") == 0 && i + 1 < argc) {
       only = argv[++i];
+    } else if (std::strcmp(argv[i], "--density") == 0 && i + 1 < argc) {
+      density_target = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s [--disks N] [--seeds K] [--model SUBSTRING]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--disks N] [--seeds K] [--model SUBSTRING] [--density TARGET]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -151,6 +160,32 @@ int Main(int argc, char** argv) {
             100 * d_h / diagonal, 100 * d_rms / diagonal, mps_seconds, tune_seconds,
             std::string(NonObtuseStopName(result->stop)).c_str(), verified ? "" : " NOT VERIFIED");
         std::fflush(stdout);
+        if (density_target > 0) {
+          TuningOptions density_options;
+          density_options.target_density = density_target;
+          density_options.seed = static_cast<uint64_t>(seed);
+          const auto density_start = std::chrono::steady_clock::now();
+          absl::StatusOr<SurfaceDensityTuner> densifier =
+              SurfaceDensityTuner::Create(*mesh, *initial, density_options);
+          absl::StatusOr<TuningResult> reached =
+              densifier.ok() ? densifier->RunToStop(RunControl())
+                             : absl::StatusOr<TuningResult>(densifier.status());
+          if (!reached.ok()) {
+            std::printf("  density: %s\n", std::string(reached.status().message()).c_str());
+          } else {
+            const SurfacePacking dense = densifier->packing();
+            absl::StatusOr<SurfacePackingStats> dense_stats = VerifySurfacePacking(*mesh, dense);
+            const bool ok =
+                dense_stats.ok() && dense_stats->stats.conflict_free && dense_stats->stats.maximal;
+            std::printf(
+                "  density %.4f -> %.4f (target %.3f): %.0f -> %zu disks, %lld attempts, "
+                "%.2f s, %s%s\n",
+                v0 * (std::numbers::pi / 4) * r * r / mesh->area(), reached->progress.density,
+                density_target, v0, dense.centres.size(),
+                static_cast<long long>(reached->progress.attempts), Seconds(density_start),
+                std::string(TuningStopName(reached->stop)).c_str(), ok ? "" : " NOT VERIFIED");
+          }
+        }
         break;
       }
     }
