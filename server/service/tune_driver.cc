@@ -1,5 +1,7 @@
 #include "server/service/tune_driver.h"
 
+#include <algorithm>
+#include <chrono>
 #include <mutex>
 #include <optional>
 #include <shared_mutex>
@@ -132,8 +134,11 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork
   bool done = false;
   auto last_sent = SteadyClock::now() - kTuneProgressInterval;
   int64_t applied = work.applied();
+  // At least kSurfaceTuneSlice, and four times the last verification: that keeps the verifying
+  // under a fifth of the time.
+  SteadyClock::duration slice = kSurfaceTuneSlice;
   while (!done) {
-    absl::StatusOr<bool> ran = work.Run(call.control(), SteadyClock::now() + kSurfaceTuneSlice);
+    absl::StatusOr<bool> ran = work.Run(call.control(), SteadyClock::now() + slice);
     if (!ran.ok()) {
       return absl::Status(ran.status().code(),
                           absl::StrFormat("%s; the session was left valid at revision %d",
@@ -157,8 +162,11 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork
             stats->stats.conflict_free ? "true" : "false", stats->stats.maximal ? "true" : "false",
             stats->stats.min_distance_ratio, stats->stats.max_gap_ratio, revision));
       }
+      const SteadyClock::duration verifying = SteadyClock::now() - verify_start;
+      slice = std::max<SteadyClock::duration>(kSurfaceTuneSlice, 4 * verifying);
       auto next = std::make_shared<const SurfaceSession>(
-          SurfaceSession{mesh, std::move(packing), *std::move(stats), SecondsSince(verify_start)});
+          SurfaceSession{mesh, std::move(packing), *std::move(stats),
+                         std::chrono::duration<double>(verifying).count()});
       const std::unique_lock<SessionMutex> lock(entry.mutex());
       entry.ReplaceSurface(std::move(next), ++revision);
     }

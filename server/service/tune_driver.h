@@ -30,8 +30,8 @@ namespace disktune {
 inline constexpr std::chrono::milliseconds kTuneSlice{50};
 // Progress messages go out at most this often.
 inline constexpr std::chrono::milliseconds kTuneProgressInterval{100};
-// A surface session's slices (DriveSurfaceTune): each revision is verified in full before it is
-// set, about 15 ms at 10^4 disks, so its slices are longer.
+// A surface session's shortest slice (DriveSurfaceTune): each revision is verified in full before
+// it is set (about 0.15 s at 10^4 disks), so its slices are longer, at least four verifications.
 inline constexpr std::chrono::milliseconds kSurfaceTuneSlice{250};
 
 // What a Tune runs, one sub-slice at a time.
@@ -178,11 +178,12 @@ class SurfaceDensityTuneWork final : public SurfaceTuneWork {
 };
 
 // The same protocol for a surface session (held in memory only, no change log): `work` (made
-// from the entry's surface session at `revision`) runs without the lock, a slice of
-// kSurfaceTuneSlice at a time; after each slice that changed the packing, the new packing is
-// verified in full (outside the lock) and set as the next revision under the exclusive lock, so
-// that readers and progress messages only ever see verified revisions. A revision that fails
-// verification is never set: INTERNAL, the session left at the last one. Stops as DriveTune.
+// from the entry's surface session at `revision`) runs without the lock, a slice of at least
+// kSurfaceTuneSlice (and four times the last verification) at a time; after each slice that changed
+// the packing, the new packing is verified in full (outside the lock) and set as the next revision
+// under the exclusive lock, so that readers and progress messages only ever see verified revisions.
+// A revision that fails verification is never set: INTERNAL, the session left at the last one.
+// Stops as DriveTune.
 absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork& work,
                                             int64_t revision, const CallControl& call,
                                             const grpc::ServerContext& context,
