@@ -122,6 +122,36 @@ TEST(SurfaceNonObtuseTunerTest, ElephantEndsVerifiedWithFewerObtuse) {
   for (const uint64_t seed : {7, 8, 9}) TuneAndCheck("elephant", mesh, 5000, seed);
 }
 
+TEST(SurfaceNonObtuseTunerTest, DeterministicBySeedWhateverTheSlices) {
+  const SurfaceMesh mesh = MakeSurface(TorusMesh(1, 0.4, 48, 24));
+  absl::StatusOr<SurfacePacking> initial =
+      SampleSurfaceMaximalPoissonDisks(mesh, RadiusFor(mesh, 1000), 21);
+  ASSERT_TRUE(initial.ok());
+  NonObtuseOptions options;
+  options.seed = 5;
+  absl::StatusOr<SurfaceNonObtuseTuner> whole =
+      SurfaceNonObtuseTuner::Create(mesh, *initial, options);
+  absl::StatusOr<SurfaceNonObtuseTuner> sliced =
+      SurfaceNonObtuseTuner::Create(mesh, *initial, options);
+  ASSERT_TRUE(whole.ok() && sliced.ok());
+  ASSERT_TRUE(whole->RunToStop(RunControl()).ok());
+  // Slices that end at once: one attempt each.
+  for (int k = 0;; ++k) {
+    ASSERT_LT(k, 100000);
+    absl::StatusOr<std::optional<SurfaceNonObtuseResult>> slice =
+        sliced->Run(RunControl(), RunControl::Clock::now());
+    ASSERT_TRUE(slice.ok());
+    if (slice->has_value()) break;
+  }
+  const SurfacePacking a = whole->packing(), b = sliced->packing();
+  ASSERT_EQ(a.centres.size(), b.centres.size());
+  for (size_t i = 0; i < a.centres.size(); ++i) {
+    ASSERT_EQ(a.centres[i], b.centres[i]) << i;
+    ASSERT_EQ(a.triangles[i], b.triangles[i]) << i;
+  }
+  EXPECT_EQ(whole->progress().attempts, sliced->progress().attempts);
+}
+
 TEST(SurfaceNonObtuseTunerTest, SlicesAndBudgetsStopCleanly) {
   const SurfaceMesh mesh = MakeSurface(IcosphereMesh(1, 3));
   absl::StatusOr<SurfacePacking> initial =

@@ -12,7 +12,8 @@
 // than r, 3D distance) and maximal (every point of S within r (1 + kEps) of a centre), checked on
 // the restricted Voronoi cells of the input triangles near the change ("a local void is
 // restricted to the input triangulation"), and the live mesh edge-manifold there; so the tuning
-// may stop anywhere.
+// may stop anywhere. Deterministic for (mesh, packing, options), however Run is sliced. The live
+// packing and its operations are shared with SurfaceDensityTuner (surface_tuning.cc).
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 
