@@ -231,8 +231,10 @@ absl::Status PackingServiceImpl::RestoreSessions(std::ostream& log) {
     if (entry.damage().empty()) {
       ++restored;
       log << "disktuned: restored " << name << " at revision " << recovered.revision << " ("
-          << entry.packing().size() << " disks, rebuilt and verified in "
-          << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
+          << (entry.surface() != nullptr
+                  ? absl::StrCat(entry.surface()->packing.centres.size(), " disks on a surface")
+                  : absl::StrCat(entry.packing().size(), " disks"))
+          << ", rebuilt and verified in " << absl::StrFormat("%.3f", recovered.seconds) << " s)\n";
     } else {
       ++damaged;
       log << "disktuned: DAMAGED " << name << " (stored up to revision " << recovered.revision
@@ -296,8 +298,7 @@ absl::Status PackingServiceImpl::FillSession(grpc::ServerContext* context, const
     return absl::InternalError("a stored session could not be decoded");
   }
   out->set_name(absl::StrCat(kNamePrefix, id));
-  out->set_storage_state(durable_->durable() && !entry.is_surface() ? v1::STORAGE_STATE_STORED
-                                                                    : v1::STORAGE_STATE_MEMORY);
+  out->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED : v1::STORAGE_STATE_MEMORY);
   if (entry.is_surface()) {
     const auto [surface, revision] = entry.SurfaceSnapshot();
     out->set_revision(revision);
@@ -384,6 +385,19 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
         "session.boundary_conforming needs a polygon domain (session.domain.wkt): the torus has "
         "no boundary to conform to; unset it for torus sessions");
   }
+  const double max_subsegment = session.boundary_max_subsegment();
+  if (max_subsegment != 0 && !session.boundary_conforming()) {
+    return absl::InvalidArgumentError(
+        "session.boundary_max_subsegment needs session.boundary_conforming (it shapes the pinned "
+        "boundary disks); set both or neither");
+  }
+  if (max_subsegment != 0 &&
+      !(max_subsegment >= kMinMaxSubsegmentRadii && max_subsegment <= kMaxMaxSubsegmentRadii)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "session.boundary_max_subsegment must be 0 (unset) or in [%g, %g] radii, not %.17g "
+        "(about 1.414 for non-obtuse meshes)",
+        kMinMaxSubsegmentRadii, kMaxMaxSubsegmentRadii, max_subsegment));
+  }
 
   // Reserved before the sampler allocates; what the session goes on holding is kept below.
   ASSIGN_OR_RETURN(
@@ -395,7 +409,8 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   const auto start = SteadyClock::now();
   absl::StatusOr<Packing> sampled =
       session.boundary_conforming()
-          ? SampleBoundaryConformingPacking(domain, *bound, seed, call.control())
+          ? SampleBoundaryConformingPacking(domain, *bound, seed, call.control(), {},
+                                            {.max_subsegment_radii = max_subsegment})
           : SampleMaximalPoissonDisks(domain, *bound, seed, call.control());
   if (!sampled.ok()) return call.Explain(sampled.status());
   Packing packing = *std::move(sampled);
@@ -418,6 +433,7 @@ absl::Status PackingServiceImpl::DoCreateSession(grpc::ServerContext* context, c
   if (session.has_fibre()) *spec.mutable_fibre() = session.fibre();
   spec.set_seed(seed);
   spec.set_boundary_conforming(session.boundary_conforming());
+  spec.set_boundary_max_subsegment(max_subsegment);
   *spec.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
   spec.set_generate_seconds(generate_seconds);
   // A caller that gave up during verification gets CANCELLED / DEADLINE_EXCEEDED and must not
@@ -465,9 +481,11 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
     return absl::InvalidArgumentError(
         "session.fibre needs a torus domain; surface sessions take session.sizing.uniform");
   }
-  if (session.boundary_conforming()) {
+  if (session.boundary_conforming() || session.boundary_max_subsegment() != 0) {
     return absl::InvalidArgumentError(
-        "session.boundary_conforming needs a polygon domain; unset it for surface sessions");
+        absl::StrCat(session.boundary_conforming() ? "session.boundary_conforming"
+                                                   : "session.boundary_max_subsegment",
+                     " needs a polygon domain; unset it for surface sessions"));
   }
   ASSIGN_OR_RETURN(const double radius, SurfaceRadiusFromProto(session.sizing(), "session.sizing"));
   const double estimate = EstimateSurfaceMpsDiskCount(mesh, radius);
@@ -526,18 +544,26 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   spec.set_generate_seconds(generate_seconds);
   if (context->IsCancelled()) return absl::CancelledError("the call was cancelled");
   if (call.control().ShouldStop()) return call.Explain(call.control().StopStatus());
-  // Held in memory only: the durable store's records are planar packings.
   auto entry =
       std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), PlaceholderPacking());
   entry->set_surface(surface);
   const std::string id = slot.id();
+  // Stored (all or nothing: the spec with the mesh, and the packing whole) before anyone can see
+  // it, as a planar session is.
+  RETURN_IF_ERROR(entry->journal().CreateSurface(*durable_, entry->tenant(), id, entry->spec(),
+                                                 surface->packing));
   memory.Resize(entry->MemoryBytes());
   entry->set_memory(std::move(memory));
-  RETURN_IF_ERROR(store_.Insert(std::move(slot), entry).status());
+  if (absl::StatusOr<std::string> inserted = store_.Insert(std::move(slot), entry);
+      !inserted.ok()) {
+    (void)durable_->DeleteSession(entry->tenant(), id);
+    return inserted.status();
+  }
 
   *response = std::move(spec);
   response->set_name(absl::StrCat(kNamePrefix, id));
-  response->set_storage_state(v1::STORAGE_STATE_MEMORY);
+  response->set_storage_state(durable_->durable() ? v1::STORAGE_STATE_STORED
+                                                  : v1::STORAGE_STATE_MEMORY);
   response->set_revision(entry->revision());
   SurfaceStatsToProto(surface->stats, entry->revision(), surface->verify_seconds,
                       response->mutable_stats());
@@ -978,7 +1004,13 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
     if (!created.ok()) return refused(created.status());
     density.emplace(*std::move(created));
   }
-  // Surface sessions are held in memory only: the count is not stored.
+  // Stored first, so that a restart seeds the next Tune as this process would have; a store that
+  // cannot be written refuses the Tune here, before any work.
+  if (absl::Status stored = durable_->SetTunesStarted(tenant.name, id, entry->tunes_started() + 1);
+      !stored.ok()) {
+    return absl::Status(stored.code(), absl::StrCat(stored.message(),
+                                                    "; the session stays at revision ", revision));
+  }
   entry->count_tune_started();
   SurfaceTuneWork& work = mesh.has_value() ? static_cast<SurfaceTuneWork&>(*mesh) : *density;
   int64_t counted_changes = 0;
@@ -988,7 +1020,7 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
     counted_changes = applied;
   };
   absl::StatusOr<DrivenTune> driven =
-      DriveSurfaceTune(*entry, work, revision, call, *context, [&](int64_t at) {
+      DriveSurfaceTune(*entry, id, *durable_, work, revision, call, *context, [&](int64_t at) {
         count_changes();
         v1::TuneProgress message;
         if (mesh.has_value()) {

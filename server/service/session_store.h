@@ -39,8 +39,8 @@
 namespace disktune {
 
 // A session on a surface domain (issue 13): the mesh, its packing and their verified figures, one
-// immutable value per revision (a Tune sets a new one for each revision it makes; surface
-// sessions are held in memory only).
+// immutable value per revision (a Tune sets a new one for each revision it makes); stored whole in
+// the durable store.
 struct SurfaceSession {
   SurfaceMesh mesh;
   SurfacePacking packing;

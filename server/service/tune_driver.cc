@@ -124,7 +124,8 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
                    !client_gone && work.DeadlineExceeded(), revision, start, call, context);
 }
 
-absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork& work,
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, absl::string_view id,
+                                            DurableStore& durable, SurfaceTuneWork& work,
                                             int64_t revision, const CallControl& call,
                                             const grpc::ServerContext& context,
                                             absl::FunctionRef<bool(int64_t revision)> report) {
@@ -163,6 +164,14 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork
             stats->stats.min_distance_ratio, stats->stats.max_gap_ratio, revision));
       }
       const SteadyClock::duration verifying = SteadyClock::now() - verify_start;
+      // Stored before it is set, so that no reader nor progress message sees a revision that is
+      // not (the claim: this call alone writes the journal).
+      if (absl::Status stored =
+              entry.journal().CommitSurface(durable, entry.tenant(), id, packing, revision + 1);
+          !stored.ok()) {
+        return absl::Status(stored.code(), absl::StrFormat("%s; the session stays at revision %d",
+                                                           stored.message(), revision));
+      }
       slice = std::max<SteadyClock::duration>(kSurfaceTuneSlice, 4 * verifying);
       auto next = std::make_shared<const SurfaceSession>(
           SurfaceSession{mesh, std::move(packing), *std::move(stats),

@@ -177,14 +177,16 @@ class SurfaceDensityTuneWork final : public SurfaceTuneWork {
   std::optional<TuningResult> result_;
 };
 
-// The same protocol for a surface session (held in memory only, no change log): `work` (made
-// from the entry's surface session at `revision`) runs without the lock, a slice of at least
-// kSurfaceTuneSlice (and four times the last verification) at a time; after each slice that changed
-// the packing, the new packing is verified in full (outside the lock) and set as the next revision
-// under the exclusive lock, so that readers and progress messages only ever see verified revisions.
-// A revision that fails verification is never set: INTERNAL, the session left at the last one.
+// The same protocol for a surface session: `work` (made from the entry's surface session at
+// `revision`) runs without the lock, a slice of at least kSurfaceTuneSlice (and four times the
+// last verification) at a time; after each slice that changed the packing, the new packing is
+// verified in full (outside the lock), stored whole in `durable` (SessionJournal::CommitSurface)
+// and set as the next revision under the exclusive lock, so that readers, progress messages and
+// a restart only ever see verified, stored revisions. A revision that fails verification is
+// never set (INTERNAL), nor one the store refuses (its error); the session stays at the last.
 // Stops as DriveTune.
-absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, SurfaceTuneWork& work,
+absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, absl::string_view id,
+                                            DurableStore& durable, SurfaceTuneWork& work,
                                             int64_t revision, const CallControl& call,
                                             const grpc::ServerContext& context,
                                             absl::FunctionRef<bool(int64_t revision)> report);

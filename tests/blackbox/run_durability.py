@@ -11,6 +11,7 @@ random kill moments (printed at the start otherwise). The full and read-only cas
 mount namespace (`unshare -m`, root); they are skipped where that is not allowed.
 """
 
+import math
 import os
 import random
 import shutil
@@ -44,9 +45,9 @@ class Server:
         self.log_path = os.path.join(self.tmp.name, "server.log")
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
-            [*prefix, ARGS.server, "--address", "127.0.0.1:0", "--port-file", port_file,
-             "--data-dir", data_dir, *extra_args],
-            stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=bb.die_with_parent)
+            bb.guarded([*prefix, ARGS.server, "--address", "127.0.0.1:0", "--port-file",
+                        port_file, "--data-dir", data_dir, *extra_args]),
+            stdout=self.log, stderr=subprocess.STDOUT)
         bb.SERVERS.append(self)
         self.address = None
         if not expect_start:
@@ -86,9 +87,16 @@ class Server:
             raise
         return self.proc.returncode, self.output()
 
-    def stop(self):
+    def close_channel(self):
         if self.address is not None:
             self.channel.close()
+
+    def stop(self, close_channel=True):
+        """SIGTERM; SIGKILL after 15 s. `close_channel=False` when other threads may still use
+        the channel: grpcio can crash if a channel is closed under a call in another thread
+        (grpc/grpc#19235), so the caller joins them first and then calls close_channel()."""
+        if close_channel:
+            self.close_channel()
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:
@@ -97,12 +105,13 @@ class Server:
                 self.kill()
         return self.proc.returncode
 
-    def kill(self):
+    def kill(self, close_channel=True):
+        """SIGKILL; `close_channel` as for stop()."""
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
-        if self.address is not None:
-            self.channel.close()
+        if close_channel:
+            self.close_channel()
 
 
 def points_of(stub, name, metadata=None):
@@ -244,13 +253,15 @@ class TuneKillTest(DurabilityTestCase):
                     t.start()
                 delay = RNG.uniform(0.05, 2.5)
                 time.sleep(delay)
+                # The channel is closed only once the readers are done with it.
                 if sigterm:
-                    self.assertEqual(server.stop(), 0, server.output())
+                    self.assertEqual(server.stop(close_channel=False), 0, server.output())
                 else:
-                    server.kill()  # SIGKILL
+                    server.kill(close_channel=False)  # SIGKILL
                 stop.set()
                 for t in threads:
                     t.join(timeout=LONG)
+                server.close_channel()
                 state = sessions[name]
                 state["told"] = max(state["told"], observer.told)
                 state["points"].update(observer.seen_points)
@@ -293,7 +304,12 @@ class CreateKillTest(DurabilityTestCase):
             # on a loaded machine): some kills find it absent, some whole.
             time.sleep(RNG.uniform(0.05, 1.0 + 1.5 * kill))
             finished = call.done()
-            server.kill()
+            server.kill(close_channel=False)
+            try:  # the call ends (UNAVAILABLE) before its channel is closed
+                call.result(timeout=SHORT)
+            except (bb.grpc.RpcError, bb.grpc.FutureTimeoutError):
+                pass
+            server.close_channel()
             server = Server(self.data)
             try:
                 got = server.stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
@@ -511,6 +527,90 @@ class NonObtuseKillTest(DurabilityTestCase):
             self.assertEqual(server.stop(), 0, server.output())
 
 
+def torus_surface(nu=48, nv=24, major=1.0, minor=0.4):
+    """A closed triangulated torus in 3D (a surface domain, issue 13)."""
+    mesh = bb.pb.SurfaceMesh()
+    for i in range(nu):
+        u = 2 * math.pi * i / nu
+        for j in range(nv):
+            v = 2 * math.pi * j / nv
+            mesh.vertex_coordinates.extend([(major + minor * math.cos(v)) * math.cos(u),
+                                            (major + minor * math.cos(v)) * math.sin(u),
+                                            minor * math.sin(v)])
+    for i in range(nu):
+        for j in range(nv):
+            a, b = i * nv + j, ((i + 1) % nu) * nv + j
+            c, d = ((i + 1) % nu) * nv + (j + 1) % nv, i * nv + (j + 1) % nv
+            mesh.triangle_indices.extend([a, b, c, a, c, d])
+    return bb.pb.Domain(surface_mesh=mesh)
+
+
+def surface_points_of(stub, name):
+    """(revision, x y z r of every centre as a tuple) of one StreamPoints call on a surface."""
+    revision, xyzr = None, []
+    for chunk in stub.StreamPoints(bb.svc.StreamPointsRequest(name=name), timeout=LONG):
+        if revision is None:
+            revision = chunk.revision
+        assert len(chunk.z) * 3 == len(chunk.xyr)
+        for i, z in enumerate(chunk.z):
+            xyzr.extend([chunk.xyr[3 * i], chunk.xyr[3 * i + 1], z, chunk.xyr[3 * i + 2]])
+    return revision, tuple(xyzr)
+
+
+class SurfaceKillTest(DurabilityTestCase):
+    """Surface sessions (issue 13) are stored too: after a SIGKILL and a restart each one is
+    served again, STORED and verified, its centres bit for bit; a SIGKILL during a surface Create
+    leaves it either absent or whole."""
+
+    def test_surface_sessions_survive_sigkill(self):
+        server = Server(self.data)
+        try:
+            made = {}
+            for seed, r in ((1, 0.03), (2, 0.05)):
+                s = server.stub.CreateSession(
+                    bb.create_req(torus_surface(), bb.uniform(r), f"surface{seed}", seed=seed),
+                    timeout=LONG)
+                self.assertEqual(s.storage_state, bb.pb.STORAGE_STATE_STORED)
+                self.assertVerified(s.stats, s.name)
+                made[s.name] = (s.stats.disk_count, surface_points_of(server.stub, s.name))
+            # A third one killed at a random moment of its Create.
+            call = server.stub.CreateSession.future(
+                bb.create_req(torus_surface(), bb.uniform(0.02), "surface3", seed=3),
+                timeout=LONG)
+            time.sleep(RNG.uniform(0.05, 2.0))
+            finished = call.done()
+        finally:
+            server.kill()  # SIGKILL
+        server = Server(self.data)
+        try:
+            for name, (count, (revision, xyzr)) in made.items():
+                got = server.stub.GetSession(bb.svc.GetSessionRequest(name=name), timeout=LONG)
+                self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED, name)
+                self.assertVerified(got.stats, name)
+                self.assertEqual(got.stats.disk_count, count, name)
+                self.assertEqual(got.revision, revision, name)
+                again = surface_points_of(server.stub, name)
+                self.assertEqual(again[0], revision, name)
+                self.assertEqual(xyr_bytes(again[1]), xyr_bytes(xyzr),
+                                 f"{name}: centres differ after the restart")
+            try:
+                got = server.stub.GetSession(bb.svc.GetSessionRequest(name="sessions/surface3"),
+                                             timeout=LONG)
+                self.assertEqual(got.storage_state, bb.pb.STORAGE_STATE_STORED)
+                self.assertVerified(got.stats, "surface3")
+                outcome = "whole"
+            except bb.grpc.RpcError as e:
+                self.assertEqual(e.code(), bb.grpc.StatusCode.NOT_FOUND, e.details())
+                self.assertFalse(finished and call.exception() is None,
+                                 "surface3 was acknowledged and is gone")
+                outcome = "absent"
+            self.assertIn("disks on a surface", server.output())
+            print(f"\n  surface sessions restored bit for bit: {len(made)}; "
+                  f"killed during Create: {outcome}", file=sys.stderr)
+        finally:
+            self.assertEqual(server.stop(), 0, server.output())
+
+
 class DamagedDatabaseTest(DurabilityTestCase):
     """A corrupted page, a changed record, a foreign file: clear errors, never a crash, and never
     a damaged session served as if it were whole."""
@@ -613,9 +713,8 @@ class MountNamespace:
 
     def __init__(self, path, size):
         self.path = path
-        self.holder = subprocess.Popen(["unshare", "-m", "--propagation", "private", "sleep",
-                                        "600"], stderr=subprocess.DEVNULL,
-                                       preexec_fn=bb.die_with_parent)
+        self.holder = subprocess.Popen(bb.guarded(["unshare", "-m", "--propagation", "private",
+                                                   "sleep", "600"]), stderr=subprocess.DEVNULL)
         time.sleep(0.2)
         ok = self.holder.poll() is None and self.run("mount", "-t", "tmpfs", "-o",
                                                      f"size={size}", "tmpfs", path) == 0
