@@ -89,11 +89,11 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     ASSERT_EQ(render.exit_code, 0) << render.err;
     EXPECT_GT(fs::file_size(png), 1000u);
 
-    // Not served on surfaces yet: a clear refusal, the session intact.
-    const RunResult tune = Run({"tune", id, "--target", "0.6"});
+    // A phase not carried to surfaces yet: a clear refusal, the session intact.
+    const RunResult tune = Run({"tune", id, "--target", "0.6", "--phase", "inject_crystal_growth"});
     EXPECT_EQ(tune.exit_code, 1);
-    EXPECT_THAT(tune.err, HasSubstr("FAILED_PRECONDITION"));
-    EXPECT_THAT(tune.err, HasSubstr("is a surface session; Tune is not served"));
+    EXPECT_THAT(tune.err, HasSubstr("UNIMPLEMENTED"));
+    EXPECT_THAT(tune.err, HasSubstr("on surfaces only inject_void_diameter"));
     const RunResult again = Run({"--json", "stats", id});
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
@@ -141,6 +141,56 @@ TEST_F(DisktuneTest, BadSurfaceFilesAreRefusedWithThePlace) {
       Run({"create", "--domain-mesh", square.string(), "--radius", "0.05", "--id", "square"});
   ASSERT_EQ(ply.exit_code, 0) << ply.err;
   EXPECT_EQ(Run({"delete", "square"}).exit_code, 0);
+}
+
+// Tuning on a surface (issue 13 item 4) through the CLI: the elephant's mesh ends with fewer
+// obtuse triangles (none at this radius), every revision verified, and GetMesh agrees; then a
+// density target.
+TEST_F(DisktuneTest, SurfaceNonObtuseTuneEndsVerifiedWithFewerObtuseTriangles) {
+  const fs::path model = Model("elephant.off");
+  ASSERT_TRUE(fs::exists(model)) << model << " is missing: install libcgal-demo "
+                                 << "(deploy/install-deps.sh) and rebuild";
+  const RunResult create = Run({"create", "--domain-mesh", model.string(), "--radius", "0.011",
+                                "--seed", "3", "--id", "elephant-tune"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  const RunResult before = Run({"--json", "mesh", "elephant-tune"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const double obtuse_before = JsonNumber(before.out, "obtuse_count");
+  EXPECT_GT(obtuse_before, 500);
+
+  const RunResult tune = Run({"tune", "elephant-tune", "--non-obtuse"});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("relocations"));
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
+
+  const RunResult stats = Run({"--json", "stats", "elephant-tune"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_THAT(stats.out, HasSubstr("\"conflict_free\": true"));
+  EXPECT_THAT(stats.out, HasSubstr("\"maximal\": true"));
+  EXPECT_GT(JsonNumber(stats.out, "revision"), 1);
+  const RunResult after = Run({"--json", "mesh", "elephant-tune"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  const double obtuse_after = JsonNumber(after.out, "obtuse_count");
+  EXPECT_LT(obtuse_after, obtuse_before);
+  EXPECT_EQ(JsonNumber(after.out, "vertex_count"), JsonNumber(stats.out, "disk_count"));
+  if (obtuse_after == 0) {
+    EXPECT_THAT(tune.out, HasSubstr("non-obtuse (no mesh angle above 90 degrees)"));
+    // A second non-obtuse Tune has nothing to do.
+    const RunResult again = Run({"--json", "tune", "elephant-tune", "--non-obtuse"});
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_THAT(again.out, HasSubstr("\"stop_reason\": \"STOP_REASON_NON_OBTUSE\""));
+  } else {
+    EXPECT_THAT(tune.out, HasSubstr("why:"));
+  }
+  // The density objective on the same surface: void-diameter injection to 0.58.
+  const RunResult denser = Run({"tune", "elephant-tune", "--target", "0.58"});
+  ASSERT_EQ(denser.exit_code, 0) << denser.err;
+  const RunResult denser_stats = Run({"--json", "stats", "elephant-tune"});
+  ASSERT_EQ(denser_stats.exit_code, 0) << denser_stats.err;
+  EXPECT_THAT(denser_stats.out, HasSubstr("\"maximal\": true"));
+  EXPECT_NEAR(JsonNumber(denser_stats.out, "density"), 0.58, 0.005);
+  EXPECT_EQ(Run({"delete", "elephant-tune"}).exit_code, 0);
 }
 
 }  // namespace

@@ -350,10 +350,9 @@ TEST(SqliteStoreTest, SurfaceJournalStoresWholePackings) {
     std::unique_ptr<DurableStore> store = OpenStore(dir);
     ASSERT_NE(store, nullptr);
     SessionJournal journal;
-    ASSERT_TRUE(journal
-                    .CreateSurface(*store, "", "torus", request.session().SerializeAsString(),
-                                   first)
-                    .ok());
+    ASSERT_TRUE(
+        journal.CreateSurface(*store, "", "torus", request.session().SerializeAsString(), first)
+            .ok());
     EXPECT_EQ(journal.digest(), SurfacePackingDigest(first));
     ASSERT_TRUE(journal.CommitSurface(*store, "", "torus", second, 2).ok());
     EXPECT_EQ(journal.digest(), SurfacePackingDigest(second));
@@ -370,6 +369,63 @@ TEST(SqliteStoreTest, SurfaceJournalStoresWholePackings) {
 
 // Surface sessions (issue 13) are STORED and come back after a restart verified, with the same
 // centres bit for bit; one deleted stays deleted.
+// A surface session tuned (non-obtuse, then denser) comes back at its last revision, centres bit
+// for bit, each revision having been stored whole before it was served.
+TEST(DurableSessionTest, TunedSurfaceSessionsComeBackAtTheirLastRevision) {
+  const TempDir dir;
+  const RawMesh sphere = IcosphereMesh(1, 3);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.08, "tuned", 4);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : sphere.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : sphere.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  const auto points = [](TestServer& server) {
+    std::vector<v1::PointsChunk> chunks;
+    EXPECT_TRUE(server.Points("sessions/tuned", &chunks).ok());
+    std::vector<double> xyzr;
+    for (const v1::PointsChunk& chunk : chunks) {
+      for (int i = 0; i < chunk.z_size(); ++i) {
+        xyzr.insert(xyzr.end(),
+                    {chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i), chunk.xyr(3 * i + 2)});
+      }
+    }
+    return xyzr;
+  };
+  v1::PackingStats tuned;
+  std::vector<double> tuned_points;
+  {
+    TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+    v1::Session created;
+    ASSERT_TRUE(server.Create(request, &created).ok());
+    v1::TuneRequest tune;
+    tune.set_name("sessions/tuned");
+    tune.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+    std::vector<v1::TuneProgress> messages;
+    ASSERT_TRUE(server.Tune(tune, &messages).ok());
+    messages.clear();
+    ASSERT_TRUE(server.Tune(TuneRequestFor("sessions/tuned", 0.6), &messages).ok());
+    ASSERT_TRUE(server.Stats("sessions/tuned", &tuned).ok());
+    EXPECT_GT(tuned.revision(), 2);
+    tuned_points = points(server);
+  }
+  TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+  std::ostringstream log;
+  ASSERT_TRUE(server.mutable_service().RestoreSessions(log).ok());
+  EXPECT_THAT(log.str(), HasSubstr("1 restored"));
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/tuned", &stats).ok());
+  EXPECT_EQ(stats.revision(), tuned.revision());
+  EXPECT_EQ(stats.disk_count(), tuned.disk_count());
+  EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  const std::vector<double> xyzr = points(server);
+  ASSERT_EQ(xyzr.size(), tuned_points.size());
+  EXPECT_EQ(std::memcmp(xyzr.data(), tuned_points.data(), xyzr.size() * sizeof(double)), 0)
+      << "the centres differ after the restart";
+}
+
 TEST(DurableSessionTest, SurfaceSessionsComeBackBitForBit) {
   const TempDir dir;
   const auto surface_request = [](const RawMesh& mesh, double radius, const std::string& id,

@@ -1,9 +1,12 @@
 // Surface sessions through the service (issue 13): create on meshes built here, the verified
-// figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, the calls not
-// served on surfaces yet, and bad meshes refused with the place and nothing stored.
+// figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, non-obtuse Tune,
+// the calls not served on surfaces yet, and bad meshes refused with the place and nothing stored.
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "gmock/gmock.h"
@@ -109,14 +112,36 @@ TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
   EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
+TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPrecondition) {
   TestServer server;
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
+  for (const double target : {0.6, 0.5}) {
+    SCOPED_TRACE(target);
+    std::vector<v1::TuneProgress> progress;
+    ASSERT_TRUE(server.Tune(TuneRequestFor("sessions/cube", target), &progress).ok());
+    const v1::TuneProgress& last = progress.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_TARGET_REACHED);
+    EXPECT_EQ(last.phase(), target > 0.55 ? v1::TUNE_PHASE_INJECT_VOID_DIAMETER
+                                          : v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR);
+    EXPECT_TRUE(last.stats().conflict_free() && last.stats().maximal());
+    // Within a disk's worth (pi r^2 / 4 over the cube's area 6, 0.0013), or a few for the disks
+    // an injection's fill may add at once.
+    EXPECT_NEAR(last.stats().density(), target, 0.01);
+    v1::PackingStats stats;
+    ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
+    EXPECT_EQ(stats.revision(), last.stats().revision());
+    EXPECT_EQ(stats.disk_count(), last.stats().disk_count());
+  }
+  v1::PackingStats tuned;
+  ASSERT_TRUE(server.Stats("sessions/cube", &tuned).ok());
+  // The phases not carried to surfaces yet.
+  v1::TuneRequest crystal = TuneRequestFor("sessions/cube", 0.7);
+  crystal.set_phase(v1::TUNE_PHASE_INJECT_CRYSTAL_GROWTH);
   std::vector<v1::TuneProgress> progress;
-  EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/cube", 0.6), &progress),
-                grpc::StatusCode::FAILED_PRECONDITION,
-                "sessions/cube is a surface session; Tune is not served on surface sessions yet");
+  EXPECT_STATUS(server.Tune(crystal, &progress), grpc::StatusCode::UNIMPLEMENTED,
+                "on surfaces only inject_void_diameter and eject_neighbor_attractor are served");
   {
     grpc::ClientContext context;
     v1::AnalyzeRequest request;
@@ -128,7 +153,114 @@ TEST(SurfaceSessionTest, TuneAndAnalyzeAreFailedPreconditionOnSurfaces) {
   // The session is intact.
   v1::PackingStats stats;
   ASSERT_TRUE(server.Stats("sessions/cube", &stats).ok());
-  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+  EXPECT_EQ(stats.disk_count(), tuned.disk_count());
+  EXPECT_EQ(stats.revision(), tuned.revision());
+}
+
+TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
+  TestServer server;
+  for (const uint64_t seed : {3, 4}) {
+    SCOPED_TRACE(seed);
+    const std::string id = seed == 3 ? "sphere" : "torus";
+    const RawMesh raw = seed == 3 ? IcosphereMesh(1, 3) : TorusMesh(1, 0.4, 48, 24);
+    v1::Session created;
+    ASSERT_TRUE(server.Create(SurfaceRequest(raw, 0.07, id, seed), &created).ok());
+    const std::string name = created.name();
+    std::vector<v1::MeshChunk> before;
+    ASSERT_TRUE(server.Mesh(name, &before).ok());
+    const int64_t obtuse_before = before[0].quality().obtuse_count();
+    ASSERT_GT(obtuse_before, 0);
+
+    v1::TuneRequest request;
+    request.set_name(name);
+    request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+    std::vector<v1::TuneProgress> messages;
+    ASSERT_TRUE(server.Tune(request, &messages).ok());
+    ASSERT_FALSE(messages.empty());
+    const v1::TuneProgress& last = messages.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.phase(), v1::TUNE_PHASE_NON_OBTUSE);
+    EXPECT_TRUE(last.stats().conflict_free());
+    EXPECT_TRUE(last.stats().maximal());
+    EXPECT_GT(last.stats().revision(), 1);
+    EXPECT_EQ(last.stats().revision(), last.revision());
+    const v1::NonObtuseProgress& n = last.non_obtuse();
+    EXPECT_EQ(n.initial_quality().obtuse_count(), obtuse_before);
+    EXPECT_LT(n.quality().obtuse_count(), obtuse_before);
+    EXPECT_EQ(n.obtuse_left_xy_size(), 0);
+    EXPECT_EQ(n.obtuse_left_xyz_size(), 9 * n.quality().obtuse_count());
+    EXPECT_EQ(last.stop_reason() == v1::STOP_REASON_NON_OBTUSE, n.quality().obtuse_count() == 0)
+        << last.stop_detail();
+    for (const v1::TuneProgress& m : messages) {
+      EXPECT_LE(m.revision(), last.revision());
+    }
+
+    // The session now holds the tuned revision: its stats, points and mesh agree.
+    v1::PackingStats stats;
+    ASSERT_TRUE(server.Stats(name, &stats).ok());
+    EXPECT_EQ(stats.revision(), last.revision());
+    EXPECT_EQ(stats.disk_count(), last.stats().disk_count());
+    EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+    std::vector<v1::MeshChunk> after;
+    ASSERT_TRUE(server.Mesh(name, &after).ok());
+    EXPECT_EQ(after[0].revision(), last.revision());
+    EXPECT_EQ(after[0].vertex_count(), stats.disk_count());
+    EXPECT_EQ(after[0].quality().obtuse_count(), n.quality().obtuse_count());
+    EXPECT_EQ(after[0].quality().triangle_count(), n.quality().triangle_count());
+    EXPECT_LE(after[0].quality().max_angle_deg(), n.quality().max_angle_deg());
+    std::vector<v1::PointsChunk> points;
+    ASSERT_TRUE(server.Points(name, &points).ok());
+    ASSERT_FALSE(points.empty());
+    EXPECT_EQ(points[0].total(), stats.disk_count());
+    EXPECT_EQ(points[0].revision(), last.revision());
+  }
+}
+
+TEST(SurfaceSessionTest, NonObtuseTuneStopsAtTheDeadlineWithEveryRevisionVerified) {
+  TestServer server;
+  v1::Session created;
+  ASSERT_TRUE(server.Create(SurfaceRequest(IcosphereMesh(1, 3), 0.018, "big"), &created).ok());
+  v1::TuneRequest request;
+  request.set_name("sessions/big");
+  request.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+  // Readers beside the Tune see verified revisions that only go up.
+  std::atomic<bool> tuning{true};
+  std::vector<v1::PackingStats> seen;
+  std::thread reader([&] {
+    while (tuning.load()) {
+      v1::PackingStats stats;
+      if (server.Stats("sessions/big", &stats).ok()) seen.push_back(stats);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  std::vector<v1::TuneProgress> messages;
+  const grpc::Status status = server.Tune(request, &messages, std::chrono::milliseconds(3000));
+  tuning.store(false);
+  reader.join();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  ASSERT_FALSE(seen.empty());
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_TRUE(seen[k].conflict_free() && seen[k].maximal()) << "revision " << seen[k].revision();
+    if (k > 0) {
+      EXPECT_GE(seen[k].revision(), seen[k - 1].revision());
+    }
+  }
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/big", &stats).ok());
+  EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  EXPECT_GT(stats.revision(), 1);
+  std::vector<v1::MeshChunk> mesh;
+  ASSERT_TRUE(server.Mesh("sessions/big", &mesh).ok());
+  EXPECT_EQ(mesh[0].revision(), stats.revision());
+  EXPECT_EQ(mesh[0].vertex_count(), stats.disk_count());
+  // A budget ends it with a final message instead.
+  v1::TuneRequest budgeted = request;
+  budgeted.set_max_attempts(10);
+  messages.clear();
+  ASSERT_TRUE(server.Tune(budgeted, &messages).ok());
+  EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
+  EXPECT_EQ(messages.back().attempts(), 10);
+  EXPECT_TRUE(messages.back().stats().conflict_free() && messages.back().stats().maximal());
 }
 
 TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
