@@ -59,6 +59,8 @@ bool MeshFormatForPath(const std::string& path, MeshFormat* format) {
     *format = MeshFormat::kObj;
   } else if (ext == "off") {
     *format = MeshFormat::kOff;
+  } else if (ext == "ply") {
+    *format = MeshFormat::kPly;
   } else if (ext == "vtk") {
     *format = MeshFormat::kVtk;
   } else {
@@ -89,6 +91,17 @@ void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out) {
       break;
     case MeshFormat::kOff:
       out << "OFF\n" << nv << ' ' << nt << " 0\n";
+      for (int64_t i = 0; i < nv; ++i) {
+        out << xyz(i) << '\n';
+      }
+      for (int64_t i = 0; i < nt; ++i) {
+        out << "3 " << t[3 * i] << ' ' << t[3 * i + 1] << ' ' << t[3 * i + 2] << '\n';
+      }
+      break;
+    case MeshFormat::kPly:
+      out << "ply\nformat ascii 1.0\ncomment disktune mesh\nelement vertex " << nv
+          << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << nt
+          << "\nproperty list uchar int vertex_indices\nend_header\n";
       for (int64_t i = 0; i < nv; ++i) {
         out << xyz(i) << '\n';
       }

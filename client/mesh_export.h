@@ -1,4 +1,4 @@
-// Mesh files for viewers (OBJ, OFF, legacy VTK), from the triangles GetMesh streams and the
+// Mesh files for viewers (OBJ, OFF, PLY, legacy VTK), from the triangles GetMesh streams and the
 // vertices StreamPoints streams. No protobuf here: plain arrays in, text out.
 #ifndef DISKTUNE_CLIENT_MESH_EXPORT_H_
 #define DISKTUNE_CLIENT_MESH_EXPORT_H_
@@ -26,14 +26,14 @@ struct PlanarMesh {
 bool UnwrapMesh(const std::vector<double>& xy, const std::vector<int32_t>& triangles,
                 const std::vector<int32_t>& offsets, double period, PlanarMesh* out);
 
-enum class MeshFormat { kObj, kOff, kVtk };
+enum class MeshFormat { kObj, kOff, kPly, kVtk };
 
-// By the file name's extension (.obj, .off, .vtk, any case); false for others.
+// By the file name's extension (.obj, .off, .ply, .vtk, any case); false for others.
 bool MeshFormatForPath(const std::string& path, MeshFormat* format);
 
 // Writes `mesh` (its z, or 0 when it has none) with 17 significant digits: OBJ "v x y 0" and
-// 1-based "f a b c" lines; OFF; legacy VTK 3.0 ASCII POLYDATA (POINTS and POLYGONS), which ParaView
-// reads.
+// 1-based "f a b c" lines; OFF; ASCII PLY 1.0 (double x y z, faces as a uchar-counted int list);
+// legacy VTK 3.0 ASCII POLYDATA (POINTS and POLYGONS), which ParaView reads.
 void WriteMesh(const PlanarMesh& mesh, MeshFormat format, std::ostream& out);
 
 }  // namespace disktune

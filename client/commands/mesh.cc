@@ -1,5 +1,5 @@
 // `disktune mesh NAME [--out FILE]`: the Delaunay mesh's quality figures and, with --out, the
-// mesh as OBJ, OFF or VTK (the torus unwrapped).
+// mesh as OBJ, OFF, PLY or VTK (the torus unwrapped).
 #include <iostream>
 #include <memory>
 #include <string>
@@ -71,7 +71,7 @@ class MeshCommand final : public Command {
             "show a session's Delaunay mesh quality figures and optionally write the mesh")) {
     AddNameArgument(subcommand(), &name_);
     subcommand()->add_option("--out", out_path_,
-                             "mesh file: .obj, .off or .vtk (legacy VTK POLYDATA)");
+                             "mesh file: .obj, .off, .ply (ASCII) or .vtk (legacy VTK POLYDATA)");
     subcommand()->footer(
         "Prints the mesh's angles, obtuse triangles, edge lengths (L_min = shortest / longest),\n"
         "histogram ranges, Voronoi aspect ratios and the comparison with the session's initial\n"
@@ -88,7 +88,8 @@ class MeshCommand final : public Command {
     const std::string name = SessionName(name_);
     MeshFormat format = MeshFormat::kObj;
     if (!out_path_.empty() && !MeshFormatForPath(out_path_, &format)) {
-      throw UsageError{"--out must name a .obj, .off or .vtk file, got \"" + out_path_ + "\""};
+      throw UsageError{"--out must name a .obj, .off, .ply or .vtk file, got \"" + out_path_ +
+                       "\""};
     }
     SessionMesh mesh;
     // The file's vertices come from StreamPoints, of the mesh's revision.

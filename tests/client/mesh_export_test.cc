@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "client/mesh_reader.h"
 #include "gtest/gtest.h"
 
 namespace disktune {
@@ -67,12 +68,30 @@ TEST(WriteMeshTest, SurfaceMeshesCarryTheirZ) {
   EXPECT_EQ(off.str(), "OFF\n3 1 0\n0 0 2\n1 0 0.25\n0 0.5 -1\n3 0 1 2\n");
 }
 
+// PLY as the client's own reader (the one `create --domain-mesh` uses) reads it back: the same
+// vertices and triangles, z included.
+TEST(WriteMeshTest, PlyReadsBackAsWritten) {
+  PlanarMesh mesh;
+  mesh.xy = {0, 0, 1, 0, 0, 0.5, 1, 1};
+  mesh.z = {2, 0.25, -1, 0.1};
+  mesh.triangles = {0, 1, 2, 1, 3, 2};
+  std::ostringstream ply;
+  WriteMesh(mesh, MeshFormat::kPly, ply);
+  EXPECT_EQ(ply.str().substr(0, 21), "ply\nformat ascii 1.0\n");
+  const auto read = cli::ReadMesh(ply.str(), "ply", "m.ply");
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->indices, mesh.triangles);
+  EXPECT_EQ(read->coordinates, (std::vector<double>{0, 0, 2, 1, 0, 0.25, 0, 0.5, -1, 1, 1, 0.1}));
+}
+
 TEST(MeshFormatTest, ByExtension) {
   MeshFormat format;
   ASSERT_TRUE(MeshFormatForPath("a/b.OBJ", &format));
   EXPECT_EQ(format, MeshFormat::kObj);
   ASSERT_TRUE(MeshFormatForPath("m.off", &format));
   EXPECT_EQ(format, MeshFormat::kOff);
+  ASSERT_TRUE(MeshFormatForPath("m.Ply", &format));
+  EXPECT_EQ(format, MeshFormat::kPly);
   ASSERT_TRUE(MeshFormatForPath("m.vtk", &format));
   EXPECT_EQ(format, MeshFormat::kVtk);
   EXPECT_FALSE(MeshFormatForPath("m.stl", &format));
