@@ -1,10 +1,13 @@
 #include "server/service/authenticator.h"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <string>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
@@ -68,7 +71,11 @@ class AuthenticatorFileTest : public ::testing::Test {
     out << text;
   }
   void TearDown() override { std::remove(path_.c_str()); }
-  const std::string path_ = ::testing::TempDir() + "/authenticator_test.tokens";
+  // One file a test and process: ctest runs the tests of this fixture at once, in parallel
+  // processes, and a shared file was rewritten or removed under the other (a flaky failure).
+  const std::string path_ = absl::StrCat(
+      ::testing::TempDir(), "/authenticator_test.",
+      ::testing::UnitTest::GetInstance()->current_test_info()->name(), ".", getpid(), ".tokens");
 };
 
 TEST_F(AuthenticatorFileTest, OpenUntilLoadedThenBearerTokensOnly) {
