@@ -207,7 +207,7 @@ TEST_F(DisktuneTest, MeshExportsReadBackAndAnalyzeJsonParses) {
   }
   EXPECT_EQ(bad_faces, 0);
 
-  // OFF and VTK carry the same counts in their headers.
+  // OFF, VTK and PLY carry the same counts in their headers.
   const fs::path off = Dir() / "meshed.off";
   ASSERT_EQ(Run({"mesh", "meshed", "--out", off.string()}).exit_code, 0);
   std::ifstream off_in(off);
@@ -224,9 +224,14 @@ TEST_F(DisktuneTest, MeshExportsReadBackAndAnalyzeJsonParses) {
               HasSubstr("DATASET POLYDATA\nPOINTS " + std::to_string(vertices) + " double\n"));
   EXPECT_THAT(vtk_text, HasSubstr("\nPOLYGONS " + std::to_string(2 * n) + " " +
                                   std::to_string(8 * n) + "\n"));
+  const fs::path ply = Dir() / "meshed.ply";
+  ASSERT_EQ(Run({"mesh", "meshed", "--out", ply.string()}).exit_code, 0);
+  const std::string ply_text = ReadText(ply);
+  EXPECT_THAT(ply_text, HasSubstr("\nelement vertex " + std::to_string(vertices) + "\n"));
+  EXPECT_THAT(ply_text, HasSubstr("\nelement face " + std::to_string(2 * n) + "\n"));
   const RunResult bad_ext = Run({"mesh", "meshed", "--out", (Dir() / "x.stl").string()});
   EXPECT_EQ(bad_ext.exit_code, 2);
-  EXPECT_THAT(bad_ext.err, HasSubstr(".obj, .off or .vtk"));
+  EXPECT_THAT(bad_ext.err, HasSubstr(".obj, .off, .ply or .vtk"));
 
   const fs::path csv = Dir() / "power.csv";
   const RunResult analyze = Run({"analyze", "meshed", "--json", "--csv", csv.string()});
