@@ -56,6 +56,7 @@ void BM_NonObtuseTorus(benchmark::State& state) {
   state.counters["disks"] = n;
   state.counters["obtuse_before"] = static_cast<double>(last.initial_quality.obtuse_count);
   state.counters["obtuse_after"] = static_cast<double>(last.final_quality.obtuse_count);
+  state.counters["passes"] = static_cast<double>(last.progress.passes);
   state.counters["v_change_pct"] = 100.0 * (static_cast<double>(last.progress.disk_count) - n) / n;
   state.counters["disks_per_s"] =
       benchmark::Counter(n * state.iterations(), benchmark::Counter::kIsRate);

@@ -8,12 +8,14 @@
 
 #include <algorithm>
 #include <exception>
+#include <limits>
 #include <new>
 #include <numeric>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "server/engine/geometry/cgal_triangulations.h"
@@ -59,16 +61,17 @@ absl::Status CoincidentError() {
 
 struct LiveTriangulation::Impl {
   virtual ~Impl() = default;
-  virtual bool CanPlace(Point2 p) const = 0;
+  virtual bool CanPlace(const Packing& packing, Point2 p) const = 0;
   virtual bool Mobile(int32_t i) const = 0;
   virtual bool valid() const = 0;
-  virtual void Added(const Packing& packing, int32_t i, int32_t hint) = 0;
+  virtual void Added(const Packing& packing, int32_t i) = 0;
   virtual void Moved(const Packing& packing, int32_t i) = 0;
   virtual void Removing(const Packing& packing, int32_t i) = 0;
   virtual void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
                                  absl::FunctionRef<void(const MeshFace&)> f) const = 0;
   virtual void ForEachFace(const Packing& packing,
                            absl::FunctionRef<void(const MeshFace&)> f) const = 0;
+  virtual std::vector<Point2> TakeTouched() = 0;
 };
 
 namespace {
@@ -87,21 +90,20 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     return true;
   }
 
-  void Added(const Packing& packing, int32_t i, int32_t hint) override {
+  void Added(const Packing& packing, int32_t i) override {
     const Point2 p = packing.center(i);
-    const Face_handle start = hint >= 0 && hint < static_cast<int32_t>(handles_.size())
-                                  ? handles_[hint]->face()
-                                  : Face_handle();
-    const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), start);
+    const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), StartNear(packing, p, i));
     v->info() = i;
     if (static_cast<size_t>(i) >= handles_.size()) handles_.resize(i + 1);
     handles_[i] = v;
+    touched_.push_back(p);
   }
 
   void Moved(const Packing& packing, int32_t i) override {
     const Vertex_handle v = handles_[i];
     const Face_handle f = v->face();
     const Vertex_handle near = f->vertex((f->index(v) + 1) % 3);
+    TouchNeighbours(packing, v);
     t_.remove(v);
     const Point2 p = packing.center(i);
     Face_handle start;
@@ -113,9 +115,11 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     const Vertex_handle w = t_.insert(typename T::Point(p.x, p.y), start);
     w->info() = i;
     handles_[i] = w;
+    touched_.push_back(p);
   }
 
   void Removing(const Packing& packing, int32_t i) override {
+    TouchNeighbours(packing, handles_[i]);
     t_.remove(handles_[i]);
     const auto last = static_cast<int32_t>(packing.size()) - 1;
     if (i != last) {
@@ -125,18 +129,23 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     handles_.resize(last);
   }
 
+  std::vector<Point2> TakeTouched() override { return std::exchange(touched_, {}); }
+
   void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
                          absl::FunctionRef<void(const MeshFace&)> f) const override {
     // In the order met around the vertices, each once. Not sorted by handle: a handle is an
     // address, whose order depends on what the process allocated before, and the repairs must
     // not (the same packing and seed tune alike in any process).
+    // The set only answers "met before?" (a linear search was quadratic in the faces near a
+    // repair, a fifth of a 10^6-disk tuning).
     faces_.clear();
+    seen_.clear();
     for (const int32_t i : vertices) {
       auto c = t_.incident_faces(handles_[i]), done = c;
       if (c == nullptr) continue;
       do {
         const Face_handle h = c;
-        if (std::find(faces_.begin(), faces_.end(), h) == faces_.end()) faces_.push_back(h);
+        if (seen_.insert(&*h).second) faces_.push_back(h);
       } while (++c != done);
     }
     MeshFace face;
@@ -146,6 +155,38 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   }
 
  protected:
+  // The faces a removal of v makes have only v's neighbours as vertices: their positions.
+  void TouchNeighbours(const Packing& packing, Vertex_handle v) {
+    const auto touch = [&](auto c) {
+      const auto done = c;
+      if (c == nullptr) return;
+      do {
+        if (!t_.is_infinite(c)) touched_.push_back(packing.center(c->info()));
+      } while (++c != done);
+    };
+    if constexpr (std::is_same_v<T, ConstrainedDelaunay>) {
+      touch(t_.incident_vertices(v));
+    } else {
+      touch(t_.adjacent_vertices(v));
+    }
+  }
+
+  // A face near p for CGAL's walk to start from, the one of the nearest vertex (other than
+  // `skip`) within 2 r: from an arbitrary face, every locate and insert walked O(sqrt N) faces,
+  // most of a 10^6-disk tuning's time. The walk's start changes its cost, never its result.
+  Face_handle StartNear(const Packing& packing, Point2 p, int32_t skip = -1) const {
+    int32_t nearest = -1;
+    double nearest_d2 = std::numeric_limits<double>::infinity();
+    packing.ForEachWithin(p, 2 * packing.max_radius(), [&](int32_t j, Vector2 d) {
+      if (j == skip || static_cast<size_t>(j) >= handles_.size()) return;
+      if (const double d2 = SquaredLength(d); d2 < nearest_d2) {
+        nearest = j;
+        nearest_d2 = d2;
+      }
+    });
+    return nearest >= 0 ? handles_[nearest]->face() : Face_handle();
+  }
+
   // Every centre, in spatial order, each from the face of the last one.
   absl::Status InsertAll(const Packing& packing, const RunControl& control) {
     handles_.resize(packing.size());
@@ -170,6 +211,8 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   T t_;
   std::vector<Vertex_handle> handles_;  // by disk index
   mutable std::vector<Face_handle> faces_;
+  mutable absl::flat_hash_set<const void*> seen_;
+  std::vector<Point2> touched_;  // since the last TakeTouched
 };
 
 class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
@@ -189,10 +232,10 @@ class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
     return absl::OkStatus();
   }
 
-  bool CanPlace(Point2 p) const override {
+  bool CanPlace(const Packing& packing, Point2 p) const override {
     PeriodicDelaunay::Locate_type lt;
     int li;
-    t_.locate(PeriodicDelaunay::Point(p.x, p.y), lt, li);
+    t_.locate(PeriodicDelaunay::Point(p.x, p.y), lt, li, StartNear(packing, p));
     return lt != PeriodicDelaunay::VERTEX;
   }
   bool valid() const override { return t_.is_1_cover(); }
@@ -231,10 +274,11 @@ class ConstrainedImpl final : public TriangulationImpl<ConstrainedDelaunay> {
     return absl::OkStatus();
   }
 
-  bool CanPlace(Point2 p) const override {
+  bool CanPlace(const Packing& packing, Point2 p) const override {
     ConstrainedDelaunay::Locate_type lt;
     int li;
-    const Face_handle f = t_.locate(ConstrainedDelaunay::Point(p.x, p.y), lt, li);
+    const Face_handle f =
+        t_.locate(ConstrainedDelaunay::Point(p.x, p.y), lt, li, StartNear(packing, p));
     if (lt == ConstrainedDelaunay::VERTEX) return false;
     return !(lt == ConstrainedDelaunay::EDGE && t_.is_constrained({f, li}));
   }
@@ -298,18 +342,19 @@ LiveTriangulation::LiveTriangulation(LiveTriangulation&&) noexcept = default;
 LiveTriangulation& LiveTriangulation::operator=(LiveTriangulation&&) noexcept = default;
 LiveTriangulation::~LiveTriangulation() = default;
 
-bool LiveTriangulation::CanPlace(Point2 p) const { return impl_->CanPlace(p); }
+bool LiveTriangulation::CanPlace(const Packing& packing, Point2 p) const {
+  return impl_->CanPlace(packing, p);
+}
 bool LiveTriangulation::Mobile(int32_t i) const { return impl_->Mobile(i); }
 bool LiveTriangulation::valid() const { return impl_->valid(); }
-void LiveTriangulation::Added(const Packing& packing, int32_t i, int32_t hint) {
-  impl_->Added(packing, i, hint);
-}
+void LiveTriangulation::Added(const Packing& packing, int32_t i) { impl_->Added(packing, i); }
 void LiveTriangulation::Moved(const Packing& packing, int32_t i) { impl_->Moved(packing, i); }
 void LiveTriangulation::Removing(const Packing& packing, int32_t i) { impl_->Removing(packing, i); }
 void LiveTriangulation::ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
                                           absl::FunctionRef<void(const MeshFace&)> f) const {
   impl_->ForEachFaceAround(packing, vertices, f);
 }
+std::vector<Point2> LiveTriangulation::TakeTouched() { return impl_->TakeTouched(); }
 void LiveTriangulation::ForEachFace(const Packing& packing,
                                     absl::FunctionRef<void(const MeshFace&)> f) const {
   impl_->ForEachFace(packing, f);

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
@@ -44,14 +45,14 @@ class LiveTriangulation {
   // Whether a centre may be placed at the stored point p: it is no vertex already and, in a
   // constrained mesh, lies on no boundary sub-segment (a vertex there would split it, and could
   // never be moved again).
-  bool CanPlace(Point2 p) const;
+  bool CanPlace(const Packing& packing, Point2 p) const;
   // Whether disk i may be moved or removed: false for a vertex on a boundary sub-segment.
   bool Mobile(int32_t i) const;
   // False once a change left the torus triangulation more than one sheet (too sparse); undo it.
   bool valid() const;
 
-  // Mirrors of the Packing changes. `hint`: a disk near the new position (or -1).
-  void Added(const Packing& packing, int32_t i, int32_t hint = -1);
+  // Mirrors of the Packing changes (each walks from the nearest vertex: local work).
+  void Added(const Packing& packing, int32_t i);
   void Moved(const Packing& packing, int32_t i);
   // Before packing.Remove(i): the last disk takes index i afterwards, here too.
   void Removing(const Packing& packing, int32_t i);
@@ -61,6 +62,13 @@ class LiveTriangulation {
                          absl::FunctionRef<void(const MeshFace&)> f) const;
   // Calls f for every mesh face (in D).
   void ForEachFace(const Packing& packing, absl::FunctionRef<void(const MeshFace&)> f) const;
+
+  // The positions, since the last call (or Build), of every centre a change put in (Added,
+  // Moved) and of every neighbour of a centre taken out (Moved, Removing); undone changes too.
+  // Every face made since then is incident to a centre still at one of them, so a scan of the
+  // faces around those (and around the faces known before) finds every new face without a scan
+  // of the whole mesh.
+  std::vector<Point2> TakeTouched();
 
   // The triangulation behind the interface (in the .cc file, with CGAL).
   struct Impl;

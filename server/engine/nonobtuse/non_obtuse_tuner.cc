@@ -148,6 +148,7 @@ struct NonObtuseTuner::State {
   int idle_passes = 0;  // passes in a row that repaired nothing
   bool started = false;
   RunControl::Clock::time_point start;
+  bool scanned = false;  // the whole mesh, at the first pass
 };
 
 NonObtuseTuner::NonObtuseTuner(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -185,16 +186,38 @@ absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
 
 bool NonObtuseTuner::StartPass(const Packing& packing) {
   State& s = *state_;
-  s.targets.clear();
   s.next = 0;
   s.pass_repairs = 0;
   double max_angle = 0;
-  s.mesh.ForEachFace(packing, [&](const MeshFace& face) {
+  const auto consider = [&](const MeshFace& face) {
     double largest;
     const int k = ObtuseCorner(face, &largest);
     max_angle = std::max(max_angle, largest);
     if (k >= 0) s.targets.push_back({face.vertex[k], packing.center(face.vertex[k])});
-  });
+  };
+  // After the first pass, the obtuse faces are the ones known at this pass's start that no kept
+  // change touched (around its targets) and new ones (around the touched centres): scanning only
+  // there finds the same faces as a scan of the whole mesh, whose cost, times a pass count that
+  // grows with N, made a 10^6-disk tuning superlinear. The whole mesh is scanned when none is
+  // found, for the max angle.
+  std::vector<Point2> around = s.mesh.TakeTouched();
+  if (s.scanned) {
+    for (const Target& t : s.targets) around.push_back(t.position);
+    std::vector<int32_t> vertices;
+    for (const Point2 p : around) {
+      packing.ForEachWithin(p, 0, [&](int32_t j, Vector2) { vertices.push_back(j); });
+    }
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    s.targets.clear();
+    s.mesh.ForEachFaceAround(packing, vertices, consider);
+  }
+  if (!s.scanned || s.targets.empty()) {
+    s.scanned = true;
+    s.targets.clear();
+    max_angle = 0;
+    s.mesh.ForEachFace(packing, consider);
+  }
   progress_.obtuse_count = static_cast<int64_t>(s.targets.size());
   progress_.max_angle_deg = max_angle;
   // A vertex at several obtuse angles is worked on once a pass.

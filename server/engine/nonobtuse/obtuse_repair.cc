@@ -38,13 +38,16 @@ Vector2 Unit(Vector2 v) {
 }  // namespace
 
 int ObtuseCorner(const MeshFace& face, double* largest_deg) {
+  // The largest angle faces the longest edge: one atan2 a face instead of three (the pass's scan
+  // of every face was a quarter of a 10^6-disk tuning).
   int best = 0;
-  double largest = -1;
+  double longest = -1;
   for (int k = 0; k < 3; ++k) {
-    const double angle =
-        CornerAngleDeg(face.corner[k], face.corner[(k + 1) % 3], face.corner[(k + 2) % 3]);
-    if (angle > largest) largest = angle, best = k;
+    const double opposite = SquaredLength(face.corner[(k + 2) % 3] - face.corner[(k + 1) % 3]);
+    if (opposite > longest) longest = opposite, best = k;
   }
+  const double largest =
+      CornerAngleDeg(face.corner[best], face.corner[(best + 1) % 3], face.corner[(best + 2) % 3]);
   if (largest_deg != nullptr) *largest_deg = largest;
   return IsObtuseLargestAngle(largest) ? best : -1;
 }
@@ -91,7 +94,7 @@ bool ObtuseRepair::Placeable(const Packing& packing, const LiveTriangulation& me
                              int32_t moving) const {
   const Domain& domain = packing.domain();
   if (!domain.periodic() && !domain.Contains(x)) return false;
-  return packing.AcceptsCenter(x, moving) && mesh.CanPlace(x);
+  return packing.AcceptsCenter(x, moving) && mesh.CanPlace(packing, x);
 }
 
 bool ObtuseRepair::CoversVoid(const Packing& packing, Point2 x) const {
@@ -219,7 +222,7 @@ bool ObtuseRepair::Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, T
     for (const int32_t q : neighbours) {
       Point2 target;
       if (!attractor_.AttractedPosition(packing, p, q, nullptr, &target)) continue;
-      if (!mesh.CanPlace(target)) continue;
+      if (!mesh.CanPlace(packing, target)) continue;
       undo_.emplace_back(q, packing.center(q));
       packing.Move(q, target);
       mesh.Moved(packing, q);
@@ -252,7 +255,7 @@ bool ObtuseRepair::Eject(Packing& packing, LiveTriangulation& mesh, int32_t p, T
     }
   }
   const int32_t back = packing.Add(pc);
-  mesh.Added(packing, back, undo_.empty() ? -1 : undo_.front().first);
+  mesh.Added(packing, back);
   undo_moves();
   return false;
 }
@@ -338,7 +341,7 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
       const Point2 stored = domain.Wrap(x);
       if (!Placeable(packing, mesh, stored, -1)) return undo();
       added_.push_back(packing.Add(stored));
-      mesh.Added(packing, added_.back(), added_.front());
+      mesh.Added(packing, added_.back());
       finder_.AddRemaining(&void_, {added_.back(), x, packing.radius(added_.back())});
     }
   }
@@ -384,7 +387,7 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
     const Point2 stored = domain.Wrap(local);
     if (!Placeable(packing, mesh, stored, -1)) return false;
     added_.push_back(packing.Add(stored));
-    mesh.Added(packing, added_.back(), added_.size() > 1 ? added_.front() : -1);
+    mesh.Added(packing, added_.back());
     finder_.AddRemaining(&void_, {added_.back(), local, packing.radius(added_.back())});
     return true;
   };
