@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "server/engine/analysis/spectral_analysis.h"
 #include "server/engine/geometry/obtuse.h"
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/mesh/mesh_quality.h"
@@ -127,6 +129,40 @@ TEST(NonObtuseTunerTest, TorusEndsNonObtuse) {
           result->progress.ejections + result->progress.injections + result->progress.resamplings);
     }
   }
+}
+
+double LowPower(const Packing& packing) {
+  const int m = static_cast<int>(std::ceil(0.6 * std::sqrt(static_cast<double>(packing.size()))));
+  const auto spectrum = RadialPeriodogram(packing, m);
+  EXPECT_TRUE(spectrum.ok()) << spectrum.status();
+  return spectrum.ok() ? LowFrequencyPower(*spectrum) : 1e9;
+}
+
+// Issue 11's randomness point: on the torus the tuned packing's low-frequency power is no higher
+// than the MPS's. The repairs alone raise it (their ejections thin the packing at random spots);
+// the Lloyd pass after them brings it below, and keeps the mesh non-obtuse and the packing valid.
+TEST(NonObtuseTunerTest, TorusLowFrequencyPowerNoHigherThanTheMps) {
+  for (const uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Packing mps = Mps(Torus(), 0.012, seed);
+    const double mps_power = LowPower(mps);
+    Packing packing = mps;
+    NonObtuseOptions options;
+    options.seed = seed;
+    auto tuner = NonObtuseTuner::Create(packing, options);
+    ASSERT_TRUE(tuner.ok()) << tuner.status();
+    auto result = tuner->RunToStop(packing, RunControl());
+    ASSERT_TRUE(result.ok()) << result.status();
+    ExpectValid(packing, "tuned");
+    EXPECT_EQ(MeshObtuse(packing), 0);
+    EXPECT_GT(result->progress.relaxations, packing.size() / 4);
+    EXPECT_LE(LowPower(packing), mps_power);
+    EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+  }
+  NonObtuseOptions negative;
+  negative.relax_passes = -1;
+  EXPECT_EQ(NonObtuseTuner::Create(Mps(Torus(), 0.03, 1), negative).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 // With the boundary's sub-segments at most sqrt(2) r, the L-shape with holes (right-angled

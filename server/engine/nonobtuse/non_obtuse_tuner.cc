@@ -149,6 +149,10 @@ struct NonObtuseTuner::State {
   bool started = false;
   RunControl::Clock::time_point start;
   bool scanned = false;  // the whole mesh, at the first pass
+  // The Lloyd passes after the repairs (targets then hold every disk), and the stop they end in.
+  bool relaxing = false;
+  int relax_passes = 0;
+  NonObtuseStop relaxed_stop = NonObtuseStop::kNonObtuse;
 };
 
 NonObtuseTuner::NonObtuseTuner(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -166,6 +170,7 @@ absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
   if (options.max_idle_passes < 1) {
     return absl::InvalidArgumentError("max_idle_passes must be >= 1");
   }
+  if (options.relax_passes < 0) return absl::InvalidArgumentError("relax_passes must be >= 0");
   if (packing.size() < 3) {
     return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
   }
@@ -234,6 +239,35 @@ bool NonObtuseTuner::StartPass(const Packing& packing) {
   return !s.targets.empty();
 }
 
+bool NonObtuseTuner::StartRelaxPass(const Packing& packing, NonObtuseStop stop) {
+  State& s = *state_;
+  if (!packing.domain().periodic() || s.relax_passes >= s.options.relax_passes) return false;
+  ++s.relax_passes;
+  s.relaxing = true;
+  s.relaxed_stop = stop;
+  s.next = 0;
+  // In Z order of cells of side r: each step works where the last one did (a shuffled order
+  // missed the cache on every step of a 10^6-disk mesh and took twice as long a step).
+  const double inverse_side = 1 / packing.max_radius();
+  const auto z_key = [&](Point2 p) {
+    const auto cx = static_cast<uint32_t>(std::max(0.0, p.x * inverse_side));
+    const auto cy = static_cast<uint32_t>(std::max(0.0, p.y * inverse_side));
+    uint64_t key = 0;
+    for (int b = 0; b < 32; ++b) {
+      key |= static_cast<uint64_t>((cx >> b) & 1) << (2 * b);
+      key |= static_cast<uint64_t>((cy >> b) & 1) << (2 * b + 1);
+    }
+    return key;
+  };
+  std::vector<std::pair<uint64_t, int32_t>> order;
+  order.reserve(packing.size());
+  for (int32_t i = 0; i < packing.size(); ++i) order.emplace_back(z_key(packing.center(i)), i);
+  std::sort(order.begin(), order.end());
+  s.targets.clear();
+  for (const auto& [key, i] : order) s.targets.push_back({i, packing.center(i)});
+  return true;
+}
+
 absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, NonObtuseStop stop,
                                                        const RunControl& control) {
   State& s = *state_;
@@ -281,7 +315,9 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
     if (!s.started) {
       s.started = true;
       s.start = now();
-      if (!StartPass(packing)) return Finish(packing, NonObtuseStop::kNonObtuse, control);
+      if (!StartPass(packing) && !StartRelaxPass(packing, NonObtuseStop::kNonObtuse)) {
+        return Finish(packing, NonObtuseStop::kNonObtuse, control);
+      }
     }
     const NonObtuseOptions& o = s.options;
     std::vector<int32_t> one(1);
@@ -314,18 +350,34 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
         }
       }
       if (s.next >= s.targets.size()) {
+        if (s.relaxing) {
+          if (StartRelaxPass(packing, s.relaxed_stop)) continue;
+          return Finish(packing, s.relaxed_stop, control);
+        }
         // Passes that repaired nothing: the next one works harder and draws again (resampling
         // is random), but a few in a row will not do better.
         s.idle_passes = s.pass_repairs == 0 ? s.idle_passes + 1 : 0;
-        if (s.idle_passes >= o.max_idle_passes || progress_.passes >= o.max_passes) {
-          return Finish(packing, NonObtuseStop::kObtuseLeft, control);
+        NonObtuseStop stop = NonObtuseStop::kObtuseLeft;
+        if (s.idle_passes < o.max_idle_passes && progress_.passes < o.max_passes) {
+          if (StartPass(packing)) continue;
+          stop = NonObtuseStop::kNonObtuse;
         }
-        if (!StartPass(packing)) return Finish(packing, NonObtuseStop::kNonObtuse, control);
-        continue;
+        if (StartRelaxPass(packing, stop)) continue;
+        return Finish(packing, stop, control);
       }
       const Target target = s.targets[s.next++];
       if (target.vertex >= packing.size() || !(packing.center(target.vertex) == target.position)) {
         continue;  // moved or gone since the pass began
+      }
+      if (s.relaxing) {
+        --since_check;
+        RepairOutcome outcome;
+        if (s.repair.Relax(packing, s.mesh, target.vertex, &outcome)) {
+          progress_ += outcome.attempt;
+          progress_.obtuse_count += outcome.obtuse_change;
+          ++progress_.relaxations;
+        }
+        continue;
       }
       // Its obtuse face now, preferring one where it is the obtuse corner.
       one[0] = target.vertex;

@@ -35,6 +35,10 @@ struct NonObtuseOptions {
   int max_passes = 120;
   // Passes in a row that repair nothing before giving up on what is left.
   int max_idle_passes = 3;
+  // Then, on the torus, passes of Lloyd steps over every disk (ObtuseRepair::Relax) that leave
+  // the mesh no more obtuse: they bring the spectrum's low-frequency power, which the repairs'
+  // ejections raise, back to the MPS's or below. 0 turns them off.
+  int relax_passes = 1;
 };
 
 enum class NonObtuseStop {
@@ -52,6 +56,7 @@ struct NonObtuseProgress : ChangeCounts {
   int64_t ejections = 0;
   int64_t injections = 0;
   int64_t resamplings = 0;
+  int64_t relaxations = 0;  // Lloyd steps kept (counted in moved, not in relocations)
   int64_t passes = 0;
   int64_t disk_count = 0;
   double density = 0;
@@ -111,6 +116,9 @@ class NonObtuseTuner {
   explicit NonObtuseTuner(std::unique_ptr<State> state);
   // Collects the obtuse faces of the live mesh for the next pass; false when there are none.
   bool StartPass(const Packing& packing);
+  // The next Lloyd pass (every disk, shuffled) on the torus, ending in `stop`; false when they
+  // are done or off.
+  bool StartRelaxPass(const Packing& packing, NonObtuseStop stop);
   absl::StatusOr<NonObtuseResult> Finish(const Packing& packing, NonObtuseStop stop,
                                          const RunControl& control);
 

@@ -46,8 +46,11 @@ int ObtuseCorner(const MeshFace& face, double* largest_deg) {
     const double opposite = SquaredLength(face.corner[(k + 2) % 3] - face.corner[(k + 1) % 3]);
     if (opposite > longest) longest = opposite, best = k;
   }
-  const double largest =
-      CornerAngleDeg(face.corner[best], face.corner[(best + 1) % 3], face.corner[(best + 2) % 3]);
+  const Point2 o = face.corner[best], a = face.corner[(best + 1) % 3],
+               b = face.corner[(best + 2) % 3];
+  // At most 90 degrees: not obtuse, and without the angle asked for no atan2 is needed.
+  if (largest_deg == nullptr && Dot(a - o, b - o) >= 0) return -1;
+  const double largest = CornerAngleDeg(o, a, b);
   if (largest_deg != nullptr) *largest_deg = largest;
   return IsObtuseLargestAngle(largest) ? best : -1;
 }
@@ -180,6 +183,68 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
         out->kind = RepairKind::kRelocation;
         out->attempt = {.applied = true, .moved = 1};
         out->obtuse_change = after.count - before.count;
+        return true;
+      }
+    }
+    packing.Move(c, pc);
+    mesh.Moved(packing, c);
+  }
+  return false;
+}
+
+bool ObtuseRepair::Relax(Packing& packing, LiveTriangulation& mesh, int32_t c, RepairOutcome* out) {
+  const Domain& domain = packing.domain();
+  if (!domain.periodic() || packing.pinned(c) || !mesh.Mobile(c)) return false;
+  const Point2 pc = packing.center(c);
+  // The cell: the circumcentres of c's faces, in the order met around it (counter-clockwise),
+  // in c's frame.
+  std::vector<Point2> cell;
+  std::vector<int32_t> neighbours;
+  const int32_t single[1] = {c};
+  mesh.ForEachFaceAround(packing, single, [&](const MeshFace& f) {
+    int kc = 0;
+    while (kc < 2 && f.vertex[kc] != c) ++kc;
+    cell.push_back(Circumcenter(f) + (pc - f.corner[kc]));
+    neighbours.push_back(f.vertex[(kc + 1) % 3]);
+  });
+  if (cell.size() < 3) return false;
+  double area2 = 0;
+  Vector2 moment{0, 0};
+  for (size_t i = 0; i < cell.size(); ++i) {
+    const Vector2 a = cell[i] - pc, b = cell[(i + 1) % cell.size()] - pc;
+    const double w = Cross(a, b);
+    area2 += w;
+    moment = moment + w * (a + b);
+  }
+  if (!(area2 > 0)) return false;
+  const Vector2 to_centroid = (1 / (3 * area2)) * moment;
+  finder_.Find(packing, single, &void_);
+  if (void_.circle_points) return false;
+  // A move of c changes only faces around c and its old neighbours (the removal's new faces have
+  // only those as vertices, the insertion's have c): their obtuse count before and after.
+  vertices_.assign(1, c);
+  for (const int32_t j : neighbours) {
+    if (std::find(vertices_.begin(), vertices_.end(), j) == vertices_.end()) vertices_.push_back(j);
+  }
+  const auto obtuse_around = [&] {
+    int64_t count = 0;
+    mesh.ForEachFaceAround(packing, vertices_,
+                           [&](const MeshFace& f) { count += ObtuseCorner(f) >= 0 ? 1 : 0; });
+    return count;
+  };
+  const int64_t before = obtuse_around();
+  for (const double step : {1.0, 0.5, 0.25}) {
+    const Point2 y = pc + step * to_centroid;
+    const Point2 stored = domain.Wrap(y);
+    if (!CoversVoid(packing, y) || !Placeable(packing, mesh, stored, c)) continue;
+    packing.Move(c, stored);
+    mesh.Moved(packing, c);
+    if (mesh.valid()) {
+      const int64_t after = obtuse_around();
+      if (after <= before) {
+        out->kind = RepairKind::kRelocation;
+        out->attempt = {.applied = true, .moved = 1};
+        out->obtuse_change = after - before;
         return true;
       }
     }

@@ -87,6 +87,14 @@ class ObtuseRepair {
   RepairOutcome Repair(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
                        int effort, TuningRng& rng);
 
+  // A Lloyd step for disk c of a torus packing, after the repairs: c moves towards the centroid
+  // of its Voronoi cell (all the way, or half, or a quarter: the first that still covers c's void
+  // and is placeable), kept when the faces near it get no more obtuse. The repairs' ejections
+  // leave the density uneven at random spots, which raises the spectrum's low-frequency power
+  // above the MPS's; a pass of these evens it out without changing the disk count. False (and
+  // nothing changed) for a pinned or fixed disk, on a polygon, or when no step is kept.
+  bool Relax(Packing& packing, LiveTriangulation& mesh, int32_t c, RepairOutcome* out);
+
   // The obtuse faces with a vertex within `reach` of x (stored position).
   ObtuseTally TallyNear(const Packing& packing, const LiveTriangulation& mesh, Point2 x,
                         double reach) const;
