@@ -148,7 +148,7 @@ TEST(SurfaceMpsTest, VerifierFindsConflictsAndGaps) {
   EXPECT_EQ(conflict.stats.conflict_count, expected);
   EXPECT_DOUBLE_EQ(conflict.stats.min_distance_ratio, Brute(mesh, crowded, 1).min_distance);
   // No centre at all: nothing covered.
-  const SurfacePackingStats empty = *VerifySurfacePacking(mesh, SurfacePacking{0.1, {}, {}});
+  const SurfacePackingStats empty = *VerifySurfacePacking(mesh, SurfacePacking{0.1, {}, {}, {}});
   EXPECT_FALSE(empty.stats.maximal);
   EXPECT_GE(empty.stats.max_gap_ratio, 2);
   // Inconsistent packings are refused.

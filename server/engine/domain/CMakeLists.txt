@@ -5,5 +5,6 @@ target_link_libraries(disktune_wkt PUBLIC disktune_geometry absl::status absl::s
                       absl::strings)
 
 # Domains (torus, validated polygons) and sizing functions.
-add_library(disktune_domain STATIC domain.cc sizing_function.cc surface_mesh.cc)
+add_library(disktune_domain STATIC domain.cc sizing_function.cc surface_mesh.cc
+                                   surface_sizing.cc)
 target_link_libraries(disktune_domain PUBLIC disktune_wkt disktune_geometry disktune_base)

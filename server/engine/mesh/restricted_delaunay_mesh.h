@@ -8,6 +8,12 @@
 // is returned: it must be a 2-manifold (no edge in more than two triangles; on a closed input no
 // boundary edge and every centre a vertex) with the input's Euler characteristic, else the
 // sampling is too coarse.
+//
+// Variable sizing (packing.radii filled): the dual of the restricted power diagram (the
+// restricted regular triangulation, RestrictedVoronoi's cells with radical planes), the diagram
+// the verifier checks coverage on; where the radii are equal it is the restricted Delaunay
+// triangulation. A centre hidden by its neighbours' powers (possible only for radii far steeper
+// than the sampler's packings have) leaves no vertex and the mesh is refused as above.
 #ifndef DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
 #define DISKTUNE_SERVER_ENGINE_MESH_RESTRICTED_DELAUNAY_MESH_H_
 

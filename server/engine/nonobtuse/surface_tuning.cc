@@ -768,6 +768,10 @@ struct SurfaceLive {
 
 // Both tuners' checks of a packing given to Create.
 absl::Status CheckSurfacePacking(const SurfaceMesh& mesh, const SurfacePacking& packing) {
+  if (packing.variable()) {
+    return absl::UnimplementedError(
+        "tuning of variable surface sizing is not carried to surfaces yet");
+  }
   if (packing.centres.size() != packing.triangles.size()) {
     return absl::InvalidArgumentError("the packing's centres and triangles differ in number");
   }

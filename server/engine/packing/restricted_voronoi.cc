@@ -34,18 +34,21 @@ void ClipByHalfSpace(const std::vector<CellVertex>& in, Vector3 n, double offset
 }  // namespace
 
 RestrictedVoronoi::RestrictedVoronoi(const SurfaceMesh& mesh, const SurfacePacking& packing)
-    : mesh_(mesh), packing_(packing), grid_(packing.radius) {
+    : mesh_(mesh), packing_(packing), r_(packing.max_radius()), grid_(r_) {
   const std::vector<Point3>& p = packing.centres;
-  const double r = packing.radius;
+  // Uniform: 4 r. Variable: where a cell is within 2 R of its centre (R the largest radius), a
+  // centre q whose power there is smaller has |x - q|^2 < 4 R^2 + r_q^2 - r_i^2 < 5 R^2, so q is
+  // within (2 + sqrt 5) R < 4.25 R of the centre.
+  const double reach = packing.variable() ? 4.25 * r_ : 4 * r_;
   for (size_t i = 0; i < p.size(); ++i) grid_.Insert(static_cast<int32_t>(i), p[i]);
   first_.assign(p.size() + 1, 0);
   std::vector<std::pair<double, int32_t>> near;
   for (size_t i = 0; i < p.size(); ++i) {
     near.clear();
-    grid_.ForEachNear(p[i], 4 * r, [&](int32_t j) {
+    grid_.ForEachNear(p[i], reach, [&](int32_t j) {
       if (static_cast<size_t>(j) == i) return;
       const double d2 = SquaredDistance(p[i], p[static_cast<size_t>(j)]);
-      if (d2 <= 16 * r * r) near.emplace_back(d2, j);
+      if (d2 <= reach * reach) near.emplace_back(d2, j);
     });
     std::sort(near.begin(), near.end());
     for (const auto& entry : near) ids_.push_back(entry.second);
@@ -58,7 +61,8 @@ absl::Status RestrictedVoronoi::ForEachCell(
     absl::FunctionRef<void(int64_t t, int32_t i, const std::vector<CellVertex>& cell)> visit)
     const {
   const std::vector<Point3>& p = packing_.centres;
-  const double r = packing_.radius;
+  const double r = r_;
+  const bool variable = packing_.variable();
   std::vector<int32_t> candidates;
   std::vector<CellVertex> cell, clipped;
   for (int64_t t = 0; t < mesh_.triangle_count(); ++t) {
@@ -89,6 +93,12 @@ absl::Status RestrictedVoronoi::ForEachCell(
     }
     for (const int32_t i : candidates) {
       const Point3 c = p[static_cast<size_t>(i)];
+      // Variable: the radical plane with q lies (d^2 + r_i^2 - r_q^2) / (2 d) from c, at least
+      // (d^2 - w) / (2 d) with w = R^2 - r_i^2 (0 when uniform), which grows with d.
+      const double ri2 =
+          variable ? packing_.radii[static_cast<size_t>(i)] * packing_.radii[static_cast<size_t>(i)]
+                   : 0;
+      const double w = variable ? std::max(r * r - ri2, 0.0) : 0;
       cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
       double reach2 = 0;  // the cell's largest squared distance from c
       for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
@@ -96,10 +106,19 @@ absl::Status RestrictedVoronoi::ForEachCell(
         if (cell.empty()) break;
         const Point3 q = p[static_cast<size_t>(j)];
         // The bisector of c and q lies |q - c| / 2 from c: past the cell's reach it cuts nothing.
-        if (SquaredDistance(c, q) > 4 * reach2) break;
+        const double d2 = SquaredDistance(c, q);
+        if (!variable) {
+          if (d2 > 4 * reach2) break;
+        } else if (d2 > w && (d2 - w) * (d2 - w) > 4 * d2 * reach2) {
+          break;
+        }
         if (is_left_out(j)) continue;
-        const double offset =
-            0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        double offset = 0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        if (variable) {
+          // The radical plane: |x - c|^2 - r_i^2 <= |x - q|^2 - r_j^2.
+          const double rj = packing_.radii[static_cast<size_t>(j)];
+          offset += 0.5 * (ri2 - rj * rj);
+        }
         ClipByHalfSpace(cell, q - c, offset, j, &clipped);
         cell.swap(clipped);
         reach2 = 0;

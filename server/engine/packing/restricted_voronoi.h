@@ -4,6 +4,11 @@
 // the next bisector lies beyond the cell). Within 2 r of its centre a cell is exact: no centre
 // farther than 4 r can be nearer there. The verifier takes the largest gap from its vertices, the
 // restricted Delaunay mesh its triple points (the vertices where three cells meet).
+//
+// Variable sizing (packing.radii filled): the restricted power diagram instead, each triangle
+// clipped by the radical planes |x - p_i|^2 - r_i^2 = |x - p_j|^2 - r_j^2 (the weighted bisector
+// planes), with r read as R, the largest radius: cells for the centres within 2 R of a triangle,
+// neighbours within 4.25 R, exact within 2 R of their centre.
 #ifndef DISKTUNE_SERVER_ENGINE_PACKING_RESTRICTED_VORONOI_H_
 #define DISKTUNE_SERVER_ENGINE_PACKING_RESTRICTED_VORONOI_H_
 
@@ -35,7 +40,7 @@ class RestrictedVoronoi {
   // must index the mesh (the verifier checks it first).
   RestrictedVoronoi(const SurfaceMesh& mesh, const SurfacePacking& packing);
 
-  // Centre i's neighbours within 4 r, nearest first.
+  // Centre i's neighbours within 4 r (variable: 4.25 R), nearest first.
   std::span<const int32_t> neighbours(size_t i) const {
     return {ids_.data() + first_[i], ids_.data() + first_[i + 1]};
   }
@@ -60,7 +65,8 @@ class RestrictedVoronoi {
  private:
   const SurfaceMesh& mesh_;
   const SurfacePacking& packing_;
-  PointGrid3 grid_;  // the centres, cells of side r
+  double r_;         // r, or the largest radius R
+  PointGrid3 grid_;  // the centres, cells of side r (R)
   std::vector<int64_t> first_;
   std::vector<int32_t> ids_;
 };

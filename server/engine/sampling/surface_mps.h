@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/domain/surface_mesh.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/packing/surface_packing.h"
 
 namespace disktune {
@@ -43,6 +44,21 @@ double EstimateSurfaceMpsPieces(const SurfaceMesh& mesh, double radius);
 absl::StatusOr<SurfacePacking> SampleSurfaceMaximalPoissonDisks(
     const SurfaceMesh& mesh, double radius, uint64_t seed, const RunControl& control = {},
     const SurfaceMpsOptions& options = {});
+
+// Variable sizing (per-vertex radii): the same sampler with disks of radius r(x) (guide section
+// 2): a dart x is kept when |x - p_j| >= r_j for every centre j, and gets radius
+// sizing.RadiusAt(its triangle, x); every point of S ends within r_i of some centre i. The first
+// pieces have edges at most their smallest corner radius; a piece is dropped when one disk holds
+// its three corners. The packing's radii hold r_i, its radius their smallest. Deterministic for
+// (sizing, seed); RESOURCE_EXHAUSTED, CANCELLED and DEADLINE_EXCEEDED as above (the sizing was
+// validated by SurfaceSizing::Create).
+absl::StatusOr<SurfacePacking> SampleSurfaceMaximalPoissonDisks(
+    const SurfaceSizing& sizing, uint64_t seed, const RunControl& control = {},
+    const SurfaceMpsOptions& options = {});
+// The estimates above for a variable sizing (the disk count from the mean of 1 / r^2 at each
+// triangle's corners).
+double EstimateSurfaceMpsDiskCount(const SurfaceSizing& sizing);
+double EstimateSurfaceMpsPieces(const SurfaceSizing& sizing);
 
 }  // namespace disktune
 
