@@ -286,12 +286,38 @@ absl::StatusOr<double> SurfaceRadiusFromProto(const v1::Sizing& proto, absl::str
       return r;
     }
     case v1::Sizing::KIND_NOT_SET:
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, " is required: set uniform or per_vertex (surface domains take those sizings)"));
+    case v1::Sizing::kPerVertex:
       return absl::InvalidArgumentError(
-          absl::StrCat(path, " is required: set uniform (surface domains take uniform sizing)"));
+          absl::StrCat(path, ".per_vertex: this surface session takes one radius (uniform)"));
     default:
       return absl::UnimplementedError(absl::StrCat(
-          path, ": surface domains take uniform sizing only for now; set ", path, ".uniform"));
+          path, ": surface domains take uniform or per_vertex sizing only for now; set ", path,
+          ".uniform or ", path, ".per_vertex"));
   }
+}
+
+absl::StatusOr<SurfaceSessionSizing> SurfaceSizingFromProto(const v1::Sizing& proto,
+                                                            const SurfaceMesh& mesh,
+                                                            absl::string_view path) {
+  if (proto.kind_case() != v1::Sizing::kPerVertex) {
+    ASSIGN_OR_RETURN(const double radius, SurfaceRadiusFromProto(proto, path));
+    return SurfaceSessionSizing{radius, std::nullopt};
+  }
+  const std::string field = absl::StrCat(path, ".per_vertex.radii");
+  const auto& radii = proto.per_vertex().radii();
+  // The count first, before any work: one radius per mesh vertex.
+  if (static_cast<size_t>(radii.size()) != mesh.vertices().size()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, " holds ", radii.size(),
+                                                   " radii; give one per mesh vertex (",
+                                                   mesh.vertices().size(), ")"));
+  }
+  absl::StatusOr<SurfaceSizing> sizing =
+      SurfaceSizing::Create(mesh, std::vector<double>(radii.begin(), radii.end()));
+  if (!sizing.ok()) return Prefixed(sizing.status(), field);
+  const double smallest = sizing->min_radius();
+  return SurfaceSessionSizing{smallest, *std::move(sizing)};
 }
 
 void SurfaceStatsToProto(const SurfacePackingStats& stats, int64_t revision, double verify_seconds,
@@ -320,6 +346,11 @@ absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Do
       return RadialFromProto(proto.radial(), absl::StrCat(path, ".radial"));
     case v1::Sizing::kGrid:
       return GridFromProto(proto.grid(), domain, absl::StrCat(path, ".grid"));
+    case v1::Sizing::kPerVertex:
+      return absl::InvalidArgumentError(absl::StrCat(
+          path,
+          ".per_vertex needs a surface domain (domain.surface_mesh); planar domains take "
+          "uniform, linear, radial or grid"));
     case v1::Sizing::KIND_NOT_SET:
       break;
   }

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -15,6 +16,7 @@
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
 #include "server/engine/domain/surface_mesh.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
@@ -49,6 +51,18 @@ absl::StatusOr<SizingFunction> SizingFromProto(const v1::Sizing& proto, const Do
 // The radius of a surface session: uniform sizing, finite, in [kMinLength, kMaxLength]
 // (INVALID_ARGUMENT otherwise); the other kinds are UNIMPLEMENTED on surfaces for now.
 absl::StatusOr<double> SurfaceRadiusFromProto(const v1::Sizing& proto, absl::string_view path);
+
+// The sizing of a surface session: uniform (as SurfaceRadiusFromProto), or per_vertex (issue 13):
+// the radii count must equal the mesh's vertex count (checked first), then SurfaceSizing::Create
+// (finite, in [kMinLength, kMaxLength], 1-Lipschitz on every triangle), its errors
+// INVALID_ARGUMENT prefixed with `path`.per_vertex.radii.
+struct SurfaceSessionSizing {
+  double radius = 0;                        // uniform; with per_vertex, the smallest vertex radius
+  std::optional<SurfaceSizing> per_vertex;  // set for per_vertex sizing
+};
+absl::StatusOr<SurfaceSessionSizing> SurfaceSizingFromProto(const v1::Sizing& proto,
+                                                            const SurfaceMesh& mesh,
+                                                            absl::string_view path);
 
 // As StatsToProto, with the largest gap's 3D point (max_gap_x, _y, _z).
 void SurfaceStatsToProto(const SurfacePackingStats& stats, int64_t revision, double verify_seconds,

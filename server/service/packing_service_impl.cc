@@ -487,8 +487,12 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
                                                    : "session.boundary_max_subsegment",
                      " needs a polygon domain; unset it for surface sessions"));
   }
-  ASSIGN_OR_RETURN(const double radius, SurfaceRadiusFromProto(session.sizing(), "session.sizing"));
-  const double estimate = EstimateSurfaceMpsDiskCount(mesh, radius);
+  ASSIGN_OR_RETURN(const SurfaceSessionSizing sizing,
+                   SurfaceSizingFromProto(session.sizing(), mesh, "session.sizing"));
+  const double radius = sizing.radius;  // the smallest radius of a per-vertex sizing
+  const SurfaceSizing* per_vertex = sizing.per_vertex.has_value() ? &*sizing.per_vertex : nullptr;
+  const double estimate = per_vertex != nullptr ? EstimateSurfaceMpsDiskCount(*per_vertex)
+                                                : EstimateSurfaceMpsDiskCount(mesh, radius);
   if (!(estimate <= static_cast<double>(options_.max_disks_per_session))) {
     return absl::ResourceExhaustedError(absl::StrFormat(
         "the packing would hold about %.0f disks, over this server's cap of %d; use a larger "
@@ -497,7 +501,8 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   }
   // The sampler's work follows its first pieces (edges <= r), not only the disks: a coarse mesh
   // of large or thin triangles at a small radius makes many.
-  const double pieces = EstimateSurfaceMpsPieces(mesh, radius);
+  const double pieces = per_vertex != nullptr ? EstimateSurfaceMpsPieces(*per_vertex)
+                                              : EstimateSurfaceMpsPieces(mesh, radius);
   const double max_pieces =
       std::min(kMaxSurfaceMpsPieces,
                kGridCellsPerDisk * static_cast<double>(options_.max_disks_per_session));
@@ -521,7 +526,8 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   const CallControl call(context, &aborting_);
   const auto start = SteadyClock::now();
   absl::StatusOr<SurfacePacking> sampled =
-      SampleSurfaceMaximalPoissonDisks(mesh, radius, seed, call.control());
+      per_vertex != nullptr ? SampleSurfaceMaximalPoissonDisks(*per_vertex, seed, call.control())
+                            : SampleSurfaceMaximalPoissonDisks(mesh, radius, seed, call.control());
   if (!sampled.ok()) return call.Explain(sampled.status());
   const double generate_seconds = SecondsSince(start);
   const auto verify_start = SteadyClock::now();
@@ -689,8 +695,9 @@ absl::Status PackingServiceImpl::DoStreamPoints(grpc::ServerContext* context, co
                      budget_.Reserve(32.0 * static_cast<double>(packing.centres.size()) + (2 << 20),
                                      absl::StrCat("a StreamPoints of ", request.name()), &tenant));
     revision = surface_revision;
-    for (const Point3& c : packing.centres) {
-      xyr.insert(xyr.end(), {c.x, c.y, packing.radius});
+    for (size_t i = 0; i < packing.centres.size(); ++i) {
+      const Point3& c = packing.centres[i];
+      xyr.insert(xyr.end(), {c.x, c.y, packing.radius_of(i)});  // r_i when variable
       z.push_back(c.z);
     }
   } else {
@@ -983,8 +990,8 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
   const uint64_t seed =
       SplitMix64Hash(SplitMix64Hash(spec.seed()) ^ static_cast<uint64_t>(entry->tunes_started()));
   const auto refused = [&](const absl::Status& status) {
-    return absl::IsFailedPrecondition(status)
-               ? absl::FailedPreconditionError(absl::StrCat(request.name(), ": ", status.message()))
+    return absl::IsFailedPrecondition(status) || absl::IsUnimplemented(status)
+               ? absl::Status(status.code(), absl::StrCat(request.name(), ": ", status.message()))
                : call.Explain(status);
   };
   std::optional<SurfaceNonObtuseTuneWork> mesh;
@@ -1177,7 +1184,8 @@ absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
                : call.Explain(mesh.status());
   }
   v1::MeshChunk first;
-  MeshQualityToProto(SurfaceMeshQuality(*mesh, surface.packing.radius), first.mutable_quality());
+  MeshQualityToProto(SurfaceMeshQuality(*mesh, surface.packing.max_radius()),
+                     first.mutable_quality());
   first.set_revision(revision);
   first.set_triangle_count(static_cast<int64_t>(mesh->triangles.size()));
   first.set_vertex_count(static_cast<int64_t>(mesh->vertices.size()));

@@ -106,9 +106,10 @@ absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const Store
   absl::StatusOr<SurfaceMesh> mesh =
       SurfaceMeshFromProto(spec.domain().surface_mesh(), "domain.surface_mesh");
   if (!mesh.ok()) return absl::DataLossError(absl::StrCat("its mesh: ", mesh.status().message()));
-  absl::StatusOr<double> radius = SurfaceRadiusFromProto(spec.sizing(), "sizing");
-  if (!radius.ok())
-    return absl::DataLossError(absl::StrCat("its sizing: ", radius.status().message()));
+  absl::StatusOr<SurfaceSessionSizing> sizing =
+      SurfaceSizingFromProto(spec.sizing(), *mesh, "sizing");
+  if (!sizing.ok())
+    return absl::DataLossError(absl::StrCat("its sizing: ", sizing.status().message()));
   // Every surface record is a whole packing: the state is the last of the initial one, the
   // checkpoint and the revisions after it (each of which must follow the one before).
   const StoredRecord* last = stored.checkpoint.has_value() ? &*stored.checkpoint : &stored.initial;
@@ -132,9 +133,31 @@ absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const Store
     return absl::DataLossError(
         absl::StrCat(what, ": the rebuilt packing's digest differs from the stored one"));
   }
-  if (packing->radius != *radius) {
-    return absl::DataLossError(absl::StrFormat("%s: radius %.17g, its request's is %.17g", what,
-                                               packing->radius, *radius));
+  if (!sizing->per_vertex.has_value()) {
+    if (packing->variable()) {
+      return absl::DataLossError(
+          absl::StrCat(what, ": a radius per centre where its request's sizing is uniform"));
+    }
+    if (packing->radius != sizing->radius) {
+      return absl::DataLossError(absl::StrFormat("%s: radius %.17g, its request's is %.17g", what,
+                                                 packing->radius, sizing->radius));
+    }
+  } else {
+    // Variable sizing: every radius the sizing's at its centre, bit for bit.
+    if (!packing->variable()) {
+      return absl::DataLossError(
+          absl::StrCat(what, ": one radius where its request's sizing is per vertex"));
+    }
+    for (size_t i = 0; i < packing->centres.size(); ++i) {
+      const int32_t t = packing->triangles[i];
+      if (t < 0 || t >= mesh->triangle_count()) break;  // the verifier names it below
+      const double expected = sizing->per_vertex->RadiusAt(t, packing->centres[i]);
+      if (packing->radii[i] != expected) {
+        return absl::DataLossError(absl::StrFormat(
+            "%s: centre %d has radius %.17g, its request's sizing gives %.17g there", what, i,
+            packing->radii[i], expected));
+      }
+    }
   }
   const auto verify_start = std::chrono::steady_clock::now();
   absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(*mesh, *packing, control);

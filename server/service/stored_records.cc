@@ -20,12 +20,16 @@ static_assert(std::endian::native == std::endian::little,
 constexpr char kMagic[4] = {'D', 'T', 'P', 'C'};
 constexpr uint32_t kVersion = 1;         // a planar packing's changes
 constexpr uint32_t kSurfaceVersion = 2;  // a whole surface packing
+// A whole surface packing with a radius per centre (variable sizing); uniform packings are still
+// written as version 2, which every server of issue 13 reads.
+constexpr uint32_t kVariableSurfaceVersion = 3;
 constexpr size_t kHeaderBytes = 4 + 4 + 8 + 8 + 8 + 8;
 constexpr size_t kSlotBytes = 4 + 8 + 8;
 constexpr size_t kTrailerBytes = 4;
 constexpr uint32_t kPinnedBit = uint32_t{1} << 31;
 constexpr size_t kSurfaceHeaderBytes = 4 + 4 + 8 + 8;
 constexpr size_t kSurfaceCentreBytes = 4 + 8 + 8 + 8;
+constexpr size_t kVariableSurfaceCentreBytes = kSurfaceCentreBytes + 8;
 
 template <typename T>
 void Put(char*& out, T value) {
@@ -101,15 +105,15 @@ absl::StatusOr<PackingChanges> DecodePackingChanges(absl::string_view bytes) {
   }
   in += 4;
   const auto version = Get<uint32_t>(in);
-  if (version == kSurfaceVersion) {
-    return absl::DataLossError(
-        "a surface packing record (version 2) where a planar packing's changes (version 1) "
-        "belong");
+  if (version == kSurfaceVersion || version == kVariableSurfaceVersion) {
+    return absl::DataLossError(absl::StrCat("a surface packing record (version ", version,
+                                            ") where a planar packing's changes (version 1) "
+                                            "belong"));
   }
   if (version != kVersion) {
     return absl::DataLossError(absl::StrCat("a packing record of version ", version,
-                                            "; this server reads versions ", kVersion, " and ",
-                                            kSurfaceVersion));
+                                            "; this server reads versions ", kVersion, ", ",
+                                            kSurfaceVersion, " and ", kVariableSurfaceVersion));
   }
   uint32_t stored_crc;
   std::memcpy(&stored_crc, bytes.data() + bytes.size() - kTrailerBytes, sizeof stored_crc);
@@ -169,12 +173,15 @@ uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes) {
 }
 
 std::string EncodeSurfacePacking(const SurfacePacking& packing) {
-  const size_t count = std::min(packing.centres.size(), packing.triangles.size());
-  std::string bytes(kSurfaceHeaderBytes + count * kSurfaceCentreBytes + kTrailerBytes, '\0');
+  const bool variable = packing.variable();
+  size_t count = std::min(packing.centres.size(), packing.triangles.size());
+  if (variable) count = std::min(count, packing.radii.size());
+  const size_t centre_bytes = variable ? kVariableSurfaceCentreBytes : kSurfaceCentreBytes;
+  std::string bytes(kSurfaceHeaderBytes + count * centre_bytes + kTrailerBytes, '\0');
   char* out = bytes.data();
   std::memcpy(out, kMagic, 4);
   out += 4;
-  Put(out, kSurfaceVersion);
+  Put(out, variable ? kVariableSurfaceVersion : kSurfaceVersion);
   Put(out, packing.radius);
   Put(out, static_cast<uint64_t>(count));
   for (size_t k = 0; k < count; ++k) {
@@ -182,6 +189,7 @@ std::string EncodeSurfacePacking(const SurfacePacking& packing) {
     Put(out, packing.centres[k].x);
     Put(out, packing.centres[k].y);
     Put(out, packing.centres[k].z);
+    if (variable) Put(out, packing.radii[k]);
   }
   Put(out, Crc32(bytes.data(), bytes.size() - kTrailerBytes));
   return bytes;
@@ -201,13 +209,15 @@ absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes) {
   const auto version = Get<uint32_t>(in);
   if (version == kVersion) {
     return absl::DataLossError(
-        "a planar packing record (version 1) where a surface packing (version 2) belongs");
+        "a planar packing record (version 1) where a surface packing (version 2 or 3) belongs");
   }
-  if (version != kSurfaceVersion) {
+  if (version != kSurfaceVersion && version != kVariableSurfaceVersion) {
     return absl::DataLossError(absl::StrCat("a packing record of version ", version,
-                                            "; this server reads versions ", kVersion, " and ",
-                                            kSurfaceVersion));
+                                            "; this server reads versions ", kVersion, ", ",
+                                            kSurfaceVersion, " and ", kVariableSurfaceVersion));
   }
+  const bool variable = version == kVariableSurfaceVersion;
+  const size_t centre_bytes = variable ? kVariableSurfaceCentreBytes : kSurfaceCentreBytes;
   uint32_t stored_crc;
   std::memcpy(&stored_crc, bytes.data() + bytes.size() - kTrailerBytes, sizeof stored_crc);
   if (Crc32(bytes.data(), bytes.size() - kTrailerBytes) != stored_crc) {
@@ -222,18 +232,27 @@ absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes) {
   const size_t payload = bytes.size() - kSurfaceHeaderBytes - kTrailerBytes;
   // Checked before allocating: the count must be what the bytes hold.
   if (count > static_cast<uint64_t>(std::numeric_limits<int32_t>::max()) ||
-      payload % kSurfaceCentreBytes != 0 || count != payload / kSurfaceCentreBytes) {
+      payload % centre_bytes != 0 || count != payload / centre_bytes) {
     return absl::DataLossError(absl::StrCat("a surface packing record of ", count,
                                             " centres holds ", payload, " bytes of them"));
   }
   packing.centres.resize(count);
   packing.triangles.resize(count);
+  if (variable) packing.radii.resize(count);
   for (size_t k = 0; k < count; ++k) {
     const auto triangle = Get<uint32_t>(in);
     Point3& c = packing.centres[k];
     c.x = Get<double>(in);
     c.y = Get<double>(in);
     c.z = Get<double>(in);
+    if (variable) {
+      const double r = Get<double>(in);
+      if (!std::isfinite(r) || !(r > 0)) {
+        return absl::DataLossError(absl::StrCat(
+            "a surface packing record has a radius not finite and positive at centre ", k));
+      }
+      packing.radii[k] = r;
+    }
     if (triangle > static_cast<uint32_t>(std::numeric_limits<int32_t>::max())) {
       return absl::DataLossError(
           absl::StrCat("a surface packing record names triangle ", triangle, " at centre ", k));
@@ -242,6 +261,16 @@ absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes) {
     if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z)) {
       return absl::DataLossError(
           absl::StrCat("a surface packing record has a centre not finite at ", k));
+    }
+  }
+  if (variable) {
+    if (count == 0) {
+      return absl::DataLossError("a variable surface packing record without a centre");
+    }
+    const double smallest = *std::min_element(packing.radii.begin(), packing.radii.end());
+    if (smallest != packing.radius) {
+      return absl::DataLossError(absl::StrCat("a variable surface packing record whose radius ",
+                                              packing.radius, " is not its smallest, ", smallest));
     }
   }
   return packing;
@@ -256,7 +285,10 @@ uint64_t SurfacePackingDigest(const SurfacePacking& packing) {
                                 static_cast<uint64_t>(static_cast<uint32_t>(packing.triangles[k])));
     h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.x));
     h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.y));
-    digest += SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.z));
+    h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(c.z));
+    // Variable sizing: the radius too (a uniform packing's digest is unchanged).
+    if (k < packing.radii.size()) h = SplitMix64Hash(h ^ std::bit_cast<uint64_t>(packing.radii[k]));
+    digest += h;
   }
   return digest;
 }

@@ -37,6 +37,9 @@ uint64_t AdvanceDigest(uint64_t digest, const PackingChanges& changes);
 // checkpoint): little-endian "DTPC", version 2, the radius, the centre count, then per centre the
 // input triangle it lies on (uint32) and x, y, z (28 bytes), and a CRC-32 of everything before it.
 // Version 1 records (planar) are untouched: each decoder refuses the other's version by name.
+// Variable sizing (packing.radii filled) is written as version 3: the same with each centre's
+// radius after its z (36 bytes a centre), the header's radius their smallest; uniform packings
+// stay version 2, and both are read.
 std::string EncodeSurfacePacking(const SurfacePacking& packing);
 // Decodes untrusted bytes as EncodeSurfacePacking wrote them: DATA_LOSS naming what is wrong
 // (length, magic, version, checksum, the radius, the count against the bytes that hold the
@@ -44,7 +47,7 @@ std::string EncodeSurfacePacking(const SurfacePacking& packing);
 // Whether the centres lie on the session's mesh and verify is the restore's to check.
 absl::StatusOr<SurfacePacking> DecodeSurfacePacking(absl::string_view bytes);
 // A digest of a surface packing: the radius and every centre's index, triangle and coordinate
-// bits.
+// bits (and its radius's, when variable).
 uint64_t SurfacePackingDigest(const SurfacePacking& packing);
 
 }  // namespace disktune

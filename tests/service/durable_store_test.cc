@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +18,7 @@
 #include "absl/strings/str_cat.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/sampling/maximal_poisson_disk_sampling.h"
 #include "server/engine/sampling/surface_mps.h"
 #include "server/service/session_recovery.h"
@@ -191,6 +194,110 @@ TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
   planar_record.initial = {1, EncodePacking(SmallPacking(3)), 0};
   EXPECT_THAT(RecoverSession(planar_record, RunControl()).entry->damage(),
               HasSubstr("planar packing record"));
+}
+
+// Variable surface sizing (version 3 records): the torus with r = 0.08 + 0.04 (z + 0.4).
+std::vector<double> TorusRadii(const RawMesh& torus) {
+  std::vector<double> radii;
+  for (const Point3& p : torus.vertices) radii.push_back(0.08 + 0.04 * (p.z + 0.4));
+  return radii;
+}
+
+SurfacePacking VariableSurfacePacking(uint64_t seed) {
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  const SurfaceMesh mesh = MakeSurface(torus);
+  return *SampleSurfaceMaximalPoissonDisks(*SurfaceSizing::Create(mesh, TorusRadii(torus)), seed);
+}
+
+TEST(StoredRecordsTest, VariableSurfaceRoundTripAndEveryDamagedByteIsRefused) {
+  for (const uint64_t seed : {1, 2}) {
+    const SurfacePacking packing = VariableSurfacePacking(seed);
+    ASSERT_GT(packing.centres.size(), 30u);
+    const std::string bytes = EncodeSurfacePacking(packing);
+    EXPECT_EQ(bytes.size(), 24 + 36 * packing.centres.size() + 4);
+    uint32_t version;
+    std::memcpy(&version, bytes.data() + 4, 4);
+    EXPECT_EQ(version, 3u);
+    absl::StatusOr<SurfacePacking> decoded = DecodeSurfacePacking(bytes);
+    ASSERT_TRUE(decoded.ok()) << decoded.status();
+    EXPECT_EQ(decoded->radius, packing.radius);
+    EXPECT_EQ(decoded->centres, packing.centres);
+    EXPECT_EQ(decoded->triangles, packing.triangles);
+    EXPECT_EQ(decoded->radii, packing.radii);
+    EXPECT_EQ(SurfacePackingDigest(*decoded), SurfacePackingDigest(packing));
+    EXPECT_EQ(EncodeSurfacePacking(*decoded), bytes);
+    for (size_t at = 0; at < bytes.size(); ++at) {
+      std::string damaged = bytes;
+      damaged[at] = static_cast<char>(damaged[at] ^ 0x10);
+      const absl::StatusOr<SurfacePacking> refused = DecodeSurfacePacking(damaged);
+      ASSERT_FALSE(refused.ok()) << "byte " << at;
+      EXPECT_EQ(refused.status().code(), absl::StatusCode::kDataLoss);
+    }
+    for (size_t size = 0; size < bytes.size(); size += 7) {
+      EXPECT_FALSE(DecodeSurfacePacking(bytes.substr(0, size)).ok()) << size;
+    }
+    EXPECT_THAT(std::string(DecodePackingChanges(bytes).status().message()),
+                HasSubstr("surface packing record (version 3)"));
+  }
+  // A changed radius changes the digest; a uniform packing's digest and bytes are version 2's.
+  SurfacePacking changed = VariableSurfacePacking(1);
+  const uint64_t digest = SurfacePackingDigest(changed);
+  changed.radii[3] = std::nextafter(changed.radii[3], 1e300);
+  EXPECT_NE(SurfacePackingDigest(changed), digest);
+  const std::string uniform = EncodeSurfacePacking(SmallSurfacePacking(1));
+  uint32_t version;
+  std::memcpy(&version, uniform.data() + 4, 4);
+  EXPECT_EQ(version, 2u);
+}
+
+TEST(StoredRecordsTest, VariableSurfaceSessionRecoversBitForBitAndRefusesOtherRadii) {
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.1, "torus", 5);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : torus.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : torus.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  v1::Session variable_spec = request.session();
+  for (const double r : TorusRadii(torus)) {
+    variable_spec.mutable_sizing()->mutable_per_vertex()->add_radii(r);
+  }
+  const SurfacePacking packing = VariableSurfacePacking(5);
+  StoredSession stored;
+  stored.id = "torus";
+  stored.spec = variable_spec.SerializeAsString();
+  stored.initial = {1, EncodeSurfacePacking(packing), SurfacePackingDigest(packing)};
+  {
+    const RecoveredSession whole = RecoverSession(stored, RunControl());
+    ASSERT_TRUE(whole.entry->damage().empty()) << whole.entry->damage();
+    ASSERT_NE(whole.entry->surface(), nullptr);
+    const SurfacePacking& back = whole.entry->surface()->packing;
+    EXPECT_EQ(back.centres, packing.centres);
+    EXPECT_EQ(back.triangles, packing.triangles);
+    EXPECT_EQ(back.radii, packing.radii);
+    EXPECT_EQ(back.radius, packing.radius);
+    EXPECT_TRUE(whole.entry->surface()->stats.stats.conflict_free);
+    EXPECT_TRUE(whole.entry->surface()->stats.stats.maximal);
+  }
+  // A radius that is not the sizing's at its centre (re-encoded with its own digest): damaged.
+  SurfacePacking other = packing;
+  other.radii[4] = std::nextafter(other.radii[4], 0.0);
+  other.radius = *std::min_element(other.radii.begin(), other.radii.end());
+  StoredSession wrong_radius = stored;
+  wrong_radius.initial = {1, EncodeSurfacePacking(other), SurfacePackingDigest(other)};
+  EXPECT_THAT(RecoverSession(wrong_radius, RunControl()).entry->damage(),
+              HasSubstr("centre 4 has radius"));
+  // A uniform record under a per_vertex spec, and the other way round: damaged.
+  const SurfacePacking uniform = SmallSurfacePacking(5);
+  StoredSession mixed = stored;
+  mixed.initial = {1, EncodeSurfacePacking(uniform), SurfacePackingDigest(uniform)};
+  EXPECT_THAT(RecoverSession(mixed, RunControl()).entry->damage(), HasSubstr("per vertex"));
+  StoredSession mixed_back = stored;
+  mixed_back.spec = request.session().SerializeAsString();
+  EXPECT_THAT(RecoverSession(mixed_back, RunControl()).entry->damage(),
+              HasSubstr("a radius per centre"));
 }
 
 TEST(SqliteStoreTest, StoresAndReadsBack) {

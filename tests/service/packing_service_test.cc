@@ -211,7 +211,7 @@ std::vector<BadCase> BadCreateRequests() {
     sizing->set_r_min(0.05);
     sizing->set_r_max(0.05);
     add("surface variable sizing", radial, grpc::StatusCode::UNIMPLEMENTED,
-        "session.sizing: surface domains take uniform sizing only for now");
+        "session.sizing: surface domains take uniform or per_vertex sizing only for now");
     v1::CreateSessionRequest fibre = r;
     fibre.mutable_session()->mutable_fibre()->set_fibre_radius(0.01);
     add("surface fibre", fibre, kInvalid, "session.fibre needs a torus domain");

@@ -1,9 +1,11 @@
 // Surface sessions through the service (issue 13): create on meshes built here, the verified
 // figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, non-obtuse Tune,
 // the calls not served on surfaces yet, and bad meshes refused with the place and nothing stored.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <set>
 #include <string>
 #include <thread>
@@ -299,6 +301,112 @@ TEST(SurfaceSessionTest, GetMeshIsTheRestrictedDelaunayTriangulation) {
   chunks.clear();
   EXPECT_STATUS(server.Mesh("sessions/coarse", &chunks), grpc::StatusCode::FAILED_PRECONDITION,
                 "sessions/coarse: the sampling is too coarse for this surface");
+}
+
+// r(v) = r0 (1 + k (z - zmin) / (zmax - zmin)) as a per_vertex sizing.
+v1::CreateSessionRequest VariableRequest(const RawMesh& mesh, double r0, double k,
+                                         const std::string& id, uint64_t seed = 3) {
+  v1::CreateSessionRequest request = SurfaceRequest(mesh, 1, id, seed);
+  double lo = 1e300, hi = -1e300;
+  for (const Point3& p : mesh.vertices) lo = std::min(lo, p.z), hi = std::max(hi, p.z);
+  v1::PerVertexSizing* sizing = request.mutable_session()->mutable_sizing()->mutable_per_vertex();
+  for (const Point3& p : mesh.vertices) sizing->add_radii(r0 * (1 + k * (p.z - lo) / (hi - lo)));
+  return request;
+}
+
+TEST(SurfaceSessionTest, PerVertexSizingCreatesAVerifiedVariablePackingThatTuneRefuses) {
+  TestServer server;
+  const RawMesh sphere = IcosphereMesh(1, 3);
+  v1::Session created;
+  ASSERT_TRUE(server.Create(VariableRequest(sphere, 0.06, 1, "var"), &created).ok());
+  ExpectVerified(created.stats());
+  EXPECT_TRUE(created.sizing().has_per_vertex());
+  v1::Session got;
+  ASSERT_TRUE(server.Get("sessions/var", &got).ok());
+  ExpectVerified(got.stats());
+  EXPECT_EQ(got.sizing().per_vertex().radii_size(), static_cast<int>(sphere.vertices.size()));
+  // The points carry their own radii, between the sizing's extremes, conflict-free by
+  // min(r_i, r_j), and the density is theirs.
+  std::vector<v1::PointsChunk> chunks;
+  ASSERT_TRUE(server.Points("sessions/var", &chunks).ok());
+  std::vector<Point3> points;
+  std::vector<double> radii;
+  for (const v1::PointsChunk& chunk : chunks) {
+    for (int i = 0; i < chunk.z_size(); ++i) {
+      points.push_back({chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i)});
+      radii.push_back(chunk.xyr(3 * i + 2));
+    }
+  }
+  ASSERT_EQ(static_cast<int64_t>(points.size()), created.stats().disk_count());
+  double square_sum = 0;
+  std::set<double> distinct;
+  for (size_t i = 0; i < points.size(); ++i) {
+    EXPECT_GE(radii[i], 0.06);
+    EXPECT_LE(radii[i], 0.12);
+    distinct.insert(radii[i]);
+    square_sum += radii[i] * radii[i];
+    for (size_t j = i + 1; j < points.size(); ++j) {
+      EXPECT_GE(Distance(points[i], points[j]), std::min(radii[i], radii[j]) * (1 - 1e-9));
+    }
+  }
+  EXPECT_GT(distinct.size(), points.size() / 2);
+  EXPECT_NEAR(created.stats().density(),
+              std::numbers::pi * square_sum / 4 / MakeSurface(sphere).area(), 1e-12);
+  // Its mesh is served.
+  std::vector<v1::MeshChunk> mesh;
+  ASSERT_TRUE(server.Mesh("sessions/var", &mesh).ok());
+  EXPECT_GT(mesh[0].quality().triangle_count(), 0);
+  // Tune: not carried to variable surface sizing; the session is intact.
+  std::vector<v1::TuneProgress> progress;
+  EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/var", 0.6), &progress),
+                grpc::StatusCode::UNIMPLEMENTED,
+                "sessions/var: tuning of variable surface sizing is not carried to surfaces yet");
+  v1::TuneRequest non_obtuse;
+  non_obtuse.set_name("sessions/var");
+  non_obtuse.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
+  EXPECT_STATUS(server.Tune(non_obtuse, &progress), grpc::StatusCode::UNIMPLEMENTED,
+                "variable surface sizing");
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/var", &stats).ok());
+  EXPECT_EQ(stats.revision(), 1);
+  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+  EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  // Same seed, same radii.
+  v1::Session again;
+  ASSERT_TRUE(server.Create(VariableRequest(sphere, 0.06, 1, "var2"), &again).ok());
+  EXPECT_EQ(again.stats().disk_count(), created.stats().disk_count());
+  EXPECT_EQ(again.stats().density(), created.stats().density());
+}
+
+TEST(SurfaceSessionTest, BadPerVertexSizingsAreRefusedWithThePlace) {
+  TestServer server;
+  v1::Session out;
+  const RawMesh cube = CubeMesh();
+  v1::CreateSessionRequest steep = VariableRequest(cube, 0.1, 1, "steep");
+  steep.mutable_session()->mutable_sizing()->mutable_per_vertex()->set_radii(7, 1.5);
+  EXPECT_STATUS(server.Create(steep, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "session.sizing.per_vertex.radii: triangle ");
+  EXPECT_STATUS(server.Create(steep, &out), grpc::StatusCode::INVALID_ARGUMENT, "1-Lipschitz");
+  v1::CreateSessionRequest count = VariableRequest(cube, 0.1, 1, "count");
+  count.mutable_session()->mutable_sizing()->mutable_per_vertex()->add_radii(0.1);
+  EXPECT_STATUS(server.Create(count, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "session.sizing.per_vertex.radii holds 9 radii; give one per mesh vertex (8)");
+  v1::CreateSessionRequest nan = VariableRequest(cube, 0.1, 1, "nan");
+  nan.mutable_session()->mutable_sizing()->mutable_per_vertex()->set_radii(2, std::nan(""));
+  EXPECT_STATUS(server.Create(nan, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "session.sizing.per_vertex.radii: the radius of vertex 2 is nan");
+  v1::CreateSessionRequest zero = VariableRequest(cube, 0.1, 1, "zero");
+  zero.mutable_session()->mutable_sizing()->mutable_per_vertex()->set_radii(0, 0);
+  EXPECT_STATUS(server.Create(zero, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "the radius of vertex 0 is 0");
+  // Planar domains refuse per_vertex with the field path.
+  v1::CreateSessionRequest planar = TorusRequest(1, 0.05, "planar");
+  planar.mutable_session()->mutable_sizing()->mutable_per_vertex()->add_radii(0.05);
+  EXPECT_STATUS(server.Create(planar, &out), grpc::StatusCode::INVALID_ARGUMENT,
+                "session.sizing.per_vertex needs a surface domain");
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(server.List(0, "", &list).ok());
+  EXPECT_EQ(list.sessions_size(), 0);
 }
 
 TEST(SurfaceSessionTest, BadMeshesAreRefusedWithThePlaceAndNothingIsStored) {
