@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -531,6 +532,65 @@ TEST(DurableSessionTest, TunedSurfaceSessionsComeBackAtTheirLastRevision) {
   ASSERT_EQ(xyzr.size(), tuned_points.size());
   EXPECT_EQ(std::memcmp(xyzr.data(), tuned_points.data(), xyzr.size() * sizeof(double)), 0)
       << "the centres differ after the restart";
+}
+
+// A variable surface session (per-vertex radii) comes back after a restart with its centres and
+// radii bit for bit, verified; Tune is still refused there and the session stays at revision 1.
+TEST(DurableSessionTest, VariableSurfaceSessionsComeBackBitForBit) {
+  const TempDir dir;
+  const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
+  v1::CreateSessionRequest request = TorusRequest(1, 0.1, "variable", 6);
+  v1::SurfaceMesh* proto = request.mutable_session()->mutable_domain()->mutable_surface_mesh();
+  for (const Point3& p : torus.vertices) {
+    for (const double c : {p.x, p.y, p.z}) proto->add_vertex_coordinates(c);
+  }
+  for (const MeshTriangle& t : torus.triangles) {
+    for (const int32_t i : t) proto->add_triangle_indices(i);
+  }
+  for (const double r : TorusRadii(torus)) {
+    request.mutable_session()->mutable_sizing()->mutable_per_vertex()->add_radii(r);
+  }
+  const auto points = [](TestServer& server) {
+    std::vector<v1::PointsChunk> chunks;
+    EXPECT_TRUE(server.Points("sessions/variable", &chunks).ok());
+    std::vector<double> xyzr;
+    for (const v1::PointsChunk& chunk : chunks) {
+      for (int i = 0; i < chunk.z_size(); ++i) {
+        xyzr.insert(xyzr.end(),
+                    {chunk.xyr(3 * i), chunk.xyr(3 * i + 1), chunk.z(i), chunk.xyr(3 * i + 2)});
+      }
+    }
+    return xyzr;
+  };
+  v1::Session created;
+  std::vector<double> before;
+  {
+    TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+    ASSERT_TRUE(server.Create(request, &created).ok());
+    EXPECT_EQ(created.storage_state(), v1::STORAGE_STATE_STORED);
+    before = points(server);
+  }
+  TestServer server(TestServer::DefaultOptions(), 0, OpenStore(dir));
+  std::ostringstream log;
+  ASSERT_TRUE(server.mutable_service().RestoreSessions(log).ok());
+  EXPECT_THAT(log.str(), HasSubstr("1 restored"));
+  v1::PackingStats stats;
+  ASSERT_TRUE(server.Stats("sessions/variable", &stats).ok());
+  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+  EXPECT_EQ(stats.density(), created.stats().density());
+  EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  const std::vector<double> after = points(server);
+  ASSERT_EQ(after.size(), before.size());
+  EXPECT_EQ(std::memcmp(after.data(), before.data(), after.size() * sizeof(double)), 0)
+      << "the centres or radii differ after the restart";
+  std::set<double> radii;
+  for (size_t k = 3; k < after.size(); k += 4) radii.insert(after[k]);
+  EXPECT_GT(radii.size(), after.size() / 8);
+  std::vector<v1::TuneProgress> messages;
+  EXPECT_EQ(server.Tune(TuneRequestFor("sessions/variable", 0.6), &messages).error_code(),
+            grpc::StatusCode::UNIMPLEMENTED);
+  ASSERT_TRUE(server.Stats("sessions/variable", &stats).ok());
+  EXPECT_EQ(stats.revision(), 1);
 }
 
 TEST(DurableSessionTest, SurfaceSessionsComeBackBitForBit) {
