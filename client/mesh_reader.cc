@@ -13,6 +13,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "server/engine/base/status_macros.h"
 #include "server/engine/domain/surface_mesh.h"
@@ -440,6 +441,47 @@ absl::StatusOr<MeshData> ReadMeshFile(const std::string& path) {
   std::stringstream bytes;
   bytes << in.rdbuf();
   return ReadMesh(bytes.str(), format, path);
+}
+
+absl::StatusOr<std::vector<double>> ReadVertexRadii(const std::string& text,
+                                                    const std::string& name, size_t vertex_count) {
+  std::vector<double> radii;
+  radii.reserve(vertex_count);
+  int64_t line_number = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_number;
+    if (const size_t hash = line.find('#'); hash != absl::string_view::npos) {
+      line = line.substr(0, hash);
+    }
+    for (const absl::string_view token :
+         absl::StrSplit(line, absl::ByAnyChar(" \t\r\f\v"), absl::SkipEmpty())) {
+      double r = 0;
+      if (!ParseDouble(token, &r)) {
+        return Error(name, line_number, absl::StrCat("\"", token, "\" is not a number"));
+      }
+      if (radii.size() == vertex_count) {
+        return Error(name, line_number,
+                     absl::StrCat("more radii than the mesh's ", vertex_count,
+                                  " vertices (one radius per vertex)"));
+      }
+      radii.push_back(r);
+    }
+  }
+  if (radii.size() != vertex_count) {
+    return absl::InvalidArgumentError(absl::StrCat(name, ": holds ", radii.size(),
+                                                   " radii; the mesh has ", vertex_count,
+                                                   " vertices (one radius per vertex)"));
+  }
+  return radii;
+}
+
+absl::StatusOr<std::vector<double>> ReadVertexRadiiFile(const std::string& path,
+                                                        size_t vertex_count) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open the file"));
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  return ReadVertexRadii(bytes.str(), path, vertex_count);
 }
 
 }  // namespace disktune::cli

@@ -26,6 +26,17 @@ absl::StatusOr<MeshData> ReadMeshFile(const std::string& path);
 absl::StatusOr<MeshData> ReadMesh(const std::string& bytes, const std::string& format,
                                   const std::string& name);
 
+// Per-vertex radii for a surface domain (`create --vertex-radii FILE`): whitespace-separated
+// numbers, any number a line, `#` to the end of a line a comment, exactly `vertex_count` of them
+// (one per vertex of the mesh, in its order). INVALID_ARGUMENT "FILE:LINE: \"x\" is not a
+// number", or "FILE: holds N radii; the mesh has V vertices (one radius per vertex)" (with the
+// line of the first extra one when there are too many); NOT_FOUND for a missing file. Values are
+// judged by the server (finite, > 0, 1-Lipschitz), as the mesh's are.
+absl::StatusOr<std::vector<double>> ReadVertexRadii(const std::string& text,
+                                                    const std::string& name, size_t vertex_count);
+absl::StatusOr<std::vector<double>> ReadVertexRadiiFile(const std::string& path,
+                                                        size_t vertex_count);
+
 }  // namespace disktune::cli
 
 #endif  // DISKTUNE_CLIENT_MESH_READER_H_

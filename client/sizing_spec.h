@@ -21,6 +21,9 @@ inline constexpr char kSizingHelp[] =
     "                      \"minx miny maxx maxy nx ny\" then nx*ny radii, row-major (all i for\n"
     "                      j = 0, then j = 1, ...), whitespace-separated; on the torus the grid\n"
     "                      is periodic and the extent is ignored\n"
+    "  --vertex-radii FILE surface domains (--domain-mesh): one radius per mesh vertex, in its\n"
+    "                      order, whitespace-separated (# starts a comment), interpolated over\n"
+    "                      each triangle; every triangle's gradient at most 1 (1-Lipschitz)\n"
     "  Lengths are in the domain's units; a packing of area A holds about 0.7 A / r^2 disks.\n";
 
 // linear:..., radial:... or grid:FILE; UsageError for anything else or a wrong count of numbers.

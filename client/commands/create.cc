@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "client/args.h"
 #include "client/commands/commands.h"
@@ -47,6 +48,10 @@ class CreateCommand final : public Command {
                   "surface domain: a triangle mesh in OFF, OBJ or PLY (ASCII or binary "
                   "little-endian), by its extension; polygons are split into triangles");
     c->add_option("--radius", radius_text_, "uniform sizing: the disk radius R");
+    c->add_option("--vertex-radii", vertex_radii_file_,
+                  "with --domain-mesh, variable sizing: a text file of one radius per mesh vertex "
+                  "(in the mesh's order, whitespace-separated, # comments), interpolated over "
+                  "each triangle; 1-Lipschitz along the surface; instead of --radius");
     c->add_option("--sizing", sizing_spec_,
                   "variable sizing: linear:ox,oy,r0,gx,gy,rmin,rmax | "
                   "radial:cx,cy,rc,slope,rmin,rmax | grid:FILE (see below)");
@@ -56,6 +61,7 @@ class CreateCommand final : public Command {
               "  disktune create --domain torus --side 1 --radius 0.01 --seed 7\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02\n"
               "  disktune create --domain-mesh bunny.off --radius 0.002\n"
+              "  disktune create --domain-mesh bunny.off --vertex-radii bunny-radii.txt\n"
               "  disktune create --domain torus --side 1 --fibre-radius 0.0125 --min-gap 0.000625\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary\n"
               "  disktune create --domain-wkt shape.wkt --radius 0.02 --conform-boundary "
@@ -85,11 +91,18 @@ class CreateCommand final : public Command {
     // A client-made id when none is given, so that the create is routed like the later calls.
     request.set_session_id(id_.empty() ? NewClientSessionId() : id_);
     v1::Session* session = request.mutable_session();
-    SetDomain(session->mutable_domain());
+    const size_t mesh_vertices = SetDomain(session->mutable_domain());
     const bool fibre = !fibre_radius_text_.empty();
-    if ((radius_text_.empty() ? 0 : 1) + (sizing_spec_.empty() ? 0 : 1) + (fibre ? 1 : 0) != 1) {
+    const bool per_vertex = !vertex_radii_file_.empty();
+    if ((radius_text_.empty() ? 0 : 1) + (sizing_spec_.empty() ? 0 : 1) + (fibre ? 1 : 0) +
+            (per_vertex ? 1 : 0) !=
+        1) {
       throw UsageError{
-          "give exactly one of --radius R (uniform), --sizing SPEC or --fibre-radius R"};
+          "give exactly one of --radius R (uniform), --sizing SPEC, --vertex-radii FILE or "
+          "--fibre-radius R"};
+    }
+    if (per_vertex && mesh_file_.empty()) {
+      throw UsageError{"--vertex-radii needs a surface domain (--domain-mesh FILE)"};
     }
     if (!min_gap_text_.empty() && !fibre) throw UsageError{"--min-gap needs --fibre-radius"};
     if (fibre) {
@@ -100,6 +113,12 @@ class CreateCommand final : public Command {
     } else if (!radius_text_.empty()) {
       session->mutable_sizing()->mutable_uniform()->set_radius(
           ParseDouble(radius_text_, "--radius"));
+    } else if (per_vertex) {
+      absl::StatusOr<std::vector<double>> radii =
+          ReadVertexRadiiFile(vertex_radii_file_, mesh_vertices);
+      if (!radii.ok()) throw UsageError{std::string(radii.status().message())};
+      session->mutable_sizing()->mutable_per_vertex()->mutable_radii()->Add(radii->begin(),
+                                                                            radii->end());
     } else {
       *session->mutable_sizing() = ParseSizing(sizing_spec_);
     }
@@ -126,7 +145,8 @@ class CreateCommand final : public Command {
   }
 
  private:
-  void SetDomain(v1::Domain* domain) const {
+  // The mesh's vertex count for a surface domain, else 0.
+  size_t SetDomain(v1::Domain* domain) const {
     if ((wkt_file_.empty() ? 0 : 1) + (domain_kind_.empty() ? 0 : 1) +
             (mesh_file_.empty() ? 0 : 1) >
         1) {
@@ -140,6 +160,7 @@ class CreateCommand final : public Command {
       surface->mutable_vertex_coordinates()->Add(mesh->coordinates.begin(),
                                                  mesh->coordinates.end());
       surface->mutable_triangle_indices()->Add(mesh->indices.begin(), mesh->indices.end());
+      return mesh->coordinates.size() / 3;
     } else if (!wkt_file_.empty()) {
       std::string wkt = ReadFile(wkt_file_);
       if (!IsUtf8(wkt)) throw UsageError{"the WKT file \"" + wkt_file_ + "\" is not UTF-8 text"};
@@ -151,10 +172,11 @@ class CreateCommand final : public Command {
       throw UsageError{
           "give a domain: --domain torus --side L, --domain-wkt FILE or --domain-mesh FILE"};
     }
+    return 0;
   }
 
   std::string domain_kind_, side_text_, wkt_file_, mesh_file_, radius_text_, sizing_spec_, id_;
-  std::string fibre_radius_text_, min_gap_text_, max_subsegment_text_;
+  std::string fibre_radius_text_, min_gap_text_, max_subsegment_text_, vertex_radii_file_;
   std::optional<uint64_t> seed_;
   bool conform_boundary_ = false;
 };

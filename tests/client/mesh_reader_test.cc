@@ -109,5 +109,33 @@ TEST(MeshReaderTest, OutOfRangeIndicesAreLeftToTheServer) {
   EXPECT_THAT(mesh->indices, ElementsAre(0, 1, 7));
 }
 
+// --vertex-radii FILE: one radius per vertex, any layout, comments; a bad number or a wrong
+// count named with the file (and the line).
+TEST(VertexRadiiReaderTest, ReadsOneRadiusPerVertex) {
+  absl::StatusOr<std::vector<double>> radii =
+      ReadVertexRadii("# r per vertex\n0.1 0.2\n\t0.3\r\n0.25e0 # the apex\n4e-1\n", "r.txt", 5);
+  ASSERT_TRUE(radii.ok()) << radii.status();
+  EXPECT_THAT(*radii, ElementsAre(0.1, 0.2, 0.3, 0.25, 0.4));
+  // nan passes: the server refuses it with the vertex, as the mesh's coordinates.
+  EXPECT_TRUE(ReadVertexRadii("nan 1 1", "r.txt", 3).ok());
+}
+
+TEST(VertexRadiiReaderTest, RefusesBadNumbersAndWrongCountsWithTheFileAndLine) {
+  const auto error = [](const std::string& text, size_t count) {
+    absl::StatusOr<std::vector<double>> radii = ReadVertexRadii(text, "r.txt", count);
+    EXPECT_FALSE(radii.ok());
+    EXPECT_EQ(radii.status().code(), absl::StatusCode::kInvalidArgument);
+    return std::string(radii.status().message());
+  };
+  EXPECT_EQ(error("0.1\n0.2\n0.3x\n", 3), "r.txt:3: \"0.3x\" is not a number");
+  EXPECT_EQ(error("0.1 0.2\n", 3),
+            "r.txt: holds 2 radii; the mesh has 3 vertices (one radius per vertex)");
+  EXPECT_EQ(error("0.1 0.2\n0.3\n0.4 0.5\n", 3),
+            "r.txt:3: more radii than the mesh's 3 vertices (one radius per vertex)");
+  EXPECT_EQ(error("", 1), "r.txt: holds 0 radii; the mesh has 1 vertices (one radius per vertex)");
+  EXPECT_EQ(ReadVertexRadiiFile("/nonexistent/r.txt", 3).status().code(),
+            absl::StatusCode::kNotFound);
+}
+
 }  // namespace
 }  // namespace disktune::cli

@@ -101,6 +101,115 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
   }
 }
 
+// Variable sizing through the CLI (issue 13): the elephant with one radius per vertex,
+// r(v) = r0 (1 + 0.5 (z - zmin) / (zmax - zmin)), from a --vertex-radii file; its stats verified,
+// its points carrying their radii, its mesh served, tune refused cleanly with the session intact;
+// a wrong count, a bad number and --radius beside it refused by the client, a steep sizing by the
+// server with the triangle.
+TEST_F(DisktuneTest, SurfaceVariableSizingFromAVertexRadiiFile) {
+  const fs::path model = Model("elephant.off");
+  ASSERT_TRUE(fs::exists(model)) << model << " is missing: install libcgal-demo";
+  // The OFF's vertices (no comments in the elephant): "OFF", "V F E", then V lines of x y z.
+  std::ifstream off(model);
+  std::string magic;
+  int64_t vertices = 0, faces = 0, edges = 0;
+  off >> magic >> vertices >> faces >> edges;
+  ASSERT_EQ(magic, "OFF");
+  std::vector<double> z(static_cast<size_t>(vertices));
+  for (double& value : z) {
+    double x, y;
+    off >> x >> y >> value;
+  }
+  const double lo = *std::min_element(z.begin(), z.end());
+  const double hi = *std::max_element(z.begin(), z.end());
+  const double r0 = 0.015;  // 0.5 r0 / (hi - lo) is far below 1
+  std::ostringstream text;
+  text.precision(17);
+  text << "# elephant radii\n";
+  double r_min = 1e300, r_max = 0;
+  for (const double value : z) {
+    const double r = r0 * (1 + 0.5 * (value - lo) / (hi - lo));
+    r_min = std::min(r_min, r), r_max = std::max(r_max, r);
+    text << r << "\n";
+  }
+  const fs::path radii = Dir() / "elephant-radii.txt";
+  WriteText(radii, text.str());
+  const RunResult create = Run({"create", "--domain-mesh", model.string(), "--vertex-radii",
+                                radii.string(), "--seed", "5", "--id", "var-elephant"});
+  ASSERT_EQ(create.exit_code, 0) << create.err;
+  EXPECT_EQ(create.out, "sessions/var-elephant\n");
+  EXPECT_THAT(create.err, HasSubstr("conflict-free, maximal"));
+  const RunResult stats = Run({"--json", "stats", "var-elephant"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  ExpectVerifiedStatsJson(stats.out);
+  const double disks = JsonNumber(stats.out, "disk_count");
+  EXPECT_GT(disks, 1500);  // fewer than the 3,790 of r = 0.015 uniform
+  EXPECT_LT(disks, 3790);
+  // Points: x,y,z,radius with each disk's own radius.
+  const fs::path csv = Dir() / "var-elephant.csv";
+  ASSERT_EQ(Run({"points", "var-elephant", "--out", csv.string()}).exit_code, 0);
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "x,y,z,radius");
+  int64_t rows = 0;
+  double seen_min = 1e300, seen_max = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    const double r = std::stod(line.substr(line.rfind(',') + 1));
+    seen_min = std::min(seen_min, r), seen_max = std::max(seen_max, r);
+  }
+  EXPECT_EQ(rows, static_cast<int64_t>(disks));
+  EXPECT_GE(seen_min, r_min * (1 - 1e-12));
+  EXPECT_LE(seen_max, r_max * (1 + 1e-12));
+  EXPECT_GT(seen_max, 1.3 * seen_min);
+  // Tune: refused cleanly, the session intact.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"tune", "var-elephant", "--target", "0.6"},
+        std::vector<std::string>{"tune", "var-elephant", "--non-obtuse"}}) {
+    const RunResult tune = Run(args);
+    EXPECT_EQ(tune.exit_code, 1);
+    EXPECT_THAT(tune.err, HasSubstr("UNIMPLEMENTED"));
+    EXPECT_THAT(tune.err,
+                HasSubstr("tuning of variable surface sizing is not carried to surfaces"));
+  }
+  const RunResult again = Run({"--json", "stats", "var-elephant"});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  ExpectVerifiedStatsJson(again.out);
+  EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
+  EXPECT_EQ(JsonNumber(again.out, "revision"), 1);
+  EXPECT_EQ(Run({"delete", "var-elephant"}).exit_code, 0);
+
+  // The client: a wrong count, a bad number, --radius beside it (usage errors, exit 2).
+  const fs::path short_file = Dir() / "short-radii.txt";
+  WriteText(short_file, "0.01 0.01\n");
+  const RunResult count =
+      Run({"create", "--domain-mesh", model.string(), "--vertex-radii", short_file.string()});
+  EXPECT_EQ(count.exit_code, 2);
+  EXPECT_THAT(count.err, HasSubstr("short-radii.txt: holds 2 radii; the mesh has 2775 vertices"));
+  const fs::path bad_file = Dir() / "bad-radii.txt";
+  WriteText(bad_file, "0.01\n0.01\nzero\n");
+  const RunResult bad =
+      Run({"create", "--domain-mesh", model.string(), "--vertex-radii", bad_file.string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("bad-radii.txt:3: \"zero\" is not a number"));
+  const RunResult both = Run({"create", "--domain-mesh", model.string(), "--vertex-radii",
+                              radii.string(), "--radius", "0.01"});
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_THAT(both.err, HasSubstr("give exactly one of"));
+  // The server: a sizing steeper than 1-Lipschitz, with the triangle.
+  std::ostringstream steep;
+  for (int64_t i = 0; i < vertices; ++i) steep << (i % 2 == 0 ? 10.0 : 0.01) << "\n";
+  const fs::path steep_file = Dir() / "steep-radii.txt";
+  WriteText(steep_file, steep.str());
+  const RunResult refused =
+      Run({"create", "--domain-mesh", model.string(), "--vertex-radii", steep_file.string()});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_THAT(refused.err,
+              HasSubstr("INVALID_ARGUMENT: session.sizing.per_vertex.radii: triangle"));
+  EXPECT_THAT(refused.err, HasSubstr("1-Lipschitz"));
+}
+
 // A sampling truly too coarse for the surface (homer with about 37 disks): GetMesh says so
 // instead of returning a broken mesh, on every seed.
 TEST_F(DisktuneTest, SurfaceMeshOfATooCoarseSamplingIsRefused) {
