@@ -32,6 +32,7 @@ add_library(fuzz_engine STATIC
   ${src}/server/engine/domain/domain.cc
   ${src}/server/engine/domain/sizing_function.cc
   ${src}/server/engine/domain/surface_mesh.cc
+  ${src}/server/engine/domain/surface_sizing.cc
   ${src}/server/engine/domain/wkt_reader.cc
   ${src}/server/engine/packing/packing.cc
   ${src}/server/engine/packing/packing_changes.cc

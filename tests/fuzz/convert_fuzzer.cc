@@ -1,7 +1,8 @@
 // libFuzzer target: the conversion of requests, what CreateSession and Tune do with untrusted
 // input before any work. The first byte picks the message, the rest is its wire form:
 //   0: a v1::Session -> DomainFromProto, SizingFromProto, BindTo, and the estimates the service
-//      checks its caps against (disks, grid cells, boundary work, peak memory);
+//      checks its caps against (disks, grid cells, boundary work, peak memory); on a surface
+//      domain SurfaceMeshFromProto and SurfaceSizingFromProto (uniform or per_vertex);
 //   1: a v1::TuneRequest -> TuningOptionsFromProto.
 // Every failure must be a status; what is accepted must be usable (positive finite radii).
 #include <cmath>
@@ -19,7 +20,28 @@
 
 namespace {
 
+// A surface domain: its mesh, then its sizing (uniform or per_vertex); what is accepted has a
+// positive finite radius, and a per-vertex sizing's extremes are ordered with it.
+void CheckSurfaceSession(const disktune::v1::Session& session) {
+  absl::StatusOr<disktune::SurfaceMesh> mesh =
+      disktune::SurfaceMeshFromProto(session.domain().surface_mesh(), "session.domain");
+  if (!mesh.ok()) return;
+  absl::StatusOr<disktune::SurfaceSessionSizing> sizing =
+      disktune::SurfaceSizingFromProto(session.sizing(), *mesh, "session.sizing");
+  if (!sizing.ok()) return;
+  if (!(sizing->radius > 0) || !std::isfinite(sizing->radius)) __builtin_trap();
+  if (sizing->per_vertex.has_value() && (sizing->per_vertex->min_radius() != sizing->radius ||
+                                         !(sizing->per_vertex->max_radius() >= sizing->radius) ||
+                                         !std::isfinite(sizing->per_vertex->max_radius()))) {
+    __builtin_trap();
+  }
+}
+
 void CheckSession(const disktune::v1::Session& session) {
+  if (session.domain().has_surface_mesh()) {
+    CheckSurfaceSession(session);
+    return;
+  }
   absl::StatusOr<disktune::Domain> domain =
       disktune::DomainFromProto(session.domain(), "session.domain");
   if (!domain.ok()) return;

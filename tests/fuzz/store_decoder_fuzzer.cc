@@ -4,7 +4,7 @@
 //   bit 0: the rest as is (set: the fuzzer's CRC-32 is replaced by the right one, so that the
 //          checks past the checksum are reached too);
 //   bit 1: what a decoded record is applied to: an empty packing, or one of four disks;
-//   bit 2: the rest decoded as a surface packing (DecodeSurfacePacking, version 2) instead.
+//   bit 2: the rest decoded as a surface packing (DecodeSurfacePacking, version 2 or 3) instead.
 // Every failure must be a status (DATA_LOSS). A record that decodes must encode to the same bytes,
 // and Packing::ApplyChanges must take it or refuse it with a status, leaving the packing as the
 // record says when it takes it.
