@@ -8,6 +8,9 @@
 // A model whose mesh is not a manifold at that count (thin parts) is sampled again with twice the
 // disks, up to 4x. With --density TARGET, each row is followed by density tuning of the same MPS
 // (SurfaceDensityTuner) to TARGET: the density and disks before and after, its stop and seconds.
+// Each uniform row is followed by a variable-sizing row (VariableRow: per-vertex radii growing
+// by half with z, about as many disks): its disks, density, verdict, MPS and verification
+// seconds and its restricted Delaunay mesh.
 //   build/tests/bench/surface_figures [--disks 10000] [--seeds 1] [--model SUBSTRING]
 //                                     [--density TARGET]
 #include <chrono>
@@ -22,6 +25,7 @@
 #include "absl/status/statusor.h"
 #include "client/mesh_reader.h"
 #include "server/engine/domain/surface_mesh.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/geometry/point_grid3.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/nonobtuse/surface_density_tuner.h"
@@ -74,6 +78,69 @@ void Directed(const std::vector<Point3>& a, const std::vector<Point3>& b, double
     *max = std::max(*max, std::sqrt(best));
     *sum2 += best;
   }
+}
+
+// The variable-sizing row beside a uniform one: r(v) = r1 (1 + 0.5 (z - zmin) / (zmax - zmin))
+// per vertex (1-Lipschitz: its gradient is at most 0.5 r1 / (zmax - zmin)), r1 scaled from the
+// uniform r so that the MPS holds about `want` disks; its MPS, verification (restricted power
+// diagram) and restricted Delaunay mesh. Tuning is not carried to variable surfaces yet.
+void VariableRow(const SurfaceMesh& mesh, double r, double want, int seed) {
+  const Box3& box = mesh.bounding_box();
+  const double diagonal = box.Diagonal();
+  const auto radii = [&](double r1) {
+    std::vector<double> out;
+    out.reserve(mesh.vertices().size());
+    for (const Point3& v : mesh.vertices()) {
+      out.push_back(r1 * (1 + 0.5 * (v.z - box.lo.z) / (box.hi.z - box.lo.z)));
+    }
+    return out;
+  };
+  absl::StatusOr<SurfaceSizing> first = SurfaceSizing::Create(mesh, radii(r));
+  if (!first.ok()) {
+    std::printf("  variable: %s\n", std::string(first.status().message()).c_str());
+    return;
+  }
+  const double r1 = r * std::sqrt(EstimateSurfaceMpsDiskCount(*first) / want);
+  absl::StatusOr<SurfaceSizing> sizing = SurfaceSizing::Create(mesh, radii(r1));
+  if (!sizing.ok()) {
+    std::printf("  variable: %s\n", std::string(sizing.status().message()).c_str());
+    return;
+  }
+  const auto mps_start = std::chrono::steady_clock::now();
+  absl::StatusOr<SurfacePacking> packing =
+      SampleSurfaceMaximalPoissonDisks(*sizing, static_cast<uint64_t>(seed));
+  const double mps_seconds = Seconds(mps_start);
+  if (!packing.ok()) {
+    std::printf("  variable: %s\n", std::string(packing.status().message()).c_str());
+    return;
+  }
+  const auto verify_start = std::chrono::steady_clock::now();
+  absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(mesh, *packing);
+  const double verify_seconds = Seconds(verify_start);
+  if (!stats.ok()) {
+    std::printf("  variable: %s\n", std::string(stats.status().message()).c_str());
+    return;
+  }
+  absl::StatusOr<SurfaceTriangleMesh> rdt = RestrictedDelaunayMesh(mesh, *packing);
+  std::string mesh_text;
+  if (rdt.ok()) {
+    const MeshQuality q = SurfaceMeshQuality(*rdt, packing->max_radius());
+    char buffer[160];
+    std::snprintf(buffer, sizeof buffer, "mesh %zu triangles, theta %.2f to %.2f, %lld obtuse",
+                  rdt->triangles.size(), q.min_angle_deg, q.max_angle_deg,
+                  static_cast<long long>(q.obtuse_count));
+    mesh_text = buffer;
+  } else {
+    mesh_text = std::string(rdt.status().message().substr(0, 120));
+  }
+  std::printf(
+      "  variable r/diag %.5f to %.5f: %zu disks, density %.4f, %s, %s (min ratio %.9f, max gap "
+      "%.9f), mps %.2f s, verified in %.2f s; %s\n",
+      packing->radius / diagonal, packing->max_radius() / diagonal, packing->centres.size(),
+      stats->stats.density, stats->stats.conflict_free ? "conflict-free" : "NOT conflict-free",
+      stats->stats.maximal ? "maximal" : "NOT maximal", stats->stats.min_distance_ratio,
+      stats->stats.max_gap_ratio, mps_seconds, verify_seconds, mesh_text.c_str());
+  std::fflush(stdout);
 }
 
 int Main(int argc, char** argv) {
@@ -186,6 +253,7 @@ int Main(int argc, char** argv) {
                 std::string(TuningStopName(reached->stop)).c_str(), ok ? "" : " NOT VERIFIED");
           }
         }
+        VariableRow(*mesh, r, want, seed);
         break;
       }
     }
