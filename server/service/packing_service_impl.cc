@@ -479,7 +479,8 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
                                                           "session.domain.surface_mesh"));
   if (session.has_fibre()) {
     return absl::InvalidArgumentError(
-        "session.fibre needs a torus domain; surface sessions take session.sizing.uniform");
+        "session.fibre needs a torus domain; surface sessions take session.sizing.uniform or "
+        "per_vertex");
   }
   if (session.boundary_conforming() || session.boundary_max_subsegment() != 0) {
     return absl::InvalidArgumentError(
