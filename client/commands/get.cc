@@ -1,4 +1,5 @@
 // `disktune get NAME`: the session's domain, sizing, seed and verified figures.
+#include <algorithm>
 #include <memory>
 #include <string>
 
@@ -29,6 +30,13 @@ std::string SizingSummary(const v1::Sizing& s) {
     }
     case v1::Sizing::kGrid:
       return Format("grid, %d x %d nodes", s.grid().nx(), s.grid().ny());
+    case v1::Sizing::kPerVertex: {
+      const auto& radii = s.per_vertex().radii();
+      if (radii.empty()) return "per vertex, no radius";
+      return Format("per vertex (%d radii), r in [%.9g, %.9g]", radii.size(),
+                    *std::min_element(radii.begin(), radii.end()),
+                    *std::max_element(radii.begin(), radii.end()));
+    }
     default:
       return "(none)";
   }

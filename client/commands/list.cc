@@ -1,4 +1,5 @@
 // `disktune list`: a table of the sessions, a page at a time or all of them (--all).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -24,6 +25,12 @@ std::string SizingKind(const v1::Sizing& s) {
       return Format("radial r in [%.6g, %.6g]", s.radial().r_min(), s.radial().r_max());
     case v1::Sizing::kGrid:
       return Format("grid %d x %d", s.grid().nx(), s.grid().ny());
+    case v1::Sizing::kPerVertex: {
+      const auto& radii = s.per_vertex().radii();
+      if (radii.empty()) return std::string("per vertex");
+      return Format("per vertex r in [%.6g, %.6g]", *std::min_element(radii.begin(), radii.end()),
+                    *std::max_element(radii.begin(), radii.end()));
+    }
     default:
       return "(none)";
   }

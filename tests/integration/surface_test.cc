@@ -178,6 +178,12 @@ TEST_F(DisktuneTest, SurfaceVariableSizingFromAVertexRadiiFile) {
   ExpectVerifiedStatsJson(again.out);
   EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
   EXPECT_EQ(JsonNumber(again.out, "revision"), 1);
+  const RunResult get = Run({"get", "var-elephant"});
+  ASSERT_EQ(get.exit_code, 0) << get.err;
+  EXPECT_THAT(get.out, HasSubstr("per vertex (2775 radii), r in ["));
+  const RunResult list = Run({"list"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_THAT(list.out, HasSubstr("per vertex r in ["));
   EXPECT_EQ(Run({"delete", "var-elephant"}).exit_code, 0);
 
   // The client: a wrong count, a bad number, --radius beside it (usage errors, exit 2).
