@@ -3,6 +3,14 @@
 // the bisector planes between the centres near it: the restricted Voronoi cell of centre i in
 // triangle T is a convex polygon, and the distance to p_i, convex, is largest at one of its
 // vertices, so the largest gap of S is the largest distance from a cell vertex to its centre.
+//
+// Variable sizing (packing.radii filled; guide sections 2 and 4): conflicts are pairs closer than
+// min(r_i, r_j)(1 - 1e-9) and min_distance_ratio is over min(r_i, r_j); coverage is checked on the
+// restricted power diagram (each triangle clipped by the radical planes), where the power function
+// |x - p_i|^2 - r_i^2, convex on a cell, is largest at the cell's vertices; max_gap_ratio is
+// min_i |x - p_i| / r_i at those vertices (as the planar verifier reports it over its power-diagram
+// candidates: exact where the power function peaks, so above 1 + eps iff S is not covered, while
+// a ratio peak elsewhere may be a little higher); density is sum pi (r_i / 2)^2 / area(S).
 #ifndef DISKTUNE_SERVER_ENGINE_PACKING_SURFACE_PACKING_VERIFIER_H_
 #define DISKTUNE_SERVER_ENGINE_PACKING_SURFACE_PACKING_VERIFIER_H_
 
