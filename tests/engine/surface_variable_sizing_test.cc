@@ -1,11 +1,13 @@
 // Variable sizing on surface domains (issue 13, per-vertex radii): the sizing's validation, the
 // variable surface sampler checked by the power-diagram verifier and by brute force (conflicts
 // min(r_i, r_j), coverage min_i |x - p_i| / r_i <= 1) over several seeds on a sphere, a torus
-// and the elephant, determinism by seed, the verifier catching a hole and a conflict, and the
-// restricted Delaunay mesh of a variable packing.
+// and the elephant, its statistics against plain dart throwing (150 seeds), determinism by seed,
+// the verifier catching a hole and a conflict, and the restricted Delaunay mesh of a variable
+// packing.
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,6 +22,7 @@
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
 #include "tests/engine/surface_test_util.h"
+#include "tests/engine/welch_t.h"
 
 namespace disktune {
 namespace {
@@ -231,6 +234,116 @@ TEST(SurfaceVariableMpsTest, ElephantConflictFreeAndMaximal) {
     absl::StatusOr<SurfacePacking> packing = SampleSurfaceMaximalPoissonDisks(sizing, seed);
     ASSERT_TRUE(packing.ok()) << packing.status();
     ExpectGoodVariablePacking(mesh, sizing, *packing, 3);
+  }
+}
+
+// Plain dart throwing with variable radii, unbiased by construction: darts uniform over the
+// pieces (the input triangles, split in four when darts keep missing, the children inside one
+// disk dropped: covered, so the darts stay uniform over the uncovered part), kept when no disk
+// holds them, with r(x); it stops when the verifier (exact in its verdict) finds S covered.
+SurfacePacking ReferenceDartThrowing(const SurfaceSizing& sizing, uint64_t seed) {
+  const SurfaceMesh& mesh = sizing.mesh();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::pair<Triangle3, int32_t>> pieces;
+  for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+    pieces.emplace_back(mesh.triangle(t), static_cast<int32_t>(t));
+  }
+  SurfacePacking packing;
+  const auto covered_by = [&](Point3 x, size_t k) {
+    return SquaredDistance(x, packing.centres[k]) < packing.radii[k] * packing.radii[k];
+  };
+  const auto inside_one_ball = [&](const Triangle3& t) {
+    for (size_t k = 0; k < packing.centres.size(); ++k) {
+      const double r2 = packing.radii[k] * packing.radii[k];
+      const Point3 p = packing.centres[k];
+      if (SquaredDistance(t.a, p) <= r2 && SquaredDistance(t.b, p) <= r2 &&
+          SquaredDistance(t.c, p) <= r2) {
+        return true;
+      }
+    }
+    return false;
+  };
+  std::vector<double> cumulative;
+  const auto rebuild = [&] {
+    cumulative.clear();
+    double total = 0;
+    for (const auto& piece : pieces) cumulative.push_back(total += piece.first.Area());
+  };
+  rebuild();
+  int64_t misses = 0;
+  while (true) {
+    const double pick = u(rng) * cumulative.back();
+    const size_t k =
+        std::min(pieces.size() - 1,
+                 static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) -
+                                     cumulative.begin()));
+    double s = u(rng), v = u(rng);
+    if (s + v > 1) s = 1 - s, v = 1 - v;  // the reflection rule, not the sampler's square root
+    const Triangle3& t = pieces[k].first;
+    const Point3 x = t.a + s * (t.b - t.a) + v * (t.c - t.a);
+    bool covered = false;
+    for (size_t j = 0; j < packing.centres.size() && !covered; ++j) covered = covered_by(x, j);
+    if (!covered) {
+      packing.centres.push_back(x);
+      packing.triangles.push_back(pieces[k].second);
+      packing.radii.push_back(sizing.RadiusAt(pieces[k].second, x));
+      misses = 0;
+      continue;
+    }
+    if (++misses < std::max<int64_t>(500, 10 * static_cast<int64_t>(pieces.size()))) continue;
+    packing.radius = *std::min_element(packing.radii.begin(), packing.radii.end());
+    if (VerifySurfacePacking(mesh, packing)->stats.maximal) return packing;
+    std::vector<std::pair<Triangle3, int32_t>> next;
+    for (const auto& [p, source] : pieces) {
+      const Point3 ab = Midpoint(p.a, p.b), bc = Midpoint(p.b, p.c), ca = Midpoint(p.c, p.a);
+      for (const Triangle3& child : {Triangle3{p.a, ab, ca}, Triangle3{ab, p.b, bc},
+                                     Triangle3{ca, bc, p.c}, Triangle3{ab, bc, ca}}) {
+        if (!inside_one_ball(child)) next.emplace_back(child, source);
+      }
+    }
+    pieces = std::move(next);
+    rebuild();
+    misses = 0;
+  }
+}
+
+// Disk count and mean nearest-neighbour distance over its own radius.
+std::pair<double, double> Measure(const SurfacePacking& packing) {
+  const std::vector<Point3>& c = packing.centres;
+  double sum = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < c.size(); ++j) {
+      if (j != i) best = std::min(best, SquaredDistance(c[i], c[j]));
+    }
+    sum += std::sqrt(best) / packing.radii[i];
+  }
+  return {static_cast<double>(c.size()), sum / static_cast<double>(c.size())};
+}
+
+TEST(SurfaceVariableMpsTest, MatchesUnbiasedReferenceDartThrowing) {
+  constexpr int kSeeds = 150;
+  const SurfaceMesh sphere = MakeSurface(IcosphereMesh(1, 1));
+  const SurfaceMesh torus = MakeSurface(TorusMesh(1, 0.4, 16, 8));
+  std::vector<double> torus_radii;
+  for (const Point3& v : torus.vertices()) torus_radii.push_back(0.15 + 0.15 * (v.x + 1.4) / 2.8);
+  const std::vector<std::pair<const SurfaceMesh*, std::vector<double>>> cases = {
+      {&sphere, HeightRadii(sphere, 0.2, 1.5)}, {&torus, torus_radii}};
+  for (const auto& [mesh, radii] : cases) {
+    const SurfaceSizing sizing = MakeSizing(*mesh, radii);
+    std::vector<double> mps_count, mps_nn, ref_count, ref_nn;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      const auto [count, nn] = Measure(*SampleSurfaceMaximalPoissonDisks(sizing, 100 + seed));
+      mps_count.push_back(count);
+      mps_nn.push_back(nn);
+      const auto [ref_c, ref_n] = Measure(ReferenceDartThrowing(sizing, 7000 + seed));
+      ref_count.push_back(ref_c);
+      ref_nn.push_back(ref_n);
+    }
+    // Same process: |t| < 4 fails by chance about once in 15,000 runs (the seeds are fixed).
+    EXPECT_LT(std::abs(WelchT(mps_count, ref_count)), 4);
+    EXPECT_LT(std::abs(WelchT(mps_nn, ref_nn)), 4);
   }
 }
 
