@@ -1,10 +1,12 @@
 // Non-obtuse tuning on surfaces (issue 13 item 4): over several seeds on an icosphere, a torus and
 // the elephant, the tuned packing is verified conflict-free and maximal with its centres on the
 // surface, it has fewer obtuse triangles than before (on these, none), and the figures the tuner
-// reports are those of the restricted Delaunay mesh recomputed from the tuned centres.
+// reports are those of the restricted Delaunay mesh recomputed from the tuned centres; on a thin
+// slab (cells cut by the thin-part rule) the live mesh is the built one and none is left.
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -122,13 +124,60 @@ TEST(SurfaceNonObtuseTunerTest, ElephantEndsVerifiedWithFewerObtuse) {
   for (const uint64_t seed : {7, 8, 9}) TuneAndCheck("elephant", mesh, 5000, seed);
 }
 
-TEST(SurfaceNonObtuseTunerTest, DeterministicBySeedWhateverTheSlices) {
-  const SurfaceMesh mesh = MakeSurface(TorusMesh(1, 0.4, 48, 24));
-  absl::StatusOr<SurfacePacking> initial =
-      SampleSurfaceMaximalPoissonDisks(mesh, RadiusFor(mesh, 1000), 21);
+// A thin slab (its top and bottom closer than the disks' spacing): the restricted Voronoi cells
+// reach across it, and only the piece connected to each centre is its cell (the thin-part rule of
+// the restricted Delaunay mesh). The tuner's live mesh must be the one RestrictedDelaunayMesh
+// builds: its obtuse count after the first attempt is the built mesh's, and the tuning ends with
+// none left on the built mesh.
+void TuneThinSlab(uint64_t seed) {
+  SCOPED_TRACE(absl::StrCat("thin slab seed ", seed));
+  const double r = 0.05;
+  const SurfaceMesh mesh = MakeSurface(BoxMesh({1, 1, 0.9 * r}, {8, 8, 1}));
+  absl::StatusOr<SurfacePacking> initial = SampleSurfaceMaximalPoissonDisks(mesh, r, seed);
+  ASSERT_TRUE(initial.ok()) << initial.status();
+  absl::StatusOr<SurfaceTriangleMesh> before = RestrictedDelaunayMesh(mesh, *initial);
+  ASSERT_TRUE(before.ok()) << before.status();
+  NonObtuseOptions options;
+  options.seed = seed;
+  absl::StatusOr<SurfaceNonObtuseTuner> tuner =
+      SurfaceNonObtuseTuner::Create(mesh, *initial, options);
+  ASSERT_TRUE(tuner.ok()) << tuner.status();
+  absl::StatusOr<std::optional<SurfaceNonObtuseResult>> slice =
+      tuner->Run(RunControl(), RunControl::Clock::now());
+  ASSERT_TRUE(slice.ok());
+  absl::StatusOr<SurfaceTriangleMesh> now = RestrictedDelaunayMesh(mesh, tuner->packing());
+  ASSERT_TRUE(now.ok()) << now.status();
+  EXPECT_EQ(tuner->progress().obtuse_count, SurfaceMeshQuality(*now, r).obtuse_count);
+  absl::StatusOr<SurfaceNonObtuseResult> result = tuner->RunToStop(RunControl());
+  ASSERT_TRUE(result.ok()) << result.status();
+  const SurfacePacking tuned = tuner->packing();
+  absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(mesh, tuned);
+  ASSERT_TRUE(stats.ok()) << stats.status();
+  EXPECT_TRUE(stats->stats.conflict_free);
+  EXPECT_TRUE(stats->stats.maximal) << "max gap ratio " << stats->stats.max_gap_ratio;
+  ExpectOnSurface(mesh, tuned);
+  absl::StatusOr<SurfaceTriangleMesh> after = RestrictedDelaunayMesh(mesh, tuned);
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_EQ(SurfaceMeshQuality(*after, r).obtuse_count, 0) << result->reason;
+  EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse) << result->reason;
+  std::printf("thin slab seed %llu: %zu -> %zu vertices, obtuse %lld -> %lld, %lld passes\n",
+              static_cast<unsigned long long>(seed), initial->centres.size(), tuned.centres.size(),
+              static_cast<long long>(SurfaceMeshQuality(*before, r).obtuse_count),
+              static_cast<long long>(SurfaceMeshQuality(*after, r).obtuse_count),
+              static_cast<long long>(result->progress.passes));
+}
+
+TEST(SurfaceNonObtuseTunerTest, ThinSlabTunedOnTheMeshGetMeshBuilds) {
+  for (const uint64_t seed : {1, 2, 3}) TuneThinSlab(seed);
+}
+
+// On a torus, and on a thin slab (the thin-part rule's exclusions carried between slices).
+void ExpectSliceIndependent(const SurfaceMesh& mesh, double r, int64_t max_attempts) {
+  absl::StatusOr<SurfacePacking> initial = SampleSurfaceMaximalPoissonDisks(mesh, r, 21);
   ASSERT_TRUE(initial.ok());
   NonObtuseOptions options;
   options.seed = 5;
+  options.max_attempts = max_attempts;
   absl::StatusOr<SurfaceNonObtuseTuner> whole =
       SurfaceNonObtuseTuner::Create(mesh, *initial, options);
   absl::StatusOr<SurfaceNonObtuseTuner> sliced =
@@ -150,6 +199,12 @@ TEST(SurfaceNonObtuseTunerTest, DeterministicBySeedWhateverTheSlices) {
     ASSERT_EQ(a.triangles[i], b.triangles[i]) << i;
   }
   EXPECT_EQ(whole->progress().attempts, sliced->progress().attempts);
+}
+
+TEST(SurfaceNonObtuseTunerTest, DeterministicBySeedWhateverTheSlices) {
+  const SurfaceMesh torus = MakeSurface(TorusMesh(1, 0.4, 48, 24));
+  ExpectSliceIndependent(torus, RadiusFor(torus, 1000), 0);
+  ExpectSliceIndependent(MakeSurface(BoxMesh({1, 1, 0.045}, {8, 8, 1})), 0.05, 60);
 }
 
 TEST(SurfaceNonObtuseTunerTest, SlicesAndBudgetsStopCleanly) {

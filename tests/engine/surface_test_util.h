@@ -4,6 +4,7 @@
 #ifndef DISKTUNE_TESTS_ENGINE_SURFACE_TEST_UTIL_H_
 #define DISKTUNE_TESTS_ENGINE_SURFACE_TEST_UTIL_H_
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -112,6 +113,44 @@ inline RawMesh TorusMesh(double major = 1, double minor = 0.4, int nu = 16, int 
     for (int j = 0; j < nv; ++j) {
       m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
       m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  return m;
+}
+
+// The box [0, size.x] x [0, size.y] x [0, size.z], an n[0] x n[1] x n[2] grid of quads on its
+// faces split in two, outward. A box with a thin side (size.z below the disks' spacing, n[2] = 1)
+// is a thin slab: its top and bottom are two sheets close together.
+inline RawMesh BoxMesh(Point3 size, std::array<int, 3> n) {
+  RawMesh m;
+  std::map<std::array<int, 3>, int> ids;
+  const double extent[3] = {size.x, size.y, size.z};
+  auto id = [&](std::array<int, 3> g) {
+    auto [it, inserted] = ids.try_emplace(g, static_cast<int>(m.vertices.size()));
+    if (inserted) {
+      m.vertices.push_back(
+          {extent[0] * g[0] / n[0], extent[1] * g[1] / n[1], extent[2] * g[2] / n[2]});
+    }
+    return it->second;
+  };
+  for (int a = 0; a < 3; ++a) {
+    const int u = (a + 1) % 3, v = (a + 2) % 3;  // u x v is +a
+    for (const int side : {0, n[a]}) {
+      for (int i = 0; i < n[u]; ++i) {
+        for (int j = 0; j < n[v]; ++j) {
+          std::array<int, 3> g[4];
+          const int du[4] = {0, 1, 1, 0}, dv[4] = {0, 0, 1, 1};
+          for (int k = 0; k < 4; ++k) {
+            g[k][a] = side;
+            g[k][u] = i + du[k];
+            g[k][v] = j + dv[k];
+          }
+          int q[4];
+          for (int k = 0; k < 4; ++k) q[k] = id(g[side == 0 ? 3 - k : k]);
+          m.triangles.push_back({q[0], q[1], q[2]});
+          m.triangles.push_back({q[0], q[2], q[3]});
+        }
+      }
     }
   }
   return m;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <limits>
-#include <tuple>
 #include <utility>
 
 #include "absl/status/status.h"
@@ -12,56 +11,6 @@
 #include "server/engine/packing/restricted_voronoi.h"
 
 namespace disktune {
-
-namespace {
-
-// The input edge (lo << 32 | hi of its vertex indices) of side e of triangle f.
-uint64_t EdgeKey(const MeshTriangle& f, int e) {
-  const auto lo = static_cast<uint64_t>(std::min(f[e], f[(e + 1) % 3]));
-  const auto hi = static_cast<uint64_t>(std::max(f[e], f[(e + 1) % 3]));
-  return (lo << 32) | hi;
-}
-
-// Which side of `f` (e: from vertex e to e + 1) the segment a-b of a cell lies along: the one
-// both ends are nearest to.
-int SideAlong(const SurfaceMesh& mesh, const MeshTriangle& f, Point3 a, Point3 b) {
-  int best = 0;
-  double best_distance = std::numeric_limits<double>::infinity();
-  for (int e = 0; e < 3; ++e) {
-    const Point3 s = mesh.vertices()[static_cast<size_t>(f[e])];
-    const Point3 u = mesh.vertices()[static_cast<size_t>(f[(e + 1) % 3])];
-    const double length = Length(u - s);
-    const double d = std::max(Length(Cross(a - s, u - s)), Length(Cross(b - s, u - s))) / length;
-    if (d < best_distance) best_distance = d, best = e;
-  }
-  return best;
-}
-
-class UnionFind {
- public:
-  int32_t Add() {
-    parent_.push_back(static_cast<int32_t>(parent_.size()));
-    return parent_.back();
-  }
-  int32_t Find(int32_t x) {
-    while (parent_[static_cast<size_t>(x)] != x) {
-      parent_[static_cast<size_t>(x)] =
-          parent_[static_cast<size_t>(parent_[static_cast<size_t>(x)])];
-      x = parent_[static_cast<size_t>(x)];
-    }
-    return x;
-  }
-  void Join(int32_t x, int32_t y) { parent_[static_cast<size_t>(Find(x))] = Find(y); }
-
- private:
-  std::vector<int32_t> parent_;
-};
-
-// Rounds of dropping disconnected pieces; each round hands the dropped pieces to the next
-// nearest centres, whose cells may in turn be cut (rare past the second round).
-constexpr int kMaxPieceRounds = 8;
-
-}  // namespace
 
 absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& mesh,
                                                            const SurfacePacking& packing,
@@ -76,18 +25,7 @@ absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& me
   std::vector<std::vector<int32_t>> excluded(static_cast<size_t>(mesh.triangle_count()));
   // (sorted triple, oriented triple): each triple point shows up in each of its three cells.
   std::vector<std::pair<MeshTriangle, MeshTriangle>> found;
-  struct Piece {
-    int64_t t;
-    int32_t i;
-  };
-  struct EdgeSpan {
-    uint64_t edge;
-    int32_t i;
-    double lo, hi;  // along the edge, from its lower-indexed vertex
-    int32_t piece;
-  };
-  std::vector<Piece> pieces;
-  std::vector<EdgeSpan> spans;
+  CellPieces pieces(mesh);
   const auto AddTriplePoints = [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
     const Triangle3 tri = mesh.triangle(t);
     const Vector3 normal = Cross(tri.b - tri.a, tri.c - tri.a);
@@ -107,83 +45,27 @@ absl::StatusOr<SurfaceTriangleMesh> RestrictedDelaunayMesh(const SurfaceMesh& me
   };
   for (int round = 0;; ++round) {
     found.clear();
-    pieces.clear();
-    spans.clear();
+    pieces.Clear();
     RETURN_IF_ERROR(voronoi.ForEachCell(
         control, &excluded, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
           if (i < 0) return;
           AddTriplePoints(t, i, cell);
-          if (cell.size() < 3) return;
-          const MeshTriangle& f = mesh.triangles()[static_cast<size_t>(t)];
-          const auto piece = static_cast<int32_t>(pieces.size());
-          pieces.push_back({t, i});
-          for (size_t k = 0; k < cell.size(); ++k) {
-            if (cell[k].wall != kTriangleEdge) continue;
-            const Point3 a = cell[k].p, b = cell[(k + 1) % cell.size()].p;
-            const int e = SideAlong(mesh, f, a, b);
-            const Point3 s = mesh.vertices()[static_cast<size_t>(std::min(f[e], f[(e + 1) % 3]))];
-            const Point3 u = mesh.vertices()[static_cast<size_t>(std::max(f[e], f[(e + 1) % 3]))];
-            const Vector3 along = u - s;
-            const double sa = Dot(a - s, along) / SquaredLength(along);
-            const double sb = Dot(b - s, along) / SquaredLength(along);
-            spans.push_back({EdgeKey(f, e), i, std::min(sa, sb), std::max(sa, sb), piece});
-          }
+          pieces.Add(t, i, cell);
         }));
-    // Pieces of one centre meet across an input edge where their spans on it overlap.
-    UnionFind components;
-    for (size_t k = 0; k < pieces.size(); ++k) components.Add();
-    std::sort(spans.begin(), spans.end(), [](const EdgeSpan& x, const EdgeSpan& y) {
-      return std::tie(x.edge, x.i, x.lo) < std::tie(y.edge, y.i, y.lo);
-    });
-    for (size_t a = 0; a < spans.size();) {
-      size_t b = a;
-      while (b < spans.size() && spans[b].edge == spans[a].edge && spans[b].i == spans[a].i) ++b;
-      for (size_t x = a; x < b; ++x) {
-        for (size_t y = x + 1; y < b; ++y) {
-          if (std::min(spans[x].hi, spans[y].hi) - std::max(spans[x].lo, spans[y].lo) > -1e-9) {
-            components.Join(spans[x].piece, spans[y].piece);
-          }
-        }
-      }
-      a = b;
-    }
-    // Each centre keeps the component of the piece on its own triangle.
-    std::vector<int32_t> home(p.size(), -1);
-    for (size_t k = 0; k < pieces.size(); ++k) {
-      const auto i = static_cast<size_t>(pieces[k].i);
-      if (pieces[k].t == packing.triangles[i]) home[i] = components.Find(static_cast<int32_t>(k));
-    }
+    pieces.Resolve([&](int32_t i) { return packing.triangles[static_cast<size_t>(i)]; });
     bool dropped = false;
-    if (round < kMaxPieceRounds) {
+    if (round < CellPieces::kMaxPieceRounds) {
       // A centre left out of a triangle whose cell now reaches an edge of it from the other side
       // (its neighbours there were left out in turn) is put back: its piece there is connected.
-      std::vector<std::pair<uint64_t, int32_t>> reached;
-      for (const EdgeSpan& span : spans) {
-        const auto i = static_cast<size_t>(span.i);
-        if (home[i] >= 0 && components.Find(span.piece) == home[i]) {
-          reached.emplace_back(span.edge, span.i);
-        }
-      }
-      std::sort(reached.begin(), reached.end());
       for (size_t t = 0; t < excluded.size(); ++t) {
         std::vector<int32_t>& out = excluded[t];
         if (out.empty()) continue;
-        const MeshTriangle& f = mesh.triangles()[t];
         const size_t before = out.size();
-        std::erase_if(out, [&](int32_t i) {
-          for (int e = 0; e < 3; ++e) {
-            if (std::binary_search(reached.begin(), reached.end(), std::pair{EdgeKey(f, e), i})) {
-              return true;
-            }
-          }
-          return false;
-        });
+        std::erase_if(out, [&](int32_t i) { return pieces.Reaches(i, static_cast<int64_t>(t)); });
         dropped = dropped || out.size() != before;
       }
-      for (size_t k = 0; k < pieces.size(); ++k) {
-        const auto i = static_cast<size_t>(pieces[k].i);
-        if (home[i] < 0 || components.Find(static_cast<int32_t>(k)) == home[i]) continue;
-        excluded[static_cast<size_t>(pieces[k].t)].push_back(pieces[k].i);
+      for (const auto& [t, i] : pieces.detached()) {
+        excluded[static_cast<size_t>(t)].push_back(i);
         dropped = true;
       }
     }

@@ -12,7 +12,9 @@
 // than r, 3D distance) and maximal (every point of S within r (1 + kEps) of a centre), checked on
 // the restricted Voronoi cells of the input triangles near the change ("a local void is
 // restricted to the input triangulation"), and the live mesh edge-manifold there; so the tuning
-// may stop anywhere. Deterministic for (mesh, packing, options), however Run is sliced. The live
+// may stop anywhere. The live cells follow the restricted Delaunay mesh's thin-part rule
+// (CellPieces: a centre's cell is its piece connected to the centre) near the triangles where S
+// is two sheets close together or folds back, so that the live mesh is the one GetMesh builds. Deterministic for (mesh, packing, options), however Run is sliced. The live
 // packing and its operations are shared with SurfaceDensityTuner (surface_tuning.cc).
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_

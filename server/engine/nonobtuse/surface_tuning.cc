@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <new>
@@ -42,6 +43,12 @@ constexpr int kRelocationSamples = 6;
 // Neighbour attraction in an ejection: the neighbours move this share of the way to the ejected
 // centre (the first strength that is kept wins).
 constexpr double kAttract[] = {0.25, 0.45};
+// The thin-part rule (CellPieces) may apply where S is two sheets close together or folds back
+// on itself: near a triangle that faces away (normals more than 90 degrees apart) from a triangle
+// within kFaceReach r of it, a centre's cell reaching no farther on a maximal packing. The cells of
+// the triangles within kThinZone r of such a triangle are kept, so that the pieces of every centre
+// near it can be judged (a centre's cells lie on the triangles within 2 r of it).
+constexpr double kThinZone = 4.4;
 // At most this many disks hold a triple point in an injection (a maximal packing has about 3).
 constexpr size_t kMaxHolders = 8;
 // An injection or a resampling that needs more new disks than this is undone.
@@ -181,6 +188,19 @@ struct SurfaceLive {
   // The live mesh: the faces found on each input triangle.
   std::vector<std::vector<Face>> faces;
   TuningRng rng;
+  // The thin-part rule as the restricted Delaunay mesh applies it (CellPieces): the centres left
+  // out of each input triangle (their pieces there are not connected to their own), the triangles
+  // where it may apply (`zone`, see kThinBall) and their cells, kept to judge the pieces of the
+  // centres near them.
+  struct StoredCell {
+    int32_t i;
+    std::vector<CellVertex> cell;
+  };
+  std::vector<std::vector<int32_t>> left_out;
+  std::vector<uint8_t> zone;
+  bool any_zone = false;
+  std::vector<std::vector<StoredCell>> cells;
+  CellPieces pieces;
 
   // The changes of the operation under way, to undo.
   enum class Change { kMoved, kAdded, kRemoved };
@@ -199,11 +219,18 @@ struct SurfaceLive {
   std::vector<std::pair<double, int32_t>> near;
   std::vector<int32_t> candidates;
   std::vector<CellVertex> cell, clipped;
+  std::vector<uint32_t> eval_stamp_of;
+  std::vector<int32_t> eval_slot;
+  uint32_t eval_stamp = 0;
 
   // The result of recomputing the cells of the triangles near the change.
   struct Evaluation {
-    std::vector<int32_t> tris;
+    std::vector<int32_t> tris;  // sorted
     std::vector<std::vector<Face>> after;
+    std::vector<std::vector<StoredCell>> after_cells;  // on zone triangles
+    // The triangles whose left-out centres change, with their new lists (thin parts only).
+    std::vector<std::pair<int32_t, std::vector<int32_t>>> left_out;
+    bool extended = false;  // tris holds triangles the thin-part rule recomputed
     bool covered = true;
     double gap2 = 0;
     Point3 far;
@@ -216,15 +243,118 @@ struct SurfaceLive {
         closed(mesh.boundary_edge_count() == 0),
         centres(radius),
         triangles(TriangleGridSide(mesh, radius)),
-        rng(seed) {
+        rng(seed),
+        pieces(mesh) {
     const auto n = static_cast<size_t>(mesh.triangle_count());
     faces.resize(n);
     seen.assign(n, 0);
     taken.assign(n, 0);
+    left_out.resize(n);
+    cells.resize(n);
+    eval_stamp_of.assign(n, 0);
+    eval_slot.assign(n, -1);
     for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
       triangles.InsertBox(static_cast<int32_t>(t), mesh.triangle(t).Bounds());
     }
+    MarkThinParts();
   }
+
+  // Marks the zone (see kThinZone): the triangles within kThinZone r of a triangle h that faces
+  // away (normals more than 90 degrees apart) from a triangle within kFaceReach r of it.
+  void MarkThinParts() {
+    const auto n = static_cast<size_t>(mesh.triangle_count());
+    std::vector<Vector3> normals(n);
+    std::vector<double> sizes(n, 0);
+    std::vector<Point3> middles(n);
+    for (size_t h = 0; h < n; ++h) {
+      const Triangle3 tr = mesh.triangle(static_cast<int64_t>(h));
+      const Point3 m{(tr.a.x + tr.b.x + tr.c.x) / 3, (tr.a.y + tr.b.y + tr.c.y) / 3,
+                     (tr.a.z + tr.b.z + tr.c.z) / 3};
+      middles[h] = m;
+      sizes[h] = std::sqrt(
+          std::max({SquaredDistance(m, tr.a), SquaredDistance(m, tr.b), SquaredDistance(m, tr.c)}));
+      normals[h] = Cross(tr.b - tr.a, tr.c - tr.a);
+    }
+    std::vector<int32_t> thin;
+    for (size_t h = 0; h < n; ++h) {
+      const Point3 m = middles[h];
+      const double reach = kFaceReach * r + sizes[h];
+      bool folded = false;
+      triangles.ForEachNear(m, reach, [&](int32_t u) {
+        const auto k = static_cast<size_t>(u);
+        if (folded || Dot(normals[h], normals[k]) >= 0) return;
+        const Point3 q = ClosestPointOnTriangle(m, mesh.triangle(u));
+        folded = SquaredDistance(m, q) <= reach * reach;
+      });
+      if (folded) thin.push_back(static_cast<int32_t>(h));
+    }
+    zone.assign(n, 0);
+    any_zone = !thin.empty();
+    if (!any_zone) return;
+    // The zone: within kThinZone r of a thin triangle along the surface (over centroids of
+    // triangles across edges; the other sheet of a thin part is thin itself).
+    std::vector<std::pair<uint64_t, int32_t>> sides;
+    sides.reserve(3 * n);
+    for (size_t t = 0; t < n; ++t) {
+      const MeshTriangle& f = mesh.triangles()[t];
+      for (int e = 0; e < 3; ++e) {
+        const auto lo = static_cast<uint64_t>(std::min(f[e], f[(e + 1) % 3]));
+        const auto hi = static_cast<uint64_t>(std::max(f[e], f[(e + 1) % 3]));
+        sides.emplace_back((lo << 32) | hi, static_cast<int32_t>(t));
+      }
+    }
+    std::sort(sides.begin(), sides.end());
+    std::vector<std::vector<int32_t>> across(n);
+    for (size_t k = 0; k + 1 < sides.size(); ++k) {
+      if (sides[k].first != sides[k + 1].first) continue;
+      across[static_cast<size_t>(sides[k].second)].push_back(sides[k + 1].second);
+      across[static_cast<size_t>(sides[k + 1].second)].push_back(sides[k].second);
+    }
+    std::vector<double> along(n, std::numeric_limits<double>::infinity());
+    std::vector<std::pair<double, int32_t>> heap;
+    for (const int32_t h : thin) {
+      // A thin triangle larger than r reaches farther: its size counts as a head start.
+      along[static_cast<size_t>(h)] = -sizes[static_cast<size_t>(h)];
+      heap.emplace_back(along[static_cast<size_t>(h)], h);
+    }
+    std::make_heap(heap.begin(), heap.end(), std::greater<>());
+    const double limit = kThinZone * r;
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+      const auto [d, t] = heap.back();
+      heap.pop_back();
+      const auto k = static_cast<size_t>(t);
+      if (d > along[k]) continue;
+      zone[k] = 1;
+      for (const int32_t u : across[k]) {
+        const auto j = static_cast<size_t>(u);
+        const double next = std::max(d, 0.0) + Distance(middles[k], middles[j]);
+        if (next > limit + sizes[j] || next >= along[j]) continue;
+        along[j] = next;
+        heap.emplace_back(next, u);
+        std::push_heap(heap.begin(), heap.end(), std::greater<>());
+      }
+    }
+  }
+
+  // The centres left out of triangle t: eval's new list, else the live one.
+  const std::vector<int32_t>& LeftOut(int32_t t) const {
+    for (const auto& [u, list] : eval.left_out) {
+      if (u == t) return list;
+    }
+    return left_out[static_cast<size_t>(t)];
+  }
+  void SetLeftOut(int32_t t, std::vector<int32_t> list) {
+    std::sort(list.begin(), list.end());
+    for (auto& [u, old] : eval.left_out) {
+      if (u == t) {
+        old = std::move(list);
+        return;
+      }
+    }
+    eval.left_out.emplace_back(t, std::move(list));
+  }
+  bool InEval(int32_t t) const { return eval_stamp_of[static_cast<size_t>(t)] == eval_stamp; }
 
   // The input triangles within `reach` of one of `points`, each once, into *out.
   void TrianglesNear(std::span<const Point3> points, double reach, std::vector<int32_t>* out) {
@@ -310,30 +440,27 @@ struct SurfaceLive {
     return f;
   }
 
-  // The restricted Voronoi cells on input triangle t (as RestrictedVoronoi::ForEachCell): its
-  // faces into *out, its largest gap into *gap2 / *far (infinite, at the centroid, when no centre
-  // is within 2 r of it).
-  void ComputeTriangle(int32_t t, std::vector<Face>* out, double* gap2, Point3* far) {
-    out->clear();
+  // The restricted Voronoi cells on input triangle t (as RestrictedVoronoi::ForEachCell), the
+  // centres in `left` neither getting a cell there nor clipping the others': visit(i, cell) for
+  // each centre within 2 r of t; false (nothing visited) when there is none.
+  template <typename Visit>
+  bool ForEachCellOn(int32_t t, const std::vector<int32_t>& left, Visit&& visit) {
     const Triangle3 tri = mesh.triangle(t);
     const Box3 box = tri.Bounds();
     const Point3 mid = Midpoint(box.lo, box.hi);
     const double half =
         0.5 * std::max({box.hi.x - box.lo.x, box.hi.y - box.lo.y, box.hi.z - box.lo.z});
+    const auto is_left = [&](int32_t i) {
+      return !left.empty() && std::binary_search(left.begin(), left.end(), i);
+    };
     candidates.clear();
     centres.ForEachNear(mid, half + 2 * r, [&](int32_t i) {
+      if (is_left(i)) return;
       const Point3 c = pos[static_cast<size_t>(i)];
       if (SquaredDistance(c, ClosestPointOnTriangle(c, tri)) <= 4 * r * r) candidates.push_back(i);
     });
-    *gap2 = 0;
-    if (candidates.empty()) {
-      *gap2 = std::numeric_limits<double>::infinity();
-      *far = {(tri.a.x + tri.b.x + tri.c.x) / 3, (tri.a.y + tri.b.y + tri.c.y) / 3,
-              (tri.a.z + tri.b.z + tri.c.z) / 3};
-      return;
-    }
+    if (candidates.empty()) return false;
     std::sort(candidates.begin(), candidates.end());
-    const Vector3 normal = Cross(tri.b - tri.a, tri.c - tri.a);
     for (const int32_t i : candidates) {
       const Point3 c = pos[static_cast<size_t>(i)];
       cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
@@ -343,24 +470,61 @@ struct SurfaceLive {
         if (cell.empty()) break;
         const Point3 q = pos[static_cast<size_t>(j)];
         if (SquaredDistance(c, q) > 4 * reach2) break;
+        if (is_left(j)) continue;
         const double offset =
             0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
         ClipCell(q - c, offset, j);
         reach2 = 0;
         for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
       }
-      for (size_t k = 0; k < cell.size(); ++k) {
-        const double d2 = SquaredDistance(cell[k].p, c);
-        if (d2 > *gap2) *gap2 = d2, *far = cell[k].p;
-        const int32_t before = cell[(k + cell.size() - 1) % cell.size()].wall;
-        const int32_t after = cell[k].wall;
+      visit(i, cell);
+    }
+    return true;
+  }
+
+  // Triangle t's faces into *out and, when `kept` is not null, its cells (of 3 vertices or more);
+  // its largest gap (to the nearest centre, none left out) into *gap2 / *far (infinite, at the
+  // centroid, when no centre is within 2 r of it).
+  void ComputeTriangle(int32_t t, std::vector<Face>* out, double* gap2, Point3* far,
+                       std::vector<StoredCell>* kept = nullptr) {
+    out->clear();
+    if (kept != nullptr) kept->clear();
+    const Triangle3 tri = mesh.triangle(t);
+    const Vector3 normal = Cross(tri.b - tri.a, tri.c - tri.a);
+    const std::vector<int32_t>& left = LeftOut(t);
+    *gap2 = 0;
+    const auto gap = [&](int32_t i, const std::vector<CellVertex>& c) {
+      const Point3 p = pos[static_cast<size_t>(i)];
+      for (const CellVertex& v : c) {
+        const double d2 = SquaredDistance(v.p, p);
+        if (d2 > *gap2) *gap2 = d2, *far = v.p;
+      }
+    };
+    const bool plain = left.empty();
+    bool any_plain = false;
+    if (!plain) {
+      static const std::vector<int32_t> kNone;
+      any_plain = ForEachCellOn(t, kNone, gap);
+    }
+    const bool any = ForEachCellOn(t, left, [&](int32_t i, const std::vector<CellVertex>& c) {
+      if (plain) gap(i, c);
+      if (kept != nullptr && c.size() >= 3) kept->push_back({i, c});
+      const Point3 p = pos[static_cast<size_t>(i)];
+      for (size_t k = 0; k < c.size(); ++k) {
+        const int32_t before = c[(k + c.size() - 1) % c.size()].wall;
+        const int32_t after = c[k].wall;
         if (before < 0 || after < 0 || before == after) continue;
         MeshTriangle oriented{i, before, after};
-        const Point3 a = c, b = pos[static_cast<size_t>(before)],
-                     d = pos[static_cast<size_t>(after)];
-        if (Dot(Cross(b - a, d - a), normal) < 0) std::swap(oriented[1], oriented[2]);
-        out->push_back(MakeFace(oriented, cell[k].p, t));
+        const Point3 b = pos[static_cast<size_t>(before)], d = pos[static_cast<size_t>(after)];
+        if (Dot(Cross(b - p, d - p), normal) < 0) std::swap(oriented[1], oriented[2]);
+        out->push_back(MakeFace(oriented, c[k].p, t));
       }
+    });
+    if (plain) any_plain = any;
+    if (!any_plain) {
+      *gap2 = std::numeric_limits<double>::infinity();
+      *far = {(tri.a.x + tri.b.x + tri.c.x) / 3, (tri.a.y + tri.b.y + tri.c.y) / 3,
+              (tri.a.z + tri.b.z + tri.c.z) / 3};
     }
     std::sort(out->begin(), out->end(), [](const Face& a, const Face& b) { return a.key < b.key; });
     out->erase(std::unique(out->begin(), out->end(),
@@ -453,23 +617,172 @@ struct SurfaceLive {
     return out;
   }
 
-  // Recomputes the cells of the triangles near the logged changes into eval.
+  // Recomputes the cells of the triangles near the logged changes into eval, with the thin-part
+  // rule where it may apply.
   void Evaluate() {
     neighbour_cache.clear();
     const std::vector<Point3> points = ChangedPoints();
     TrianglesNear(points, kFaceReach * r, &eval.tris);
     eval.after.resize(eval.tris.size());
+    eval.after_cells.resize(eval.tris.size());
+    eval.left_out.clear();
+    eval.extended = false;
     eval.covered = true;
     eval.gap2 = 0;
     eval.far_tri = -1;
+    if (++eval_stamp == 0) std::fill(eval_stamp_of.begin(), eval_stamp_of.end(), 0), eval_stamp = 1;
+    // Near a thin part the cells are kept, to judge their pieces.
+    const bool thin = any_zone && std::any_of(eval.tris.begin(), eval.tris.end(), [&](int32_t t) {
+                        return zone[static_cast<size_t>(t)] != 0;
+                      });
     const double limit = r * (1 + kEps);
     for (size_t k = 0; k < eval.tris.size(); ++k) {
+      const int32_t t = eval.tris[k];
+      eval_stamp_of[static_cast<size_t>(t)] = eval_stamp;
+      eval_slot[static_cast<size_t>(t)] = static_cast<int32_t>(k);
       double gap2;
       Point3 far;
-      ComputeTriangle(eval.tris[k], &eval.after[k], &gap2, &far);
-      if (gap2 > eval.gap2) eval.gap2 = gap2, eval.far = far, eval.far_tri = eval.tris[k];
+      ComputeTriangle(t, &eval.after[k], &gap2, &far, thin ? &eval.after_cells[k] : nullptr);
+      if (gap2 > eval.gap2) eval.gap2 = gap2, eval.far = far, eval.far_tri = t;
     }
     eval.covered = eval.gap2 <= limit * limit;
+    if (thin) ResolvePieces();
+  }
+
+  // The cells on triangle t: eval's when it was recomputed, else the live ones.
+  const std::vector<StoredCell>& CellsOn(int32_t t) const {
+    return InEval(t) ? eval.after_cells[static_cast<size_t>(eval_slot[static_cast<size_t>(t)])]
+                     : cells[static_cast<size_t>(t)];
+  }
+
+  // Recomputes triangle t (its left-out centres changed) into eval, adding it when new.
+  void Recompute(int32_t t) {
+    if (!InEval(t)) {
+      eval_stamp_of[static_cast<size_t>(t)] = eval_stamp;
+      eval_slot[static_cast<size_t>(t)] = static_cast<int32_t>(eval.tris.size());
+      eval.tris.push_back(t);
+      eval.after.emplace_back();
+      eval.after_cells.emplace_back();
+      eval.extended = true;
+    }
+    const auto k = static_cast<size_t>(eval_slot[static_cast<size_t>(t)]);
+    double gap2;
+    Point3 far;
+    ComputeTriangle(t, &eval.after[k], &gap2, &far, &eval.after_cells[k]);
+  }
+
+  // The thin-part rule near the change, as RestrictedDelaunayMesh applies it to the whole packing:
+  // a moved centre starts with no piece left out; the centres with a cell (or left out) on
+  // eval.tris whose cells are all known (every triangle within 2 r of them is in the zone or
+  // recomputed) are judged: their pieces not connected to their own are left out, a left-out
+  // centre whose connected cell reaches the triangle is put back, and the triangles so changed
+  // are recomputed, until nothing changes (CellPieces::kMaxPieceRounds rounds at most).
+  void ResolvePieces() {
+    std::vector<int32_t> around, changed, ids, judged, reach;
+    const auto leave_as = [&](int32_t t, std::vector<int32_t> list) {
+      SetLeftOut(t, std::move(list));
+      changed.push_back(t);
+    };
+    for (const Logged& l : log) {
+      if (l.change != Change::kMoved) continue;
+      TrianglesNear(std::span<const Point3>(&l.pos, 1), 2 * r, &around);
+      for (const int32_t u : around) {
+        const std::vector<int32_t>& list = LeftOut(u);
+        if (!std::binary_search(list.begin(), list.end(), l.id)) continue;
+        std::vector<int32_t> rest = list;
+        std::erase(rest, l.id);
+        leave_as(u, std::move(rest));
+      }
+    }
+    for (int round = 0;; ++round) {
+      if (!changed.empty()) {
+        std::sort(changed.begin(), changed.end());
+        changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+        for (const int32_t u : changed) Recompute(u);
+        changed.clear();
+      }
+      if (round >= CellPieces::kMaxPieceRounds) break;
+      ids.clear();
+      for (size_t k = 0; k < eval.tris.size(); ++k) {
+        for (const StoredCell& c : eval.after_cells[k]) ids.push_back(c.i);
+        for (const int32_t i : LeftOut(eval.tris[k])) {
+          if (alive[static_cast<size_t>(i)]) ids.push_back(i);
+        }
+      }
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      pieces.Clear();
+      judged.clear();
+      reach.clear();
+      for (const int32_t i : ids) {
+        const Point3 c = pos[static_cast<size_t>(i)];
+        TrianglesNear(std::span<const Point3>(&c, 1), 2 * r, &around);
+        const bool known = std::all_of(around.begin(), around.end(), [&](int32_t u) {
+          return zone[static_cast<size_t>(u)] != 0 || InEval(u);
+        });
+        if (!known) continue;
+        judged.push_back(i);
+        for (const int32_t u : around) {
+          reach.push_back(u);
+          for (const StoredCell& sc : CellsOn(u)) {
+            if (sc.i == i) pieces.Add(u, i, sc.cell);
+          }
+        }
+      }
+      if (judged.empty()) break;
+      pieces.Resolve([&](int32_t i) { return static_cast<int64_t>(tri[static_cast<size_t>(i)]); });
+      std::sort(reach.begin(), reach.end());
+      reach.erase(std::unique(reach.begin(), reach.end()), reach.end());
+      for (const int32_t u : reach) {
+        const std::vector<int32_t>& list = LeftOut(u);
+        if (list.empty()) continue;
+        std::vector<int32_t> rest;
+        for (const int32_t i : list) {
+          if (!std::binary_search(judged.begin(), judged.end(), i) || !pieces.Reaches(i, u)) {
+            rest.push_back(i);
+          }
+        }
+        if (rest.size() != list.size()) leave_as(u, std::move(rest));
+      }
+      for (const auto& [t, i] : pieces.detached()) {
+        std::vector<int32_t> list = LeftOut(static_cast<int32_t>(t));
+        list.push_back(i);
+        leave_as(static_cast<int32_t>(t), std::move(list));
+      }
+      if (changed.empty()) break;
+    }
+    if (eval.extended) {
+      // Back in triangle order.
+      std::vector<size_t> order(eval.tris.size());
+      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::sort(order.begin(), order.end(),
+                [&](size_t x, size_t y) { return eval.tris[x] < eval.tris[y]; });
+      std::vector<int32_t> tris;
+      std::vector<std::vector<Face>> after;
+      std::vector<std::vector<StoredCell>> after_cells;
+      for (const size_t k : order) {
+        tris.push_back(eval.tris[k]);
+        after.push_back(std::move(eval.after[k]));
+        after_cells.push_back(std::move(eval.after_cells[k]));
+      }
+      eval.tris = std::move(tris);
+      eval.after = std::move(after);
+      eval.after_cells = std::move(after_cells);
+      for (size_t k = 0; k < eval.tris.size(); ++k) {
+        eval_slot[static_cast<size_t>(eval.tris[k])] = static_cast<int32_t>(k);
+      }
+    }
+  }
+
+  // Makes eval the live state: its faces, cells and left-out centres.
+  void Commit() {
+    for (size_t k = 0; k < eval.tris.size(); ++k) {
+      const auto t = static_cast<size_t>(eval.tris[k]);
+      faces[t] = std::move(eval.after[k]);
+      if (zone[t] != 0) cells[t] = std::move(eval.after_cells[k]);
+    }
+    for (auto& [t, list] : eval.left_out) left_out[static_cast<size_t>(t)] = std::move(list);
+    eval.left_out.clear();
   }
 
   // The tally of the faces over eval.tris, live (before) or recomputed (after), each face once.
@@ -534,7 +847,16 @@ struct SurfaceLive {
     if (edges.empty()) return true;
     std::vector<int32_t> in_region = eval.tris;  // sorted
     std::vector<int32_t> wide;
-    TrianglesNear(ChangedPoints(), kManifoldReach * r, &wide);
+    std::vector<Point3> reach_from = ChangedPoints();
+    if (eval.extended) {
+      // The thin-part rule recomputed triangles farther away: look around their changed faces.
+      for (size_t k = 0; k < eval.tris.size(); ++k) {
+        for (const Face& f : eval.after[k]) {
+          if (std::binary_search(changed.begin(), changed.end(), f.key)) reach_from.push_back(f.x);
+        }
+      }
+    }
+    TrianglesNear(reach_from, kManifoldReach * r, &wide);
     std::vector<MeshTriangle> view = after_keys;
     for (const int32_t t : wide) {
       if (std::binary_search(in_region.begin(), in_region.end(), t)) continue;
@@ -591,9 +913,7 @@ struct SurfaceLive {
     attempt->moved = moved + std::min(added, removed);
     attempt->injected = std::max(0, added - removed);
     attempt->ejected = std::max(0, removed - added);
-    for (size_t k = 0; k < eval.tris.size(); ++k) {
-      faces[static_cast<size_t>(eval.tris[k])] = std::move(eval.after[k]);
-    }
+    Commit();
     log.clear();
     return criterion == Criterion::kLessObtuse ? after.count - before.count : added - removed;
   }
@@ -740,7 +1060,31 @@ struct SurfaceLive {
     Point3 far;
     for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
       if (control.ShouldStopAt(t)) return control.StopStatus();
-      ComputeTriangle(static_cast<int32_t>(t), &faces[static_cast<size_t>(t)], &gap2, &far);
+      const auto k = static_cast<size_t>(t);
+      ComputeTriangle(static_cast<int32_t>(t), &faces[k], &gap2, &far,
+                      zone[k] != 0 ? &cells[k] : nullptr);
+    }
+    if (any_zone) {
+      // The thin-part rule over the whole zone, as from a change there.
+      eval.tris.clear();
+      eval.after.clear();
+      eval.after_cells.clear();
+      eval.left_out.clear();
+      eval.extended = false;
+      if (++eval_stamp == 0) {
+        std::fill(eval_stamp_of.begin(), eval_stamp_of.end(), 0), eval_stamp = 1;
+      }
+      for (int64_t t = 0; t < mesh.triangle_count(); ++t) {
+        const auto k = static_cast<size_t>(t);
+        if (zone[k] == 0) continue;
+        eval_stamp_of[k] = eval_stamp;
+        eval_slot[k] = static_cast<int32_t>(eval.tris.size());
+        eval.tris.push_back(static_cast<int32_t>(t));
+        eval.after.push_back(faces[k]);
+        eval.after_cells.push_back(cells[k]);
+      }
+      ResolvePieces();
+      Commit();
     }
     neighbour_cache.clear();
     return absl::OkStatus();

@@ -1,10 +1,34 @@
 #include "server/engine/packing/restricted_voronoi.h"
 
 #include <algorithm>
+#include <limits>
+#include <tuple>
 #include <utility>
 
 namespace disktune {
 namespace {
+
+// The input edge (lo << 32 | hi of its vertex indices) of side e of triangle f.
+uint64_t EdgeKey(const MeshTriangle& f, int e) {
+  const auto lo = static_cast<uint64_t>(std::min(f[e], f[(e + 1) % 3]));
+  const auto hi = static_cast<uint64_t>(std::max(f[e], f[(e + 1) % 3]));
+  return (lo << 32) | hi;
+}
+
+// Which side of `f` (e: from vertex e to e + 1) the segment a-b of a cell lies along: the one
+// both ends are nearest to.
+int SideAlong(const SurfaceMesh& mesh, const MeshTriangle& f, Point3 a, Point3 b) {
+  int best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (int e = 0; e < 3; ++e) {
+    const Point3 s = mesh.vertices()[static_cast<size_t>(f[e])];
+    const Point3 u = mesh.vertices()[static_cast<size_t>(f[(e + 1) % 3])];
+    const double length = Length(u - s);
+    const double d = std::max(Length(Cross(a - s, u - s)), Length(Cross(b - s, u - s))) / length;
+    if (d < best_distance) best_distance = d, best = e;
+  }
+  return best;
+}
 
 // The part of the convex polygon `in` (in one plane) where Dot(x, n) <= offset; the new edge
 // along the plane gets `wall`, the others keep theirs (Sutherland-Hodgman with edge labels).
@@ -109,6 +133,94 @@ absl::Status RestrictedVoronoi::ForEachCell(
     }
   }
   return absl::OkStatus();
+}
+
+void CellPieces::Clear() {
+  pieces_.clear();
+  spans_.clear();
+  parent_.clear();
+  detached_.clear();
+  reached_.clear();
+}
+
+void CellPieces::Add(int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
+  if (cell.size() < 3) return;
+  const MeshTriangle& f = mesh_.triangles()[static_cast<size_t>(t)];
+  const auto piece = static_cast<int32_t>(pieces_.size());
+  pieces_.emplace_back(t, i);
+  parent_.push_back(piece);
+  for (size_t k = 0; k < cell.size(); ++k) {
+    if (cell[k].wall != kTriangleEdge) continue;
+    const Point3 a = cell[k].p, b = cell[(k + 1) % cell.size()].p;
+    const int e = SideAlong(mesh_, f, a, b);
+    const Point3 s = mesh_.vertices()[static_cast<size_t>(std::min(f[e], f[(e + 1) % 3]))];
+    const Point3 u = mesh_.vertices()[static_cast<size_t>(std::max(f[e], f[(e + 1) % 3]))];
+    const Vector3 along = u - s;
+    const double sa = Dot(a - s, along) / SquaredLength(along);
+    const double sb = Dot(b - s, along) / SquaredLength(along);
+    spans_.push_back({EdgeKey(f, e), i, std::min(sa, sb), std::max(sa, sb), piece});
+  }
+}
+
+int32_t CellPieces::Find(int32_t x) {
+  while (parent_[static_cast<size_t>(x)] != x) {
+    parent_[static_cast<size_t>(x)] = parent_[static_cast<size_t>(parent_[static_cast<size_t>(x)])];
+    x = parent_[static_cast<size_t>(x)];
+  }
+  return x;
+}
+
+void CellPieces::Resolve(absl::FunctionRef<int64_t(int32_t)> home) {
+  // Pieces of one centre meet across an input edge where their spans on it overlap.
+  std::sort(spans_.begin(), spans_.end(), [](const EdgeSpan& x, const EdgeSpan& y) {
+    return std::tie(x.edge, x.i, x.lo) < std::tie(y.edge, y.i, y.lo);
+  });
+  for (size_t a = 0; a < spans_.size();) {
+    size_t b = a;
+    while (b < spans_.size() && spans_[b].edge == spans_[a].edge && spans_[b].i == spans_[a].i) {
+      ++b;
+    }
+    for (size_t x = a; x < b; ++x) {
+      for (size_t y = x + 1; y < b; ++y) {
+        if (std::min(spans_[x].hi, spans_[y].hi) - std::max(spans_[x].lo, spans_[y].lo) > -1e-9) {
+          parent_[static_cast<size_t>(Find(spans_[x].piece))] = Find(spans_[y].piece);
+        }
+      }
+    }
+    a = b;
+  }
+  // Each centre keeps the component of the piece on its own triangle.
+  absl::flat_hash_map<int32_t, int32_t> kept;
+  for (size_t k = 0; k < pieces_.size(); ++k) {
+    const auto [t, i] = pieces_[k];
+    if (t == home(i)) kept[i] = Find(static_cast<int32_t>(k));
+  }
+  detached_.clear();
+  for (size_t k = 0; k < pieces_.size(); ++k) {
+    const auto it = kept.find(pieces_[k].second);
+    if (it != kept.end() && Find(static_cast<int32_t>(k)) != it->second) {
+      detached_.push_back(pieces_[k]);
+    }
+  }
+  std::sort(detached_.begin(), detached_.end());
+  reached_.clear();
+  for (const EdgeSpan& span : spans_) {
+    const auto it = kept.find(span.i);
+    if (it != kept.end() && Find(span.piece) == it->second)
+      reached_.emplace_back(span.edge, span.i);
+  }
+  std::sort(reached_.begin(), reached_.end());
+  reached_.erase(std::unique(reached_.begin(), reached_.end()), reached_.end());
+}
+
+bool CellPieces::Reaches(int32_t i, int64_t t) const {
+  const MeshTriangle& f = mesh_.triangles()[static_cast<size_t>(t)];
+  for (int e = 0; e < 3; ++e) {
+    if (std::binary_search(reached_.begin(), reached_.end(), std::pair{EdgeKey(f, e), i})) {
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace disktune

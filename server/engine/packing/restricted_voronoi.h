@@ -9,8 +9,10 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 #include "server/engine/base/run_control.h"
@@ -63,6 +65,52 @@ class RestrictedVoronoi {
   PointGrid3 grid_;  // the centres, cells of side r
   std::vector<int64_t> first_;
   std::vector<int32_t> ids_;
+};
+
+// The thin-part rule of restricted cells (issue 13, "keep the connected part of each restricted
+// cell"): where S is thinner than the centres' spacing (homer's and elk's thin parts) a centre's
+// cell can come in several pieces, reaching across to the other side; only the piece connected
+// (across input edges) to the piece on the centre's own triangle is its cell, the others are left
+// to the next nearest centres. Fed the cells of some centres on every triangle they reach (Add),
+// Resolve joins each centre's pieces that meet along an input edge; then detached() are the
+// pieces to leave out ((triangle, centre) pairs) and Reaches(i, t) says whether centre i, left
+// out of t, is to be put back (its connected cell now reaches an edge of t from the other side).
+// The caller applies both and clips the cells again, until nothing changes (at most
+// kMaxPieceRounds rounds of leaving out). The restricted Delaunay mesh applies it to the whole
+// packing, the surface tuners to their live cells near each change.
+class CellPieces {
+ public:
+  explicit CellPieces(const SurfaceMesh& mesh) : mesh_(mesh) {}
+
+  // Rounds of leaving pieces out; each round hands the pieces left out to the next nearest
+  // centres, whose cells may in turn be cut (rare past the second round).
+  static constexpr int kMaxPieceRounds = 8;
+
+  void Clear();
+  // Centre i's cell on triangle t (ignored when it has fewer than 3 vertices).
+  void Add(int64_t t, int32_t i, const std::vector<CellVertex>& cell);
+  // Joins the pieces; home(i) is centre i's triangle. A centre with no piece there keeps all.
+  void Resolve(absl::FunctionRef<int64_t(int32_t)> home);
+  // After Resolve: the pieces not connected to their centre's, by triangle then centre.
+  const std::vector<std::pair<int64_t, int32_t>>& detached() const { return detached_; }
+  // After Resolve: whether centre i's connected cell has a side along an edge of triangle t.
+  bool Reaches(int32_t i, int64_t t) const;
+
+ private:
+  struct EdgeSpan {
+    uint64_t edge;
+    int32_t i;
+    double lo, hi;  // along the edge, from its lower-indexed vertex
+    int32_t piece;
+  };
+  int32_t Find(int32_t x);
+
+  const SurfaceMesh& mesh_;
+  std::vector<std::pair<int64_t, int32_t>> pieces_;  // (t, i)
+  std::vector<EdgeSpan> spans_;
+  std::vector<int32_t> parent_;  // union-find over pieces_
+  std::vector<std::pair<int64_t, int32_t>> detached_;
+  std::vector<std::pair<uint64_t, int32_t>> reached_;  // (edge, centre), sorted
 };
 
 }  // namespace disktune
