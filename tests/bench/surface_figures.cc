@@ -8,14 +8,18 @@
 // A model whose mesh is not a manifold at that count (thin parts) is sampled again with twice the
 // disks, up to 4x. With --density TARGET, each row is followed by density tuning of the same MPS
 // (SurfaceDensityTuner) to TARGET: the density and disks before and after, its stop and seconds.
+// With --phases, instead of the non-obtuse rows: the saturation density of each of the four
+// surface density phases alone (targets 0.9 and 0.31) from the same MPS, with stall windows of
+// max(2000, W N) attempts (--window-per-disk W, default 1 as the service's).
 //   build/tests/bench/surface_figures [--disks 10000] [--seeds 1] [--model SUBSTRING]
-//                                     [--density TARGET]
+//                                     [--density TARGET] [--phases [--window-per-disk W]]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +32,7 @@
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
+#include "server/engine/tuning/tuning_phase.h"
 
 namespace disktune {
 namespace {
@@ -81,6 +86,8 @@ int Main(int argc, char** argv) {
   int seeds = 1;
   const char* only = nullptr;
   double density_target = 0;
+  bool phases = false;
+  double window_per_disk = 1;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--disks") == 0 && i + 1 < argc) {
       disks = std::atof(argv[++i]);
@@ -90,9 +97,14 @@ int Main(int argc, char** argv) {
       only = argv[++i];
     } else if (std::strcmp(argv[i], "--density") == 0 && i + 1 < argc) {
       density_target = std::atof(argv[++i]);
+    } else if (std::strcmp(argv[i], "--phases") == 0) {
+      phases = true;
+    } else if (std::strcmp(argv[i], "--window-per-disk") == 0 && i + 1 < argc) {
+      window_per_disk = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr,
-                   "usage: %s [--disks N] [--seeds K] [--model SUBSTRING] [--density TARGET]\n",
+                   "usage: %s [--disks N] [--seeds K] [--model SUBSTRING] [--density TARGET] "
+                   "[--phases] [--window-per-disk W]\n",
                    argv[0]);
       return 2;
     }
@@ -120,6 +132,50 @@ int Main(int argc, char** argv) {
         const double mps_seconds = Seconds(mps_start);
         if (!initial.ok()) {
           std::printf("%s: %s\n", model, std::string(initial.status().message()).c_str());
+          break;
+        }
+        if (phases) {
+          const double d0 = static_cast<double>(initial->centres.size()) * (std::numbers::pi / 4) *
+                            r * r / mesh->area();
+          struct Run {
+            double target;
+            std::optional<TuningPhase> phase;
+          };
+          for (const Run& run : {Run{0.9, TuningPhase::kInjectVoidDiameter},
+                                 Run{0.9, TuningPhase::kInjectNeighborRepeller},
+                                 Run{0.31, TuningPhase::kEjectVoidDiameter},
+                                 Run{0.31, TuningPhase::kEjectNeighborAttractor}}) {
+            TuningOptions density_options;
+            density_options.target_density = run.target;
+            density_options.phase = run.phase;
+            density_options.seed = static_cast<uint64_t>(seed);
+            density_options.stall_window_per_disk = window_per_disk;
+            const auto phase_start = std::chrono::steady_clock::now();
+            absl::StatusOr<SurfaceDensityTuner> tuner =
+                SurfaceDensityTuner::Create(*mesh, *initial, density_options);
+            absl::StatusOr<TuningResult> reached =
+                tuner.ok() ? tuner->RunToStop(RunControl())
+                           : absl::StatusOr<TuningResult>(tuner.status());
+            const std::string label = run.phase.has_value()
+                                          ? std::string(PhaseName(*run.phase))
+                                          : (run.target > d0 ? "up (in order)" : "down (in order)");
+            if (!reached.ok()) {
+              std::printf("%-9s %4d %s: %s\n", name.c_str(), seed, label.c_str(),
+                          std::string(reached.status().message()).c_str());
+              continue;
+            }
+            const SurfacePacking tuned = tuner->packing();
+            absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(*mesh, tuned);
+            const bool ok = stats.ok() && stats->stats.conflict_free && stats->stats.maximal;
+            std::printf(
+                "%-9s %4d %-24s density %.4f -> %.4f, %zu -> %zu disks, %lld attempts, %.1f s, "
+                "%s%s\n",
+                name.c_str(), seed, label.c_str(), d0, reached->progress.density,
+                initial->centres.size(), tuned.centres.size(),
+                static_cast<long long>(reached->progress.attempts), Seconds(phase_start),
+                std::string(TuningStopName(reached->stop)).c_str(), ok ? "" : " NOT VERIFIED");
+            std::fflush(stdout);
+          }
           break;
         }
         const auto tune_start = std::chrono::steady_clock::now();

@@ -89,11 +89,11 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     ASSERT_EQ(render.exit_code, 0) << render.err;
     EXPECT_GT(fs::file_size(png), 1000u);
 
-    // A phase not carried to surfaces yet: a clear refusal, the session intact.
+    // A phase not carried to surfaces: a clear refusal, the session intact.
     const RunResult tune = Run({"tune", id, "--target", "0.6", "--phase", "inject_crystal_growth"});
     EXPECT_EQ(tune.exit_code, 1);
     EXPECT_THAT(tune.err, HasSubstr("UNIMPLEMENTED"));
-    EXPECT_THAT(tune.err, HasSubstr("on surfaces only inject_void_diameter"));
+    EXPECT_THAT(tune.err, HasSubstr("crystal growth is not carried to surfaces"));
     const RunResult again = Run({"--json", "stats", id});
     ASSERT_EQ(again.exit_code, 0) << again.err;
     EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);

@@ -7,8 +7,10 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/engine/surface_test_util.h"
@@ -123,8 +125,16 @@ TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPreconditi
     const v1::TuneProgress& last = progress.back();
     EXPECT_TRUE(last.done());
     EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_TARGET_REACHED);
-    EXPECT_EQ(last.phase(), target > 0.55 ? v1::TUNE_PHASE_INJECT_VOID_DIAMETER
-                                          : v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR);
+    // The direction's phases in order: void-diameter first, then neighbour repeller / attractor.
+    if (target > 0.55) {
+      EXPECT_TRUE(last.phase() == v1::TUNE_PHASE_INJECT_VOID_DIAMETER ||
+                  last.phase() == v1::TUNE_PHASE_INJECT_NEIGHBOR_REPELLER)
+          << last.phase();
+    } else {
+      EXPECT_TRUE(last.phase() == v1::TUNE_PHASE_EJECT_VOID_DIAMETER ||
+                  last.phase() == v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR)
+          << last.phase();
+    }
     EXPECT_TRUE(last.stats().conflict_free() && last.stats().maximal());
     // Within a disk's worth (pi r^2 / 4 over the cube's area 6, 0.0013), or a few for the disks
     // an injection's fill may add at once.
@@ -134,14 +144,32 @@ TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPreconditi
     EXPECT_EQ(stats.revision(), last.stats().revision());
     EXPECT_EQ(stats.disk_count(), last.stats().disk_count());
   }
+  // Each of the four surface phases named, in its direction.
+  for (const auto& [target, phase] : std::vector<std::pair<double, v1::TunePhase>>{
+           {0.58, v1::TUNE_PHASE_INJECT_NEIGHBOR_REPELLER},
+           {0.6, v1::TUNE_PHASE_INJECT_VOID_DIAMETER},
+           {0.52, v1::TUNE_PHASE_EJECT_VOID_DIAMETER},
+           {0.48, v1::TUNE_PHASE_EJECT_NEIGHBOR_ATTRACTOR}}) {
+    SCOPED_TRACE(absl::StrCat(target, " ", v1::TunePhase_Name(phase)));
+    v1::TuneRequest request = TuneRequestFor("sessions/cube", target);
+    request.set_phase(phase);
+    std::vector<v1::TuneProgress> progress;
+    ASSERT_TRUE(server.Tune(request, &progress).ok());
+    const v1::TuneProgress& last = progress.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.stop_reason(), v1::STOP_REASON_TARGET_REACHED);
+    EXPECT_EQ(last.phase(), phase);
+    EXPECT_TRUE(last.stats().conflict_free() && last.stats().maximal());
+    EXPECT_NEAR(last.stats().density(), target, 0.01);
+  }
   v1::PackingStats tuned;
   ASSERT_TRUE(server.Stats("sessions/cube", &tuned).ok());
-  // The phases not carried to surfaces yet.
+  // Crystal growth is not carried to surfaces.
   v1::TuneRequest crystal = TuneRequestFor("sessions/cube", 0.7);
   crystal.set_phase(v1::TUNE_PHASE_INJECT_CRYSTAL_GROWTH);
   std::vector<v1::TuneProgress> progress;
   EXPECT_STATUS(server.Tune(crystal, &progress), grpc::StatusCode::UNIMPLEMENTED,
-                "on surfaces only inject_void_diameter and eject_neighbor_attractor are served");
+                "crystal growth is not carried to surfaces");
   {
     grpc::ClientContext context;
     v1::AnalyzeRequest request;

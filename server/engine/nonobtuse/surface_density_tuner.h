@@ -1,12 +1,16 @@
 // Density tuning on a surface domain (issue 13 item 4; paper sections 2 and 3 carried to S, "a
-// local void is restricted to the input triangulation"): towards a higher density, void-diameter
+// local void is restricted to the input triangulation"). Towards a higher density: void-diameter
 // injection (a disk at the corner of the largest of a few voids drawn: the restricted Voronoi
 // vertex farthest from its centres; the disks holding it are removed and what they leave
-// uncovered is filled at its farthest points; kept when the disks grew in number); towards a
-// lower one, neighbour-attractor ejection (a disk from a dense spot removed and its neighbours
-// drawn towards it; kept when its void stays covered). Every kept operation leaves the packing
-// conflict-free and maximal, checked on the restricted Voronoi cells of the input triangles near
-// it as the surface non-obtuse tuner does (it shares that machinery: surface_tuning.cc).
+// uncovered is filled at its farthest points; kept when the disks grew in number), then
+// neighbour-repeller injection (the neighbours of a loose disk pushed away from it one by one
+// until a gap opens, filled as above; void-diameter injection at the disk when none opens).
+// Towards a lower one: void-diameter (sifted-disk) ejection (a disk and a neighbour replaced by
+// one disk covering the corners of their void), then neighbour-attractor ejection (a disk from a
+// dense spot removed and its neighbours drawn towards it; kept when its void stays covered).
+// Every kept operation leaves the packing conflict-free and maximal, checked on the restricted
+// Voronoi cells of the input triangles near it as the surface non-obtuse tuner does (it shares
+// that machinery: surface_tuning.cc).
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
 
@@ -24,11 +28,12 @@ namespace disktune {
 class SurfaceDensityTuner {
  public:
   // `options` as for DensityTuner: target_density in [kSparsestDensity, kDensestDensity] and
-  // budgets >= 0 (INVALID_ARGUMENT otherwise); phase unset (the direction's phase), or
-  // kInjectVoidDiameter / kEjectNeighborAttractor in the target's direction (INVALID_ARGUMENT the
-  // wrong way; UNIMPLEMENTED for the other phases, not carried to surfaces yet). The stall
-  // settings and threads are not used: a window of max(500, N / 10) attempts that keeps nothing
-  // ends the tuning as saturated. The packing must be maximal and conflict-free on `mesh`.
+  // budgets >= 0 (INVALID_ARGUMENT otherwise); phase unset (the direction's two phases in order,
+  // the next when one stalls by DensityTuner's stall rule: stall_window_min, stall_window_per_disk,
+  // stall_progress_per_disk; saturated when the last stalls), or one of the four above in the
+  // target's direction (INVALID_ARGUMENT the wrong way; UNIMPLEMENTED for crystal growth, not
+  // carried to surfaces), saturated when it stalls. The hand-over yields, tiling and threads are
+  // not used. The packing must be maximal and conflict-free on `mesh`.
   static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceMesh& mesh,
                                                     const SurfacePacking& packing,
                                                     const TuningOptions& options,

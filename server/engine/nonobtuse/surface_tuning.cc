@@ -53,6 +53,8 @@ constexpr double kThinZone = 4.4;
 constexpr size_t kMaxHolders = 8;
 // An injection or a resampling that needs more new disks than this is undone.
 constexpr int kMaxNewDisks = 32;
+// Void-diameter ejection: draws of the new centre before giving up (as the planar phase).
+constexpr int kSiftSamples = 24;
 // Local resampling: from this effort on, this many draws times the effort, over the disks within
 // a reach of the triple point growing from 1.2 to 3 r over the draws, at most kResamplingDisks.
 constexpr int kResamplingFromEffort = 2;
@@ -201,6 +203,8 @@ struct SurfaceLive {
   bool any_zone = false;
   std::vector<std::vector<StoredCell>> cells;
   CellPieces pieces;
+  // Evaluate keeps the cells of every recomputed triangle (void-diameter ejection reads them).
+  bool want_cells = false;
 
   // The changes of the operation under way, to undo.
   enum class Change { kMoved, kAdded, kRemoved };
@@ -635,6 +639,7 @@ struct SurfaceLive {
     const bool thin = any_zone && std::any_of(eval.tris.begin(), eval.tris.end(), [&](int32_t t) {
                         return zone[static_cast<size_t>(t)] != 0;
                       });
+    const bool keep = thin || want_cells;
     const double limit = r * (1 + kEps);
     for (size_t k = 0; k < eval.tris.size(); ++k) {
       const int32_t t = eval.tris[k];
@@ -642,7 +647,7 @@ struct SurfaceLive {
       eval_slot[static_cast<size_t>(t)] = static_cast<int32_t>(k);
       double gap2;
       Point3 far;
-      ComputeTriangle(t, &eval.after[k], &gap2, &far, thin ? &eval.after_cells[k] : nullptr);
+      ComputeTriangle(t, &eval.after[k], &gap2, &far, keep ? &eval.after_cells[k] : nullptr);
       if (gap2 > eval.gap2) eval.gap2 = gap2, eval.far = far, eval.far_tri = t;
     }
     eval.covered = eval.gap2 <= limit * limit;
@@ -878,12 +883,12 @@ struct SurfaceLive {
     return true;
   }
 
-  enum class Criterion { kLessObtuse, kMoreDisks, kFewerDisks };
+  enum class Criterion { kLessObtuse, kMoreDisks, kFewerDisks, kCovered };
   // Keeps the logged changes when the packing stays maximal near them (eval must be current),
   // the faces there get less obtuse and stay edge-manifold; else undoes them. The obtuse change
   // when kept.
   // With kMoreDisks or kFewerDisks (density tuning) the criterion is the net disk count instead,
-  // and the mesh is not judged.
+  // and the mesh is not judged; kCovered keeps any covered change (moves that open no gap).
   std::optional<int64_t> Decide(PhaseAttempt* attempt,
                                 Criterion criterion = Criterion::kLessObtuse) {
     if (!eval.covered) return Fail();
@@ -899,7 +904,8 @@ struct SurfaceLive {
       after = TallyOf(true);
       if (!after.Improves(before)) return Fail();
       if (!ManifoldAfter()) return Fail();
-    } else if (criterion == Criterion::kMoreDisks ? added <= removed : added >= removed) {
+    } else if ((criterion == Criterion::kMoreDisks && added <= removed) ||
+               (criterion == Criterion::kFewerDisks && added >= removed)) {
       return Fail();
     }
     // A moved centre moved once counts once; a disk put for one taken counts as moved.
@@ -1395,12 +1401,192 @@ struct SurfaceDensityTuner::State : SurfaceLive {
   State(SurfaceMesh m, double radius, const TuningOptions& o)
       : SurfaceLive(std::move(m), radius, o.seed), options(o) {}
   TuningOptions options;
-  bool up = true;            // towards a higher density
-  double unit = 0;           // one disk's worth of density
-  int64_t window_start = 0;  // attempts at the window's start
-  int64_t window_applied = 0;
+  bool up = true;   // towards a higher density
+  double unit = 0;  // one disk's worth of density
+  // The direction's phases in order (the named one alone), and the one running.
+  std::vector<TuningPhase> phases;
+  size_t stage = 0;
+  // The stall window (DensityTuner's rule).
+  int64_t window_attempts = 0, window_start_disks = 0;
   bool started = false;
   RunControl::Clock::time_point start;
+
+  void EnterStage() {
+    window_attempts = 0;
+    window_start_disks = alive_count;
+  }
+
+  // The live centres within 2 r of centre p (their disks of radius r meet p's), sorted.
+  std::vector<int32_t> NeighboursOf(int32_t p) const {
+    std::vector<int32_t> out;
+    const Point3 c = pos[static_cast<size_t>(p)];
+    centres.ForEachNear(c, 2 * r, [&](int32_t j) {
+      if (j != p && SquaredDistance(c, pos[static_cast<size_t>(j)]) < 4 * r * r) out.push_back(j);
+    });
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  // A disk in a loose spot: of a few drawn, the one with the fewest neighbours within 2 r (as the
+  // planar phase's loose preference).
+  int32_t LooseDiskDrawn() {
+    int32_t best = -1;
+    size_t best_count = 0;
+    for (int k = 0; k < 64 && !(best >= 0 && k >= 4); ++k) {
+      const auto i = static_cast<int32_t>(UniformIndex(rng, pos.size()));
+      if (!alive[static_cast<size_t>(i)]) continue;
+      const size_t count = NeighboursOf(i).size();
+      if (best < 0 || count < best_count) best_count = count, best = i;
+    }
+    return best;
+  }
+
+  // Neighbour-repeller injection (paper section 2, phase II) on S: p's neighbours, in a random
+  // order, are each pushed away from p (to the farthest of 0.9, 0.6 and 0.3 r on, projected on S,
+  // where no other centre is within r); the first push that uncovers a gap has it filled at its
+  // farthest points, as void-diameter injection does, and the attempt is kept when that added
+  // disks. Pushes that open no gap stay (they relax the neighbourhood, as the planar phase's
+  // keep_moves_without_gap), and then void-diameter injection is tried at p's farthest triple
+  // point.
+  void Repel(int32_t p, PhaseAttempt* attempt) {
+    std::vector<int32_t> around = NeighboursOf(p);
+    for (size_t k = around.size(); k > 1; --k) {
+      std::swap(around[k - 1], around[UniformIndex(rng, k)]);
+    }
+    const Point3 pc = pos[static_cast<size_t>(p)];
+    int32_t pushed = 0;
+    for (const int32_t q : around) {
+      const Point3 qc = pos[static_cast<size_t>(q)];
+      const Vector3 away = qc - pc;
+      const double length = Length(away);
+      if (length <= kRoundOff * r) continue;
+      bool moved = false;
+      for (const double push : {0.9, 0.6, 0.3}) {
+        const auto projected = Project(qc + (push * r / length) * away);
+        if (!projected.has_value()) continue;
+        if (SquaredDistance(projected->first, qc) <= kRoundOff * r * r) continue;
+        if (!Placeable(projected->first, q)) continue;
+        Move(q, projected->first, projected->second);
+        moved = true;
+        break;
+      }
+      if (!moved) continue;
+      Evaluate();
+      if (eval.covered) {
+        ++pushed;
+        continue;
+      }
+      // A gap: filled at its farthest points, or the whole attempt undone.
+      if (!Fill(kMaxNewDisks)) {
+        Rollback();
+        return;
+      }
+      Decide(attempt, Criterion::kMoreDisks);
+      return;
+    }
+    if (pushed > 0) {
+      Evaluate();
+      Decide(attempt, Criterion::kCovered);
+    }
+    // No gap: void-diameter injection at p's farthest triple point.
+    std::vector<int32_t> near_tris;
+    TrianglesNear(std::span<const Point3>(&pc, 1), kFaceReach * r, &near_tris);
+    std::optional<Face> far;
+    double far_d2 = -1;
+    for (const int32_t t : near_tris) {
+      for (const Face& f : faces[static_cast<size_t>(t)]) {
+        if (f.key[0] != p && f.key[1] != p && f.key[2] != p) continue;
+        const double d2 = SquaredDistance(f.x, pc);
+        if (d2 > far_d2) far_d2 = d2, far = f;
+      }
+    }
+    if (!far.has_value()) return;
+    PhaseAttempt injected;
+    Inject(*far, &injected, Criterion::kMoreDisks);
+    attempt->applied = attempt->applied || injected.applied;
+    attempt->moved += injected.moved;
+    attempt->injected += injected.injected;
+  }
+
+  // Void-diameter (sifted-disk) ejection (paper section 3, phase I) on S: disk a and a random
+  // neighbour b are removed; the corners of the void they leave (restricted to the input
+  // triangles: the vertices of the cells farther than r from their centre and the cells' edges'
+  // crossings with the sphere of radius r about it) must all lie within r of one new centre x,
+  // drawn in the box of the balls of radius r about them and projected on S, in no other disk;
+  // kept when the void is then covered (checked on the cells, as every change).
+  void Sift(int32_t a, PhaseAttempt* attempt) {
+    const std::vector<int32_t> around = NeighboursOf(a);
+    if (around.empty()) return;
+    const int32_t b = around[UniformIndex(rng, around.size())];
+    Remove(a);
+    Remove(b);
+    want_cells = true;
+    Evaluate();
+    want_cells = false;
+    // Covered without a new disk: an ejection of two, which this phase does not do (as the
+    // planar phase).
+    if (eval.covered) {
+      Rollback();
+      return;
+    }
+    std::vector<Point3> corners;
+    for (const std::vector<StoredCell>& list : eval.after_cells) {
+      for (const StoredCell& sc : list) {
+        const Point3 c = pos[static_cast<size_t>(sc.i)];
+        const std::vector<CellVertex>& cell = sc.cell;
+        for (size_t k = 0; k < cell.size(); ++k) {
+          const Point3 u = cell[k].p, v = cell[(k + 1) % cell.size()].p;
+          const double du = SquaredDistance(u, c) - r * r, dv = SquaredDistance(v, c) - r * r;
+          if (du > 0) corners.push_back(u);
+          if ((du > 0) == (dv > 0)) continue;
+          // |u + s (v - u) - c|^2 = r^2 for s in [0, 1].
+          const Vector3 d = v - u, w = u - c;
+          const double qa = SquaredLength(d), qb = 2 * Dot(w, d), qc = du;
+          const double disc = std::max(0.0, qb * qb - 4 * qa * qc);
+          const double root = std::sqrt(disc);
+          for (const double s : {(-qb - root) / (2 * qa), (-qb + root) / (2 * qa)}) {
+            if (s >= 0 && s <= 1) corners.push_back(Lerp(u, v, s));
+          }
+        }
+      }
+    }
+    if (corners.empty()) {
+      Rollback();
+      return;
+    }
+    Box3 box{{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+              -std::numeric_limits<double>::infinity()},
+             {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+              std::numeric_limits<double>::infinity()}};
+    for (const Point3& c : corners) {
+      box.lo = {std::max(box.lo.x, c.x - r), std::max(box.lo.y, c.y - r),
+                std::max(box.lo.z, c.z - r)};
+      box.hi = {std::min(box.hi.x, c.x + r), std::min(box.hi.y, c.y + r),
+                std::min(box.hi.z, c.z + r)};
+    }
+    if (!(box.lo.x <= box.hi.x && box.lo.y <= box.hi.y && box.lo.z <= box.hi.z)) {
+      Rollback();
+      return;
+    }
+    const double reach2 = r * r * (1 - kEps) * (1 - kEps);
+    for (int sample = 0; sample < kSiftSamples; ++sample) {
+      const Point3 target{UniformReal(rng, box.lo.x, box.hi.x),
+                          UniformReal(rng, box.lo.y, box.hi.y),
+                          UniformReal(rng, box.lo.z, box.hi.z)};
+      const auto projected = Project(target);
+      if (!projected.has_value()) continue;
+      const Point3 x = projected->first;
+      const bool holds = std::all_of(corners.begin(), corners.end(), [&](const Point3& c) {
+        return SquaredDistance(x, c) < reach2;
+      });
+      if (!holds || !Placeable(x, -1)) continue;
+      Add(x, projected->second);
+      Evaluate();
+      Decide(attempt, Criterion::kFewerDisks);
+      return;
+    }
+    Rollback();
+  }
 
   // A void corner: of a few faces drawn, the triple point farthest from its centres.
   std::optional<Face> LargestVoidDrawn() {
@@ -1458,23 +1644,33 @@ absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceMes
     RETURN_IF_ERROR(s.Build(packing, control));
     s.unit = (std::numbers::pi / 4) * s.r * s.r / mesh.area();
     s.up = s.Density() < options.target_density;
-    const TuningPhase phase =
-        s.up ? TuningPhase::kInjectVoidDiameter : TuningPhase::kEjectNeighborAttractor;
-    if (options.phase.has_value() && *options.phase != phase) {
-      const bool injection = *options.phase == TuningPhase::kInjectVoidDiameter ||
-                             *options.phase == TuningPhase::kInjectNeighborRepeller ||
-                             *options.phase == TuningPhase::kInjectCrystalGrowth;
+    if (s.up) {
+      s.phases = {TuningPhase::kInjectVoidDiameter, TuningPhase::kInjectNeighborRepeller};
+    } else {
+      s.phases = {TuningPhase::kEjectVoidDiameter, TuningPhase::kEjectNeighborAttractor};
+    }
+    if (options.phase.has_value()) {
+      const TuningPhase named = *options.phase;
+      const bool injection = named == TuningPhase::kInjectVoidDiameter ||
+                             named == TuningPhase::kInjectNeighborRepeller ||
+                             named == TuningPhase::kInjectCrystalGrowth;
       if (injection != s.up) {
         return absl::InvalidArgumentError(absl::StrFormat(
             "the phase %s the density, but the target %.6g is %s the packing's %.6g",
             injection ? "raises" : "lowers", options.target_density, s.up ? "above" : "below",
             s.Density()));
       }
-      return absl::UnimplementedError(
-          "on surfaces only inject_void_diameter and eject_neighbor_attractor are served yet");
+      if (std::find(s.phases.begin(), s.phases.end(), named) == s.phases.end()) {
+        return absl::UnimplementedError(
+            "crystal growth is not carried to surfaces: on surfaces inject_void_diameter, "
+            "inject_neighbor_repeller, eject_void_diameter and eject_neighbor_attractor are "
+            "served");
+      }
+      s.phases = {named};
     }
+    s.EnterStage();
     SurfaceDensityTuner tuner(std::move(state));
-    tuner.progress_.phase = phase;
+    tuner.progress_.phase = tuner.state_->phases.front();
     tuner.progress_.disk_count = tuner.state_->alive_count;
     tuner.progress_.density = tuner.state_->Density();
     return tuner;
@@ -1530,22 +1726,58 @@ absl::StatusOr<std::optional<TuningResult>> SurfaceDensityTuner::Run(
         progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
         return std::nullopt;
       }
-      // A window that kept nothing: saturated.
-      const int64_t window = std::max<int64_t>(500, s.alive_count / 10);
-      if (progress_.attempts - s.window_start >= window) {
-        if (progress_.applied == s.window_applied) return Finish(TuningStop::kSaturated);
-        s.window_start = progress_.attempts;
-        s.window_applied = progress_.applied;
-      }
+      if (s.stage >= s.phases.size()) return Finish(TuningStop::kSaturated);
+      const TuningPhase phase = s.phases[s.stage];
+      progress_.phase = phase;
       PhaseAttempt attempt;
-      if (s.up) {
-        const std::optional<Face> face = s.LargestVoidDrawn();
-        if (face.has_value()) s.Inject(*face, &attempt, SurfaceLive::Criterion::kMoreDisks);
-      } else {
-        const int32_t p = s.DenseDiskDrawn();
-        if (p >= 0) s.Eject(p, &attempt, SurfaceLive::Criterion::kFewerDisks);
+      switch (phase) {
+        case TuningPhase::kInjectVoidDiameter: {
+          const std::optional<Face> face = s.LargestVoidDrawn();
+          if (face.has_value()) s.Inject(*face, &attempt, SurfaceLive::Criterion::kMoreDisks);
+          break;
+        }
+        case TuningPhase::kInjectNeighborRepeller: {
+          const int32_t p = s.LooseDiskDrawn();
+          if (p >= 0) s.Repel(p, &attempt);
+          break;
+        }
+        case TuningPhase::kEjectVoidDiameter: {
+          const auto a = static_cast<int32_t>(UniformIndex(s.rng, s.pos.size()));
+          if (s.alive[static_cast<size_t>(a)]) s.Sift(a, &attempt);
+          break;
+        }
+        case TuningPhase::kEjectNeighborAttractor: {
+          const int32_t p = s.DenseDiskDrawn();
+          if (p >= 0) s.Eject(p, &attempt, SurfaceLive::Criterion::kFewerDisks);
+          break;
+        }
+        default:
+          return Finish(TuningStop::kSaturated);  // not reached: Create refuses the others
       }
       progress_ += attempt;
+      // Moving between phases by DensityTuner's stall rule: a phase that moves fewer than
+      // max(1, stall_progress_per_disk N) disks towards the target over its window of
+      // max(stall_window_min, stall_window_per_disk N) attempts has stalled, and the next one runs
+      // (saturated after the last). The plane's yield hand-over is not used: on surfaces
+      // void-diameter ejection goes lower than neighbour-attractor ejection (0.42 against 0.455
+      // on an icosphere and a torus), and handing over at its plane's yield stops it short.
+      const int direction = s.up ? 1 : -1;
+      const auto window_for = [&](int64_t disks, double per_disk) {
+        return std::max<int64_t>(o.stall_window_min,
+                                 static_cast<int64_t>(per_disk * static_cast<double>(disks)));
+      };
+      ++s.window_attempts;
+      if (s.window_attempts >= window_for(s.window_start_disks, o.stall_window_per_disk)) {
+        const double needed =
+            std::max(1.0, o.stall_progress_per_disk * static_cast<double>(s.window_start_disks));
+        if (static_cast<double>(direction * (s.alive_count - s.window_start_disks)) < needed) {
+          if (++s.stage >= s.phases.size()) return Finish(TuningStop::kSaturated);
+          s.EnterStage();
+        } else {
+          s.window_attempts = 0;
+          s.window_start_disks = s.alive_count;
+        }
+      }
     }
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while tuning the surface");
