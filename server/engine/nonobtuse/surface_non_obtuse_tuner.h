@@ -14,8 +14,9 @@
 // restricted to the input triangulation"), and the live mesh edge-manifold there; so the tuning
 // may stop anywhere. The live cells follow the restricted Delaunay mesh's thin-part rule
 // (CellPieces: a centre's cell is its piece connected to the centre) near the triangles where S
-// is two sheets close together or folds back, so that the live mesh is the one GetMesh builds. Deterministic for (mesh, packing, options), however Run is sliced. The live
-// packing and its operations are shared with SurfaceDensityTuner (surface_tuning.cc).
+// is two sheets close together or folds back, so that the live mesh is the one GetMesh builds.
+// Deterministic for (mesh, packing, options), however Run is sliced. The live packing and its
+// operations are shared with SurfaceDensityTuner (surface_tuning.cc).
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 
