@@ -134,35 +134,34 @@ double Saturate(const std::string& name, const SurfaceMesh& mesh, double r, doub
 // injection (about 0.70 against 0.665 at ~900 and ~3000 disks, full windows); down,
 // void-diameter ejection (alone or before neighbour-attractor ejection) beyond neighbour-attractor
 // ejection (about 0.42 against 0.455).
-TEST(SurfaceDensityTunerTest, EveryPhaseSaturatesVerifiedTheRightWay) {
-  const SurfaceMesh sphere = MakeSurface(IcosphereMesh(1, 3));
-  const SurfaceMesh torus = MakeSurface(TorusMesh(1, 0.4, 48, 24));
-  struct Case {
-    const char* name;
-    const SurfaceMesh* mesh;
-    double r;
-  };
-  for (const Case& c : {Case{"icosphere", &sphere, 0.2}, Case{"torus", &torus, 0.16}}) {
-    for (const uint64_t seed : {1, 2}) {
-      const double void_up =
-          Saturate(c.name, *c.mesh, c.r, 0.9, TuningPhase::kInjectVoidDiameter, seed);
-      const double repel_up =
-          Saturate(c.name, *c.mesh, c.r, 0.9, TuningPhase::kInjectNeighborRepeller, seed);
-      const double auto_up = Saturate(c.name, *c.mesh, c.r, 0.9, std::nullopt, seed);
-      const double sift_down =
-          Saturate(c.name, *c.mesh, c.r, 0.31, TuningPhase::kEjectVoidDiameter, seed);
-      const double attract_down =
-          Saturate(c.name, *c.mesh, c.r, 0.31, TuningPhase::kEjectNeighborAttractor, seed);
-      const double auto_down = Saturate(c.name, *c.mesh, c.r, 0.31, std::nullopt, seed);
-      std::printf("%s seed %llu: up %.4f / %.4f / %.4f, down %.4f / %.4f / %.4f\n", c.name,
-                  static_cast<unsigned long long>(seed), void_up, repel_up, auto_up, sift_down,
-                  attract_down, auto_down);
-      EXPECT_GT(repel_up, void_up + 0.01);
-      EXPECT_GT(auto_up, void_up + 0.01);
-      EXPECT_LT(sift_down, attract_down - 0.01);
-      EXPECT_LT(auto_down, attract_down - 0.01);
-    }
+// Every phase alone and the automatic order, both ways, over two seeds: the second phase of each
+// direction goes beyond the first. One test a surface, so that ctest runs them side by side.
+void ExpectEveryPhaseSaturatesTheRightWay(const char* name, const SurfaceMesh& mesh, double r) {
+  for (const uint64_t seed : {1, 2}) {
+    const double void_up = Saturate(name, mesh, r, 0.9, TuningPhase::kInjectVoidDiameter, seed);
+    const double repel_up =
+        Saturate(name, mesh, r, 0.9, TuningPhase::kInjectNeighborRepeller, seed);
+    const double auto_up = Saturate(name, mesh, r, 0.9, std::nullopt, seed);
+    const double sift_down = Saturate(name, mesh, r, 0.31, TuningPhase::kEjectVoidDiameter, seed);
+    const double attract_down =
+        Saturate(name, mesh, r, 0.31, TuningPhase::kEjectNeighborAttractor, seed);
+    const double auto_down = Saturate(name, mesh, r, 0.31, std::nullopt, seed);
+    std::printf("%s seed %llu: up %.4f / %.4f / %.4f, down %.4f / %.4f / %.4f\n", name,
+                static_cast<unsigned long long>(seed), void_up, repel_up, auto_up, sift_down,
+                attract_down, auto_down);
+    EXPECT_GT(repel_up, void_up + 0.01);
+    EXPECT_GT(auto_up, void_up + 0.01);
+    EXPECT_LT(sift_down, attract_down - 0.01);
+    EXPECT_LT(auto_down, attract_down - 0.01);
   }
+}
+
+TEST(SurfaceDensityTunerTest, EveryPhaseSaturatesVerifiedTheRightWayOnASphere) {
+  ExpectEveryPhaseSaturatesTheRightWay("icosphere", MakeSurface(IcosphereMesh(1, 3)), 0.2);
+}
+
+TEST(SurfaceDensityTunerTest, EveryPhaseSaturatesVerifiedTheRightWayOnATorus) {
+  ExpectEveryPhaseSaturatesTheRightWay("torus", MakeSurface(TorusMesh(1, 0.4, 48, 24)), 0.16);
 }
 
 TEST(SurfaceDensityTunerTest, BadOptionsAreRefused) {
