@@ -71,7 +71,7 @@ struct LiveTriangulation::Impl {
                                  absl::FunctionRef<void(const MeshFace&)> f) const = 0;
   virtual void ForEachFace(const Packing& packing,
                            absl::FunctionRef<void(const MeshFace&)> f) const = 0;
-  virtual std::vector<Point2> TakeTouched() = 0;
+  virtual std::vector<int32_t> TakeTouched() = 0;
 };
 
 namespace {
@@ -94,9 +94,12 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     const Point2 p = packing.center(i);
     const Vertex_handle v = t_.insert(typename T::Point(p.x, p.y), StartNear(packing, p, i));
     v->info() = i;
-    if (static_cast<size_t>(i) >= handles_.size()) handles_.resize(i + 1);
+    if (static_cast<size_t>(i) >= handles_.size()) {
+      handles_.resize(i + 1);
+      touched_.resize(i + 1);
+    }
     handles_[i] = v;
-    touched_.push_back(p);
+    touched_[i] = 1;
   }
 
   void Moved(const Packing& packing, int32_t i) override {
@@ -115,7 +118,7 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     const Vertex_handle w = t_.insert(typename T::Point(p.x, p.y), start);
     w->info() = i;
     handles_[i] = w;
-    touched_.push_back(p);
+    touched_[i] = 1;
   }
 
   void Removing(const Packing& packing, int32_t i) override {
@@ -125,11 +128,20 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     if (i != last) {
       handles_[i] = handles_[last];
       handles_[i]->info() = i;
+      touched_[i] = touched_[last];
     }
     handles_.resize(last);
+    touched_.resize(last);
   }
 
-  std::vector<Point2> TakeTouched() override { return std::exchange(touched_, {}); }
+  std::vector<int32_t> TakeTouched() override {
+    std::vector<int32_t> touched;
+    for (size_t i = 0; i < touched_.size(); ++i) {
+      if (touched_[i] != 0) touched.push_back(static_cast<int32_t>(i));
+    }
+    std::fill(touched_.begin(), touched_.end(), 0);
+    return touched;
+  }
 
   void ForEachFaceAround(const Packing& packing, std::span<const int32_t> vertices,
                          absl::FunctionRef<void(const MeshFace&)> f) const override {
@@ -161,7 +173,7 @@ class TriangulationImpl : public LiveTriangulation::Impl {
       const auto done = c;
       if (c == nullptr) return;
       do {
-        if (!t_.is_infinite(c)) touched_.push_back(packing.center(c->info()));
+        if (!t_.is_infinite(c)) touched_[c->info()] = 1;
       } while (++c != done);
     };
     if constexpr (std::is_same_v<T, ConstrainedDelaunay>) {
@@ -190,6 +202,7 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   // Every centre, in spatial order, each from the face of the last one.
   absl::Status InsertAll(const Packing& packing, const RunControl& control) {
     handles_.resize(packing.size());
+    touched_.assign(packing.size(), 0);
     Face_handle hint;
     int64_t count = 0;
     for (const int32_t i : SortedOrder(packing)) {
@@ -212,7 +225,9 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   std::vector<Vertex_handle> handles_;  // by disk index
   mutable std::vector<Face_handle> faces_;
   mutable absl::flat_hash_set<const void*> seen_;
-  std::vector<Point2> touched_;  // since the last TakeTouched
+  // A flag a disk, which follows its disk as handles_ does: a bounded log (a list of positions
+  // grew by tens of points a repair, 100 MB and more in a pass over 10^6 disks).
+  std::vector<uint8_t> touched_;
 };
 
 class PeriodicImpl final : public TriangulationImpl<PeriodicDelaunay> {
@@ -354,7 +369,7 @@ void LiveTriangulation::ForEachFaceAround(const Packing& packing, std::span<cons
                                           absl::FunctionRef<void(const MeshFace&)> f) const {
   impl_->ForEachFaceAround(packing, vertices, f);
 }
-std::vector<Point2> LiveTriangulation::TakeTouched() { return impl_->TakeTouched(); }
+std::vector<int32_t> LiveTriangulation::TakeTouched() { return impl_->TakeTouched(); }
 void LiveTriangulation::ForEachFace(const Packing& packing,
                                     absl::FunctionRef<void(const MeshFace&)> f) const {
   impl_->ForEachFace(packing, f);

@@ -63,12 +63,12 @@ class LiveTriangulation {
   // Calls f for every mesh face (in D).
   void ForEachFace(const Packing& packing, absl::FunctionRef<void(const MeshFace&)> f) const;
 
-  // The positions, since the last call (or Build), of every centre a change put in (Added,
-  // Moved) and of every neighbour of a centre taken out (Moved, Removing); undone changes too.
-  // Every face made since then is incident to a centre still at one of them, so a scan of the
-  // faces around those (and around the faces known before) finds every new face without a scan
-  // of the whole mesh.
-  std::vector<Point2> TakeTouched();
+  // The disks, since the last call (or Build), that a change put in (Added, Moved) or that were
+  // neighbours of a disk taken out (Moved, Removing), undone changes too, in index order (indices
+  // follow the removals' swaps). Every face made since then is incident to one of them, so a scan
+  // of the faces around these (and around the faces known before) finds every new face without a
+  // scan of the whole mesh.
+  std::vector<int32_t> TakeTouched();
 
   // The triangulation behind the interface (in the .cc file, with CGAL).
   struct Impl;

@@ -205,12 +205,10 @@ bool NonObtuseTuner::StartPass(const Packing& packing) {
   // there finds the same faces as a scan of the whole mesh, whose cost, times a pass count that
   // grows with N, made a 10^6-disk tuning superlinear. The whole mesh is scanned when none is
   // found, for the max angle.
-  std::vector<Point2> around = s.mesh.TakeTouched();
+  std::vector<int32_t> vertices = s.mesh.TakeTouched();
   if (s.scanned) {
-    for (const Target& t : s.targets) around.push_back(t.position);
-    std::vector<int32_t> vertices;
-    for (const Point2 p : around) {
-      packing.ForEachWithin(p, 0, [&](int32_t j, Vector2) { vertices.push_back(j); });
+    for (const Target& t : s.targets) {
+      packing.ForEachWithin(t.position, 0, [&](int32_t j, Vector2) { vertices.push_back(j); });
     }
     std::sort(vertices.begin(), vertices.end());
     vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
