@@ -264,7 +264,10 @@ TEST(SurfaceSessionTest, NonObtuseTuneStopsAtTheDeadlineWithEveryRevisionVerifie
     }
   });
   std::vector<v1::TuneProgress> messages;
-  const grpc::Status status = server.Tune(request, &messages, std::chrono::milliseconds(3000));
+  // 6 s: the tuner's first slice (its live mesh, then at least 250 ms of work, verified and
+  // stored) took over 3 s twice on a machine loaded by builds, leaving no revision past the
+  // first; the whole tuning takes longer than 6 s even on a quiet one, so the deadline ends it.
+  const grpc::Status status = server.Tune(request, &messages, std::chrono::milliseconds(6000));
   tuning.store(false);
   reader.join();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
