@@ -14,36 +14,37 @@ int64_t PackingRecordBytes(const Packing& packing) { return 44 + 20 * packing.si
 
 }  // namespace
 
-absl::Status SessionJournal::Create(DurableStore& store, absl::string_view tenant,
-                                    absl::string_view id, std::string spec,
-                                    const Packing& packing) {
-  digest_ = PackingDigest(packing);
+absl::Status SessionJournal::CreateEncoded(DurableStore& store, absl::string_view tenant,
+                                           absl::string_view id, std::string spec,
+                                           std::string encoded, uint64_t digest) {
+  digest_ = digest;
   log_bytes_ = 0;
   if (!store.durable()) return absl::OkStatus();
   StoredSession session;
   session.tenant = std::string(tenant);
   session.id = std::string(id);
   session.spec = std::move(spec);
-  session.initial = {1, EncodePacking(packing), digest_};
+  session.initial = {1, std::move(encoded), digest_};
   RETURN_IF_ERROR(store.CreateSession(session));
   ASSIGN_OR_RETURN(lease_epoch_, store.AcquireLease(tenant, id));
   return absl::OkStatus();
 }
 
+absl::Status SessionJournal::Create(DurableStore& store, absl::string_view tenant,
+                                    absl::string_view id, std::string spec,
+                                    const Packing& packing) {
+  // Encoded only for a durable store: the in-memory one keeps nothing.
+  return CreateEncoded(store, tenant, id, std::move(spec),
+                       store.durable() ? EncodePacking(packing) : std::string(),
+                       PackingDigest(packing));
+}
+
 absl::Status SessionJournal::CreateSurface(DurableStore& store, absl::string_view tenant,
                                            absl::string_view id, std::string spec,
                                            const SurfacePacking& packing) {
-  digest_ = SurfacePackingDigest(packing);
-  log_bytes_ = 0;
-  if (!store.durable()) return absl::OkStatus();
-  StoredSession session;
-  session.tenant = std::string(tenant);
-  session.id = std::string(id);
-  session.spec = std::move(spec);
-  session.initial = {1, EncodeSurfacePacking(packing), digest_};
-  RETURN_IF_ERROR(store.CreateSession(session));
-  ASSIGN_OR_RETURN(lease_epoch_, store.AcquireLease(tenant, id));
-  return absl::OkStatus();
+  return CreateEncoded(store, tenant, id, std::move(spec),
+                       store.durable() ? EncodeSurfacePacking(packing) : std::string(),
+                       SurfacePackingDigest(packing));
 }
 
 absl::Status SessionJournal::CommitSurface(DurableStore& store, absl::string_view tenant,

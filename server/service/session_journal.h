@@ -63,6 +63,11 @@ class SessionJournal {
   uint64_t digest() const { return digest_; }
 
  private:
+  // What Create and CreateSurface share: the session stored with its first revision, `encoded`
+  // with `digest`, and its lease taken.
+  absl::Status CreateEncoded(DurableStore& store, absl::string_view tenant, absl::string_view id,
+                             std::string spec, std::string encoded, uint64_t digest);
+
   uint64_t digest_ = 0;    // of the packing at the last stored revision
   int64_t log_bytes_ = 0;  // change logs stored since the last checkpoint
   int64_t lease_epoch_ = 0;
