@@ -6,6 +6,13 @@
 
 namespace disktune {
 
+absl::Status CheckRevisionFollows(absl::string_view id, int64_t last, int64_t revision) {
+  if (revision == last + 1) return absl::OkStatus();
+  return absl::FailedPreconditionError(
+      absl::StrCat("revision ", revision, " of session \"sessions/", id,
+                   "\" does not follow the last one stored, ", last));
+}
+
 absl::StatusOr<std::unique_ptr<DurableStore>> OpenDurableStore(const ServerOptions& options) {
   if (!options.store.empty()) {
     absl::StatusOr<std::unique_ptr<PgStore>> store =

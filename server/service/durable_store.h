@@ -71,7 +71,8 @@ class DurableStore {
   // the tenant's id is stored.
   virtual absl::Status CreateSession(const StoredSession& session) = 0;
   // The change log of `record.revision` of the tenant's session `id`, which must follow the last
-  // one stored.
+  // one stored (CheckRevisionFollows: FAILED_PRECONDITION otherwise, nothing written); NOT_FOUND
+  // when the session is not stored.
   virtual absl::Status AppendRevision(absl::string_view tenant, absl::string_view id,
                                       const StoredRecord& record) = 0;
   // A whole packing at `record.revision` (a revision already appended); the change logs up to it
@@ -120,6 +121,11 @@ class VolatileStore final : public DurableStore {
     return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
   }
 };
+
+// The rule of AppendRevision for every store: `revision` must be `last` + 1, the newest revision
+// stored for session `id`; FAILED_PRECONDITION otherwise (a gap or a repeat would make the
+// restore see damage or lose a change).
+absl::Status CheckRevisionFollows(absl::string_view id, int64_t last, int64_t revision);
 
 struct ServerOptions;
 // The store `options` ask for: the PostgreSQL store at `store` (a postgresql:// URL) when given,

@@ -304,6 +304,15 @@ absl::Status PgStore::AppendRevision(absl::string_view tenant, absl::string_view
                                      const StoredRecord& record) {
   return InTransaction("store the revision", [&](Transaction& txn) -> absl::Status {
     RETURN_IF_ERROR(Fence(txn, tenant, id, record.lease_epoch, "store the revision"));
+    const pqxx::result last = txn.work.exec_params(
+        "SELECT max(revision) FROM (SELECT revision FROM disktune_revisions WHERE tenant = $1 AND "
+        "session_id = $2 UNION ALL SELECT revision FROM disktune_states WHERE tenant = $1 AND "
+        "session_id = $2) AS stored",
+        std::string(tenant), std::string(id));
+    if (last.empty() || last[0][0].is_null()) {
+      return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
+    }
+    RETURN_IF_ERROR(CheckRevisionFollows(id, last[0][0].as<int64_t>(), record.revision));
     txn.work.exec_params(
         "INSERT INTO disktune_revisions(tenant, session_id, revision, digest, data) "
         "VALUES($1, $2, $3, $4, $5)",

@@ -141,6 +141,7 @@ class Statement {
     return rc_;
   }
   int64_t Int(int column) const { return sqlite3_column_int64(stmt_, column); }
+  sqlite3_stmt* stmt() const { return stmt_; }
   std::string Bytes(int column) const {
     const void* data = sqlite3_column_blob(stmt_, column);
     const int size = sqlite3_column_bytes(stmt_, column);
@@ -340,12 +341,25 @@ absl::Status SqliteStore::CreateSession(const StoredSession& session) {
 absl::Status SqliteStore::AppendRevision(absl::string_view tenant, absl::string_view id,
                                          const StoredRecord& record) {
   return InTransaction("store the revision", [&]() -> absl::Status {
+    // The last revision stored: the newest change log, else the checkpoint or initial state.
+    Statement last(
+        db_,
+        "SELECT max(revision) FROM (SELECT revision FROM revisions WHERE tenant = ?1 AND "
+        "session_id = ?2 UNION ALL SELECT revision FROM states WHERE tenant = ?1 AND "
+        "session_id = ?2)");
+    last.Bind(1, tenant).Bind(2, id);
+    int rc = last.Step();
+    if (rc != SQLITE_ROW) return SqliteStatus(db_, rc, "read the session's last revision", path_);
+    if (sqlite3_column_type(last.stmt(), 0) == SQLITE_NULL) {
+      return absl::NotFoundError(absl::StrCat("session \"sessions/", id, "\" is not stored"));
+    }
+    RETURN_IF_ERROR(CheckRevisionFollows(id, last.Int(0), record.revision));
     Statement insert(db_,
                      "INSERT INTO revisions(tenant, session_id, revision, digest, data) "
                      "VALUES(?,?,?,?,?)");
     insert.Bind(1, tenant).Bind(2, id).Bind(3, record.revision);
     insert.Bind(4, static_cast<int64_t>(record.digest)).BindBlob(5, record.bytes);
-    const int rc = insert.Step();
+    rc = insert.Step();
     if (rc != SQLITE_DONE) return SqliteStatus(db_, rc, "store the revision", path_);
     return absl::OkStatus();
   });

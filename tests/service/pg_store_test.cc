@@ -274,6 +274,34 @@ TEST_P(StoreContractTest, AWriteThatFailsChangesNothing) {
   EXPECT_TRUE(store->AppendRevision("", "a", {3, "three", 13, *lease}).ok());
 }
 
+TEST_P(StoreContractTest, ARevisionMustFollowTheLastStored) {
+  std::unique_ptr<DurableStore> store = Open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(
+      store->CreateSession({"", "a", "spec", 0, {1, "initial", 11}, std::nullopt, {}}).ok());
+  const absl::StatusOr<int64_t> lease = store->AcquireLease("", "a");
+  ASSERT_TRUE(lease.ok()) << lease.status();
+  // A gap after the initial state, then after a change log, then after a checkpoint.
+  EXPECT_EQ(store->AppendRevision("", "a", {3, "three", 13, *lease}).code(),
+            absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(store->AppendRevision("", "a", {2, "two", 12, *lease}).ok());
+  const absl::Status gap = store->AppendRevision("", "a", {4, "four", 14, *lease});
+  EXPECT_EQ(gap.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(gap.message()), HasSubstr("does not follow the last one stored, 2"));
+  ASSERT_TRUE(store->WriteCheckpoint("", "a", {2, "whole", 12, *lease}).ok());
+  EXPECT_EQ(store->AppendRevision("", "a", {2, "again", 99, *lease}).code(),
+            absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(store->AppendRevision("", "a", {3, "three", 13, *lease}).ok());
+  // Nothing refused was written.
+  const absl::StatusOr<StoredSession> loaded = store->LoadSession("", "a");
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  ASSERT_EQ(loaded->revisions.size(), 1u);
+  EXPECT_EQ(loaded->revisions[0].revision, 3);
+  EXPECT_EQ(loaded->revisions[0].bytes, "three");
+  ASSERT_TRUE(loaded->checkpoint.has_value());
+  EXPECT_EQ(loaded->checkpoint->bytes, "whole");
+}
+
 INSTANTIATE_TEST_SUITE_P(BothStores, StoreContractTest, ::testing::Values("sqlite", "postgresql"),
                          [](const auto& info) { return info.param; });
 
