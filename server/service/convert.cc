@@ -550,14 +550,26 @@ void NonObtuseProgressToProto(const NonObtuseProgress& progress, int64_t revisio
   n->set_passes(progress.passes);
 }
 
-void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision,
-                            v1::TuneProgress* out) {
+namespace {
+
+// What the planar and the surface non-obtuse results share: progress, stop and both qualities.
+template <class Result>
+v1::NonObtuseProgress* NonObtuseResultCommonToProto(const Result& result, int64_t revision,
+                                                    v1::TuneProgress* out) {
   NonObtuseProgressToProto(result.progress, revision, out);
   out->set_stop_reason(StopReasonToProto(result.stop));
   out->set_stop_detail(result.reason);
   v1::NonObtuseProgress* n = out->mutable_non_obtuse();
   MeshQualityToProto(result.initial_quality, n->mutable_initial_quality());
   MeshQualityToProto(result.final_quality, n->mutable_quality());
+  return n;
+}
+
+}  // namespace
+
+void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision,
+                            v1::TuneProgress* out) {
+  v1::NonObtuseProgress* n = NonObtuseResultCommonToProto(result, revision, out);
   for (const ObtuseTriangle& t : result.obtuse_left) {
     for (const Point2& p : t.corner) {
       n->add_obtuse_left_xy(p.x);
@@ -568,12 +580,7 @@ void NonObtuseResultToProto(const NonObtuseResult& result, int64_t revision,
 
 void SurfaceNonObtuseResultToProto(const SurfaceNonObtuseResult& result, int64_t revision,
                                    v1::TuneProgress* out) {
-  NonObtuseProgressToProto(result.progress, revision, out);
-  out->set_stop_reason(StopReasonToProto(result.stop));
-  out->set_stop_detail(result.reason);
-  v1::NonObtuseProgress* n = out->mutable_non_obtuse();
-  MeshQualityToProto(result.initial_quality, n->mutable_initial_quality());
-  MeshQualityToProto(result.final_quality, n->mutable_quality());
+  v1::NonObtuseProgress* n = NonObtuseResultCommonToProto(result, revision, out);
   for (const SurfaceObtuseTriangle& t : result.obtuse_left) {
     for (const Point3& p : t.corner) {
       n->add_obtuse_left_xyz(p.x);

@@ -778,9 +778,10 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   }
   std::string id;
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name(), &id));
-  if (entry->is_surface()) {
-    return DoTuneSurface(context, tenant, request, mesh_options, density_options, entry, id,
-                         writer);
+  if (entry->is_surface() && request.target_fibre_volume_fraction() != 0) {
+    return absl::InvalidArgumentError(
+        "target_fibre_volume_fraction needs a fibre session; surface sessions take "
+        "target_density or TUNE_OBJECTIVE_NON_OBTUSE");
   }
   if (!entry->TryStartTuning()) {
     return absl::AbortedError(absl::StrCat("session ", request.name(),
@@ -796,6 +797,10 @@ absl::Status PackingServiceImpl::DoTune(grpc::ServerContext* context, const Tena
   v1::Session spec;
   if (!spec.ParseFromString(entry->spec())) {
     return absl::InternalError("a stored session could not be decoded");
+  }
+  if (entry->is_surface()) {
+    return DoTuneSurface(context, tenant, request, mesh_options, density_options, entry, id, spec,
+                         writer);
   }
   if (non_obtuse && request.target_fibre_volume_fraction() != 0) {
     return absl::InvalidArgumentError(
@@ -942,27 +947,8 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
                                                const std::optional<NonObtuseOptions>& mesh_options,
                                                const std::optional<TuningOptions>& density_options,
                                                const std::shared_ptr<SessionEntry>& entry,
-                                               const std::string& id,
+                                               const std::string& id, const v1::Session& spec,
                                                grpc::ServerWriter<v1::TuneProgress>* writer) {
-  if (request.target_fibre_volume_fraction() != 0) {
-    return absl::InvalidArgumentError(
-        "target_fibre_volume_fraction needs a fibre session; surface sessions take "
-        "target_density or TUNE_OBJECTIVE_NON_OBTUSE");
-  }
-  if (!entry->TryStartTuning()) {
-    return absl::AbortedError(absl::StrCat("session ", request.name(),
-                                           " is being tuned by another call; wait for it or "
-                                           "cancel it"));
-  }
-  const TuningClaim claim(entry.get());
-  absl::StatusOr<std::shared_ptr<SessionEntry>> stored = store_.Get(tenant.name, id);
-  if (!stored.ok() || *stored != entry) {
-    return absl::NotFoundError(absl::StrCat("session \"", request.name(), "\" was deleted"));
-  }
-  v1::Session spec;
-  if (!spec.ParseFromString(entry->spec())) {
-    return absl::InternalError("a stored session could not be decoded");
-  }
   const CallControl call(context, &aborting_);
   // The claim: this call alone writes the surface session, so it reads it without the lock.
   const std::shared_ptr<const SurfaceSession> surface = entry->surface();

@@ -125,14 +125,14 @@ class PackingServiceImpl final : public v1::PackingService::Service {
                               grpc::ServerWriter<v1::PointsChunk>* writer) const;
   absl::Status DoTune(grpc::ServerContext* context, const Tenant& tenant,
                       const v1::TuneRequest& request, grpc::ServerWriter<v1::TuneProgress>* writer);
-  // Tune on a surface session, after DoTune's checks and turn: non-obtuse (`mesh_options`) or
-  // density (`density_options`) tuning.
+  // Tune on a surface session, after DoTune's checks, turn and claim (`spec` the session's):
+  // non-obtuse (`mesh_options`) or density (`density_options`) tuning.
   absl::Status DoTuneSurface(grpc::ServerContext* context, const Tenant& tenant,
                              const v1::TuneRequest& request,
                              const std::optional<NonObtuseOptions>& mesh_options,
                              const std::optional<TuningOptions>& density_options,
                              const std::shared_ptr<SessionEntry>& entry, const std::string& id,
-                             grpc::ServerWriter<v1::TuneProgress>* writer);
+                             const v1::Session& spec, grpc::ServerWriter<v1::TuneProgress>* writer);
   absl::Status DoGetMesh(grpc::ServerContext* context, const Tenant& tenant,
                          const v1::GetMeshRequest& request,
                          grpc::ServerWriter<v1::MeshChunk>* writer) const;

@@ -131,51 +131,33 @@ class SurfaceTuneWork {
   virtual bool DeadlineExceeded() const = 0;
 };
 
-class SurfaceNonObtuseTuneWork final : public SurfaceTuneWork {
+// A surface tuner as SurfaceTuneWork: SurfaceNonObtuseTuneWork and SurfaceDensityTuneWork.
+template <class Tuner, class Result>
+class SurfaceTunerWork final : public SurfaceTuneWork {
  public:
-  explicit SurfaceNonObtuseTuneWork(SurfaceNonObtuseTuner tuner) : tuner_(std::move(tuner)) {}
+  explicit SurfaceTunerWork(Tuner tuner) : tuner_(std::move(tuner)) {}
   absl::StatusOr<bool> Run(const RunControl& control,
                            RunControl::Clock::time_point slice_end) override {
-    absl::StatusOr<std::optional<SurfaceNonObtuseResult>> result = tuner_.Run(control, slice_end);
+    absl::StatusOr<std::optional<Result>> result = tuner_.Run(control, slice_end);
     if (!result.ok()) return result.status();
     if (result->has_value()) result_ = std::move(*result);
     return result_.has_value();
   }
   SurfacePacking packing() const override { return tuner_.packing(); }
   int64_t applied() const override { return tuner_.progress().applied; }
-  bool Cancelled() const override { return result_->stop == NonObtuseStop::kCancelled; }
-  bool DeadlineExceeded() const override {
-    return result_->stop == NonObtuseStop::kDeadlineExceeded;
-  }
-  const NonObtuseProgress& progress() const { return tuner_.progress(); }
-  const SurfaceNonObtuseResult& result() const { return *result_; }
+  bool Cancelled() const override { return result_->stop == Stop::kCancelled; }
+  bool DeadlineExceeded() const override { return result_->stop == Stop::kDeadlineExceeded; }
+  const auto& progress() const { return tuner_.progress(); }
+  const Result& result() const { return *result_; }
 
  private:
-  SurfaceNonObtuseTuner tuner_;
-  std::optional<SurfaceNonObtuseResult> result_;
+  using Stop = decltype(Result::stop);
+  Tuner tuner_;
+  std::optional<Result> result_;
 };
 
-class SurfaceDensityTuneWork final : public SurfaceTuneWork {
- public:
-  explicit SurfaceDensityTuneWork(SurfaceDensityTuner tuner) : tuner_(std::move(tuner)) {}
-  absl::StatusOr<bool> Run(const RunControl& control,
-                           RunControl::Clock::time_point slice_end) override {
-    absl::StatusOr<std::optional<TuningResult>> result = tuner_.Run(control, slice_end);
-    if (!result.ok()) return result.status();
-    if (result->has_value()) result_ = std::move(*result);
-    return result_.has_value();
-  }
-  SurfacePacking packing() const override { return tuner_.packing(); }
-  int64_t applied() const override { return tuner_.progress().applied; }
-  bool Cancelled() const override { return result_->stop == TuningStop::kCancelled; }
-  bool DeadlineExceeded() const override { return result_->stop == TuningStop::kDeadlineExceeded; }
-  const TuningProgress& progress() const { return tuner_.progress(); }
-  const TuningResult& result() const { return *result_; }
-
- private:
-  SurfaceDensityTuner tuner_;
-  std::optional<TuningResult> result_;
-};
+using SurfaceNonObtuseTuneWork = SurfaceTunerWork<SurfaceNonObtuseTuner, SurfaceNonObtuseResult>;
+using SurfaceDensityTuneWork = SurfaceTunerWork<SurfaceDensityTuner, TuningResult>;
 
 // The same protocol for a surface session: `work` (made from the entry's surface session at
 // `revision`) runs without the lock, a slice of at least kSurfaceTuneSlice (and four times the

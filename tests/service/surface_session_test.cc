@@ -289,8 +289,16 @@ TEST(SurfaceSessionTest, NonObtuseTuneStopsAtTheDeadlineWithEveryRevisionVerifie
   // A budget ends it with a final message instead.
   v1::TuneRequest budgeted = request;
   budgeted.set_max_attempts(10);
-  messages.clear();
-  ASSERT_TRUE(server.Tune(budgeted, &messages).ok());
+  // The client's deadline fires first; the server ends the cut Tune at its next check (a slice
+  // and its verification later, longer on a loaded machine) and answers ABORTED until then.
+  grpc::Status budgeted_status;
+  for (int wait = 0; wait < 100; ++wait) {
+    messages.clear();
+    budgeted_status = server.Tune(budgeted, &messages);
+    if (budgeted_status.error_code() != grpc::StatusCode::ABORTED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(budgeted_status.ok()) << budgeted_status.error_message();
   EXPECT_EQ(messages.back().stop_reason(), v1::STOP_REASON_BUDGET_EXHAUSTED);
   EXPECT_EQ(messages.back().attempts(), 10);
   EXPECT_TRUE(messages.back().stats().conflict_free() && messages.back().stats().maximal());
