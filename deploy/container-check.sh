@@ -125,10 +125,19 @@ t_stop=$(date +%s%N)
 podman stop "$name" >/dev/null
 stop_ms=$(( ($(date +%s%N) - t_stop) / 1000000 ))
 stop_seconds="$(( stop_ms / 1000 )).$(printf %03d $(( stop_ms % 1000 )))"
-[ "$stop_ms" -lt 10000 ] || fail "podman stop took ${stop_seconds} s, the whole default timeout"
 wait "$tune_pid" || true
+# Exit status 0 is the proof: at the timeout podman sends SIGKILL (137). podman stop's own wall
+# time also counts its teardown (network, conmon), seconds more on a loaded machine, so the
+# server's own time from the signal to its exit is read from its log.
 code=$(podman inspect --format '{{.State.ExitCode}}' "$name")
 [ "$code" = 0 ] || fail "exit status $code after podman stop (137: killed at the timeout)"
-say "stopped with a tune in flight in ${stop_seconds} s, exit status 0"
+server_stop=$(podman logs -t "$name" 2>&1 | awk '
+  function secs(t) { split(substr(t, 12), h, ":"); return h[1] * 3600 + h[2] * 60 + h[3] }
+  /disktuned: signal 15/ { s = secs($1) } /disktuned: drained, exiting/ { e = secs($1) }
+  END { if (s && e) printf "%.3f", e - s }')
+[ -n "$server_stop" ] || fail "the server's log lacks its signal and exit lines: $(podman logs "$name" 2>&1 | tail -5)"
+awk -v t="$server_stop" 'BEGIN { exit !(t < 10) }' ||
+  fail "the server took ${server_stop} s from SIGTERM to its exit, the whole default timeout"
+say "stopped with a tune in flight: exit status 0, ${server_stop} s from SIGTERM to the server's exit (podman stop ${stop_seconds} s in all)"
 grep -q "UNAVAILABLE" "$work/long-tune.txt" && say "the tune in flight ended UNAVAILABLE, as a drain's end says"
-say "PASS in $(( $(date +%s) - t_start )) s (build ${build_seconds} s, image $(( size / 1000000 )) MB)"
+say "PASS in $(( $(date +%s) - t_start )) s (build ${build_seconds} s, image $(( size / 1000000 )) MB, stop ${server_stop} s)"
