@@ -12,12 +12,12 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "client/mesh_reader.h"
 #include "gtest/gtest.h"
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
+#include "tests/engine/surface_model_test_util.h"
 #include "tests/engine/surface_test_util.h"
 
 namespace disktune {
@@ -27,25 +27,6 @@ namespace {
 double RadiusFor(const SurfaceMesh& mesh, double disks) {
   const double r0 = 0.01 * mesh.bounding_box().Diagonal();
   return r0 * std::sqrt(EstimateSurfaceMpsDiskCount(mesh, r0) / disks);
-}
-
-SurfaceMesh ReadModel(const std::string& name) {
-  const std::string path = absl::StrCat(DISKTUNE_CGAL_MESHES_DIR, "/", name);
-  absl::StatusOr<cli::MeshData> data = cli::ReadMeshFile(path);
-  if (!data.ok()) {
-    ADD_FAILURE() << path << ": " << data.status()
-                  << " (libcgal-demo's models: run deploy/install-deps.sh)";
-    return MakeSurface(IcosphereMesh(1, 2));
-  }
-  RawMesh raw;
-  for (size_t i = 0; i + 2 < data->coordinates.size(); i += 3) {
-    raw.vertices.push_back(
-        {data->coordinates[i], data->coordinates[i + 1], data->coordinates[i + 2]});
-  }
-  for (size_t i = 0; i + 2 < data->indices.size(); i += 3) {
-    raw.triangles.push_back({data->indices[i], data->indices[i + 1], data->indices[i + 2]});
-  }
-  return MakeSurface(std::move(raw));
 }
 
 // Every centre lies on its input triangle.

@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "client/mesh_reader.h"
 #include "gtest/gtest.h"
 #include "server/engine/domain/surface_sizing.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
@@ -21,30 +20,12 @@
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
+#include "tests/engine/surface_model_test_util.h"
 #include "tests/engine/surface_test_util.h"
 #include "tests/engine/welch_t.h"
 
 namespace disktune {
 namespace {
-
-SurfaceMesh ReadElephant() {
-  const std::string path = absl::StrCat(DISKTUNE_CGAL_MESHES_DIR, "/elephant.off");
-  absl::StatusOr<cli::MeshData> data = cli::ReadMeshFile(path);
-  if (!data.ok()) {
-    ADD_FAILURE() << path << ": " << data.status()
-                  << " (libcgal-demo's models: run deploy/install-deps.sh)";
-    return MakeSurface(IcosphereMesh(1, 2));
-  }
-  RawMesh raw;
-  for (size_t i = 0; i + 2 < data->coordinates.size(); i += 3) {
-    raw.vertices.push_back(
-        {data->coordinates[i], data->coordinates[i + 1], data->coordinates[i + 2]});
-  }
-  for (size_t i = 0; i + 2 < data->indices.size(); i += 3) {
-    raw.triangles.push_back({data->indices[i], data->indices[i + 1], data->indices[i + 2]});
-  }
-  return MakeSurface(std::move(raw));
-}
 
 // r(v) = r0 (1 + k (z - zmin) / (zmax - zmin)): 1-Lipschitz when r0 k <= zmax - zmin.
 std::vector<double> HeightRadii(const SurfaceMesh& mesh, double r0, double k) {
@@ -225,7 +206,7 @@ TEST(SurfaceVariableMpsTest, ConflictFreeAndMaximalByTheVerifierAndByBruteForce)
 }
 
 TEST(SurfaceVariableMpsTest, ElephantConflictFreeAndMaximal) {
-  const SurfaceMesh mesh = ReadElephant();
+  const SurfaceMesh mesh = ReadModel("elephant.off");
   const Box3& box = mesh.bounding_box();
   const double r0 = 0.02 * box.Diagonal();
   const SurfaceSizing sizing = MakeSizing(mesh, HeightRadii(mesh, r0, 0.5));
