@@ -1,5 +1,6 @@
 // A tuned state against the packing it started from (Table 3 of the paper: the vertex count's
-// change, and d_H and d_RMS as a percentage of the bounding-box diagonal).
+// change, and d_H and d_RMS as a percentage of the bounding-box diagonal), on a planar domain or
+// on a surface.
 #ifndef DISKTUNE_SERVER_ENGINE_ANALYSIS_REFERENCE_COMPARISON_H_
 #define DISKTUNE_SERVER_ENGINE_ANALYSIS_REFERENCE_COMPARISON_H_
 
@@ -11,7 +12,9 @@
 #include "server/engine/analysis/point_set_distance.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/domain/domain.h"
+#include "server/engine/domain/surface_mesh.h"
 #include "server/engine/geometry/geometry.h"
+#include "server/engine/geometry/geometry3.h"
 
 namespace disktune {
 
@@ -30,6 +33,14 @@ absl::StatusOr<ReferenceComparison> CompareWithInitial(const Domain& domain,
                                                        std::span<const Point2> centers,
                                                        std::span<const Point2> initial,
                                                        const RunControl& control = {});
+
+// The same on a surface domain (issue 13): `centres` and `initial` are points of `mesh`, their
+// distances 3D (chordal, ComputePointSetDistance3), in percent of the diagonal of the input
+// mesh's bounding box.
+absl::StatusOr<ReferenceComparison> CompareSurfaceWithInitial(const SurfaceMesh& mesh,
+                                                              std::span<const Point3> centres,
+                                                              std::span<const Point3> initial,
+                                                              const RunControl& control = {});
 
 }  // namespace disktune
 

@@ -69,6 +69,14 @@ struct Triangle3 {
   }
 };
 
+// The squared distance from p to the segment [a, b] (a point when a == b).
+inline double SquaredDistanceToSegment(Point3 p, Point3 a, Point3 b) {
+  const Vector3 ab = b - a;
+  const double len2 = SquaredLength(ab);
+  const double t = len2 > 0 ? std::clamp(Dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+  return SquaredDistance(p, a + t * ab);
+}
+
 // The point of `t` closest to p (Ericson, Real-Time Collision Detection, 5.1.5): regions of the
 // vertices, then of the edges, then the face.
 Point3 ClosestPointOnTriangle(Point3 p, const Triangle3& t);
