@@ -23,6 +23,7 @@
 #include "server/engine/analysis/radial_distribution.h"
 #include "server/engine/analysis/reference_comparison.h"
 #include "server/engine/analysis/spectral_analysis.h"
+#include "server/engine/analysis/surface_analysis.h"
 #include "server/engine/base/random.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/base/status_macros.h"
@@ -118,16 +119,6 @@ absl::Status UnverifiedPackingError(absl::string_view sampler, const PackingStat
       "report this with the request",
       sampler, stats.conflict_free ? "true" : "false", stats.maximal ? "true" : "false",
       stats.min_distance_ratio, stats.max_gap_ratio, seed));
-}
-
-// FAILED_PRECONDITION for a surface session on the calls that do not serve surfaces yet.
-absl::Status RequirePlanar(const SessionEntry& entry, absl::string_view name,
-                           absl::string_view call) {
-  if (!entry.is_surface()) return absl::OkStatus();
-  return absl::FailedPreconditionError(
-      absl::StrCat(name, " is a surface session; ", call,
-                   " is not served on surface sessions yet (CreateSession, GetSession, GetStats, "
-                   "StreamPoints, GetMesh, DeleteSession and Tune are)"));
 }
 
 // Releases a session's tuning claim when the Tune call ends, however it ends.
@@ -554,6 +545,7 @@ absl::Status PackingServiceImpl::DoCreateSurfaceSession(grpc::ServerContext* con
   auto entry =
       std::make_shared<SessionEntry>(tenant.name, spec.SerializeAsString(), PlaceholderPacking());
   entry->set_surface(surface);
+  entry->set_surface_initial_centres(surface->packing.centres);
   const std::string id = slot.id();
   // Stored (all or nothing: the spec with the mesh, and the packing whole) before anyone can see
   // it, as a planar session is.
@@ -1170,11 +1162,13 @@ absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
                                                   grpc::ServerWriter<v1::MeshChunk>* writer) const {
   const auto [snapshot, revision] = entry.SurfaceSnapshot();
   const SurfaceSession& surface = *snapshot;
-  // The neighbour lists (about 50 a disk), the triple points and the mesh.
-  ASSIGN_OR_RETURN(
-      MemoryBudget::Reservation memory,
-      budget_.Reserve(600.0 * static_cast<double>(surface.packing.centres.size()) + (2 << 20),
-                      absl::StrCat("a GetMesh of ", request.name()), &tenant));
+  // The neighbour lists (about 50 a disk), the triple points and the mesh; then the reference
+  // comparison's grid (a hashed cell and a link a point, about 64 bytes) over either set.
+  const std::vector<Point3>& initial = entry.surface_initial_centres();  // immutable: no lock
+  ASSIGN_OR_RETURN(MemoryBudget::Reservation memory,
+                   budget_.Reserve(600.0 * static_cast<double>(surface.packing.centres.size()) +
+                                       64.0 * static_cast<double>(initial.size()) + (2 << 20),
+                                   absl::StrCat("a GetMesh of ", request.name()), &tenant));
   const CallControl call(context, &aborting_);
   absl::StatusOr<SurfaceTriangleMesh> mesh =
       RestrictedDelaunayMesh(surface.mesh, surface.packing, call.control());
@@ -1187,6 +1181,10 @@ absl::Status PackingServiceImpl::DoGetSurfaceMesh(grpc::ServerContext* context,
   v1::MeshChunk first;
   MeshQualityToProto(SurfaceMeshQuality(*mesh, surface.packing.max_radius()),
                      first.mutable_quality());
+  absl::StatusOr<ReferenceComparison> reference =
+      CompareSurfaceWithInitial(surface.mesh, surface.packing.centres, initial, call.control());
+  if (!reference.ok()) return call.Explain(reference.status());
+  ReferenceComparisonToProto(*reference, first.mutable_reference());
   first.set_revision(revision);
   first.set_triangle_count(static_cast<int64_t>(mesh->triangles.size()));
   first.set_vertex_count(static_cast<int64_t>(mesh->vertices.size()));
@@ -1219,7 +1217,7 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
         rdf_max));
   }
   ASSIGN_OR_RETURN(const std::shared_ptr<SessionEntry> entry, Lookup(tenant, request.name()));
-  RETURN_IF_ERROR(RequirePlanar(*entry, request.name(), "Analyze"));
+  if (entry->is_surface()) return DoAnalyzeSurface(context, tenant, request, *entry, response);
   // Analysed on a copy taken under the shared lock, so a Tune is not held up meanwhile.
   std::optional<Packing> snapshot;
   int64_t revision = 0;
@@ -1325,6 +1323,68 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
     image->Reserve(static_cast<int>(periodogram->power.size()));
     for (const double p : periodogram->power) image->AddAlreadyReserved(static_cast<float>(p));
   }
+  return absl::OkStatus();
+}
+
+absl::Status PackingServiceImpl::DoAnalyzeSurface(grpc::ServerContext* context,
+                                                  const Tenant& tenant,
+                                                  const v1::AnalyzeRequest& request,
+                                                  const SessionEntry& entry,
+                                                  v1::Analysis* response) const {
+  // The revision's value is immutable: held, it needs no copy and no lock.
+  const auto [snapshot, revision] = entry.SurfaceSnapshot();
+  const SurfaceSession& surface = *snapshot;
+  const auto n = static_cast<int64_t>(surface.packing.centres.size());
+  // The neighbour grid (a hashed cell and a link a disk) and the reference flags; the boundary
+  // edges' map (three edges a triangle) on an open surface; the bins.
+  ASSIGN_OR_RETURN(
+      const MemoryBudget::Reservation memory,
+      budget_.Reserve(96.0 * static_cast<double>(n) +
+                          (surface.mesh.boundary_edge_count() > 0
+                               ? 100.0 * static_cast<double>(surface.mesh.triangle_count())
+                               : 0.0) +
+                          16.0 * kMaxRdfBins + (1 << 20),
+                      absl::StrCat("an Analyze of ", request.name()), &tenant));
+  response->set_revision(revision);
+  response->set_disk_count(n);
+  const CallControl call(context, &aborting_);
+  absl::StatusOr<double> psi6 = SurfaceMeanLocalPsi6(surface.mesh, surface.packing, call.control());
+  if (!psi6.ok()) {
+    if (!absl::IsFailedPrecondition(psi6.status())) return call.Explain(psi6.status());
+    return absl::FailedPreconditionError(absl::StrCat(
+        "psi6: ", psi6.status().message(), " (the session has ", n, "); use a smaller radius"));
+  }
+  response->set_psi6_mean_local(*psi6);
+  response->set_psi6_global_unavailable_reason(
+      "psi6_global needs one frame of directions for every disk; on a surface each disk's "
+      "tangent plane has its own (no field of directions is continuous over a sphere), so only "
+      "psi6_mean_local, whose |psi6_j| does not depend on the frame, is given");
+
+  RadialDistributionOptions rdf_options;
+  if (request.rdf_bins() > 0) rdf_options.bins = request.rdf_bins();
+  const double rdf_max = request.rdf_max_distance();
+  if (rdf_max > 0) rdf_options.max_distance = rdf_max;
+  absl::StatusOr<RadialDistribution> rdf =
+      ComputeSurfaceRadialDistribution(surface.mesh, surface.packing, rdf_options, call.control());
+  if (!rdf.ok()) {
+    if (!absl::IsFailedPrecondition(rdf.status()) || rdf_max > 0) {
+      return call.Explain(rdf.status());
+    }
+    response->set_rdf_unavailable_reason(
+        absl::StrCat("g(r): ", rdf.status().message(), " (rdf_max_distance)"));
+  } else {
+    response->mutable_rdf_distance()->Add(rdf->distance.begin(), rdf->distance.end());
+    response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
+    response->set_rdf_hex_spacing(rdf->hex_spacing);
+    response->set_rdf_reference_count(rdf->reference_count);
+  }
+  if (request.include_fibre_descriptors()) {
+    response->set_fibre_descriptors_unavailable_reason(
+        "the fibre descriptors need a torus session; this session's domain is a surface");
+  }
+  response->set_spectrum_unavailable_reason(
+      "the periodogram is defined on the periodic square only (its frequencies are the torus's "
+      "Fourier modes); this session's domain is a surface");
   return absl::OkStatus();
 }
 

@@ -141,6 +141,11 @@ class PackingServiceImpl final : public v1::PackingService::Service {
   absl::Status DoGetSurfaceMesh(grpc::ServerContext* context, const Tenant& tenant,
                                 const v1::GetMeshRequest& request, const SessionEntry& entry,
                                 grpc::ServerWriter<v1::MeshChunk>* writer) const;
+  // Analyze on a surface session (issue 13): g(r) with 3D distances and the local psi6 in the
+  // tangent planes; no periodogram.
+  absl::Status DoAnalyzeSurface(grpc::ServerContext* context, const Tenant& tenant,
+                                const v1::AnalyzeRequest& request, const SessionEntry& entry,
+                                v1::Analysis* response) const;
   // The mesh's chunks, `first` (with the figures) first, kTrianglesPerChunk triangles each;
   // `offsets` empty unless periodic.
   absl::Status StreamMeshChunks(grpc::ServerContext* context, v1::MeshChunk first,

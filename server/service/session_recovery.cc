@@ -99,10 +99,11 @@ absl::StatusOr<Rebuilt> Rebuild(const StoredSession& stored) {
 // A surface session (issue 13): its mesh from the spec, its packing whole from its last record
 // (surface records are whole packings, never change logs: the initial one, a checkpoint or a
 // revision), checked against the stored digest and the spec's radius, then verified on the mesh.
-absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const StoredSession& stored,
-                                                                     const v1::Session& spec,
-                                                                     const RunControl& control,
-                                                                     int64_t* revision) {
+// `initial_centres` gets the centres of the initial record (checked against its digest too), the
+// session's reference state.
+absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(
+    const StoredSession& stored, const v1::Session& spec, const RunControl& control,
+    int64_t* revision, std::vector<Point3>* initial_centres) {
   absl::StatusOr<SurfaceMesh> mesh =
       SurfaceMeshFromProto(spec.domain().surface_mesh(), "domain.surface_mesh");
   if (!mesh.ok()) return absl::DataLossError(absl::StrCat("its mesh: ", mesh.status().message()));
@@ -159,6 +160,19 @@ absl::StatusOr<std::shared_ptr<const SurfaceSession>> RebuildSurface(const Store
       }
     }
   }
+  if (&record == &stored.initial) {
+    *initial_centres = packing->centres;
+  } else {
+    absl::StatusOr<SurfacePacking> initial = DecodeSurfacePacking(stored.initial.bytes);
+    if (!initial.ok()) {
+      return absl::DataLossError(absl::StrCat("its initial points: ", initial.status().message()));
+    }
+    if (SurfacePackingDigest(*initial) != stored.initial.digest) {
+      return absl::DataLossError(
+          "its initial points: the rebuilt packing's digest differs from the stored one");
+    }
+    *initial_centres = std::move(initial->centres);
+  }
   const auto verify_start = std::chrono::steady_clock::now();
   absl::StatusOr<SurfacePackingStats> stats = VerifySurfacePacking(*mesh, *packing, control);
   if (!stats.ok()) {
@@ -202,12 +216,14 @@ RecoveredSession RecoverSession(const StoredSession& stored, const RunControl& c
   };
   if (v1::Session spec; spec.ParseFromString(stored.spec) && spec.domain().has_surface_mesh()) {
     int64_t revision = 1;
+    std::vector<Point3> initial_centres;
     absl::StatusOr<std::shared_ptr<const SurfaceSession>> surface =
-        RebuildSurface(stored, spec, control, &revision);
+        RebuildSurface(stored, spec, control, &revision, &initial_centres);
     if (!surface.ok()) return damaged(surface.status());
     out.revision = revision;
     out.entry = std::make_shared<SessionEntry>(stored.tenant, stored.spec, PlaceholderPacking());
     out.entry->set_surface(*std::move(surface));
+    out.entry->set_surface_initial_centres(std::move(initial_centres));
     out.entry->set_revision(revision);
     out.entry->set_tunes_started(stored.tunes_started);
     out.entry->journal() = SessionJournal(SurfacePackingDigest(out.entry->surface()->packing), 0);

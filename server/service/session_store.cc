@@ -40,7 +40,9 @@ int64_t SessionEntry::MemoryBytes() const {
         surface_->packing.centres.capacity() * (sizeof(Point3) + sizeof(int32_t)));
   }
   return static_cast<int64_t>(PackingBytes(packing_)) + surface +
-         static_cast<int64_t>(initial_centers_.capacity() * sizeof(Point2) + spec_.capacity());
+         static_cast<int64_t>(initial_centers_.capacity() * sizeof(Point2) +
+                              surface_initial_centres_.capacity() * sizeof(Point3) +
+                              spec_.capacity());
 }
 
 absl::Status SessionStore::ValidateRequestedId(absl::string_view id) {

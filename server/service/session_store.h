@@ -26,6 +26,7 @@
 #include "absl/strings/string_view.h"
 #include "server/engine/domain/surface_mesh.h"
 #include "server/engine/geometry/geometry.h"
+#include "server/engine/geometry/geometry3.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/packing/packing_stats.h"
 #include "server/engine/packing/surface_packing.h"
@@ -124,6 +125,13 @@ class SessionEntry {
   }
   // For the lock's holder (or the tuning claim's, which alone writes it).
   const std::shared_ptr<const SurfaceSession>& surface() const { return surface_; }
+  // A surface session's reference state (Table 3 on surfaces): the centres of its packing at
+  // creation (revision 1, also after a restart: the store keeps that record), set before the
+  // entry is shared, then immutable (read without the lock). 24 bytes a disk.
+  const std::vector<Point3>& surface_initial_centres() const { return surface_initial_centres_; }
+  void set_surface_initial_centres(std::vector<Point3> centres) {
+    surface_initial_centres_ = std::move(centres);
+  }
   // Under the exclusive lock, by the call holding the tuning claim: the next revision's session.
   void ReplaceSurface(std::shared_ptr<const SurfaceSession> surface, int64_t revision) {
     surface_ = std::move(surface);
@@ -158,6 +166,7 @@ class SessionEntry {
   std::string damage_;                             // set before the entry is shared
   std::shared_ptr<const SurfaceSession> surface_;  // guarded by mu_ once shared
   bool is_surface_ = false;                        // set before the entry is shared
+  std::vector<Point3> surface_initial_centres_;    // set before the entry is shared
   MemoryBudget::Reservation memory_;  // set by the creating call, then by the tuning claim holder
 };
 

@@ -130,7 +130,8 @@ TEST(StoredRecordsTest, SurfaceRoundTripAndEveryDamagedByteIsRefused) {
   EXPECT_NE(SurfacePackingDigest(moved), digest);
 }
 
-// A stored surface session comes back verified; a damaged record, a digest that does not match
+// A stored surface session comes back verified, with its initial centres (from revision 1's
+// record, also when a later revision is served); a damaged record, a digest that does not match
 // and a packing that no longer verifies (a centre dropped, re-encoded with its own digest) are
 // each kept as damaged, with the reason.
 TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
@@ -157,6 +158,8 @@ TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
     EXPECT_TRUE(whole.entry->surface()->stats.stats.conflict_free);
     EXPECT_TRUE(whole.entry->surface()->stats.stats.maximal);
     EXPECT_EQ(whole.revision, 1);
+    // The reference state of GetMesh's comparison: the initial record's centres.
+    EXPECT_EQ(whole.entry->surface_initial_centres(), packing.centres);
   }
   StoredSession flipped = stored;
   flipped.initial.bytes[40] = static_cast<char>(flipped.initial.bytes[40] ^ 1);
@@ -186,7 +189,15 @@ TEST(StoredRecordsTest, SurfaceSessionRecoveryVerifiesAndRefusesDamage) {
     EXPECT_EQ(later.revision, 2);
     EXPECT_EQ(later.entry->revision(), 2);
     EXPECT_EQ(later.entry->surface()->packing.centres, next.centres);
+    // The initial centres still come from revision 1's record.
+    EXPECT_EQ(later.entry->surface_initial_centres(), packing.centres);
   }
+  // A damaged initial record is damage even when a later revision is whole: the reference
+  // state would be lost.
+  StoredSession revised_flipped = revised;
+  revised_flipped.initial.digest ^= 1;
+  EXPECT_THAT(RecoverSession(revised_flipped, RunControl()).entry->damage(),
+              HasSubstr("its initial points"));
   StoredSession gap = revised;
   gap.revisions[0].revision = 3;
   EXPECT_THAT(RecoverSession(gap, RunControl()).entry->damage(),

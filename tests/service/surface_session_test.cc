@@ -1,6 +1,7 @@
 // Surface sessions through the service (issue 13): create on meshes built here, the verified
 // figures in Create, GetSession, ListSessions and GetStats, StreamPoints with z, non-obtuse Tune,
-// the calls not served on surfaces yet, and bad meshes refused with the place and nothing stored.
+// GetMesh's comparison with the initial centres, Analyze (g(r), local psi6, no spectrum), and bad
+// meshes refused with the place and nothing stored.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -20,6 +21,8 @@
 
 namespace disktune {
 namespace {
+
+using ::testing::HasSubstr;
 
 v1::CreateSessionRequest SurfaceRequest(const RawMesh& mesh, double radius, const std::string& id,
                                         uint64_t seed = 3) {
@@ -116,7 +119,7 @@ TEST(SurfaceSessionTest, CreateGetStatsListAndStreamPoints) {
   EXPECT_EQ(server.Get("sessions/cube", &again).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPrecondition) {
+TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeServesTheSurfaceFigures) {
   TestServer server;
   v1::Session created;
   ASSERT_TRUE(server.Create(SurfaceRequest(CubeMesh(), 0.1, "cube"), &created).ok());
@@ -176,9 +179,44 @@ TEST(SurfaceSessionTest, DensityTuneReachesTheTargetAndAnalyzeIsFailedPreconditi
     grpc::ClientContext context;
     v1::AnalyzeRequest request;
     request.set_name("sessions/cube");
+    request.set_include_fibre_descriptors(true);
+    request.set_include_spectrum_image(true);
+    v1::Analysis analysis;
+    ASSERT_TRUE(server.stub().Analyze(&context, request, &analysis).ok());
+    EXPECT_EQ(analysis.revision(), tuned.revision());
+    EXPECT_EQ(analysis.disk_count(), tuned.disk_count());
+    // A closed surface: g(r) around every disk, 0 below the conflict distance.
+    EXPECT_EQ(analysis.rdf_reference_count(), tuned.disk_count());
+    ASSERT_EQ(analysis.rdf_value_size(), 100);
+    for (int k = 0; k < analysis.rdf_value_size(); ++k) {
+      if ((analysis.rdf_distance(k) + 0.02) * analysis.rdf_hex_spacing() <= 0.1) {
+        EXPECT_EQ(analysis.rdf_value(k), 0) << k;
+      }
+    }
+    EXPECT_GT(analysis.psi6_mean_local(), 0);
+    EXPECT_LT(analysis.psi6_mean_local(), 1);
+    EXPECT_EQ(analysis.psi6_global(), 0);
+    EXPECT_THAT(analysis.psi6_global_unavailable_reason(), HasSubstr("tangent plane"));
+    EXPECT_EQ(analysis.frequency_size(), 0);
+    EXPECT_EQ(analysis.spectrum_image_size(), 0);
+    EXPECT_THAT(analysis.spectrum_unavailable_reason(), HasSubstr("surface"));
+    EXPECT_THAT(analysis.fibre_descriptors_unavailable_reason(), HasSubstr("torus"));
+    EXPECT_FALSE(analysis.has_fibre_descriptors());
+  }
+  {
+    // Bad input and a reach past the cube's diagonal.
+    grpc::ClientContext context;
+    v1::AnalyzeRequest request;
+    request.set_name("sessions/cube");
+    request.set_rdf_bins(-1);
     v1::Analysis analysis;
     EXPECT_STATUS(server.stub().Analyze(&context, request, &analysis),
-                  grpc::StatusCode::FAILED_PRECONDITION, "Analyze is not served");
+                  grpc::StatusCode::INVALID_ARGUMENT, "rdf_bins");
+    grpc::ClientContext far_context;
+    request.set_rdf_bins(0);
+    request.set_rdf_max_distance(1000);
+    EXPECT_STATUS(server.stub().Analyze(&far_context, request, &analysis),
+                  grpc::StatusCode::FAILED_PRECONDITION, "bounding-box diagonal");
   }
   // The session is intact.
   v1::PackingStats stats;
@@ -200,6 +238,15 @@ TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
     ASSERT_TRUE(server.Mesh(name, &before).ok());
     const int64_t obtuse_before = before[0].quality().obtuse_count();
     ASSERT_GT(obtuse_before, 0);
+    // Before any tuning the state is the reference: nothing changed.
+    const int64_t created_count = created.stats().disk_count();
+    const v1::ReferenceComparison& untouched = before[0].reference();
+    EXPECT_EQ(untouched.initial_vertex_count(), created_count);
+    EXPECT_EQ(untouched.vertex_count(), created_count);
+    EXPECT_EQ(untouched.vertex_count_change_percent(), 0);
+    EXPECT_EQ(untouched.hausdorff_percent(), 0);
+    EXPECT_EQ(untouched.rms_percent(), 0);
+    EXPECT_EQ(untouched.directed_hausdorff_percent(), 0);
 
     v1::TuneRequest request;
     request.set_name(name);
@@ -238,6 +285,22 @@ TEST(SurfaceSessionTest, NonObtuseTuneEndsVerifiedAndGetMeshAgrees) {
     EXPECT_EQ(after[0].quality().obtuse_count(), n.quality().obtuse_count());
     EXPECT_EQ(after[0].quality().triangle_count(), n.quality().triangle_count());
     EXPECT_LE(after[0].quality().max_angle_deg(), n.quality().max_angle_deg());
+    // Table 3's columns against the created packing, 3D distances in % of the diagonal.
+    const v1::ReferenceComparison& tuned = after[0].reference();
+    EXPECT_EQ(tuned.initial_vertex_count(), created_count);
+    EXPECT_EQ(tuned.vertex_count(), stats.disk_count());
+    EXPECT_NEAR(tuned.vertex_count_change_percent(),
+                100.0 * static_cast<double>(stats.disk_count() - created_count) /
+                    static_cast<double>(created_count),
+                1e-9);
+    EXPECT_GT(tuned.hausdorff_percent(), 0);
+    EXPECT_GT(tuned.rms_percent(), 0);
+    EXPECT_GT(tuned.directed_hausdorff_percent(), 0);
+    EXPECT_LE(tuned.directed_hausdorff_percent(), tuned.hausdorff_percent());
+    EXPECT_LE(tuned.directed_rms_percent(), tuned.hausdorff_percent());
+    // No centre moves farther than a few disk spacings (r = 0.07 on a box of diagonal about 3.5
+    // or 4.1: 2 %).
+    EXPECT_LT(tuned.hausdorff_percent(), 10);
     std::vector<v1::PointsChunk> points;
     ASSERT_TRUE(server.Points(name, &points).ok());
     ASSERT_FALSE(points.empty());
