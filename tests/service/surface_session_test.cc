@@ -408,6 +408,39 @@ v1::CreateSessionRequest VariableRequest(const RawMesh& mesh, double r0, double 
   return request;
 }
 
+// GetMesh (with its reference comparison) and Analyze on a surface reserve their memory first:
+// refused while the budget is taken, served and released once it is back.
+TEST(SurfaceSessionTest, MeshAndAnalyzeAreRefusedWhenTheBudgetIsTaken) {
+  ServerOptions options = TestServer::DefaultOptions();
+  options.max_memory_bytes = 64 << 20;
+  TestServer server(options);
+  v1::Session created;
+  ASSERT_TRUE(server.Create(SurfaceRequest(IcosphereMesh(1, 3), 0.05, "sphere"), &created).ok());
+  const int64_t held = server.service().memory_in_use();
+  absl::StatusOr<MemoryBudget::Reservation> other =
+      server.mutable_service().memory_budget().Reserve(
+          static_cast<double>((64 << 20) - held - (64 << 10)), "the test");
+  ASSERT_TRUE(other.ok());
+  const auto analyze = [&] {
+    grpc::ClientContext context;
+    v1::AnalyzeRequest request;
+    request.set_name("sessions/sphere");
+    v1::Analysis analysis;
+    return server.stub().Analyze(&context, request, &analysis);
+  };
+  std::vector<v1::MeshChunk> chunks;
+  EXPECT_STATUS(server.Mesh("sessions/sphere", &chunks), grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "a GetMesh of sessions/sphere needs");
+  EXPECT_STATUS(analyze(), grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "an Analyze of sessions/sphere needs");
+  other->Release();
+  chunks.clear();
+  ASSERT_TRUE(server.Mesh("sessions/sphere", &chunks).ok());
+  EXPECT_EQ(chunks[0].reference().initial_vertex_count(), created.stats().disk_count());
+  EXPECT_TRUE(analyze().ok());
+  EXPECT_EQ(server.service().memory_in_use(), held);
+}
+
 TEST(SurfaceSessionTest, PerVertexSizingCreatesAVerifiedVariablePackingThatTuneRefuses) {
   TestServer server;
   const RawMesh sphere = IcosphereMesh(1, 3);
