@@ -128,8 +128,10 @@ class AnalyzeCommand final : public Command {
         "uncorrelated points, 0 below the conflict distance r / d_hex), is computed on the torus\n"
         "over all disks and in polygons over the disks at least --rdf-max d_hex inside (the\n"
         "border estimator). Polygon sessions report |psi6| and g(r) only (the periodogram needs\n"
-        "the torus). --json prints the Analysis message. The deadline is 300 s unless\n"
-        "--timeout is given (10^5 disks take several seconds at the default frequency).\n");
+        "the torus); surface sessions g(r) with 3D distances (the border estimator on an open\n"
+        "surface) and the mean local |psi6| in the tangent planes. --json prints the Analysis\n"
+        "message. The deadline is 300 s unless --timeout is given (10^5 disks take several\n"
+        "seconds at the default frequency).\n");
   }
 
   double default_timeout_seconds() const override { return kDefaultAnalyzeTimeoutSeconds; }
@@ -166,8 +168,14 @@ class AnalyzeCommand final : public Command {
     }
     PrintField("revision", std::to_string(analysis.revision()));
     PrintField("disks", std::to_string(analysis.disk_count()));
-    PrintField("psi6", Format("global %.4f, mean local %.4f", analysis.psi6_global(),
-                              analysis.psi6_mean_local()));
+    if (analysis.psi6_global_unavailable_reason().empty()) {
+      PrintField("psi6", Format("global %.4f, mean local %.4f", analysis.psi6_global(),
+                                analysis.psi6_mean_local()));
+    } else {
+      // A surface: the local figure only (the tangent planes share no frame).
+      PrintField("psi6", Format("mean local %.4f (no global psi6 on a surface)",
+                                analysis.psi6_mean_local()));
+    }
     PrintRdfLine(analysis);
     PrintSpectrumLines(analysis);
     PrintFibreLines(analysis);

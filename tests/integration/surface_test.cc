@@ -2,11 +2,13 @@
 // libcgal-demo (data/meshes/ of its data.tar.gz, extracted into the build folder at build time by
 // tests/integration/CMakeLists.txt; never committed, never downloaded).
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "gmock/gmock.h"
@@ -82,6 +84,17 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
     int64_t faces = 0;
     for (std::string row; std::getline(in_obj, row);) faces += row.rfind("f ", 0) == 0 ? 1 : 0;
     EXPECT_EQ(faces, 2 * static_cast<int64_t>(disks) - 2 * chi);
+    // Untuned: the comparison with the initial centres finds nothing changed.
+    const std::string count = std::to_string(static_cast<int64_t>(disks));
+    EXPECT_THAT(mesh.out, HasSubstr("vertices " + count + " -> " + count +
+                                    " (+0.000 %); Hausdorff 0.0000 %, RMS 0.0000 %"));
+    // Analyze: g(r) over every disk of the closed surface, zero below r, the local psi6 only.
+    const RunResult analyze = Run({"analyze", id});
+    ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
+    EXPECT_THAT(analyze.out, HasSubstr("(no global psi6 on a surface)"));
+    EXPECT_THAT(analyze.out, HasSubstr(count + " reference disks)"));
+    EXPECT_THAT(analyze.out, ::testing::Not(HasSubstr("zero below 0.000 d_hex")));
+    EXPECT_THAT(analyze.out, HasSubstr("this session's domain is a surface"));
     // The shaded view of it, obtuse triangles red (the client tests check the picture).
     const fs::path png = Dir() / (id + ".png");
     const RunResult render = Run({"render", id, "--what", "mesh", "--out", png.string(), "--width",
@@ -214,6 +227,53 @@ TEST_F(DisktuneTest, SurfaceVariableSizingFromAVertexRadiiFile) {
   EXPECT_THAT(refused.err,
               HasSubstr("INVALID_ARGUMENT: session.sizing.per_vertex.radii: triangle"));
   EXPECT_THAT(refused.err, HasSubstr("1-Lipschitz"));
+}
+
+// Table 3 on a surface through the real server and CLI: the elephant tuned non-obtuse (a budget
+// of 300 attempts keeps it short), its mesh compared with the created centres; the server
+// stopped and started again on the same data folder gives the same comparison (the initial
+// centres are read back from the store).
+TEST(SurfaceRestartTest, TheReferenceComparisonSurvivesARestart) {
+  TempDir dir;
+  const auto run = [&](const Server& server, const std::vector<std::string>& args) {
+    return RunClient(dir.path(), server.address(), args);
+  };
+  std::string before;
+  double disks = 0;
+  {
+    Server server(dir.path());
+    ASSERT_GT(server.port(), 0);
+    const RunResult create = run(server, {"create", "--domain-mesh", Model("elephant.off").string(),
+                                          "--radius", "0.015", "--seed", "5", "--id", "ele"});
+    ASSERT_EQ(create.exit_code, 0) << create.err;
+    const RunResult stats = run(server, {"--json", "stats", "ele"});
+    ASSERT_EQ(stats.exit_code, 0) << stats.err;
+    disks = JsonNumber(stats.out, "disk_count");
+    const RunResult tune = run(server, {"tune", "ele", "--non-obtuse", "--max-ops", "300"});
+    ASSERT_EQ(tune.exit_code, 0) << tune.err;
+    const RunResult mesh = run(server, {"--json", "mesh", "ele"});
+    ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
+    EXPECT_EQ(JsonNumber(mesh.out, "initial_vertex_count"), disks);
+    EXPECT_GT(JsonNumber(mesh.out, "hausdorff_percent"), 0);
+    EXPECT_GT(JsonNumber(mesh.out, "rms_percent"), 0);
+    before = mesh.out.substr(mesh.out.find("\"reference\""));
+    before = before.substr(0, before.find('}'));
+    EXPECT_EQ(server.Terminate(), 0);
+  }
+  fs::remove(dir.path() / "port");
+  Server again(dir.path());
+  ASSERT_GT(again.port(), 0);
+  RunResult mesh;
+  for (int i = 0; i < 100; ++i) {  // until the restored session is served
+    mesh = run(again, {"--json", "mesh", "ele"});
+    if (mesh.exit_code == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(mesh.exit_code, 0) << mesh.err;
+  std::string after = mesh.out.substr(mesh.out.find("\"reference\""));
+  after = after.substr(0, after.find('}'));
+  EXPECT_EQ(after, before);
+  EXPECT_EQ(JsonNumber(after, "initial_vertex_count"), disks);
 }
 
 // A sampling truly too coarse for the surface (homer with about 37 disks): GetMesh says so
