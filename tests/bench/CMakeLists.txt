@@ -63,6 +63,11 @@ target_link_libraries(fibre_figures PRIVATE disktune_engine disktune_render)
 add_executable(surface_mps_bench surface_mps_bench.cc)
 target_link_libraries(surface_mps_bench PRIVATE disktune_engine benchmark::benchmark)
 
+# Issue 13: GetMesh's reference comparison and Analyze's g(r) and local psi6 on a sphere (10^4
+# and 10^5 disks).
+add_executable(surface_analysis_bench surface_analysis_bench.cc)
+target_link_libraries(surface_analysis_bench PRIVATE disktune_engine benchmark::benchmark)
+
 # Not a Google Benchmark: issue 13's Table 3 columns (uniform sizing) for the CGAL models, MPS
 # then non-obtuse tuning on each surface.
 add_executable(surface_figures surface_figures.cc)
