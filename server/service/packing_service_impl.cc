@@ -121,6 +121,25 @@ absl::Status UnverifiedPackingError(absl::string_view sampler, const PackingStat
       stats.min_distance_ratio, stats.max_gap_ratio, seed));
 }
 
+// g(r) into `response`: without an asked rdf_max_distance, a FAILED_PRECONDITION (the default
+// reach does not fit the domain) is a reason in the response, not the call's error.
+absl::Status SetRadialDistribution(const absl::StatusOr<RadialDistribution>& rdf, double rdf_max,
+                                   const CallControl& call, v1::Analysis* response) {
+  if (!rdf.ok()) {
+    if (!absl::IsFailedPrecondition(rdf.status()) || rdf_max > 0) {
+      return call.Explain(rdf.status());
+    }
+    response->set_rdf_unavailable_reason(
+        absl::StrCat("g(r): ", rdf.status().message(), " (rdf_max_distance)"));
+    return absl::OkStatus();
+  }
+  response->mutable_rdf_distance()->Add(rdf->distance.begin(), rdf->distance.end());
+  response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
+  response->set_rdf_hex_spacing(rdf->hex_spacing);
+  response->set_rdf_reference_count(rdf->reference_count);
+  return absl::OkStatus();
+}
+
 // Releases a session's tuning claim when the Tune call ends, however it ends.
 class TuningClaim {
  public:
@@ -1254,21 +1273,8 @@ absl::Status PackingServiceImpl::DoAnalyze(grpc::ServerContext* context, const T
   if (request.rdf_bins() > 0) rdf_options.bins = request.rdf_bins();
   if (rdf_max > 0) rdf_options.max_distance = rdf_max;
   rdf_options.shrink_to_fit = rdf_max == 0;
-  absl::StatusOr<RadialDistribution> rdf =
-      ComputeRadialDistribution(packing, rdf_options, call.control());
-  if (!rdf.ok()) {
-    const absl::StatusCode code = rdf.status().code();
-    if (code != absl::StatusCode::kFailedPrecondition || rdf_max > 0) {
-      return call.Explain(rdf.status());
-    }
-    response->set_rdf_unavailable_reason(
-        absl::StrCat("g(r): ", rdf.status().message(), " (rdf_max_distance)"));
-  } else {
-    response->mutable_rdf_distance()->Add(rdf->distance.begin(), rdf->distance.end());
-    response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
-    response->set_rdf_hex_spacing(rdf->hex_spacing);
-    response->set_rdf_reference_count(rdf->reference_count);
-  }
+  RETURN_IF_ERROR(SetRadialDistribution(
+      ComputeRadialDistribution(packing, rdf_options, call.control()), rdf_max, call, response));
   if (request.include_fibre_descriptors()) {
     v1::Session spec;
     if (!spec.ParseFromString(entry->spec())) {
@@ -1350,20 +1356,9 @@ absl::Status PackingServiceImpl::DoAnalyzeSurface(grpc::ServerContext* context,
   if (request.rdf_bins() > 0) rdf_options.bins = request.rdf_bins();
   const double rdf_max = request.rdf_max_distance();
   if (rdf_max > 0) rdf_options.max_distance = rdf_max;
-  absl::StatusOr<RadialDistribution> rdf =
-      ComputeSurfaceRadialDistribution(surface.mesh, surface.packing, rdf_options, call.control());
-  if (!rdf.ok()) {
-    if (!absl::IsFailedPrecondition(rdf.status()) || rdf_max > 0) {
-      return call.Explain(rdf.status());
-    }
-    response->set_rdf_unavailable_reason(
-        absl::StrCat("g(r): ", rdf.status().message(), " (rdf_max_distance)"));
-  } else {
-    response->mutable_rdf_distance()->Add(rdf->distance.begin(), rdf->distance.end());
-    response->mutable_rdf_value()->Add(rdf->value.begin(), rdf->value.end());
-    response->set_rdf_hex_spacing(rdf->hex_spacing);
-    response->set_rdf_reference_count(rdf->reference_count);
-  }
+  RETURN_IF_ERROR(SetRadialDistribution(
+      ComputeSurfaceRadialDistribution(surface.mesh, surface.packing, rdf_options, call.control()),
+      rdf_max, call, response));
   if (request.include_fibre_descriptors()) {
     response->set_fibre_descriptors_unavailable_reason(
         "the fibre descriptors need a torus session; this session's domain is a surface");

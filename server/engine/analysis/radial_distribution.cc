@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
 
 namespace disktune {
 
@@ -12,8 +13,7 @@ double HexagonalSpacing(double area, int64_t n) {
   return std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(n)));
 }
 
-absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
-    const Packing& packing, const RadialDistributionOptions& options, const RunControl& control) {
+absl::Status CheckRadialDistributionOptions(const RadialDistributionOptions& options) {
   if (options.bins < 1 || options.bins > 100000) {
     return absl::InvalidArgumentError(
         absl::StrCat("the radial distribution needs 1 to 100000 bins, got ", options.bins));
@@ -24,6 +24,12 @@ absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
                      "of the hexagonal spacing), got ",
                      options.max_distance));
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<RadialDistribution> ComputeRadialDistribution(
+    const Packing& packing, const RadialDistributionOptions& options, const RunControl& control) {
+  RETURN_IF_ERROR(CheckRadialDistributionOptions(options));
   const int64_t n = packing.size();
   if (n < 2) {
     return absl::FailedPreconditionError(

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/packing/packing.h"
@@ -31,6 +32,9 @@ struct RadialDistribution {
   // The centres whose neighbours were counted: all N on the torus, the inner ones in a polygon.
   int64_t reference_count = 0;
 };
+
+// INVALID_ARGUMENT, saying which, for bins or max_distance out of range.
+absl::Status CheckRadialDistributionOptions(const RadialDistributionOptions& options);
 
 // sqrt(2 area / (sqrt(3) n)).
 double HexagonalSpacing(double area, int64_t n);

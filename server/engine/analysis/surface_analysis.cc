@@ -10,6 +10,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
 #include "server/engine/geometry/point_grid3.h"
 #include "server/engine/geometry/tolerance.h"
 
@@ -88,16 +89,7 @@ std::vector<bool> InnerCentres(const SurfaceMesh& mesh, const std::vector<Point3
 absl::StatusOr<RadialDistribution> ComputeSurfaceRadialDistribution(
     const SurfaceMesh& mesh, const SurfacePacking& packing,
     const RadialDistributionOptions& options, const RunControl& control) {
-  if (options.bins < 1 || options.bins > 100000) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("the radial distribution needs 1 to 100000 bins, got ", options.bins));
-  }
-  if (!std::isfinite(options.max_distance) || options.max_distance <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("the radial distribution's max distance must be finite and > 0 (in units "
-                     "of the hexagonal spacing), got ",
-                     options.max_distance));
-  }
+  RETURN_IF_ERROR(CheckRadialDistributionOptions(options));
   const std::vector<Point3>& centres = packing.centres;
   const auto n = static_cast<int64_t>(centres.size());
   if (n < 2) {
