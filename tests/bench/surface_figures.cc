@@ -10,12 +10,15 @@
 // (SurfaceDensityTuner) to TARGET: the density and disks before and after, its stop and seconds.
 // Each uniform row is followed by a variable-sizing row (VariableRow: per-vertex radii growing
 // by half with z, about as many disks): its disks, density, verdict, MPS and verification
-// seconds and its restricted Delaunay mesh.
+// seconds and its restricted Delaunay mesh; then its Table 3 row in the uniform rows' format
+// (model NAME-var, r/diag the smallest radius's, d_H and d_RMS likewise), tuned by
+// SurfaceNonObtuseTuner with the sizing.
 // With --phases, instead of the non-obtuse rows: the saturation density of each of the four
 // surface density phases alone (targets 0.9 and 0.31) from the same MPS, with stall windows of
 // max(2000, W N) attempts (--window-per-disk W, default 1 as the service's).
 //   build/tests/bench/surface_figures [--disks 10000] [--seeds 1] [--model SUBSTRING]
 //                                     [--density TARGET] [--phases [--window-per-disk W]]
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -88,8 +91,9 @@ void Directed(const std::vector<Point3>& a, const std::vector<Point3>& b, double
 // The variable-sizing row beside a uniform one: r(v) = r1 (1 + 0.5 (z - zmin) / (zmax - zmin))
 // per vertex (1-Lipschitz: its gradient is at most 0.5 r1 / (zmax - zmin)), r1 scaled from the
 // uniform r so that the MPS holds about `want` disks; its MPS, verification (restricted power
-// diagram) and restricted Delaunay mesh. Tuning is not carried to variable surfaces yet.
-void VariableRow(const SurfaceMesh& mesh, double r, double want, int seed) {
+// diagram) and restricted Delaunay mesh; then non-obtuse tuning of it, printed as a Table 3 row.
+void VariableRow(const SurfaceMesh& mesh, const std::string& name, double r, double want,
+                 int seed) {
   const Box3& box = mesh.bounding_box();
   const double diagonal = box.Diagonal();
   const auto radii = [&](double r1) {
@@ -145,6 +149,44 @@ void VariableRow(const SurfaceMesh& mesh, double r, double want, int seed) {
       stats->stats.density, stats->stats.conflict_free ? "conflict-free" : "NOT conflict-free",
       stats->stats.maximal ? "maximal" : "NOT maximal", stats->stats.min_distance_ratio,
       stats->stats.max_gap_ratio, mps_seconds, verify_seconds, mesh_text.c_str());
+  std::fflush(stdout);
+  if (!rdt.ok()) return;
+  const auto tune_start = std::chrono::steady_clock::now();
+  NonObtuseOptions options;
+  options.seed = static_cast<uint64_t>(seed);
+  absl::StatusOr<SurfaceNonObtuseTuner> tuner =
+      SurfaceNonObtuseTuner::Create(*sizing, *packing, options);
+  absl::StatusOr<SurfaceNonObtuseResult> result =
+      tuner.ok() ? tuner->RunToStop(RunControl())
+                 : absl::StatusOr<SurfaceNonObtuseResult>(tuner.status());
+  const double tune_seconds = Seconds(tune_start);
+  if (!result.ok()) {
+    std::printf("  variable tuning: %s\n", std::string(result.status().message()).c_str());
+    return;
+  }
+  const SurfacePacking tuned = tuner->packing();
+  absl::StatusOr<SurfacePackingStats> tuned_stats = VerifySurfacePacking(mesh, tuned);
+  const bool verified =
+      tuned_stats.ok() && tuned_stats->stats.conflict_free && tuned_stats->stats.maximal;
+  // Nearest neighbours: both maximal, the nearest within the largest radius.
+  double d_h = 0, sum2 = 0;
+  const double big = std::max(packing->max_radius(), tuned.max_radius());
+  Directed(tuned.centres, packing->centres, big, &d_h, &sum2);
+  Directed(packing->centres, tuned.centres, big, &d_h, &sum2);
+  const double d_rms =
+      std::sqrt(sum2 / static_cast<double>(tuned.centres.size() + packing->centres.size()));
+  const MeshQuality& q0 = result->initial_quality;
+  const MeshQuality& q1 = result->final_quality;
+  const auto v0 = static_cast<double>(packing->centres.size());
+  const auto v1 = static_cast<double>(tuned.centres.size());
+  std::printf(
+      "%-9s %4d %9.5f %6.0f %6.0f %+7.2f %6.2f %6.2f %6.2f %6.2f %5lld %5lld %6.3f %6.3f "
+      "%6.2f %6.2f %s%s\n",
+      (name + "-var").c_str(), seed, packing->radius / diagonal, v0, v1, 100 * (v1 / v0 - 1),
+      q0.min_angle_deg, q1.min_angle_deg, q0.max_angle_deg, q1.max_angle_deg,
+      static_cast<long long>(q0.obtuse_count), static_cast<long long>(q1.obtuse_count),
+      100 * d_h / diagonal, 100 * d_rms / diagonal, mps_seconds, tune_seconds,
+      std::string(NonObtuseStopName(result->stop)).c_str(), verified ? "" : " NOT VERIFIED");
   std::fflush(stdout);
 }
 
@@ -309,7 +351,7 @@ int Main(int argc, char** argv) {
                 std::string(TuningStopName(reached->stop)).c_str(), ok ? "" : " NOT VERIFIED");
           }
         }
-        VariableRow(*mesh, r, want, seed);
+        VariableRow(*mesh, name, r, want, seed);
         break;
       }
     }

@@ -10,7 +10,9 @@
 // dense spot removed and its neighbours drawn towards it; kept when its void stays covered).
 // Every kept operation leaves the packing conflict-free and maximal, checked on the restricted
 // Voronoi cells of the input triangles near it as the surface non-obtuse tuner does (it shares
-// that machinery: surface_tuning.cc).
+// that machinery: surface_tuning.cc). Variable sizing (Create with the SurfaceSizing): the four
+// phases with each disk's own radius (moved and new disks get the sizing's), the rules and cells
+// of the surface non-obtuse tuner's variable sizing, density sum pi (r_i / 2)^2 / area(S).
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_DENSITY_TUNER_H_
 
@@ -20,6 +22,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/domain/surface_mesh.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/packing/surface_packing.h"
 #include "server/engine/tuning/density_tuner.h"
 
@@ -35,6 +38,15 @@ class SurfaceDensityTuner {
   // carried to surfaces), saturated when it stalls. The hand-over yields, tiling and threads are
   // not used. The packing must be maximal and conflict-free on `mesh`.
   static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceMesh& mesh,
+                                                    const SurfacePacking& packing,
+                                                    const TuningOptions& options,
+                                                    const RunControl& control = {});
+  // Variable sizing (packing.radii filled, r_i = sizing.RadiusAt(p_i) as the variable surface
+  // sampler leaves them; INVALID_ARGUMENT otherwise): the same on sizing.mesh(), every moved or
+  // new disk getting the sizing's radius at its centre, and the surface verifier's variable rules
+  // (a centre is put only where no other disk holds it; coverage on the restricted power
+  // diagram). The overload above refuses a variable packing (INVALID_ARGUMENT).
+  static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceSizing& sizing,
                                                     const SurfacePacking& packing,
                                                     const TuningOptions& options,
                                                     const RunControl& control = {});
@@ -56,6 +68,12 @@ class SurfaceDensityTuner {
  private:
   struct State;
   explicit SurfaceDensityTuner(std::unique_ptr<State> state);
+  // Both Create overloads: `sizing` null for a uniform packing.
+  static absl::StatusOr<SurfaceDensityTuner> CreateWith(const SurfaceMesh& mesh,
+                                                        const SurfaceSizing* sizing,
+                                                        const SurfacePacking& packing,
+                                                        const TuningOptions& options,
+                                                        const RunControl& control);
   TuningResult Finish(TuningStop stop);
 
   std::unique_ptr<State> state_;

@@ -17,6 +17,15 @@
 // is two sheets close together or folds back, so that the live mesh is the one GetMesh builds.
 // Deterministic for (mesh, packing, options), however Run is sliced. The live packing and its
 // operations are shared with SurfaceDensityTuner (surface_tuning.cc).
+//
+// Variable sizing (issue 13, per-vertex radii; Create with the SurfaceSizing): the same passes and
+// operations, each moved or new disk given the sizing's radius at its centre, with the surface
+// verifier's variable rules: a centre is put only where no other disk holds it (|x - p_j| >= r_j,
+// so |p_i - p_j| >= min(r_i, r_j)), maximal on the restricted power diagram (the input triangles
+// clipped by radical planes; every cell vertex within r_i (1 + kEps) of its centre), and the live
+// mesh its dual, the restricted Delaunay mesh GetMesh builds for a variable packing. Reaches are
+// measured in R, the sizing's largest radius. The figures' edge unit is the initial packing's
+// largest radius.
 #ifndef DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 #define DISKTUNE_SERVER_ENGINE_NONOBTUSE_SURFACE_NON_OBTUSE_TUNER_H_
 
@@ -30,6 +39,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/domain/surface_mesh.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/geometry/geometry3.h"
 #include "server/engine/mesh/mesh_quality.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
@@ -66,6 +76,15 @@ class SurfaceNonObtuseTuner {
                                                       const SurfacePacking& packing,
                                                       const NonObtuseOptions& options,
                                                       const RunControl& control = {});
+  // Variable sizing (packing.radii filled, r_i = sizing.RadiusAt(p_i) as the variable surface
+  // sampler leaves them; INVALID_ARGUMENT otherwise): the same on sizing.mesh(), every moved or
+  // new disk getting the sizing's radius at its centre, and the surface verifier's variable rules
+  // (a centre is put only where no other disk holds it; coverage on the restricted power
+  // diagram). The overload above refuses a variable packing (INVALID_ARGUMENT).
+  static absl::StatusOr<SurfaceNonObtuseTuner> Create(const SurfaceSizing& sizing,
+                                                      const SurfacePacking& packing,
+                                                      const NonObtuseOptions& options,
+                                                      const RunControl& control = {});
 
   SurfaceNonObtuseTuner(SurfaceNonObtuseTuner&&) noexcept;
   SurfaceNonObtuseTuner& operator=(SurfaceNonObtuseTuner&&) noexcept;
@@ -86,6 +105,12 @@ class SurfaceNonObtuseTuner {
  private:
   struct State;
   explicit SurfaceNonObtuseTuner(std::unique_ptr<State> state);
+  // Both Create overloads: `sizing` null for a uniform packing.
+  static absl::StatusOr<SurfaceNonObtuseTuner> CreateWith(const SurfaceMesh& mesh,
+                                                          const SurfaceSizing* sizing,
+                                                          const SurfacePacking& packing,
+                                                          const NonObtuseOptions& options,
+                                                          const RunControl& control);
   bool StartPass();
   absl::StatusOr<SurfaceNonObtuseResult> Finish(NonObtuseStop stop);
 

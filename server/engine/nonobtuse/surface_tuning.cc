@@ -14,6 +14,7 @@
 #include "absl/strings/str_format.h"
 #include "server/engine/base/random.h"
 #include "server/engine/base/status_macros.h"
+#include "server/engine/domain/surface_sizing.h"
 #include "server/engine/geometry/obtuse.h"
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
@@ -176,10 +177,25 @@ void AddToTally(const Face& f, ObtuseTally* tally) {
 
 // A surface packing being tuned and its live restricted Delaunay mesh, with the local operations
 // both surface tuners share (each logged, to keep or undo as a whole).
+//
+// Variable sizing (a SurfaceSizing given): disk i has its own radius r_i = r(p_i), set from the
+// sizing wherever a centre is put or moved; r is then R, the sizing's largest radius, the scale of
+// every reach (grids, the triangles near a change, the neighbour lists). The rules are the
+// surface verifier's (guide section 2): a centre may be put at x when no other disk holds it
+// (|x - p_j| >= r_j, which keeps |p_i - p_j| >= min(r_i, r_j)); the cells are those of the
+// restricted power diagram (radical planes instead of bisector planes, as RestrictedVoronoi) and
+// a cell is covered when its vertices are within r_i (1 + kEps) of its centre (the power function,
+// convex on the cell, peaks at a vertex); the mesh is their dual, as GetMesh builds it.
 struct SurfaceLive {
   SurfaceMesh mesh;
   double r = 0;
   bool closed = false;
+  // Variable sizing: the sizing, each centre's radius (by id, as pos) and the sum of their
+  // squares over the live centres.
+  bool variable = false;
+  std::optional<SurfaceSizing> sizing;
+  std::vector<double> rad;
+  double square_sum = 0;
   // Centres by stable id; a removed one stays as a tombstone (alive 0) until packing().
   std::vector<Point3> pos;
   std::vector<int32_t> tri;
@@ -213,6 +229,7 @@ struct SurfaceLive {
     int32_t id;
     Point3 pos;
     int32_t tri;
+    double rad = 0;  // variable sizing: the radius before
   };
   std::vector<Logged> log;
 
@@ -241,14 +258,18 @@ struct SurfaceLive {
     int32_t far_tri = -1;
   } eval;
 
-  SurfaceLive(SurfaceMesh m, double radius, uint64_t seed)
+  // `variable_sizing` not null: variable sizing, `radius` its largest radius.
+  SurfaceLive(SurfaceMesh m, double radius, uint64_t seed,
+              const SurfaceSizing* variable_sizing = nullptr)
       : mesh(std::move(m)),
         r(radius),
         closed(mesh.boundary_edge_count() == 0),
+        variable(variable_sizing != nullptr),
         centres(radius),
         triangles(TriangleGridSide(mesh, radius)),
         rng(seed),
         pieces(mesh) {
+    if (variable_sizing != nullptr) sizing = *variable_sizing;
     const auto n = static_cast<size_t>(mesh.triangle_count());
     faces.resize(n);
     seen.assign(n, 0);
@@ -360,6 +381,11 @@ struct SurfaceLive {
   }
   bool InEval(int32_t t) const { return eval_stamp_of[static_cast<size_t>(t)] == eval_stamp; }
 
+  // Centre i's radius.
+  double Rad(int32_t i) const { return variable ? rad[static_cast<size_t>(i)] : r; }
+  // The radius of a disk put at x on input triangle t.
+  double RadiusAt(int32_t t, Point3 x) const { return variable ? sizing->RadiusAt(t, x) : r; }
+
   // The input triangles within `reach` of one of `points`, each once, into *out.
   void TrianglesNear(std::span<const Point3> points, double reach, std::vector<int32_t>* out) {
     out->clear();
@@ -396,8 +422,16 @@ struct SurfaceLive {
   }
 
   // Whether a centre (`moving`, or a new one: -1) may be put at x: no other live centre within r.
+  // Variable sizing: no other live disk holds x (|x - p_j| >= r_j).
   bool Placeable(Point3 x, int32_t moving) const {
     bool ok = true;
+    if (variable) {
+      centres.ForEachNear(x, r, [&](int32_t j) {
+        const double rj = rad[static_cast<size_t>(j)];
+        if (j != moving && SquaredDistance(x, pos[static_cast<size_t>(j)]) < rj * rj) ok = false;
+      });
+      return ok;
+    }
     const double r2 = r * r;
     centres.ForEachNear(x, r, [&](int32_t j) {
       if (j != moving && SquaredDistance(x, pos[static_cast<size_t>(j)]) < r2) ok = false;
@@ -405,16 +439,18 @@ struct SurfaceLive {
     return ok;
   }
 
-  // Live centre i's live neighbours within 4 r, nearest first (as RestrictedVoronoi's lists).
+  // Live centre i's live neighbours within 4 r (variable: 4.25 R), nearest first (as
+  // RestrictedVoronoi's lists).
   const std::vector<int32_t>& Neighbours(int32_t i) {
     const auto [it, inserted] = neighbour_cache.try_emplace(i);
     if (!inserted) return it->second;
     const Point3 c = pos[static_cast<size_t>(i)];
     near.clear();
-    centres.ForEachNear(c, 4 * r, [&](int32_t j) {
+    const double reach = variable ? 4.25 * r : 4 * r;
+    centres.ForEachNear(c, reach, [&](int32_t j) {
       if (j == i) return;
       const double d2 = SquaredDistance(c, pos[static_cast<size_t>(j)]);
-      if (d2 <= 16 * r * r) near.emplace_back(d2, j);
+      if (d2 <= reach * reach) near.emplace_back(d2, j);
     });
     std::sort(near.begin(), near.end());
     it->second.reserve(near.size());
@@ -467,16 +503,28 @@ struct SurfaceLive {
     std::sort(candidates.begin(), candidates.end());
     for (const int32_t i : candidates) {
       const Point3 c = pos[static_cast<size_t>(i)];
+      // Variable: the radical planes, and RestrictedVoronoi's bound for them (the plane with q
+      // lies at least (d^2 - w) / (2 d) from c, w = R^2 - r_i^2).
+      const double ri2 = variable ? rad[static_cast<size_t>(i)] * rad[static_cast<size_t>(i)] : 0;
+      const double w = variable ? std::max(r * r - ri2, 0.0) : 0;
       cell = {{tri.a, kTriangleEdge}, {tri.b, kTriangleEdge}, {tri.c, kTriangleEdge}};
       double reach2 = 0;
       for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
       for (const int32_t j : Neighbours(i)) {
         if (cell.empty()) break;
         const Point3 q = pos[static_cast<size_t>(j)];
-        if (SquaredDistance(c, q) > 4 * reach2) break;
+        const double d2 = SquaredDistance(c, q);
+        if (!variable) {
+          if (d2 > 4 * reach2) break;
+        } else if (d2 > w && (d2 - w) * (d2 - w) > 4 * d2 * reach2) {
+          break;
+        }
         if (is_left(j)) continue;
-        const double offset =
-            0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        double offset = 0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+        if (variable) {
+          const double rj = rad[static_cast<size_t>(j)];
+          offset += 0.5 * (ri2 - rj * rj);
+        }
         ClipCell(q - c, offset, j);
         reach2 = 0;
         for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));
@@ -488,7 +536,9 @@ struct SurfaceLive {
 
   // Triangle t's faces into *out and, when `kept` is not null, its cells (of 3 vertices or more);
   // its largest gap (to the nearest centre, none left out) into *gap2 / *far (infinite, at the
-  // centroid, when no centre is within 2 r of it).
+  // centroid, when no centre is within 2 r of it). Variable sizing: the gap of a cell vertex is
+  // its distance to the cell's centre over that centre's radius, times R (so that it compares
+  // with R (1 + kEps) as a uniform gap with r (1 + kEps)).
   void ComputeTriangle(int32_t t, std::vector<Face>* out, double* gap2, Point3* far,
                        std::vector<StoredCell>* kept = nullptr) {
     out->clear();
@@ -499,8 +549,10 @@ struct SurfaceLive {
     *gap2 = 0;
     const auto gap = [&](int32_t i, const std::vector<CellVertex>& c) {
       const Point3 p = pos[static_cast<size_t>(i)];
+      const double scale =
+          variable ? (r * r) / (rad[static_cast<size_t>(i)] * rad[static_cast<size_t>(i)]) : 1;
       for (const CellVertex& v : c) {
-        const double d2 = SquaredDistance(v.p, p);
+        const double d2 = variable ? SquaredDistance(v.p, p) * scale : SquaredDistance(v.p, p);
         if (d2 > *gap2) *gap2 = d2, *far = v.p;
       }
     };
@@ -560,13 +612,19 @@ struct SurfaceLive {
   }
 
   // --- Changes, logged for undo ---
+  // Variable sizing: a moved or new centre gets the sizing's radius there.
   void Move(int32_t id, Point3 p, int32_t t) {
     const auto k = static_cast<size_t>(id);
-    log.push_back({Change::kMoved, id, pos[k], tri[k]});
+    log.push_back({Change::kMoved, id, pos[k], tri[k], variable ? rad[k] : 0});
     centres.Remove(id, pos[k]);
     pos[k] = p;
     tri[k] = t;
     centres.Insert(id, p);
+    if (variable) {
+      square_sum -= rad[k] * rad[k];
+      rad[k] = sizing->RadiusAt(t, p);
+      square_sum += rad[k] * rad[k];
+    }
   }
   int32_t Add(Point3 p, int32_t t) {
     const auto id = static_cast<int32_t>(pos.size());
@@ -576,6 +634,10 @@ struct SurfaceLive {
     ++alive_count;
     centres.Insert(id, p);
     log.push_back({Change::kAdded, id, p, t});
+    if (variable) {
+      rad.push_back(sizing->RadiusAt(t, p));
+      square_sum += rad.back() * rad.back();
+    }
     return id;
   }
   void Remove(int32_t id) {
@@ -584,6 +646,7 @@ struct SurfaceLive {
     centres.Remove(id, pos[k]);
     alive[k] = 0;
     --alive_count;
+    if (variable) square_sum -= rad[k] * rad[k];
   }
   void Rollback() {
     for (auto it = log.rbegin(); it != log.rend(); ++it) {
@@ -594,6 +657,10 @@ struct SurfaceLive {
           pos[k] = it->pos;
           tri[k] = it->tri;
           centres.Insert(it->id, it->pos);
+          if (variable) {
+            square_sum += it->rad * it->rad - rad[k] * rad[k];
+            rad[k] = it->rad;
+          }
           break;
         case Change::kAdded:  // the last id: later additions were undone first
           centres.Remove(it->id, pos[k]);
@@ -601,11 +668,16 @@ struct SurfaceLive {
           tri.pop_back();
           alive.pop_back();
           --alive_count;
+          if (variable) {
+            square_sum -= rad.back() * rad.back();
+            rad.pop_back();
+          }
           break;
         case Change::kRemoved:
           alive[k] = 1;
           ++alive_count;
           centres.Insert(it->id, pos[k]);
+          if (variable) square_sum += rad[k] * rad[k];
           break;
       }
     }
@@ -976,7 +1048,7 @@ struct SurfaceLive {
       do {
         d = {UniformReal(rng, -1, 1), UniformReal(rng, -1, 1), UniformReal(rng, -1, 1)};
       } while (SquaredLength(d) > 1);
-      const auto kept = TryMove(c, p + (kJiggle * r) * d, attempt);
+      const auto kept = TryMove(c, p + (kJiggle * Rad(c)) * d, attempt);
       if (kept.has_value()) return kept;
     }
     return std::nullopt;
@@ -986,10 +1058,12 @@ struct SurfaceLive {
                                Criterion criterion = Criterion::kLessObtuse) {
     const Point3 old = pos[static_cast<size_t>(p)];
     for (const double pull : kAttract) {
+      // The disks meeting p's (variable: |p - q| <= r_p + r_q).
       std::vector<std::pair<double, int32_t>> around;
       centres.ForEachNear(old, 2 * r, [&](int32_t j) {
         const double d2 = SquaredDistance(old, pos[static_cast<size_t>(j)]);
-        if (j != p && d2 <= 4 * r * r) around.emplace_back(d2, j);
+        const double meet = variable ? Rad(p) + Rad(j) : 0;
+        if (j != p && (variable ? d2 <= meet * meet : d2 <= 4 * r * r)) around.emplace_back(d2, j);
       });
       std::sort(around.begin(), around.end());
       Remove(p);
@@ -1011,7 +1085,8 @@ struct SurfaceLive {
                                 Criterion criterion = Criterion::kLessObtuse) {
     std::vector<int32_t> holders;
     centres.ForEachNear(face.x, r, [&](int32_t j) {
-      if (SquaredDistance(face.x, pos[static_cast<size_t>(j)]) < r * r) holders.push_back(j);
+      const double rj = Rad(j);
+      if (SquaredDistance(face.x, pos[static_cast<size_t>(j)]) < rj * rj) holders.push_back(j);
     });
     if (holders.size() > kMaxHolders) return std::nullopt;
     std::sort(holders.begin(), holders.end());
@@ -1024,7 +1099,7 @@ struct SurfaceLive {
 
   std::optional<int64_t> Resample(const Face& face, double reach_radii, PhaseAttempt* attempt) {
     std::vector<std::pair<double, int32_t>> around;
-    const double reach = reach_radii * r;
+    const double reach = reach_radii * RadiusAt(face.triangle, face.x);
     centres.ForEachNear(face.x, reach, [&](int32_t j) {
       const double d2 = SquaredDistance(face.x, pos[static_cast<size_t>(j)]);
       if (d2 <= reach * reach) around.emplace_back(d2, j);
@@ -1059,6 +1134,11 @@ struct SurfaceLive {
   absl::Status Build(const SurfacePacking& packing, const RunControl& control) {
     pos = packing.centres;
     tri = packing.triangles;
+    if (variable) {
+      rad = packing.radii;
+      square_sum = 0;
+      for (const double ri : rad) square_sum += ri * ri;
+    }
     alive.assign(pos.size(), 1);
     alive_count = static_cast<int64_t>(pos.size());
     for (size_t i = 0; i < pos.size(); ++i) centres.Insert(static_cast<int32_t>(i), pos[i]);
@@ -1106,29 +1186,50 @@ struct SurfaceLive {
       if (!alive[i]) continue;
       out.centres.push_back(pos[i]);
       out.triangles.push_back(tri[i]);
+      if (variable) out.radii.push_back(rad[i]);
+    }
+    if (variable && !out.radii.empty()) {
+      out.radius = *std::min_element(out.radii.begin(), out.radii.end());
     }
     return out;
   }
 
-  // N pi (r / 2)^2 / area(S).
+  // N pi (r / 2)^2 / area(S); variable sizing: sum pi (r_i / 2)^2 / area(S).
   double Density() const {
+    if (variable) return (std::numbers::pi / 4) * square_sum / mesh.area();
     return static_cast<double>(alive_count) * (std::numbers::pi / 4) * r * r / mesh.area();
   }
 };
 
 // Both tuners' checks of a packing given to Create.
-absl::Status CheckSurfacePacking(const SurfaceMesh& mesh, const SurfacePacking& packing) {
-  if (packing.variable()) {
-    return absl::UnimplementedError(
-        "tuning of variable surface sizing is not carried to surfaces yet");
+// `sizing` is the variable sizing, or null for a uniform packing.
+absl::Status CheckSurfacePacking(const SurfaceMesh& mesh, const SurfacePacking& packing,
+                                 const SurfaceSizing* sizing) {
+  if (packing.variable() && sizing == nullptr) {
+    return absl::InvalidArgumentError(
+        "a variable surface packing is tuned with its sizing (the per-vertex radii)");
+  }
+  if (!packing.variable() && sizing != nullptr) {
+    return absl::InvalidArgumentError("a sizing was given for a packing of uniform radius");
   }
   if (packing.centres.size() != packing.triangles.size()) {
     return absl::InvalidArgumentError("the packing's centres and triangles differ in number");
+  }
+  if (packing.variable() && packing.radii.size() != packing.centres.size()) {
+    return absl::InvalidArgumentError("the packing's centres and radii differ in number");
   }
   for (size_t i = 0; i < packing.triangles.size(); ++i) {
     if (packing.triangles[i] < 0 || packing.triangles[i] >= mesh.triangle_count()) {
       return absl::InvalidArgumentError(
           absl::StrCat("centre ", i, ": triangle ", packing.triangles[i], " is out of range"));
+    }
+    if (sizing == nullptr) continue;
+    // r_i = r(p_i): the radius the tuner would give the centre where it is.
+    const double want = sizing->RadiusAt(packing.triangles[i], packing.centres[i]);
+    if (!(std::abs(packing.radii[i] - want) <= 1e-6 * want)) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("centre %d has the radius %.17g, but the sizing gives %.17g there", i,
+                          packing.radii[i], want));
     }
   }
   if (packing.centres.size() < 4) {
@@ -1143,10 +1244,11 @@ absl::Status CheckSurfacePacking(const SurfaceMesh& mesh, const SurfacePacking& 
 }  // namespace
 
 struct SurfaceNonObtuseTuner::State : SurfaceLive {
-  State(SurfaceMesh m, double radius, const NonObtuseOptions& o)
-      : SurfaceLive(std::move(m), radius, o.seed), options(o) {}
+  State(SurfaceMesh m, double radius, const NonObtuseOptions& o, const SurfaceSizing* sizing)
+      : SurfaceLive(std::move(m), radius, o.seed, sizing), options(o) {}
   NonObtuseOptions options;
   MeshQuality initial_quality;
+  double quality_unit = 0;  // the edge length unit of the figures: the initial largest radius
   std::vector<Target> targets;
   size_t next = 0;
   int64_t pass_repairs = 0;
@@ -1165,6 +1267,19 @@ absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const Surfac
                                                                     const SurfacePacking& packing,
                                                                     const NonObtuseOptions& options,
                                                                     const RunControl& control) {
+  return CreateWith(mesh, nullptr, packing, options, control);
+}
+
+absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const SurfaceSizing& sizing,
+                                                                    const SurfacePacking& packing,
+                                                                    const NonObtuseOptions& options,
+                                                                    const RunControl& control) {
+  return CreateWith(sizing.mesh(), &sizing, packing, options, control);
+}
+
+absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::CreateWith(
+    const SurfaceMesh& mesh, const SurfaceSizing* sizing, const SurfacePacking& packing,
+    const NonObtuseOptions& options, const RunControl& control) {
   if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
   }
@@ -1172,13 +1287,15 @@ absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const Surfac
   if (options.max_idle_passes < 1) {
     return absl::InvalidArgumentError("max_idle_passes must be >= 1");
   }
-  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing));
+  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing, sizing));
   try {
     ASSIGN_OR_RETURN(SurfaceTriangleMesh initial, RestrictedDelaunayMesh(mesh, packing, control));
-    auto state = std::make_unique<State>(mesh, packing.radius, options);
+    auto state = std::make_unique<State>(
+        mesh, sizing != nullptr ? sizing->max_radius() : packing.radius, options, sizing);
     State& s = *state;
     RETURN_IF_ERROR(s.Build(packing, control));
-    s.initial_quality = SurfaceMeshQuality(initial, packing.radius);
+    s.quality_unit = packing.max_radius();
+    s.initial_quality = SurfaceMeshQuality(initial, s.quality_unit);
     SurfaceNonObtuseTuner tuner(std::move(state));
     tuner.progress_.disk_count = tuner.state_->alive_count;
     tuner.progress_.density = tuner.state_->Density();
@@ -1243,7 +1360,7 @@ absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::Finish(NonObtuseSt
   }
   const SurfacePacking packed = packing();
   ASSIGN_OR_RETURN(const SurfaceTriangleMesh mesh, RestrictedDelaunayMesh(s.mesh, packed));
-  result.final_quality = SurfaceMeshQuality(mesh, s.r);
+  result.final_quality = SurfaceMeshQuality(mesh, s.quality_unit);
   for (const MeshTriangle& f : mesh.triangles) {
     const Point3 a = mesh.vertices[static_cast<size_t>(f[0])];
     const Point3 b = mesh.vertices[static_cast<size_t>(f[1])];
@@ -1402,8 +1519,8 @@ absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::RunToStop(const Ru
 // --- Density tuning ---
 
 struct SurfaceDensityTuner::State : SurfaceLive {
-  State(SurfaceMesh m, double radius, const TuningOptions& o)
-      : SurfaceLive(std::move(m), radius, o.seed), options(o) {}
+  State(SurfaceMesh m, double radius, const TuningOptions& o, const SurfaceSizing* sizing)
+      : SurfaceLive(std::move(m), radius, o.seed, sizing), options(o) {}
   TuningOptions options;
   bool up = true;   // towards a higher density
   double unit = 0;  // one disk's worth of density
@@ -1420,12 +1537,15 @@ struct SurfaceDensityTuner::State : SurfaceLive {
     window_start_disks = alive_count;
   }
 
-  // The live centres within 2 r of centre p (their disks of radius r meet p's), sorted.
+  // The live centres within 2 r of centre p (their disks of radius r meet p's; variable: within
+  // r_p + r_j), sorted.
   std::vector<int32_t> NeighboursOf(int32_t p) const {
     std::vector<int32_t> out;
     const Point3 c = pos[static_cast<size_t>(p)];
     centres.ForEachNear(c, 2 * r, [&](int32_t j) {
-      if (j != p && SquaredDistance(c, pos[static_cast<size_t>(j)]) < 4 * r * r) out.push_back(j);
+      const double d2 = SquaredDistance(c, pos[static_cast<size_t>(j)]);
+      const double meet = variable ? Rad(p) + Rad(j) : 0;
+      if (j != p && (variable ? d2 < meet * meet : d2 < 4 * r * r)) out.push_back(j);
     });
     std::sort(out.begin(), out.end());
     return out;
@@ -1466,7 +1586,7 @@ struct SurfaceDensityTuner::State : SurfaceLive {
       if (length <= kRoundOff * r) continue;
       bool moved = false;
       for (const double push : {0.9, 0.6, 0.3}) {
-        const auto projected = Project(qc + (push * r / length) * away);
+        const auto projected = Project(qc + (push * Rad(q) / length) * away);
         if (!projected.has_value()) continue;
         if (SquaredDistance(projected->first, qc) <= kRoundOff * r * r) continue;
         if (!Placeable(projected->first, q)) continue;
@@ -1537,10 +1657,11 @@ struct SurfaceDensityTuner::State : SurfaceLive {
     for (const std::vector<StoredCell>& list : eval.after_cells) {
       for (const StoredCell& sc : list) {
         const Point3 c = pos[static_cast<size_t>(sc.i)];
+        const double rc = Rad(sc.i);  // r when uniform
         const std::vector<CellVertex>& cell = sc.cell;
         for (size_t k = 0; k < cell.size(); ++k) {
           const Point3 u = cell[k].p, v = cell[(k + 1) % cell.size()].p;
-          const double du = SquaredDistance(u, c) - r * r, dv = SquaredDistance(v, c) - r * r;
+          const double du = SquaredDistance(u, c) - rc * rc, dv = SquaredDistance(v, c) - rc * rc;
           if (du > 0) corners.push_back(u);
           if ((du > 0) == (dv > 0)) continue;
           // |u + s (v - u) - c|^2 = r^2 for s in [0, 1].
@@ -1580,8 +1701,11 @@ struct SurfaceDensityTuner::State : SurfaceLive {
       const auto projected = Project(target);
       if (!projected.has_value()) continue;
       const Point3 x = projected->first;
+      // Variable: within the new disk's own radius r(x).
+      const double rx = RadiusAt(projected->second, x);
+      const double reach_x2 = variable ? rx * rx * (1 - kEps) * (1 - kEps) : reach2;
       const bool holds = std::all_of(corners.begin(), corners.end(), [&](const Point3& c) {
-        return SquaredDistance(x, c) < reach2;
+        return SquaredDistance(x, c) < reach_x2;
       });
       if (!holds || !Placeable(x, -1)) continue;
       Add(x, projected->second);
@@ -1600,7 +1724,8 @@ struct SurfaceDensityTuner::State : SurfaceLive {
       const std::vector<Face>& list = faces[UniformIndex(rng, faces.size())];
       if (list.empty()) continue;
       const Face& f = list[UniformIndex(rng, list.size())];
-      const double d2 = SquaredDistance(f.x, pos[static_cast<size_t>(f.key[0])]);
+      double d2 = SquaredDistance(f.x, pos[static_cast<size_t>(f.key[0])]);
+      if (variable) d2 /= Rad(f.key[0]) * Rad(f.key[0]);  // the largest over the radius
       if (d2 > best_d2) best_d2 = d2, best = f;
     }
     return best;
@@ -1616,7 +1741,9 @@ struct SurfaceDensityTuner::State : SurfaceLive {
       int count = 0;
       const Point3 c = pos[static_cast<size_t>(i)];
       centres.ForEachNear(c, 1.5 * r, [&](int32_t j) {
-        if (j != i && SquaredDistance(c, pos[static_cast<size_t>(j)]) < 2.25 * r * r) ++count;
+        const double d2 = SquaredDistance(c, pos[static_cast<size_t>(j)]);
+        const double near_at = variable ? 0.75 * (Rad(i) + Rad(j)) : 0;  // 1.5 r when uniform
+        if (j != i && (variable ? d2 < near_at * near_at : d2 < 2.25 * r * r)) ++count;
       });
       if (count > best_count) best_count = count, best = i;
     }
@@ -1633,6 +1760,21 @@ absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceMes
                                                                 const SurfacePacking& packing,
                                                                 const TuningOptions& options,
                                                                 const RunControl& control) {
+  return CreateWith(mesh, nullptr, packing, options, control);
+}
+
+absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceSizing& sizing,
+                                                                const SurfacePacking& packing,
+                                                                const TuningOptions& options,
+                                                                const RunControl& control) {
+  return CreateWith(sizing.mesh(), &sizing, packing, options, control);
+}
+
+absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::CreateWith(const SurfaceMesh& mesh,
+                                                                    const SurfaceSizing* sizing,
+                                                                    const SurfacePacking& packing,
+                                                                    const TuningOptions& options,
+                                                                    const RunControl& control) {
   if (!(options.target_density >= kSparsestDensity && options.target_density <= kDensestDensity)) {
     return absl::InvalidArgumentError(
         absl::StrFormat("target_density must be in [%.17g, %.17g], got %.17g", kSparsestDensity,
@@ -1641,12 +1783,16 @@ absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceMes
   if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
     return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
   }
-  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing));
+  RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing, sizing));
   try {
-    auto state = std::make_unique<State>(mesh, packing.radius, options);
+    auto state = std::make_unique<State>(
+        mesh, sizing != nullptr ? sizing->max_radius() : packing.radius, options, sizing);
     State& s = *state;
     RETURN_IF_ERROR(s.Build(packing, control));
-    s.unit = (std::numbers::pi / 4) * s.r * s.r / mesh.area();
+    // One disk's worth of density (variable: a disk of the mean square radius).
+    s.unit = s.variable ? (std::numbers::pi / 4) * s.square_sum /
+                              static_cast<double>(s.alive_count) / mesh.area()
+                        : (std::numbers::pi / 4) * s.r * s.r / mesh.area();
     s.up = s.Density() < options.target_density;
     if (s.up) {
       s.phases = {TuningPhase::kInjectVoidDiameter, TuningPhase::kInjectNeighborRepeller};
