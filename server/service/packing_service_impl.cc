@@ -995,20 +995,35 @@ absl::Status PackingServiceImpl::DoTuneSurface(grpc::ServerContext* context, con
                ? absl::Status(status.code(), absl::StrCat(request.name(), ": ", status.message()))
                : call.Explain(status);
   };
+  // A variable packing is tuned with its sizing, the session's per-vertex radii.
+  std::optional<SurfaceSizing> sizing;
+  if (surface->packing.variable()) {
+    absl::StatusOr<SurfaceSessionSizing> session_sizing =
+        SurfaceSizingFromProto(spec.sizing(), surface->mesh, "session.sizing");
+    if (!session_sizing.ok() || !session_sizing->per_vertex.has_value()) {
+      return absl::InternalError("a variable surface session's sizing could not be read back");
+    }
+    sizing = *std::move(session_sizing->per_vertex);
+  }
   std::optional<SurfaceNonObtuseTuneWork> mesh;
   std::optional<SurfaceDensityTuneWork> density;
   if (mesh_options.has_value()) {
     NonObtuseOptions options = *mesh_options;
     options.seed = seed;
     absl::StatusOr<SurfaceNonObtuseTuner> created =
-        SurfaceNonObtuseTuner::Create(surface->mesh, surface->packing, options, call.control());
+        sizing.has_value()
+            ? SurfaceNonObtuseTuner::Create(*sizing, surface->packing, options, call.control())
+            : SurfaceNonObtuseTuner::Create(surface->mesh, surface->packing, options,
+                                            call.control());
     if (!created.ok()) return refused(created.status());
     mesh.emplace(*std::move(created));
   } else {
     TuningOptions options = *density_options;
     options.seed = seed;
     absl::StatusOr<SurfaceDensityTuner> created =
-        SurfaceDensityTuner::Create(surface->mesh, surface->packing, options, call.control());
+        sizing.has_value()
+            ? SurfaceDensityTuner::Create(*sizing, surface->packing, options, call.control())
+            : SurfaceDensityTuner::Create(surface->mesh, surface->packing, options, call.control());
     if (!created.ok()) return refused(created.status());
     density.emplace(*std::move(created));
   }

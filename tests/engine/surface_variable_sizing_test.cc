@@ -428,18 +428,21 @@ TEST(SurfaceVariableMeshTest, RestrictedDelaunayMeshOfAVariablePacking) {
   }
 }
 
-TEST(SurfaceVariableTuningTest, TunersRefuseAVariablePacking) {
+// The mesh-only overloads refuse a variable packing: it is tuned with its sizing
+// (surface_variable_tuning_test.cc).
+TEST(SurfaceVariableTuningTest, TunersRefuseAVariablePackingWithoutItsSizing) {
   const SurfaceMesh mesh = MakeSurface(IcosphereMesh(1, 2));
   const SurfaceSizing sizing = MakeSizing(mesh, HeightRadii(mesh, 0.12, 0.5));
   const SurfacePacking packing = *SampleSurfaceMaximalPoissonDisks(sizing, 1);
   const absl::Status non_obtuse =
       SurfaceNonObtuseTuner::Create(mesh, packing, NonObtuseOptions{}).status();
-  EXPECT_EQ(non_obtuse.code(), absl::StatusCode::kUnimplemented);
-  EXPECT_NE(non_obtuse.message().find("variable surface sizing"), std::string::npos);
+  EXPECT_EQ(non_obtuse.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(non_obtuse.message().find("tuned with its sizing"), std::string::npos);
   TuningOptions density;
   density.target_density = 0.6;
   EXPECT_EQ(SurfaceDensityTuner::Create(mesh, packing, density).status().code(),
-            absl::StatusCode::kUnimplemented);
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(SurfaceNonObtuseTuner::Create(sizing, packing, NonObtuseOptions{}).ok());
 }
 
 }  // namespace

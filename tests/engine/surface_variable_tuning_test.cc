@@ -243,10 +243,10 @@ double TuneDensity(const std::string& name, const SurfaceSizing& sizing, double 
 }
 
 // Each phase alone towards a target beyond its reach (it saturates), on a sphere whose disks
-// double in radius from bottom to top; one test a seed (side by side under ctest -j2).
+// grow by 3/4 from bottom to top; one test a seed (side by side under ctest -j2).
 void EveryPhase(uint64_t seed) {
   const SurfaceMesh mesh = MakeSurface(IcosphereMesh(1, 3));
-  const SurfaceSizing sizing = HeightSizing(mesh, 0.08, 1);
+  const SurfaceSizing sizing = HeightSizing(mesh, 0.12, 0.75);
   TuneDensity("icosphere", sizing, 0.85, TuningPhase::kInjectVoidDiameter, seed);
   TuneDensity("icosphere", sizing, 0.85, TuningPhase::kInjectNeighborRepeller, seed);
   TuneDensity("icosphere", sizing, 0.32, TuningPhase::kEjectVoidDiameter, seed);

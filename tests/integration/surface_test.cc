@@ -103,7 +103,8 @@ TEST_F(DisktuneTest, SurfaceModelsCreateStatsAndPoints) {
 
 // Variable sizing through the CLI (issue 13): the elephant with one radius per vertex,
 // r(v) = r0 (1 + 0.5 (z - zmin) / (zmax - zmin)), from a --vertex-radii file; its stats verified,
-// its points carrying their radii, its mesh served, tune refused cleanly with the session intact;
+// its points carrying their radii, its mesh served, non-obtuse tuning through the real server
+// (verified, fewer obtuse triangles, radii within the sizing's extremes);
 // a wrong count, a bad number and --radius beside it refused by the client, a steep sizing by the
 // server with the triangle.
 TEST_F(DisktuneTest, SurfaceVariableSizingFromAVertexRadiiFile) {
@@ -163,21 +164,33 @@ TEST_F(DisktuneTest, SurfaceVariableSizingFromAVertexRadiiFile) {
   EXPECT_GE(seen_min, r_min * (1 - 1e-12));
   EXPECT_LE(seen_max, r_max * (1 + 1e-12));
   EXPECT_GT(seen_max, 1.3 * seen_min);
-  // Tune: refused cleanly, the session intact.
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"tune", "var-elephant", "--target", "0.6"},
-        std::vector<std::string>{"tune", "var-elephant", "--non-obtuse"}}) {
-    const RunResult tune = Run(args);
-    EXPECT_EQ(tune.exit_code, 1);
-    EXPECT_THAT(tune.err, HasSubstr("UNIMPLEMENTED"));
-    EXPECT_THAT(tune.err,
-                HasSubstr("tuning of variable surface sizing is not carried to surfaces"));
-  }
+  // Tune (non-obtuse) through the real server: every revision verified, fewer obtuse triangles,
+  // the radii still within the sizing's extremes.
+  const RunResult before = Run({"--json", "mesh", "var-elephant"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const double obtuse_before = JsonNumber(before.out, "obtuse_count");
+  EXPECT_GT(obtuse_before, 100);
+  const RunResult tune = Run({"tune", "var-elephant", "--non-obtuse"});
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_THAT(tune.out, HasSubstr("conflict-free:       yes"));
+  EXPECT_THAT(tune.out, HasSubstr("maximal:             yes"));
   const RunResult again = Run({"--json", "stats", "var-elephant"});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   ExpectVerifiedStatsJson(again.out);
-  EXPECT_EQ(JsonNumber(again.out, "disk_count"), disks);
-  EXPECT_EQ(JsonNumber(again.out, "revision"), 1);
+  EXPECT_GT(JsonNumber(again.out, "revision"), 1);
+  const RunResult after = Run({"--json", "mesh", "var-elephant"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  EXPECT_LT(JsonNumber(after.out, "obtuse_count"), obtuse_before);
+  EXPECT_EQ(JsonNumber(after.out, "vertex_count"), JsonNumber(again.out, "disk_count"));
+  const fs::path tuned_csv = Dir() / "var-elephant-tuned.csv";
+  ASSERT_EQ(Run({"points", "var-elephant", "--out", tuned_csv.string()}).exit_code, 0);
+  std::ifstream tuned_in(tuned_csv);
+  std::getline(tuned_in, line);
+  while (std::getline(tuned_in, line)) {
+    const double r = std::stod(line.substr(line.rfind(',') + 1));
+    EXPECT_GE(r, r_min * (1 - 1e-12));
+    EXPECT_LE(r, r_max * (1 + 1e-12));
+  }
   const RunResult get = Run({"get", "var-elephant"});
   ASSERT_EQ(get.exit_code, 0) << get.err;
   EXPECT_THAT(get.out, HasSubstr("per vertex (2775 radii), r in ["));

@@ -535,7 +535,7 @@ TEST(DurableSessionTest, TunedSurfaceSessionsComeBackAtTheirLastRevision) {
 }
 
 // A variable surface session (per-vertex radii) comes back after a restart with its centres and
-// radii bit for bit, verified; Tune is still refused there and the session stays at revision 1.
+// radii bit for bit, verified; then it tunes (the sizing read back from the stored spec).
 TEST(DurableSessionTest, VariableSurfaceSessionsComeBackBitForBit) {
   const TempDir dir;
   const RawMesh torus = TorusMesh(1, 0.4, 24, 12);
@@ -586,11 +586,14 @@ TEST(DurableSessionTest, VariableSurfaceSessionsComeBackBitForBit) {
   std::set<double> radii;
   for (size_t k = 3; k < after.size(); k += 4) radii.insert(after[k]);
   EXPECT_GT(radii.size(), after.size() / 8);
+  // The restored session tunes with its sizing, read back from the stored spec.
   std::vector<v1::TuneProgress> messages;
-  EXPECT_EQ(server.Tune(TuneRequestFor("sessions/variable", 0.6), &messages).error_code(),
-            grpc::StatusCode::UNIMPLEMENTED);
-  ASSERT_TRUE(server.Stats("sessions/variable", &stats).ok());
-  EXPECT_EQ(stats.revision(), 1);
+  ASSERT_TRUE(server.Tune(TuneRequestFor("sessions/variable", 0.6), &messages).ok());
+  v1::PackingStats tuned;
+  ASSERT_TRUE(server.Stats("sessions/variable", &tuned).ok());
+  EXPECT_GT(tuned.revision(), 1);
+  EXPECT_TRUE(tuned.conflict_free() && tuned.maximal());
+  EXPECT_GT(tuned.density(), stats.density());
 }
 
 TEST(DurableSessionTest, SurfaceSessionsComeBackBitForBit) {

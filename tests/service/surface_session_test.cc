@@ -345,7 +345,7 @@ v1::CreateSessionRequest VariableRequest(const RawMesh& mesh, double r0, double 
   return request;
 }
 
-TEST(SurfaceSessionTest, PerVertexSizingCreatesAVerifiedVariablePackingThatTuneRefuses) {
+TEST(SurfaceSessionTest, PerVertexSizingCreatesAVerifiedVariablePackingThatTunes) {
   TestServer server;
   const RawMesh sphere = IcosphereMesh(1, 3);
   v1::Session created;
@@ -387,21 +387,54 @@ TEST(SurfaceSessionTest, PerVertexSizingCreatesAVerifiedVariablePackingThatTuneR
   std::vector<v1::MeshChunk> mesh;
   ASSERT_TRUE(server.Mesh("sessions/var", &mesh).ok());
   EXPECT_GT(mesh[0].quality().triangle_count(), 0);
-  // Tune: not carried to variable surface sizing; the session is intact.
+  // Tune: non-obtuse tuning of the variable packing, through the server; every revision verified,
+  // the radii still the sizing's (between its extremes), fewer obtuse triangles, GetMesh agrees.
+  const int64_t obtuse_before = mesh[0].quality().obtuse_count();
+  ASSERT_GT(obtuse_before, 0);
   std::vector<v1::TuneProgress> progress;
-  EXPECT_STATUS(server.Tune(TuneRequestFor("sessions/var", 0.6), &progress),
-                grpc::StatusCode::UNIMPLEMENTED,
-                "sessions/var: tuning of variable surface sizing is not carried to surfaces yet");
   v1::TuneRequest non_obtuse;
   non_obtuse.set_name("sessions/var");
   non_obtuse.set_objective(v1::TUNE_OBJECTIVE_NON_OBTUSE);
-  EXPECT_STATUS(server.Tune(non_obtuse, &progress), grpc::StatusCode::UNIMPLEMENTED,
-                "variable surface sizing");
+  ASSERT_TRUE(server.Tune(non_obtuse, &progress).ok());
+  ASSERT_FALSE(progress.empty());
+  const v1::TuneProgress& last = progress.back();
+  EXPECT_TRUE(last.done());
+  for (const v1::TuneProgress& m : progress) {
+    if (m.has_stats()) {
+      EXPECT_TRUE(m.stats().conflict_free() && m.stats().maximal());
+    }
+  }
+  EXPECT_GT(last.revision(), 1);
+  EXPECT_EQ(last.non_obtuse().initial_quality().obtuse_count(), obtuse_before);
+  EXPECT_LT(last.non_obtuse().quality().obtuse_count(), obtuse_before);
+  EXPECT_EQ(last.stop_reason() == v1::STOP_REASON_NON_OBTUSE,
+            last.non_obtuse().quality().obtuse_count() == 0)
+      << last.stop_detail();
   v1::PackingStats stats;
   ASSERT_TRUE(server.Stats("sessions/var", &stats).ok());
-  EXPECT_EQ(stats.revision(), 1);
-  EXPECT_EQ(stats.disk_count(), created.stats().disk_count());
+  EXPECT_EQ(stats.revision(), last.revision());
   EXPECT_TRUE(stats.conflict_free() && stats.maximal());
+  std::vector<v1::MeshChunk> tuned_mesh;
+  ASSERT_TRUE(server.Mesh("sessions/var", &tuned_mesh).ok());
+  EXPECT_EQ(tuned_mesh[0].vertex_count(), stats.disk_count());
+  EXPECT_EQ(tuned_mesh[0].quality().obtuse_count(), last.non_obtuse().quality().obtuse_count());
+  chunks.clear();
+  ASSERT_TRUE(server.Points("sessions/var", &chunks).ok());
+  int64_t served = 0;
+  for (const v1::PointsChunk& chunk : chunks) {
+    for (int i = 0; i < chunk.z_size(); ++i, ++served) {
+      EXPECT_GE(chunk.xyr(3 * i + 2), 0.06 * (1 - 1e-12));
+      EXPECT_LE(chunk.xyr(3 * i + 2), 0.12 * (1 + 1e-12));
+    }
+  }
+  EXPECT_EQ(served, stats.disk_count());
+  // And density tuning of it: towards 0.6, verified.
+  progress.clear();
+  ASSERT_TRUE(server.Tune(TuneRequestFor("sessions/var", 0.6), &progress).ok());
+  ASSERT_FALSE(progress.empty());
+  EXPECT_TRUE(progress.back().done());
+  EXPECT_TRUE(progress.back().stats().conflict_free() && progress.back().stats().maximal());
+  EXPECT_GT(progress.back().stats().density(), stats.density());
   // Same seed, same radii.
   v1::Session again;
   ASSERT_TRUE(server.Create(VariableRequest(sphere, 0.06, 1, "var2"), &again).ok());
