@@ -2,7 +2,8 @@
 // seeds on an icosphere and the elephant with a sizing growing with height, non-obtuse tuning
 // leaves a packing the surface verifier finds conflict-free and maximal (by its variable rules),
 // every radius the sizing's at its centre, with fewer obtuse triangles (none, or the stop reason
-// says why); each density phase moves the density its way, verified at slice ends and at the end;
+// says why); the same packing for a seed however Run is sliced; each density phase moves the
+// density its way, verified at slice ends and at the end;
 // a variable packing without its sizing, or with radii not the sizing's, is refused.
 #include <chrono>
 #include <cmath>
@@ -180,6 +181,40 @@ TEST(SurfaceVariableNonObtuseTest, RefusesAVariablePackingWithoutItsSizing) {
   ASSERT_TRUE(uniform.ok());
   EXPECT_EQ(SurfaceDensityTuner::Create(sizing, *uniform, density).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+// The same packing for the same seed, whether run to the stop or in slices of a millisecond;
+// another seed gives another.
+TEST(SurfaceVariableNonObtuseTest, DeterministicBySeedWhateverTheSlices) {
+  const SurfaceMesh mesh = MakeSurface(IcosphereMesh(1, 3));
+  const SurfaceSizing sizing = HeightSizing(mesh, SmallestRadiusFor(mesh, 1, 500), 1);
+  absl::StatusOr<SurfacePacking> initial = SampleSurfaceMaximalPoissonDisks(sizing, 5);
+  ASSERT_TRUE(initial.ok()) << initial.status();
+  const auto tune = [&](uint64_t seed, bool sliced) {
+    NonObtuseOptions options;
+    options.seed = seed;
+    absl::StatusOr<SurfaceNonObtuseTuner> tuner =
+        SurfaceNonObtuseTuner::Create(sizing, *initial, options);
+    EXPECT_TRUE(tuner.ok()) << tuner.status();
+    if (!tuner.ok()) return SurfacePacking{};
+    for (;;) {
+      absl::StatusOr<std::optional<SurfaceNonObtuseResult>> ran =
+          tuner->Run(RunControl(), sliced ? RunControl::Clock::now() + std::chrono::milliseconds(1)
+                                          : RunControl::Clock::time_point::max());
+      EXPECT_TRUE(ran.ok()) << ran.status();
+      if (!ran.ok() || ran->has_value()) break;
+    }
+    return tuner->packing();
+  };
+  const SurfacePacking whole = tune(1, false);
+  const SurfacePacking sliced = tune(1, true);
+  ASSERT_EQ(whole.centres.size(), sliced.centres.size());
+  for (size_t i = 0; i < whole.centres.size(); ++i) {
+    ASSERT_TRUE(whole.centres[i] == sliced.centres[i]) << "centre " << i;
+    ASSERT_EQ(whole.radii[i], sliced.radii[i]) << "centre " << i;
+  }
+  const SurfacePacking other = tune(2, false);
+  EXPECT_FALSE(other.centres.size() == whole.centres.size() && other.centres == whole.centres);
 }
 
 // Tunes towards `target` with `phase` (unset: the direction's phases in order) in slices of a few
