@@ -196,6 +196,7 @@ struct SurfaceLive {
   std::optional<SurfaceSizing> sizing;
   std::vector<double> rad;
   double square_sum = 0;
+  double square_sum_before = 0;  // before the operation under way
   // Centres by stable id; a removed one stays as a tombstone (alive 0) until packing().
   std::vector<Point3> pos;
   std::vector<int32_t> tri;
@@ -615,6 +616,7 @@ struct SurfaceLive {
   // Variable sizing: a moved or new centre gets the sizing's radius there.
   void Move(int32_t id, Point3 p, int32_t t) {
     const auto k = static_cast<size_t>(id);
+    if (log.empty()) square_sum_before = square_sum;
     log.push_back({Change::kMoved, id, pos[k], tri[k], variable ? rad[k] : 0});
     centres.Remove(id, pos[k]);
     pos[k] = p;
@@ -633,6 +635,7 @@ struct SurfaceLive {
     alive.push_back(1);
     ++alive_count;
     centres.Insert(id, p);
+    if (log.empty()) square_sum_before = square_sum;
     log.push_back({Change::kAdded, id, p, t});
     if (variable) {
       rad.push_back(sizing->RadiusAt(t, p));
@@ -642,6 +645,7 @@ struct SurfaceLive {
   }
   void Remove(int32_t id) {
     const auto k = static_cast<size_t>(id);
+    if (log.empty()) square_sum_before = square_sum;
     log.push_back({Change::kRemoved, id, pos[k], tri[k]});
     centres.Remove(id, pos[k]);
     alive[k] = 0;
@@ -959,8 +963,9 @@ struct SurfaceLive {
   // Keeps the logged changes when the packing stays maximal near them (eval must be current),
   // the faces there get less obtuse and stay edge-manifold; else undoes them. The obtuse change
   // when kept.
-  // With kMoreDisks or kFewerDisks (density tuning) the criterion is the net disk count instead,
-  // and the mesh is not judged; kCovered keeps any covered change (moves that open no gap).
+  // With kMoreDisks or kFewerDisks (density tuning) the criterion is the net disk count instead
+  // (variable sizing: and the density, sum r_i^2, the same way), and the mesh is not judged;
+  // kCovered keeps any covered change (moves that open no gap).
   std::optional<int64_t> Decide(PhaseAttempt* attempt,
                                 Criterion criterion = Criterion::kLessObtuse) {
     if (!eval.covered) return Fail();
@@ -978,6 +983,11 @@ struct SurfaceLive {
       if (!ManifoldAfter()) return Fail();
     } else if ((criterion == Criterion::kMoreDisks && added <= removed) ||
                (criterion == Criterion::kFewerDisks && added >= removed)) {
+      return Fail();
+    } else if (variable &&
+               ((criterion == Criterion::kMoreDisks && square_sum <= square_sum_before) ||
+                (criterion == Criterion::kFewerDisks && square_sum >= square_sum_before))) {
+      // Variable sizing: the density (the sum of r_i^2) must move the same way as the count.
       return Fail();
     }
     // A moved centre moved once counts once; a disk put for one taken counts as moved.
