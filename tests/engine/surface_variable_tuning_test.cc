@@ -24,29 +24,11 @@
 #include "server/engine/packing/surface_packing_verifier.h"
 #include "server/engine/sampling/surface_mps.h"
 #include "server/engine/tuning/tuning_phase.h"
+#include "tests/engine/surface_model_test_util.h"
 #include "tests/engine/surface_test_util.h"
 
 namespace disktune {
 namespace {
-
-SurfaceMesh ReadModel(const std::string& name) {
-  const std::string path = absl::StrCat(DISKTUNE_CGAL_MESHES_DIR, "/", name);
-  absl::StatusOr<cli::MeshData> data = cli::ReadMeshFile(path);
-  if (!data.ok()) {
-    ADD_FAILURE() << path << ": " << data.status()
-                  << " (libcgal-demo's models: run deploy/install-deps.sh)";
-    return MakeSurface(IcosphereMesh(1, 2));
-  }
-  RawMesh raw;
-  for (size_t i = 0; i + 2 < data->coordinates.size(); i += 3) {
-    raw.vertices.push_back(
-        {data->coordinates[i], data->coordinates[i + 1], data->coordinates[i + 2]});
-  }
-  for (size_t i = 0; i + 2 < data->indices.size(); i += 3) {
-    raw.triangles.push_back({data->indices[i], data->indices[i + 1], data->indices[i + 2]});
-  }
-  return MakeSurface(std::move(raw));
-}
 
 // r(v) = r0 (1 + k (z - zmin) / (zmax - zmin)): from r0 at the bottom to (1 + k) r0 at the top.
 SurfaceSizing HeightSizing(const SurfaceMesh& mesh, double r0, double k) {
