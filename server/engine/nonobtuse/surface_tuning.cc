@@ -514,18 +514,10 @@ struct SurfaceLive {
       for (const int32_t j : Neighbours(i)) {
         if (cell.empty()) break;
         const Point3 q = pos[static_cast<size_t>(j)];
-        const double d2 = SquaredDistance(c, q);
-        if (!variable) {
-          if (d2 > 4 * reach2) break;
-        } else if (d2 > w && (d2 - w) * (d2 - w) > 4 * d2 * reach2) {
-          break;
-        }
+        if (PowerPlaneBeyondReach(SquaredDistance(c, q), w, reach2)) break;
         if (is_left(j)) continue;
-        double offset = 0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
-        if (variable) {
-          const double rj = rad[static_cast<size_t>(j)];
-          offset += 0.5 * (ri2 - rj * rj);
-        }
+        const double rj = variable ? rad[static_cast<size_t>(j)] : 0;
+        const double offset = PowerPlaneOffset(c, ri2, q, rj * rj);
         ClipCell(q - c, offset, j);
         reach2 = 0;
         for (const CellVertex& v : cell) reach2 = std::max(reach2, SquaredDistance(v.p, c));

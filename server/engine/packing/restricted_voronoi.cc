@@ -129,20 +129,11 @@ absl::Status RestrictedVoronoi::ForEachCell(
       for (const int32_t j : neighbours(static_cast<size_t>(i))) {
         if (cell.empty()) break;
         const Point3 q = p[static_cast<size_t>(j)];
-        // The bisector of c and q lies |q - c| / 2 from c: past the cell's reach it cuts nothing.
-        const double d2 = SquaredDistance(c, q);
-        if (!variable) {
-          if (d2 > 4 * reach2) break;
-        } else if (d2 > w && (d2 - w) * (d2 - w) > 4 * d2 * reach2) {
-          break;
-        }
+        // Past the cell's reach the plane with q, and every farther one, cuts nothing.
+        if (PowerPlaneBeyondReach(SquaredDistance(c, q), w, reach2)) break;
         if (is_left_out(j)) continue;
-        double offset = 0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
-        if (variable) {
-          // The radical plane: |x - c|^2 - r_i^2 <= |x - q|^2 - r_j^2.
-          const double rj = packing_.radii[static_cast<size_t>(j)];
-          offset += 0.5 * (ri2 - rj * rj);
-        }
+        const double rj = variable ? packing_.radii[static_cast<size_t>(j)] : 0;
+        const double offset = PowerPlaneOffset(c, ri2, q, rj * rj);
         ClipByHalfSpace(cell, q - c, offset, j, &clipped);
         cell.swap(clipped);
         reach2 = 0;

@@ -36,6 +36,23 @@ struct CellVertex {
 };
 inline constexpr int32_t kTriangleEdge = -1;
 
+// The power (radical) plane of centre c with weight wc = r_c^2 and q with wq = r_q^2 (both 0:
+// the bisector): the half-space {x : (q - c).x <= offset} nearer c in power, offset as returned.
+inline double PowerPlaneOffset(Point3 c, double wc, Point3 q, double wq) {
+  double offset = 0.5 * (Dot(q - Point3{}, q - Point3{}) - Dot(c - Point3{}, c - Point3{}));
+  if (wc != 0 || wq != 0) offset += 0.5 * (wc - wq);
+  return offset;
+}
+
+// Whether the power plane with a neighbour at squared distance d2 lies beyond a cell whose
+// vertices are at most sqrt(reach2) from c, as must every farther neighbour's: the plane lies at
+// least (d2 - w) / (2 sqrt(d2)) from c, w = R^2 - r_c^2 (0 when uniform: d2 > 4 reach2), which
+// grows with d2, so a walk of the neighbours by distance stops there.
+inline bool PowerPlaneBeyondReach(double d2, double w, double reach2) {
+  if (w == 0) return d2 > 4 * reach2;
+  return d2 > w && (d2 - w) * (d2 - w) > 4 * d2 * reach2;
+}
+
 class RestrictedVoronoi {
  public:
   // The neighbour lists of every centre within 4 r, nearest first. The packing's triangles
