@@ -34,6 +34,23 @@ class TrackedChanges {
   SessionEntry* const entry_;
 };
 
+// Sends progress at most every kTuneProgressInterval (the first at once).
+class ProgressPacer {
+ public:
+  explicit ProgressPacer(absl::FunctionRef<bool(int64_t revision)> report) : report_(report) {}
+  // False once the client is gone.
+  bool MaybeSend(int64_t revision) {
+    const auto now = SteadyClock::now();
+    if (now - last_sent_ < kTuneProgressInterval) return true;
+    last_sent_ = now;
+    return report_(revision);
+  }
+
+ private:
+  absl::FunctionRef<bool(int64_t revision)> report_;
+  SteadyClock::time_point last_sent_ = SteadyClock::now() - kTuneProgressInterval;
+};
+
 // How a Tune that ran its slices ends: its revision, or the error that says why it stopped early
 // and at which revision the session was left.
 absl::StatusOr<DrivenTune> EndOfTune(bool client_gone, bool cancelled, bool deadline_exceeded,
@@ -70,7 +87,7 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
   const TrackedChanges tracked(durable.durable() ? &entry : nullptr);
   bool done = false;
   bool client_gone = false;
-  auto last_sent = SteadyClock::now() - kTuneProgressInterval;
+  ProgressPacer pacer(report);
   while (!done) {
     bool prepared = false;
     {
@@ -110,13 +127,9 @@ absl::StatusOr<DrivenTune> DriveTune(SessionEntry& entry, absl::string_view id,
       (void)entry.journal().Checkpoint(durable, entry.tenant(), id, entry.packing(), revision);
     }
     if (done) break;
-    const auto now = SteadyClock::now();
-    if (now - last_sent >= kTuneProgressInterval) {
-      last_sent = now;
-      if (!report(revision)) {
-        client_gone = true;
-        break;
-      }
+    if (!pacer.MaybeSend(revision)) {
+      client_gone = true;
+      break;
     }
   }
 
@@ -133,7 +146,7 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, absl::string_vi
   const SurfaceMesh mesh = entry.surface()->mesh;  // the claim: no other writer
   bool client_gone = false;
   bool done = false;
-  auto last_sent = SteadyClock::now() - kTuneProgressInterval;
+  ProgressPacer pacer(report);
   int64_t applied = work.applied();
   // At least kSurfaceTuneSlice, and four times the last verification: that keeps the verifying
   // under a fifth of the time.
@@ -180,13 +193,9 @@ absl::StatusOr<DrivenTune> DriveSurfaceTune(SessionEntry& entry, absl::string_vi
       entry.ReplaceSurface(std::move(next), ++revision);
     }
     if (done) break;
-    const auto now = SteadyClock::now();
-    if (now - last_sent >= kTuneProgressInterval) {
-      last_sent = now;
-      if (!report(revision)) {
-        client_gone = true;
-        break;
-      }
+    if (!pacer.MaybeSend(revision)) {
+      client_gone = true;
+      break;
     }
   }
   return EndOfTune(client_gone, !client_gone && work.Cancelled(),
