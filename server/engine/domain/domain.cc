@@ -59,14 +59,6 @@ bool SegmentsMeet(Point2 a, Point2 b, Point2 c, Point2 d, Point2* where) {
   return false;
 }
 
-double SquaredDistanceToSegment(Point2 p, const Segment2& s) {
-  const Vector2 ab = s.b - s.a;
-  const double len2 = SquaredLength(ab);
-  double t = len2 > 0 ? Dot(p - s.a, ab) / len2 : 0;
-  t = std::clamp(t, 0.0, 1.0);
-  return SquaredDistance(p, s.a + t * ab);
-}
-
 // Liang-Barsky clipping of segment ab to the closed box; false when they do not meet.
 bool ClipSegment(const Segment2& s, const Box2& box, Point2* q0, Point2* q1) {
   const double dx = s.b.x - s.a.x;

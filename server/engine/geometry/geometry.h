@@ -58,6 +58,14 @@ struct Segment2 {
   Point2 b;
 };
 
+inline double SquaredDistanceToSegment(Point2 p, const Segment2& s) {
+  const Vector2 ab = s.b - s.a;
+  const double len2 = SquaredLength(ab);
+  double t = len2 > 0 ? Dot(p - s.a, ab) / len2 : 0;
+  t = std::clamp(t, 0.0, 1.0);
+  return SquaredDistance(p, s.a + t * ab);
+}
+
 // A closed ring of vertices; the closing edge from back() to front() is implied.
 using Ring = std::vector<Point2>;
 
