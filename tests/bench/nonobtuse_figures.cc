@@ -79,6 +79,8 @@ struct Totals {
   int runs = 0, non_obtuse = 0, valid = 0;
   double worst_change = 0, sum_change = 0, min_theta_min = 180, sum_seconds = 0;
   int64_t obtuse_left = 0, relocations = 0, ejections = 0, injections = 0, resamplings = 0;
+  // Polygon corners at which every valid packing keeps an obtuse triangle (sharp_corners.h).
+  size_t forced_corners = 0;
 };
 
 int Main(int seeds, const char* filter, double max_subsegment) {
@@ -159,21 +161,23 @@ int Main(int seeds, const char* filter, double max_subsegment) {
       totals.ejections += p.ejections;
       totals.injections += p.injections;
       totals.resamplings += p.resamplings;
+      totals.forced_corners = result->sharp_corners.size();
     }
     summary.emplace_back(&c, totals);
   }
   std::printf(
       "\n| case | runs | non-obtuse | valid | mean %% change | worst %% change | theta_min tuned "
-      "(min) | reloc / eject / inject / resample | obtuse left | mean sec "
+      "(min) | reloc / eject / inject / resample | obtuse left | forced corners | mean sec "
       "|\n|---|---|---|---|---|---|---|---|"
-      "---|---|\n");
+      "---|---|---|\n");
   for (const auto& [c, t] : summary) {
     std::printf(
-        "| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld / %lld | %lld | %.2f |\n",
+        "| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld / %lld | %lld | %zu | %.2f "
+        "|\n",
         c->name, t.runs, t.non_obtuse, t.valid, t.sum_change / t.runs, t.worst_change,
         t.min_theta_min, static_cast<long long>(t.relocations), static_cast<long long>(t.ejections),
         static_cast<long long>(t.injections), static_cast<long long>(t.resamplings),
-        static_cast<long long>(t.obtuse_left), t.sum_seconds / t.runs);
+        static_cast<long long>(t.obtuse_left), t.forced_corners, t.sum_seconds / t.runs);
   }
   return 0;
 }

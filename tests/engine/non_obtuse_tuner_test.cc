@@ -235,8 +235,21 @@ TEST(NonObtuseTunerTest, PinnedDisksStayAndForcedTrianglesAreExplained) {
   EXPECT_EQ(SortedPinned(packing), pinned);
   EXPECT_LT(result->final_quality.obtuse_count, result->initial_quality.obtuse_count);
   ASSERT_EQ(result->stop, NonObtuseStop::kObtuseLeft);
-  EXPECT_NE(result->reason.find("pinned"), std::string::npos) << result->reason;
   EXPECT_FALSE(result->obtuse_left.empty());
+  // The five tips are sharper than the 30 degrees every non-obtuse triangle of equal disks has:
+  // as the bound says, an obtuse triangle is left at each of them.
+  ASSERT_EQ(result->sharp_corners.size(), 5u);
+  for (const SharpCorner& corner : result->sharp_corners) {
+    EXPECT_TRUE(std::any_of(result->obtuse_left.begin(), result->obtuse_left.end(),
+                            [&](const ObtuseTriangle& t) {
+                              return std::find(t.corner.begin(), t.corner.end(), corner.at) !=
+                                     t.corner.end();
+                            }))
+        << corner.at.x << " " << corner.at.y;
+  }
+  EXPECT_NE(result->reason.find("5 polygon corners sharper than any non-obtuse mesh allows"),
+            std::string::npos)
+      << result->reason;
 }
 
 TEST(NonObtuseTunerTest, BudgetsAndCancellationLeaveAValidPacking) {

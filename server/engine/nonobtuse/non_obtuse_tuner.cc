@@ -53,8 +53,9 @@ bool IsPolygonVertex(const Domain& domain, Point2 p) {
 
 // Why the triangles left could not be repaired, for the stop reason.
 std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle>& left,
-                        int64_t total, double max_angle) {
-  int64_t pinned_only = 0, at_pinned = 0, resisted = 0;
+                        const std::vector<SharpCorner>& sharp, int64_t total, double max_angle) {
+  int64_t at_sharp = 0, pinned_only = 0, at_pinned = 0, resisted = 0;
+  const SharpCorner* sharpest = nullptr;
   const ObtuseTriangle* pinned_example = nullptr;
   const ObtuseTriangle* corner_example = nullptr;
   const ObtuseTriangle* resisted_example = nullptr;
@@ -66,9 +67,15 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
       const double a = CornerAngleDeg(t.corner[k], t.corner[(k + 1) % 3], t.corner[(k + 2) % 3]);
       if (a > largest) largest = a, obtuse = k;
     }
+    const auto corner = std::find_if(sharp.begin(), sharp.end(), [&](const SharpCorner& c) {
+      return c.at == t.corner[0] || c.at == t.corner[1] || c.at == t.corner[2];
+    });
     const bool all_pinned =
         packing.pinned(t.vertex[0]) && packing.pinned(t.vertex[1]) && packing.pinned(t.vertex[2]);
-    if (all_pinned) {
+    if (corner != sharp.end()) {
+      ++at_sharp;
+      if (sharpest == nullptr || corner->angle_deg < sharpest->angle_deg) sharpest = &*corner;
+    } else if (all_pinned) {
       ++pinned_only;
       if (pinned_example == nullptr || t.max_angle_deg > pinned_example->max_angle_deg) {
         pinned_example = &t;
@@ -95,6 +102,17 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
     absl::StrAppend(&reason, ":");
   }
   std::string sep = " ";
+  if (at_sharp > 0) {
+    absl::StrAppend(
+        &reason, sep, at_sharp, " are at ", sharp.size(), " polygon corner",
+        sharp.size() == 1 ? "" : "s",
+        absl::StrFormat(" sharper than any non-obtuse mesh allows (%.2f degrees at (%.6g, %.6g), "
+                        "under the bound of %.2f degrees: in a conflict-free, maximal packing a "
+                        "non-obtuse triangle's angles are at least asin(r_min / (2 r_max)), so "
+                        "every valid packing keeps an obtuse triangle there)",
+                        sharpest->angle_deg, sharpest->at.x, sharpest->at.y, sharpest->bound_deg));
+    sep = "; ";
+  }
   if (pinned_only > 0) {
     absl::StrAppend(&reason, sep, pinned_only,
                     " have only pinned boundary disks as vertices, which tuning may not move (",
@@ -292,13 +310,15 @@ absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, N
          {a, b, c},
          std::max({CornerAngleDeg(a, b, c), CornerAngleDeg(b, c, a), CornerAngleDeg(c, a, b)})});
   }
+  result.sharp_corners = CornersForcingObtuse(packing.domain(), packing.sizing());
   const int64_t left = result.final_quality.obtuse_count;
   progress_.obtuse_count = left;
   progress_.max_angle_deg = result.final_quality.max_angle_deg;
   if (left == 0 && stop == NonObtuseStop::kObtuseLeft) stop = NonObtuseStop::kNonObtuse;
   if (left > 0 && stop == NonObtuseStop::kNonObtuse) stop = NonObtuseStop::kObtuseLeft;
   if (left > 0) {
-    result.reason = ExplainLeft(packing, result.obtuse_left, left, progress_.max_angle_deg);
+    result.reason = ExplainLeft(packing, result.obtuse_left, result.sharp_corners, left,
+                                progress_.max_angle_deg);
   }
   result.stop = stop;
   result.progress = progress_;

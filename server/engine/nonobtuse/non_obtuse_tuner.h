@@ -20,6 +20,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/nonobtuse/sharp_corners.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/phases/change_counts.h"
 
@@ -84,6 +85,9 @@ struct NonObtuseResult {
   // left, why: which are pinned in place by the boundary and which resisted every operation.
   std::vector<ObtuseTriangle> obtuse_left;
   std::string reason;
+  // The polygon corners at which every valid packing keeps an obtuse triangle (a lower bound on
+  // what any tuning can leave), whatever this tuning reached.
+  std::vector<SharpCorner> sharp_corners;
 };
 
 inline constexpr size_t kMaxTrianglesReported = 1000;
