@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <numbers>
+#include <optional>
 
 #include "server/engine/base/status_macros.h"
 #include "server/engine/geometry/obtuse.h"
@@ -19,6 +21,12 @@ constexpr double kCoverShrink = 1 - 4 * kEps;
 // How far past the opposite edge's circle a relocation pushes the obtuse vertex, as fractions of
 // the circle's radius: the first that is accepted is kept.
 constexpr double kPushes[] = {0.02, 0.08, 0.2};
+// The same for a resampling that starts from a disk beside a boundary sub-segment (Repair).
+constexpr double kApexPushes[] = {0.01, 0.04, 0.1};
+// The distances, in radii of the pinned disk, of the disks a fan draw starts from (Repair).
+constexpr double kFanReaches[] = {1.15, 1.35, 1.6};
+// A fan's triangles at a pinned disk: about this angle each.
+constexpr double kFanAngleDeg = 60;
 // At most this many disks hold a circumcentre in an injection (a maximal packing has about 3).
 constexpr size_t kMaxHolders = 8;
 
@@ -30,9 +38,47 @@ Point2 Circumcenter(const MeshFace& f) {
   return {a.x + (w.y * uu - u.y * ww) / d, a.y + (u.x * ww - w.x * uu) / d};
 }
 
+// Whether p lies within `dist` of the boundary of a polygon domain.
+bool NearBoundary(const Domain& domain, Point2 p, double dist) {
+  std::vector<int32_t> edges;
+  domain.EdgesNear({{p.x - dist, p.y - dist}, {p.x + dist, p.y + dist}}, &edges);
+  return std::any_of(edges.begin(), edges.end(), [&](int32_t k) {
+    return SquaredDistanceToSegment(p, domain.boundary()[static_cast<size_t>(k)]) < dist * dist;
+  });
+}
+
 Vector2 Unit(Vector2 v) {
   const double len = Length(v);
   return len > 0 ? (1 / len) * v : Vector2{};
+}
+
+// Unit directions that split the domain's angle at boundary point p (a polygon vertex or a point
+// of an edge within `tiny`) into equal parts of about kFanAngleDeg, at least two; empty when p
+// is on no edge.
+std::vector<Vector2> FanDirections(const Domain& domain, Point2 p, double tiny) {
+  std::vector<int32_t> edges;
+  domain.EdgesNear({{p.x - tiny, p.y - tiny}, {p.x + tiny, p.y + tiny}}, &edges);
+  // The domain lies left of every edge (orientation normalised): its angle at p runs
+  // counter-clockwise from the edge leaving p to the edge arriving at p.
+  std::optional<Vector2> leaving, arriving;
+  for (const int32_t k : edges) {
+    const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
+    if (SquaredDistanceToSegment(p, s) > tiny * tiny) continue;
+    if (s.b != p) leaving = Unit(s.b - p);
+    if (s.a != p) arriving = Unit(s.a - p);
+  }
+  if (!leaving.has_value() || !arriving.has_value()) return {};
+  double angle = std::atan2(Cross(*leaving, *arriving), Dot(*leaving, *arriving));
+  if (angle <= 0) angle += 2 * std::numbers::pi;
+  const int parts =
+      std::max(2, static_cast<int>(std::lround(angle * 180 / std::numbers::pi / kFanAngleDeg)));
+  std::vector<Vector2> fan;
+  for (int k = 1; k < parts; ++k) {
+    const double t = angle * k / parts;
+    fan.push_back({leaving->x * std::cos(t) - leaving->y * std::sin(t),
+                   leaving->x * std::sin(t) + leaving->y * std::cos(t)});
+  }
+  return fan;
 }
 
 }  // namespace
@@ -418,13 +464,14 @@ bool ObtuseRepair::Inject(Packing& packing, LiveTriangulation& mesh, const MeshF
 
 bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face,
                             int obtuse, double reach_radii, int slack, bool at_vertex,
-                            TuningRng& rng, RepairOutcome* out) {
+                            std::span<const Point2> seeds, TuningRng& rng, RepairOutcome* out) {
   const Domain& domain = packing.domain();
   const double r = packing.max_radius();
   const int32_t c = face.vertex[obtuse];
-  const Point2 center =
-      at_vertex ? packing.center(c)
-                : domain.Wrap(Circumcenter(face) + (packing.center(c) - face.corner[obtuse]));
+  const Vector2 shift = packing.center(c) - face.corner[obtuse];  // face frame to stored
+  const Point2 center = at_vertex        ? packing.center(c)
+                        : !seeds.empty() ? domain.Wrap(seeds.front() + shift)
+                                         : domain.Wrap(Circumcenter(face) + shift);
   std::vector<int32_t> holders;
   // In radii at the triangle (with variable sizing r_max would take in far too many disks).
   const double r_here = packing.sizing().uniform() ? r : packing.sizing().Radius(center);
@@ -448,14 +495,21 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
   std::vector<Point2> removed;  // local coordinates (the void's frame)
   for (const Point2 p : stored_removed) removed.push_back(finder_.ToLocal(reference, p));
   const auto undo = [&] { return UndoReplacement(packing, mesh, stored_removed); };
+  // Beside a boundary sub-segment (a seeded draw), a centre closer to the boundary than r/2 would
+  // see a sub-segment at least r long under more than 90 degrees: such draws are not made.
+  const double clearance = seeds.empty() ? 0 : 0.5 * r_here;
   const auto place = [&](Point2 local) {
     const Point2 stored = domain.Wrap(local);
+    if (clearance > 0 && NearBoundary(domain, stored, clearance)) return false;
     if (!Placeable(packing, mesh, stored, -1)) return false;
     added_.push_back(packing.Add(stored));
     mesh.Added(packing, added_.back());
     finder_.AddRemaining(&void_, {added_.back(), local, packing.radius(added_.back())});
     return true;
   };
+  for (const Point2 seed : seeds) {
+    if (!place(finder_.ToLocal(reference, domain.Wrap(seed + shift)))) return undo();
+  }
   // Darts uniform over the removed disks: those in no disk left start the new configuration.
   const int darts = 2 * static_cast<int>(removed.size());
   for (int k = 0; k < darts && !void_.corners.empty(); ++k) {
@@ -525,13 +579,49 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   }
   if (effort < options_.resampling_from_effort) return out;
   const int tries = options_.resampling_tries * effort;
+  // An obtuse angle at a mobile disk facing an edge of two pinned disks (a boundary sub-segment):
+  // the disk must stand just outside the edge's Thales circle, in a band that random darts
+  // rarely hit when the sub-segment is near 2 r long. Draws that start from a disk there.
+  if (!packing.pinned(c) && packing.pinned(face.vertex[(obtuse + 1) % 3]) &&
+      packing.pinned(face.vertex[(obtuse + 2) % 3])) {
+    const Point2 a = face.corner[(obtuse + 1) % 3], b = face.corner[(obtuse + 2) % 3];
+    const Point2 m{(a.x + b.x) / 2, (a.y + b.y) / 2};
+    Vector2 normal = Unit(Vector2{a.y - b.y, b.x - a.x});
+    if (Dot(normal, face.corner[obtuse] - m) < 0) normal = -1.0 * normal;
+    const double half = Distance(a, b) / 2;
+    for (int k = 0; k < tries; ++k) {
+      const Point2 seed = m + (half * (1 + kApexPushes[k % std::size(kApexPushes)])) * normal;
+      const double reach_radii = 1.2 + 1.8 * k / tries;
+      if (Resample(packing, mesh, face, obtuse, reach_radii, 0, false, {&seed, 1}, rng, &out) ||
+          !refind()) {
+        return out;
+      }
+    }
+  }
+  // An obtuse angle at a pinned disk: its fan of triangles needs more interior neighbours, each
+  // angle at most 90 degrees (two at a straight boundary, where a single one leaves two right
+  // angles at best). Draws that start from disks spread evenly over the fan.
+  if (packing.pinned(c) && !packing.domain().periodic()) {
+    const std::vector<Vector2> fan =
+        FanDirections(packing.domain(), face.corner[obtuse], kRoundOff * packing.radius(c));
+    for (int k = 0; k < tries && !fan.empty(); ++k) {
+      const double reach = kFanReaches[k % std::size(kFanReaches)] * packing.radius(c);
+      std::vector<Point2> seeds;
+      for (const Vector2 d : fan) seeds.push_back(face.corner[obtuse] + reach * d);
+      if (Resample(packing, mesh, face, obtuse, 2.2 + 0.8 * k / tries, 0, true, seeds, rng, &out) ||
+          !refind()) {
+        return out;
+      }
+    }
+  }
   // An obtuse angle at a pinned disk: every other draw is around that disk, whose fan of
   // triangles needs one more interior neighbour (the circumcentre lies beyond the long edge).
   const bool pinned = packing.pinned(c);
   for (int k = 0; k < tries; ++k) {
     const double reach_radii = 1.2 + 1.8 * k / tries;
     const bool at_vertex = pinned && k % 2 == 1;
-    if (Resample(packing, mesh, face, obtuse, reach_radii, 0, at_vertex, rng, &out) || !refind()) {
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 0, at_vertex, {}, rng, &out) ||
+        !refind()) {
       return out;
     }
   }
@@ -540,7 +630,8 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   for (int k = 0; k < tries; ++k) {
     const double reach_radii = 1.0 + 0.6 * k / tries;
     const bool at_vertex = pinned && k % 2 == 1;
-    if (Resample(packing, mesh, face, obtuse, reach_radii, 3, at_vertex, rng, &out) || !refind()) {
+    if (Resample(packing, mesh, face, obtuse, reach_radii, 3, at_vertex, {}, rng, &out) ||
+        !refind()) {
       return out;
     }
   }

@@ -114,8 +114,11 @@ class ObtuseRepair {
   // The mobile disks within reach_radii of the face's circumcentre, or of its obtuse vertex when
   // `at_vertex` (a pinned one: the disks around it must change for it to get another neighbour),
   // drawn again.
+  // `seeds` (points of the face's frame) are placed first, before the random darts; none of the
+  // new disks then lies within r/2 of the boundary.
   bool Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
-                double reach_radii, int slack, bool at_vertex, TuningRng& rng, RepairOutcome* out);
+                double reach_radii, int slack, bool at_vertex, std::span<const Point2> seeds,
+                TuningRng& rng, RepairOutcome* out);
   // Removes `holders` (sorted, largest index first) and returns their stored centres; added_ is
   // cleared for the disks that replace them.
   std::vector<Point2> RemoveHolders(Packing& packing, LiveTriangulation& mesh,
