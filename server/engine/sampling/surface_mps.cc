@@ -44,132 +44,6 @@ void AppendChildren(const Piece& p, std::vector<Piece>* out) {
   out->push_back({{ab, bc, ca}, p.source});
 }
 
-class SurfaceSampler {
- public:
-  SurfaceSampler(const SurfaceMesh& mesh, double radius, uint64_t seed, const RunControl& control,
-                 const SurfaceMpsOptions& options)
-      : mesh_(mesh),
-        r_(radius),
-        r2_(radius * radius),
-        rng_(seed),
-        control_(control),
-        options_(options),
-        grid_(radius) {
-    packing_.radius = radius;
-  }
-
-  absl::StatusOr<SurfacePacking> Run() {
-    FirstPieces();
-    for (int level = 0; !pieces_.empty(); ++level) {
-      if (control_.ShouldStop()) return control_.StopStatus();
-      ThrowDarts();
-      if (level == options_.max_levels) break;  // what is left is far below kEps r
-      if (absl::Status s = Refine(); !s.ok()) return s;
-    }
-    return std::move(packing_);
-  }
-
- private:
-  void FirstPieces() {
-    std::vector<Piece> stack;
-    for (int64_t t = 0; t < mesh_.triangle_count(); ++t) {
-      stack.push_back({mesh_.triangle(t), static_cast<int32_t>(t)});
-      while (!stack.empty()) {
-        const Piece p = stack.back();
-        stack.pop_back();
-        if (LongestSquaredEdge(p.t) <= r2_) {
-          pieces_.push_back(p);
-        } else {
-          AppendChildren(p, &stack);
-        }
-      }
-    }
-  }
-
-  // Whether some centre lies strictly within r of x (the dart is a miss).
-  bool Covered(Point3 x) const {
-    bool covered = false;
-    grid_.ForEachNear(x, r_, [&](int32_t id) {
-      covered = covered || SquaredDistance(x, packing_.centres[static_cast<size_t>(id)]) < r2_;
-    });
-    return covered;
-  }
-
-  // Whether a single ball holds the whole piece (its three corners).
-  bool InsideOneBall(const Triangle3& t) const {
-    bool inside = false;
-    grid_.ForEachNear(t.a, r_, [&](int32_t id) {
-      if (inside) return;
-      const Point3 c = packing_.centres[static_cast<size_t>(id)];
-      inside = SquaredDistance(t.a, c) <= r2_ && SquaredDistance(t.b, c) <= r2_ &&
-               SquaredDistance(t.c, c) <= r2_;
-    });
-    return inside;
-  }
-
-  // Darts uniform over the union of the pieces: a piece by its area, then a point uniform in it
-  // (Turk's square-root rule, Graphics Gems I).
-  void ThrowDarts() {
-    cumulative_.resize(pieces_.size());
-    double total = 0;
-    for (size_t i = 0; i < pieces_.size(); ++i) {
-      total += pieces_[i].t.Area();
-      cumulative_[i] = total;
-    }
-    const auto budget =
-        static_cast<int64_t>(options_.darts_per_piece * static_cast<double>(pieces_.size())) + 1;
-    for (int64_t d = 0; d < budget; ++d) {
-      const double u = rng_.Uniform() * total;
-      const size_t k = std::min<size_t>(
-          static_cast<size_t>(std::upper_bound(cumulative_.begin(), cumulative_.end(), u) -
-                              cumulative_.begin()),
-          pieces_.size() - 1);
-      const Piece& p = pieces_[k];
-      const double s = std::sqrt(rng_.Uniform());
-      const double v = rng_.Uniform();
-      const Point3 x = p.t.a + (s * (1 - v)) * (p.t.b - p.t.a) + (s * v) * (p.t.c - p.t.a);
-      if (Covered(x)) continue;
-      const auto id = static_cast<int32_t>(packing_.centres.size());
-      packing_.centres.push_back(x);
-      packing_.triangles.push_back(p.source);
-      grid_.Insert(id, x);
-    }
-  }
-
-  absl::Status Refine() {
-    next_.clear();
-    for (const Piece& p : pieces_) {
-      if (InsideOneBall(p.t)) continue;
-      const size_t first = next_.size();
-      AppendChildren(p, &next_);
-      // Keep the children no single ball holds.
-      size_t kept = first;
-      for (size_t i = first; i < next_.size(); ++i) {
-        if (!InsideOneBall(next_[i].t)) next_[kept++] = next_[i];
-      }
-      next_.resize(kept);
-      if (static_cast<double>(next_.size()) > kMaxSurfaceMpsPieces) {
-        return absl::ResourceExhaustedError(absl::StrCat(
-            "the surface sampler's pieces exceed ", kMaxSurfaceMpsPieces, "; use a larger radius"));
-      }
-    }
-    pieces_.swap(next_);
-    return absl::OkStatus();
-  }
-
-  const SurfaceMesh& mesh_;
-  const double r_;
-  const double r2_;
-  Xoshiro256PlusPlus rng_;
-  const RunControl& control_;
-  const SurfaceMpsOptions options_;
-  PointGrid3 grid_;
-  SurfacePacking packing_;
-  std::vector<Piece> pieces_;
-  std::vector<Piece> next_;
-  std::vector<double> cumulative_;
-};
-
 // Variable sizing (per-vertex radii, linear over each input triangle): the same flat list of
 // pieces, each carrying its corners' radii (the sizing is linear on a piece, so a midpoint's
 // radius is the mean of its ends'). The first pieces have edges at most their smallest corner
@@ -202,16 +76,83 @@ VariablePiece FirstVariablePiece(const SurfaceSizing& sizing, int64_t t) {
           r[static_cast<size_t>(v[2])], static_cast<int32_t>(t)};
 }
 
-class VariableSurfaceSampler {
+// The sampler's radius policies: what a piece carries, how far a first piece may reach, each
+// centre's radius and what is recorded with a new centre. Uniform: r everywhere.
+class UniformRadius {
  public:
-  VariableSurfaceSampler(const SurfaceSizing& sizing, uint64_t seed, const RunControl& control,
-                         const SurfaceMpsOptions& options)
-      : sizing_(sizing),
-        big_(sizing.max_radius()),
+  using PieceType = Piece;
+  UniformRadius(const SurfaceMesh& mesh, double radius)
+      : mesh_(mesh), r_(radius), r2_(radius * radius) {}
+
+  int64_t triangle_count() const { return mesh_.triangle_count(); }
+  Piece FirstPiece(int64_t t) const { return {mesh_.triangle(t), static_cast<int32_t>(t)}; }
+  // The squared length a first piece's edges may not exceed.
+  double FirstEdgeLimit2(const Piece&) const { return r2_; }
+  static void Split(const Piece& p, std::vector<Piece>* out) { AppendChildren(p, out); }
+  // The reach of every coverage query (the grid's cell side).
+  double reach() const { return r_; }
+  double SquaredRadius(const SurfacePacking&, int32_t) const { return r2_; }
+  void Accept(const Piece&, Point3, SurfacePacking*) const {}
+  void Finish(SurfacePacking* packing) const { packing->radius = r_; }
+  static constexpr const char* kLarger = "a larger radius";
+
+ private:
+  const SurfaceMesh& mesh_;
+  const double r_;
+  const double r2_;
+};
+
+// Variable: r(x) from the sizing, queries reaching the largest radius R.
+class VariableRadius {
+ public:
+  using PieceType = VariablePiece;
+  explicit VariableRadius(const SurfaceSizing& sizing)
+      : sizing_(sizing), big_(sizing.max_radius()) {}
+
+  int64_t triangle_count() const { return sizing_.mesh().triangle_count(); }
+  VariablePiece FirstPiece(int64_t t) const { return FirstVariablePiece(sizing_, t); }
+  double FirstEdgeLimit2(const VariablePiece& p) const {
+    const double r = SmallestCorner(p);
+    return r * r;
+  }
+  static void Split(const VariablePiece& p, std::vector<VariablePiece>* out) {
+    AppendVariableChildren(p, out);
+  }
+  double reach() const { return big_; }
+  double SquaredRadius(const SurfacePacking& packing, int32_t id) const {
+    const double r = packing.radii[static_cast<size_t>(id)];
+    return r * r;
+  }
+  void Accept(const VariablePiece& p, Point3 x, SurfacePacking* packing) const {
+    packing->radii.push_back(sizing_.RadiusAt(p.source, x));
+  }
+  // The packing's radius: its smallest.
+  void Finish(SurfacePacking* packing) const {
+    packing->radius = packing->radii.empty()
+                          ? sizing_.min_radius()
+                          : *std::min_element(packing->radii.begin(), packing->radii.end());
+  }
+  static constexpr const char* kLarger = "larger radii";
+
+ private:
+  const SurfaceSizing& sizing_;
+  const double big_;
+};
+
+// One sampler for both policies (a template, so that the uniform one pays nothing for the
+// variable one's radii).
+template <typename Radius>
+class SurfaceSampler {
+ public:
+  using SamplerPiece = typename Radius::PieceType;
+
+  SurfaceSampler(Radius radius, uint64_t seed, const RunControl& control,
+                 const SurfaceMpsOptions& options)
+      : radius_(std::move(radius)),
         rng_(seed),
         control_(control),
         options_(options),
-        grid_(sizing.max_radius()) {}
+        grid_(radius_.reach()) {}
 
   absl::StatusOr<SurfacePacking> Run() {
     FirstPieces();
@@ -221,25 +162,22 @@ class VariableSurfaceSampler {
       if (level == options_.max_levels) break;  // what is left is far below kEps r
       if (absl::Status s = Refine(); !s.ok()) return s;
     }
-    packing_.radius = packing_.radii.empty()
-                          ? sizing_.min_radius()
-                          : *std::min_element(packing_.radii.begin(), packing_.radii.end());
+    radius_.Finish(&packing_);
     return std::move(packing_);
   }
 
  private:
   void FirstPieces() {
-    std::vector<VariablePiece> stack;
-    for (int64_t t = 0; t < sizing_.mesh().triangle_count(); ++t) {
-      stack.push_back(FirstVariablePiece(sizing_, t));
+    std::vector<SamplerPiece> stack;
+    for (int64_t t = 0; t < radius_.triangle_count(); ++t) {
+      stack.push_back(radius_.FirstPiece(t));
       while (!stack.empty()) {
-        const VariablePiece p = stack.back();
+        const SamplerPiece p = stack.back();
         stack.pop_back();
-        const double r = SmallestCorner(p);
-        if (LongestSquaredEdge(p.t) <= r * r) {
+        if (LongestSquaredEdge(p.t) <= radius_.FirstEdgeLimit2(p)) {
           pieces_.push_back(p);
         } else {
-          AppendVariableChildren(p, &stack);
+          Radius::Split(p, &stack);
         }
       }
     }
@@ -248,9 +186,9 @@ class VariableSurfaceSampler {
   // Whether some disk holds x strictly (|x - p_j| < r_j: the dart is a miss).
   bool Covered(Point3 x) const {
     bool covered = false;
-    grid_.ForEachNear(x, big_, [&](int32_t id) {
-      const double r = packing_.radii[static_cast<size_t>(id)];
-      covered = covered || SquaredDistance(x, packing_.centres[static_cast<size_t>(id)]) < r * r;
+    grid_.ForEachNear(x, radius_.reach(), [&](int32_t id) {
+      covered = covered || SquaredDistance(x, packing_.centres[static_cast<size_t>(id)]) <
+                               radius_.SquaredRadius(packing_, id);
     });
     return covered;
   }
@@ -258,17 +196,18 @@ class VariableSurfaceSampler {
   // Whether a single disk holds the whole piece (its three corners).
   bool InsideOneBall(const Triangle3& t) const {
     bool inside = false;
-    grid_.ForEachNear(t.a, big_, [&](int32_t id) {
+    grid_.ForEachNear(t.a, radius_.reach(), [&](int32_t id) {
       if (inside) return;
       const Point3 c = packing_.centres[static_cast<size_t>(id)];
-      const double r = packing_.radii[static_cast<size_t>(id)];
-      const double r2 = r * r;
+      const double r2 = radius_.SquaredRadius(packing_, id);
       inside = SquaredDistance(t.a, c) <= r2 && SquaredDistance(t.b, c) <= r2 &&
                SquaredDistance(t.c, c) <= r2;
     });
     return inside;
   }
 
+  // Darts uniform over the union of the pieces: a piece by its area, then a point uniform in it
+  // (Turk's square-root rule, Graphics Gems I).
   void ThrowDarts() {
     cumulative_.resize(pieces_.size());
     double total = 0;
@@ -284,7 +223,7 @@ class VariableSurfaceSampler {
           static_cast<size_t>(std::upper_bound(cumulative_.begin(), cumulative_.end(), u) -
                               cumulative_.begin()),
           pieces_.size() - 1);
-      const VariablePiece& p = pieces_[k];
+      const SamplerPiece& p = pieces_[k];
       const double s = std::sqrt(rng_.Uniform());
       const double v = rng_.Uniform();
       const Point3 x = p.t.a + (s * (1 - v)) * (p.t.b - p.t.a) + (s * v) * (p.t.c - p.t.a);
@@ -292,40 +231,41 @@ class VariableSurfaceSampler {
       const auto id = static_cast<int32_t>(packing_.centres.size());
       packing_.centres.push_back(x);
       packing_.triangles.push_back(p.source);
-      packing_.radii.push_back(sizing_.RadiusAt(p.source, x));
+      radius_.Accept(p, x, &packing_);
       grid_.Insert(id, x);
     }
   }
 
   absl::Status Refine() {
     next_.clear();
-    for (const VariablePiece& p : pieces_) {
+    for (const SamplerPiece& p : pieces_) {
       if (InsideOneBall(p.t)) continue;
       const size_t first = next_.size();
-      AppendVariableChildren(p, &next_);
+      Radius::Split(p, &next_);
+      // Keep the children no single disk holds.
       size_t kept = first;
       for (size_t i = first; i < next_.size(); ++i) {
         if (!InsideOneBall(next_[i].t)) next_[kept++] = next_[i];
       }
       next_.resize(kept);
       if (static_cast<double>(next_.size()) > kMaxSurfaceMpsPieces) {
-        return absl::ResourceExhaustedError(absl::StrCat(
-            "the surface sampler's pieces exceed ", kMaxSurfaceMpsPieces, "; use larger radii"));
+        return absl::ResourceExhaustedError(absl::StrCat("the surface sampler's pieces exceed ",
+                                                         kMaxSurfaceMpsPieces, "; use ",
+                                                         Radius::kLarger));
       }
     }
     pieces_.swap(next_);
     return absl::OkStatus();
   }
 
-  const SurfaceSizing& sizing_;
-  const double big_;
+  const Radius radius_;
   Xoshiro256PlusPlus rng_;
   const RunControl& control_;
   const SurfaceMpsOptions options_;
   PointGrid3 grid_;
   SurfacePacking packing_;
-  std::vector<VariablePiece> pieces_;
-  std::vector<VariablePiece> next_;
+  std::vector<SamplerPiece> pieces_;
+  std::vector<SamplerPiece> next_;
   std::vector<double> cumulative_;
 };
 
@@ -359,7 +299,7 @@ absl::StatusOr<SurfacePacking> SampleSurfaceMaximalPoissonDisks(const SurfaceMes
                      " are allowed; use a larger radius (the mesh's triangles are too large or too "
                      "thin for it)"));
   }
-  return SurfaceSampler(mesh, radius, seed, control, options).Run();
+  return SurfaceSampler<UniformRadius>(UniformRadius(mesh, radius), seed, control, options).Run();
 }
 
 double EstimateSurfaceMpsDiskCount(const SurfaceSizing& sizing) {
@@ -394,7 +334,7 @@ absl::StatusOr<SurfacePacking> SampleSurfaceMaximalPoissonDisks(const SurfaceSiz
         " are allowed; use larger radii (the mesh's triangles are too large or too thin for "
         "them)"));
   }
-  return VariableSurfaceSampler(sizing, seed, control, options).Run();
+  return SurfaceSampler<VariableRadius>(VariableRadius(sizing), seed, control, options).Run();
 }
 
 }  // namespace disktune
