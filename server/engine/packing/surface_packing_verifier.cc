@@ -19,6 +19,32 @@ namespace disktune {
 
 namespace {
 
+// Coverage, for both sizings: the largest gap_at(v, i, max_gap) over the vertices v of every
+// centre i's cells (gap_at may return any value <= max_gap where v cannot raise it), a triangle
+// no centre reaches counting as a gap of 2; sets the figures and where the largest gap is.
+template <typename GapAt>
+absl::Status FindMaxGap(const RestrictedVoronoi& voronoi, const RunControl& control, GapAt&& gap_at,
+                        SurfacePackingStats* out) {
+  double max_gap = 0;
+  const auto offer = [&](double gap, Point3 at, int64_t t) {
+    if (!(gap > max_gap)) return;
+    max_gap = gap;
+    out->max_gap_point = at;
+    out->max_gap_triangle = t;
+  };
+  RETURN_IF_ERROR(
+      voronoi.ForEachCell(control, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
+        if (i < 0) {
+          offer(2, cell[0].p, t);
+          return;
+        }
+        for (const CellVertex& v : cell) offer(gap_at(v.p, i, max_gap), v.p, t);
+      }));
+  out->stats.max_gap_ratio = max_gap;
+  out->stats.maximal = max_gap <= 1 + kEps;
+  return absl::OkStatus();
+}
+
 // Variable sizing: conflicts |p_i - p_j| < min(r_i, r_j)(1 - eps), coverage by the power
 // function |x - p_i|^2 - r_i^2 on the restricted power diagram (convex on each cell, so largest
 // at its vertices), max_gap_ratio as min_i |x - p_i| / r_i at the largest-power candidates (as
@@ -78,34 +104,16 @@ absl::StatusOr<SurfacePackingStats> VerifyVariable(const SurfaceMesh& mesh,
     });
     return best;
   };
-  double max_gap = 0;
-  RETURN_IF_ERROR(
-      voronoi.ForEachCell(control, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
-        if (i < 0) {
-          if (max_gap < 2) {
-            max_gap = 2;
-            out.max_gap_point = cell[0].p;
-            out.max_gap_triangle = t;
-          }
-          return;
-        }
-        const Point3 c = p[static_cast<size_t>(i)];
-        const double ri = radii[static_cast<size_t>(i)];
-        for (const CellVertex& v : cell) {
-          // An upper bound of the ratio at v (the power owner's), exact to 2 (beyond, the cell
-          // may not be exact): refined by the nearby centres when it would raise the maximum.
-          const double bound = std::min(Distance(v.p, c) / ri, 2.0);
-          if (bound <= max_gap) continue;
-          const double gap = ratio_at(v.p, bound);
-          if (gap > max_gap) {
-            max_gap = gap;
-            out.max_gap_point = v.p;
-            out.max_gap_triangle = t;
-          }
-        }
-      }));
-  stats.max_gap_ratio = max_gap;
-  stats.maximal = max_gap <= 1 + kEps;
+  RETURN_IF_ERROR(FindMaxGap(
+      voronoi, control,
+      [&](Point3 v, int32_t i, double max_gap) {
+        // An upper bound of the ratio at v (the power owner's), exact to 2 (beyond, the cell may
+        // not be exact): refined by the nearby centres when it would raise the maximum.
+        const double bound =
+            std::min(Distance(v, p[static_cast<size_t>(i)]) / radii[static_cast<size_t>(i)], 2.0);
+        return bound <= max_gap ? bound : ratio_at(v, bound);
+      },
+      &out));
   return out;
 }
 
@@ -154,31 +162,11 @@ absl::StatusOr<SurfacePackingStats> VerifySurfacePacking(const SurfaceMesh& mesh
   stats.min_distance_ratio = std::sqrt(min_d2) / r;
   stats.conflict_free = stats.conflict_count == 0;
 
-  // Coverage: the largest distance from a cell vertex to its centre; a triangle farther than 2 r
-  // from every centre counts as a gap of 2.
-  double max_gap = 0;
-  RETURN_IF_ERROR(
-      voronoi.ForEachCell(control, [&](int64_t t, int32_t i, const std::vector<CellVertex>& cell) {
-        if (i < 0) {
-          if (max_gap < 2) {
-            max_gap = 2;
-            out.max_gap_point = cell[0].p;
-            out.max_gap_triangle = t;
-          }
-          return;
-        }
-        const Point3 c = p[static_cast<size_t>(i)];
-        for (const CellVertex& v : cell) {
-          const double gap = Distance(v.p, c) / r;
-          if (gap > max_gap) {
-            max_gap = gap;
-            out.max_gap_point = v.p;
-            out.max_gap_triangle = t;
-          }
-        }
-      }));
-  stats.max_gap_ratio = max_gap;
-  stats.maximal = max_gap <= 1 + kEps;
+  // Coverage: the largest distance from a cell vertex to its centre, over r.
+  RETURN_IF_ERROR(FindMaxGap(
+      voronoi, control,
+      [&](Point3 v, int32_t i, double) { return Distance(v, p[static_cast<size_t>(i)]) / r; },
+      &out));
   return out;
 }
 
