@@ -16,6 +16,7 @@
 #include "server/engine/base/status_macros.h"
 #include "server/engine/domain/surface_sizing.h"
 #include "server/engine/geometry/obtuse.h"
+#include "server/engine/geometry/point_grid3.h"
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
 #include "server/engine/nonobtuse/obtuse_repair.h"
@@ -62,43 +63,18 @@ constexpr int kResamplingFromEffort = 2;
 constexpr int kResamplingTries = 6;
 constexpr size_t kResamplingDisks = 24;
 
-struct GridCell {
-  int64_t i = 0;
-  int64_t j = 0;
-  int64_t k = 0;
-  friend bool operator==(const GridCell&, const GridCell&) = default;
-  template <typename H>
-  friend H AbslHashValue(H h, const GridCell& c) {
-    return H::combine(std::move(h), c.i, c.j, c.k);
-  }
-};
-
-int64_t GridIndex(double t) {
-  constexpr double kLimit = 0x1.0p62;
-  return static_cast<int64_t>(std::clamp(std::floor(t), -kLimit, kLimit));
-}
-
-GridCell CellOf(Point3 p, double inverse_side) {
-  return {GridIndex(p.x * inverse_side), GridIndex(p.y * inverse_side),
-          GridIndex(p.z * inverse_side)};
-}
-
-// A hashed grid of ids that may be removed (PointGrid3 only grows): the live centres, or the
-// input triangles by their boxes.
+// A hashed grid of ids that may be removed (PointGrid3 only grows), on PointGrid3's cells: the
+// live centres, or the input triangles by their boxes.
 class IdGrid {
  public:
   explicit IdGrid(double side) : inverse_side_(1 / side) {}
-  void Insert(int32_t id, Point3 p) { cells_[CellOf(p, inverse_side_)].push_back(id); }
+  void Insert(int32_t id, Point3 p) { cells_[GridCell3Of(p, inverse_side_)].push_back(id); }
   void InsertBox(int32_t id, const Box3& box) {
-    const GridCell lo = CellOf(box.lo, inverse_side_), hi = CellOf(box.hi, inverse_side_);
-    for (int64_t i = lo.i; i <= hi.i; ++i) {
-      for (int64_t j = lo.j; j <= hi.j; ++j) {
-        for (int64_t k = lo.k; k <= hi.k; ++k) cells_[GridCell{i, j, k}].push_back(id);
-      }
-    }
+    ForEachGridCell3(GridCell3Of(box.lo, inverse_side_), GridCell3Of(box.hi, inverse_side_),
+                     [&](const GridCell3& cell) { cells_[cell].push_back(id); });
   }
   void Remove(int32_t id, Point3 p) {
-    const auto it = cells_.find(CellOf(p, inverse_side_));
+    const auto it = cells_.find(GridCell3Of(p, inverse_side_));
     if (it == cells_.end()) return;
     std::vector<int32_t>& ids = it->second;
     const auto at = std::find(ids.begin(), ids.end(), id);
@@ -112,22 +88,16 @@ class IdGrid {
   // by its box may be visited more than once).
   template <typename Visit>
   void ForEachNear(Point3 p, double radius, Visit&& visit) const {
-    const GridCell lo = CellOf({p.x - radius, p.y - radius, p.z - radius}, inverse_side_);
-    const GridCell hi = CellOf({p.x + radius, p.y + radius, p.z + radius}, inverse_side_);
-    for (int64_t i = lo.i; i <= hi.i; ++i) {
-      for (int64_t j = lo.j; j <= hi.j; ++j) {
-        for (int64_t k = lo.k; k <= hi.k; ++k) {
-          const auto it = cells_.find(GridCell{i, j, k});
-          if (it == cells_.end()) continue;
-          for (const int32_t id : it->second) visit(id);
-        }
-      }
-    }
+    ForEachGridCell3Near(p, radius, inverse_side_, [&](const GridCell3& cell) {
+      const auto it = cells_.find(cell);
+      if (it == cells_.end()) return;
+      for (const int32_t id : it->second) visit(id);
+    });
   }
 
  private:
   double inverse_side_;
-  absl::flat_hash_map<GridCell, std::vector<int32_t>> cells_;
+  absl::flat_hash_map<GridCell3, std::vector<int32_t>> cells_;
 };
 
 // A side for the triangle grid: r, or larger when the triangles are so much larger than r that
