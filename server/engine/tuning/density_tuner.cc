@@ -6,6 +6,8 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/engine/base/status_macros.h"
+#include "server/engine/tuning/run_budget.h"
 
 namespace disktune {
 
@@ -51,9 +53,7 @@ absl::StatusOr<DensityTuner> DensityTuner::Create(const Packing& packing,
         "tile_attempts_per_disk and threads must be >= 0 (0 turns tiling off / one per hardware "
         "thread)");
   }
-  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
-    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
-  }
+  RETURN_IF_ERROR(CheckBudgets(options));
   if (packing.empty()) return absl::FailedPreconditionError("the packing has no disks to tune");
   if (options.phase.has_value()) {
     const bool up = options.target_density > packing.density();
@@ -173,9 +173,7 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     if (!SelectPhase(packing)) stage_ = 1 << 20;
   }
   auto finish = [&](TuningStop stop) {
-    progress_.disk_count = packing.size();
-    progress_.density = packing.density();
-    progress_.elapsed_seconds = std::chrono::duration<double>(now() - start_).count();
+    SetRunFigures(packing.size(), packing.density(), start_, now(), &progress_);
     return TuningResult{stop, progress_};
   };
   // Window sizes follow the disk count at each window's start, never this call's: where a slice
@@ -195,29 +193,13 @@ std::optional<TuningResult> DensityTuner::Run(Packing& packing, const RunControl
     }
     const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
     if (stage_ >= static_cast<int>(list.size())) return finish(TuningStop::kSaturated);
-    if (options_.max_attempts > 0 && progress_.attempts >= options_.max_attempts) {
-      return finish(TuningStop::kBudgetExhausted);
+    RunControl::Clock::time_point t;
+    const RunCheck check = CheckBeforeAttempt(options_, progress_, control, start_, slice_end, k,
+                                              /*look_at_clock=*/since_check == 0, &t);
+    if (check == RunCheck::kSliceEnded) {
+      return EndSlice(packing.size(), packing.density(), start_, t, &progress_);
     }
-    if (options_.max_changes > 0 && progress_.changes() >= options_.max_changes) {
-      return finish(TuningStop::kBudgetExhausted);
-    }
-    if (since_check == 0) {
-      if (control.ShouldStop()) {
-        return finish(control.StopStatus().code() == absl::StatusCode::kCancelled
-                          ? TuningStop::kCancelled
-                          : TuningStop::kDeadlineExceeded);
-      }
-      const auto t = now();
-      if (options_.max_duration.count() > 0 && t - start_ >= options_.max_duration) {
-        return finish(TuningStop::kBudgetExhausted);
-      }
-      if (k > 0 && t >= slice_end) {
-        progress_.disk_count = packing.size();
-        progress_.density = packing.density();
-        progress_.elapsed_seconds = std::chrono::duration<double>(t - start_).count();
-        return std::nullopt;
-      }
-    }
+    if (check != RunCheck::kGoOn) return finish(StopFor<TuningStop>(check));
     PhaseOperation& operation = *list[stage_].second;
     const double tiled = TiledAttemptsPerDisk(packing, operation);
     int64_t attempts = 1;
@@ -314,8 +296,7 @@ bool DensityTuner::NextStepIsTiledGroup(const Packing& packing) const {
   if (std::abs(gap) <= tolerance_ || (gap > 0) != (direction_ > 0)) return false;
   const auto& list = direction_ > 0 ? phases_->inject : phases_->eject;
   if (stage_ >= static_cast<int>(list.size())) return false;
-  if (options_.max_attempts > 0 && progress_.attempts >= options_.max_attempts) return false;
-  if (options_.max_changes > 0 && progress_.changes() >= options_.max_changes) return false;
+  if (CountBudgetSpent(options_, progress_)) return false;
   return TiledAttemptsPerDisk(packing, *list[stage_].second) > 0;
 }
 
