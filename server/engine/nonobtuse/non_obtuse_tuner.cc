@@ -11,6 +11,7 @@
 #include "server/engine/geometry/obtuse.h"
 #include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/nonobtuse/live_triangulation.h"
+#include "server/engine/nonobtuse/non_obtuse_passes.h"
 #include "server/engine/nonobtuse/obtuse_repair.h"
 #include "server/engine/phases/tuning_random.h"
 
@@ -163,13 +164,7 @@ NonObtuseTuner::~NonObtuseTuner() = default;
 absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
                                                       const NonObtuseOptions& options,
                                                       const RunControl& control) {
-  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
-    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
-  }
-  if (options.max_passes < 1) return absl::InvalidArgumentError("max_passes must be >= 1");
-  if (options.max_idle_passes < 1) {
-    return absl::InvalidArgumentError("max_idle_passes must be >= 1");
-  }
+  RETURN_IF_ERROR(CheckNonObtuseOptions(options));
   if (options.relax_passes < 0) return absl::InvalidArgumentError("relax_passes must be >= 0");
   if (packing.size() < 3) {
     return absl::FailedPreconditionError("the packing has too few disks for a mesh to tune");
@@ -223,18 +218,7 @@ bool NonObtuseTuner::StartPass(const Packing& packing) {
   }
   progress_.obtuse_count = static_cast<int64_t>(s.targets.size());
   progress_.max_angle_deg = max_angle;
-  // A vertex at several obtuse angles is worked on once a pass.
-  std::sort(s.targets.begin(), s.targets.end(),
-            [](const Target& a, const Target& b) { return a.vertex < b.vertex; });
-  s.targets.erase(
-      std::unique(s.targets.begin(), s.targets.end(),
-                  [](const Target& a, const Target& b) { return a.vertex == b.vertex; }),
-      s.targets.end());
-  for (size_t i = s.targets.size(); i > 1; --i) {
-    std::swap(s.targets[i - 1], s.targets[UniformIndex(s.rng, i)]);
-  }
-  ++progress_.passes;
-  return !s.targets.empty();
+  return BeginPass(&s.targets, s.rng, &progress_);
 }
 
 bool NonObtuseTuner::StartRelaxPass(const Packing& packing, NonObtuseStop stop) {
@@ -270,12 +254,9 @@ absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, N
                                                        const RunControl& control) {
   State& s = *state_;
   NonObtuseResult result;
-  progress_.disk_count = packing.size();
-  progress_.density = packing.density();
-  progress_.elapsed_seconds =
-      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  SetRunFigures(packing.size(), packing.density(), s.start, RunControl::Clock::now(), &progress_);
   result.initial_quality = s.initial_quality;
-  if (stop == NonObtuseStop::kCancelled || stop == NonObtuseStop::kDeadlineExceeded) {
+  if (EndsWithoutMesh(stop)) {
     result.stop = stop;
     result.progress = progress_;
     return result;
@@ -292,12 +273,8 @@ absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, N
          {a, b, c},
          std::max({CornerAngleDeg(a, b, c), CornerAngleDeg(b, c, a), CornerAngleDeg(c, a, b)})});
   }
-  const int64_t left = result.final_quality.obtuse_count;
-  progress_.obtuse_count = left;
-  progress_.max_angle_deg = result.final_quality.max_angle_deg;
-  if (left == 0 && stop == NonObtuseStop::kObtuseLeft) stop = NonObtuseStop::kNonObtuse;
-  if (left > 0 && stop == NonObtuseStop::kNonObtuse) stop = NonObtuseStop::kObtuseLeft;
-  if (left > 0) {
+  stop = StopForFinalMesh(stop, result.final_quality, &progress_);
+  if (const int64_t left = result.final_quality.obtuse_count; left > 0) {
     result.reason = ExplainLeft(packing, result.obtuse_left, left, progress_.max_angle_deg);
   }
   result.stop = stop;
@@ -321,42 +298,21 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
     std::vector<int32_t> one(1);
     int since_check = 0;
     for (int64_t k = 0;; ++k) {
-      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
-        return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
+      RunControl::Clock::time_point t;
+      const RunCheck check = CheckBeforeAttempt(o, progress_, control, s.start, slice_end, k,
+                                                /*look_at_clock=*/since_check == 0, &t);
+      if (since_check == 0) since_check = kCheckEvery;
+      if (check == RunCheck::kSliceEnded) {
+        return EndSlice(packing.size(), packing.density(), s.start, t, &progress_);
       }
-      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
-        return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
-      }
-      if (since_check == 0) {
-        since_check = kCheckEvery;
-        if (control.ShouldStop()) {
-          return Finish(packing,
-                        control.StopStatus().code() == absl::StatusCode::kCancelled
-                            ? NonObtuseStop::kCancelled
-                            : NonObtuseStop::kDeadlineExceeded,
-                        control);
-        }
-        const auto t = now();
-        if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
-          return Finish(packing, NonObtuseStop::kBudgetExhausted, control);
-        }
-        if (k > 0 && t >= slice_end) {
-          progress_.disk_count = packing.size();
-          progress_.density = packing.density();
-          progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
-          return std::nullopt;
-        }
-      }
+      if (check != RunCheck::kGoOn) return Finish(packing, StopFor<NonObtuseStop>(check), control);
       if (s.next >= s.targets.size()) {
         if (s.relaxing) {
           if (StartRelaxPass(packing, s.relaxed_stop)) continue;
           return Finish(packing, s.relaxed_stop, control);
         }
-        // Passes that repaired nothing: the next one works harder and draws again (resampling
-        // is random), but a few in a row will not do better.
-        s.idle_passes = s.pass_repairs == 0 ? s.idle_passes + 1 : 0;
         NonObtuseStop stop = NonObtuseStop::kObtuseLeft;
-        if (s.idle_passes < o.max_idle_passes && progress_.passes < o.max_passes) {
+        if (MayPassAgain(o, s.pass_repairs, progress_.passes, &s.idle_passes)) {
           if (StartPass(packing)) continue;
           stop = NonObtuseStop::kNonObtuse;
         }
@@ -389,27 +345,11 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
       });
       if (corner < 0) continue;
       --since_check;
-      // Later passes are left with the stubborn triangles: more effort on each.
-      const int effort = static_cast<int>(std::min<int64_t>(8, 1 + progress_.passes / 2));
-      const RepairOutcome outcome = s.repair.Repair(packing, s.mesh, face, corner, effort, s.rng);
+      const RepairOutcome outcome =
+          s.repair.Repair(packing, s.mesh, face, corner, RepairEffort(progress_.passes), s.rng);
       progress_ += outcome.attempt;
       progress_.obtuse_count += outcome.obtuse_change;
-      switch (outcome.kind) {
-        case RepairKind::kRelocation:
-          ++progress_.relocations;
-          break;
-        case RepairKind::kEjection:
-          ++progress_.ejections;
-          break;
-        case RepairKind::kInjection:
-          ++progress_.injections;
-          break;
-        case RepairKind::kResampling:
-          ++progress_.resamplings;
-          break;
-        case RepairKind::kNone:
-          break;
-      }
+      CountRepair(outcome.kind, &progress_);
       if (outcome.attempt.applied) ++s.pass_repairs;
     }
   } catch (const std::bad_alloc&) {
@@ -421,11 +361,8 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
 
 absl::StatusOr<NonObtuseResult> NonObtuseTuner::RunToStop(Packing& packing,
                                                           const RunControl& control) {
-  for (;;) {
-    ASSIGN_OR_RETURN(std::optional<NonObtuseResult> result,
-                     Run(packing, control, RunControl::Clock::time_point::max()));
-    if (result.has_value()) return *std::move(result);
-  }
+  return RunSlicesToStop<NonObtuseResult>(
+      [&](RunControl::Clock::time_point end) { return Run(packing, control, end); });
 }
 
 }  // namespace disktune

@@ -40,7 +40,9 @@ class SurfaceDensityTuner {
   static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceMesh& mesh,
                                                     const SurfacePacking& packing,
                                                     const TuningOptions& options,
-                                                    const RunControl& control = {});
+                                                    const RunControl& control = {}) {
+    return CreateWith(mesh, nullptr, packing, options, control);
+  }
   // Variable sizing (packing.radii filled, r_i = sizing.RadiusAt(p_i) as the variable surface
   // sampler leaves them; INVALID_ARGUMENT otherwise): the same on sizing.mesh(), every moved or
   // new disk getting the sizing's radius at its centre, and the surface verifier's variable rules
@@ -49,7 +51,9 @@ class SurfaceDensityTuner {
   static absl::StatusOr<SurfaceDensityTuner> Create(const SurfaceSizing& sizing,
                                                     const SurfacePacking& packing,
                                                     const TuningOptions& options,
-                                                    const RunControl& control = {});
+                                                    const RunControl& control = {}) {
+    return CreateWith(sizing.mesh(), &sizing, packing, options, control);
+  }
 
   SurfaceDensityTuner(SurfaceDensityTuner&&) noexcept;
   SurfaceDensityTuner& operator=(SurfaceDensityTuner&&) noexcept;

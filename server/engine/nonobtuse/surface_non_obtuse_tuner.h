@@ -75,7 +75,9 @@ class SurfaceNonObtuseTuner {
   static absl::StatusOr<SurfaceNonObtuseTuner> Create(const SurfaceMesh& mesh,
                                                       const SurfacePacking& packing,
                                                       const NonObtuseOptions& options,
-                                                      const RunControl& control = {});
+                                                      const RunControl& control = {}) {
+    return CreateWith(mesh, nullptr, packing, options, control);
+  }
   // Variable sizing (packing.radii filled, r_i = sizing.RadiusAt(p_i) as the variable surface
   // sampler leaves them; INVALID_ARGUMENT otherwise): the same on sizing.mesh(), every moved or
   // new disk getting the sizing's radius at its centre, and the surface verifier's variable rules
@@ -84,7 +86,9 @@ class SurfaceNonObtuseTuner {
   static absl::StatusOr<SurfaceNonObtuseTuner> Create(const SurfaceSizing& sizing,
                                                       const SurfacePacking& packing,
                                                       const NonObtuseOptions& options,
-                                                      const RunControl& control = {});
+                                                      const RunControl& control = {}) {
+    return CreateWith(sizing.mesh(), &sizing, packing, options, control);
+  }
 
   SurfaceNonObtuseTuner(SurfaceNonObtuseTuner&&) noexcept;
   SurfaceNonObtuseTuner& operator=(SurfaceNonObtuseTuner&&) noexcept;

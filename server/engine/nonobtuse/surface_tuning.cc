@@ -19,6 +19,7 @@
 #include "server/engine/geometry/point_grid3.h"
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/mesh/restricted_delaunay_mesh.h"
+#include "server/engine/nonobtuse/non_obtuse_passes.h"
 #include "server/engine/nonobtuse/obtuse_repair.h"
 #include "server/engine/nonobtuse/surface_density_tuner.h"
 #include "server/engine/nonobtuse/surface_non_obtuse_tuner.h"
@@ -1235,30 +1236,10 @@ SurfaceNonObtuseTuner::SurfaceNonObtuseTuner(SurfaceNonObtuseTuner&&) noexcept =
 SurfaceNonObtuseTuner& SurfaceNonObtuseTuner::operator=(SurfaceNonObtuseTuner&&) noexcept = default;
 SurfaceNonObtuseTuner::~SurfaceNonObtuseTuner() = default;
 
-absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const SurfaceMesh& mesh,
-                                                                    const SurfacePacking& packing,
-                                                                    const NonObtuseOptions& options,
-                                                                    const RunControl& control) {
-  return CreateWith(mesh, nullptr, packing, options, control);
-}
-
-absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::Create(const SurfaceSizing& sizing,
-                                                                    const SurfacePacking& packing,
-                                                                    const NonObtuseOptions& options,
-                                                                    const RunControl& control) {
-  return CreateWith(sizing.mesh(), &sizing, packing, options, control);
-}
-
 absl::StatusOr<SurfaceNonObtuseTuner> SurfaceNonObtuseTuner::CreateWith(
     const SurfaceMesh& mesh, const SurfaceSizing* sizing, const SurfacePacking& packing,
     const NonObtuseOptions& options, const RunControl& control) {
-  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
-    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
-  }
-  if (options.max_passes < 1) return absl::InvalidArgumentError("max_passes must be >= 1");
-  if (options.max_idle_passes < 1) {
-    return absl::InvalidArgumentError("max_idle_passes must be >= 1");
-  }
+  RETURN_IF_ERROR(CheckNonObtuseOptions(options));
   RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing, sizing));
   try {
     ASSIGN_OR_RETURN(SurfaceTriangleMesh initial, RestrictedDelaunayMesh(mesh, packing, control));
@@ -1304,28 +1285,15 @@ bool SurfaceNonObtuseTuner::StartPass() {
   }
   progress_.obtuse_count = obtuse;
   progress_.max_angle_deg = max_angle;
-  std::sort(s.targets.begin(), s.targets.end(),
-            [](const Target& a, const Target& b) { return a.vertex < b.vertex; });
-  s.targets.erase(
-      std::unique(s.targets.begin(), s.targets.end(),
-                  [](const Target& a, const Target& b) { return a.vertex == b.vertex; }),
-      s.targets.end());
-  for (size_t i = s.targets.size(); i > 1; --i) {
-    std::swap(s.targets[i - 1], s.targets[UniformIndex(s.rng, i)]);
-  }
-  ++progress_.passes;
-  return !s.targets.empty();
+  return BeginPass(&s.targets, s.rng, &progress_);
 }
 
 absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::Finish(NonObtuseStop stop) {
   State& s = *state_;
   SurfaceNonObtuseResult result;
-  progress_.disk_count = s.alive_count;
-  progress_.density = s.Density();
-  progress_.elapsed_seconds =
-      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  SetRunFigures(s.alive_count, s.Density(), s.start, RunControl::Clock::now(), &progress_);
   result.initial_quality = s.initial_quality;
-  if (stop == NonObtuseStop::kCancelled || stop == NonObtuseStop::kDeadlineExceeded) {
+  if (EndsWithoutMesh(stop)) {
     result.stop = stop;
     result.progress = progress_;
     return result;
@@ -1343,12 +1311,8 @@ absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::Finish(NonObtuseSt
     if (result.obtuse_left.size() >= kMaxTrianglesReported) break;
     result.obtuse_left.push_back({f, {a, b, c}, largest});
   }
-  const int64_t left = result.final_quality.obtuse_count;
-  progress_.obtuse_count = left;
-  progress_.max_angle_deg = result.final_quality.max_angle_deg;
-  if (left == 0 && stop == NonObtuseStop::kObtuseLeft) stop = NonObtuseStop::kNonObtuse;
-  if (left > 0 && stop == NonObtuseStop::kNonObtuse) stop = NonObtuseStop::kObtuseLeft;
-  if (left > 0) {
+  stop = StopForFinalMesh(stop, result.final_quality, &progress_);
+  if (const int64_t left = result.final_quality.obtuse_count; left > 0) {
     const SurfaceObtuseTriangle& e = result.obtuse_left.front();
     result.reason = absl::StrFormat(
         "%d obtuse triangle%s left (largest angle %.2f degrees): they resisted relocation, "
@@ -1375,30 +1339,15 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
     }
     const NonObtuseOptions& o = s.options;
     for (int64_t k = 0;; ++k) {
-      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
-        return Finish(NonObtuseStop::kBudgetExhausted);
+      RunControl::Clock::time_point t;
+      const RunCheck check = CheckBeforeAttempt(o, progress_, control, s.start, slice_end, k,
+                                                /*look_at_clock=*/true, &t);
+      if (check == RunCheck::kSliceEnded) {
+        return EndSlice(s.alive_count, s.Density(), s.start, t, &progress_);
       }
-      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
-        return Finish(NonObtuseStop::kBudgetExhausted);
-      }
-      if (control.ShouldStop()) {
-        return Finish(control.StopStatus().code() == absl::StatusCode::kCancelled
-                          ? NonObtuseStop::kCancelled
-                          : NonObtuseStop::kDeadlineExceeded);
-      }
-      const auto t = now();
-      if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
-        return Finish(NonObtuseStop::kBudgetExhausted);
-      }
-      if (k > 0 && t >= slice_end) {
-        progress_.disk_count = s.alive_count;
-        progress_.density = s.Density();
-        progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
-        return std::nullopt;
-      }
+      if (check != RunCheck::kGoOn) return Finish(StopFor<NonObtuseStop>(check));
       if (s.next >= s.targets.size()) {
-        s.idle_passes = s.pass_repairs == 0 ? s.idle_passes + 1 : 0;
-        if (s.idle_passes >= o.max_idle_passes || progress_.passes >= o.max_passes) {
+        if (!MayPassAgain(o, s.pass_repairs, progress_.passes, &s.idle_passes)) {
           return Finish(NonObtuseStop::kObtuseLeft);
         }
         if (!StartPass()) return Finish(NonObtuseStop::kNonObtuse);
@@ -1426,7 +1375,7 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
         }
       }
       if (!face.has_value()) continue;
-      const int effort = static_cast<int>(std::min<int64_t>(8, 1 + progress_.passes / 2));
+      const int effort = RepairEffort(progress_.passes);
       PhaseAttempt attempt;
       RepairKind kind = RepairKind::kNone;
       std::optional<int64_t> change;
@@ -1458,22 +1407,7 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
         progress_.obtuse_count += *change;
         ++s.pass_repairs;
       }
-      switch (kind) {
-        case RepairKind::kRelocation:
-          ++progress_.relocations;
-          break;
-        case RepairKind::kEjection:
-          ++progress_.ejections;
-          break;
-        case RepairKind::kInjection:
-          ++progress_.injections;
-          break;
-        case RepairKind::kResampling:
-          ++progress_.resamplings;
-          break;
-        case RepairKind::kNone:
-          break;
-      }
+      CountRepair(kind, &progress_);
     }
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while tuning the surface mesh");
@@ -1481,11 +1415,8 @@ absl::StatusOr<std::optional<SurfaceNonObtuseResult>> SurfaceNonObtuseTuner::Run
 }
 
 absl::StatusOr<SurfaceNonObtuseResult> SurfaceNonObtuseTuner::RunToStop(const RunControl& control) {
-  for (;;) {
-    ASSIGN_OR_RETURN(std::optional<SurfaceNonObtuseResult> result,
-                     Run(control, RunControl::Clock::time_point::max()));
-    if (result.has_value()) return *std::move(result);
-  }
+  return RunSlicesToStop<SurfaceNonObtuseResult>(
+      [&](RunControl::Clock::time_point end) { return Run(control, end); });
 }
 
 // --- Density tuning ---
@@ -1728,20 +1659,6 @@ SurfaceDensityTuner::SurfaceDensityTuner(SurfaceDensityTuner&&) noexcept = defau
 SurfaceDensityTuner& SurfaceDensityTuner::operator=(SurfaceDensityTuner&&) noexcept = default;
 SurfaceDensityTuner::~SurfaceDensityTuner() = default;
 
-absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceMesh& mesh,
-                                                                const SurfacePacking& packing,
-                                                                const TuningOptions& options,
-                                                                const RunControl& control) {
-  return CreateWith(mesh, nullptr, packing, options, control);
-}
-
-absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::Create(const SurfaceSizing& sizing,
-                                                                const SurfacePacking& packing,
-                                                                const TuningOptions& options,
-                                                                const RunControl& control) {
-  return CreateWith(sizing.mesh(), &sizing, packing, options, control);
-}
-
 absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::CreateWith(const SurfaceMesh& mesh,
                                                                     const SurfaceSizing* sizing,
                                                                     const SurfacePacking& packing,
@@ -1752,9 +1669,7 @@ absl::StatusOr<SurfaceDensityTuner> SurfaceDensityTuner::CreateWith(const Surfac
         absl::StrFormat("target_density must be in [%.17g, %.17g], got %.17g", kSparsestDensity,
                         kDensestDensity, options.target_density));
   }
-  if (options.max_attempts < 0 || options.max_changes < 0 || options.max_duration.count() < 0) {
-    return absl::InvalidArgumentError("tuning budgets must be >= 0 (0 means no budget)");
-  }
+  RETURN_IF_ERROR(CheckBudgets(options));
   RETURN_IF_ERROR(CheckSurfacePacking(mesh, packing, sizing));
   try {
     auto state = std::make_unique<State>(
@@ -1805,10 +1720,7 @@ SurfacePacking SurfaceDensityTuner::packing() const { return state_->Packed(); }
 
 TuningResult SurfaceDensityTuner::Finish(TuningStop stop) {
   State& s = *state_;
-  progress_.disk_count = s.alive_count;
-  progress_.density = s.Density();
-  progress_.elapsed_seconds =
-      std::chrono::duration<double>(RunControl::Clock::now() - s.start).count();
+  SetRunFigures(s.alive_count, s.Density(), s.start, RunControl::Clock::now(), &progress_);
   return TuningResult{stop, progress_};
 }
 
@@ -1827,27 +1739,12 @@ absl::StatusOr<std::optional<TuningResult>> SurfaceDensityTuner::Run(
       if (s.up ? density >= o.target_density - s.unit : density <= o.target_density + s.unit) {
         return Finish(TuningStop::kTargetReached);
       }
-      if (o.max_attempts > 0 && progress_.attempts >= o.max_attempts) {
-        return Finish(TuningStop::kBudgetExhausted);
-      }
-      if (o.max_changes > 0 && progress_.changes() >= o.max_changes) {
-        return Finish(TuningStop::kBudgetExhausted);
-      }
-      if (control.ShouldStop()) {
-        return Finish(control.StopStatus().code() == absl::StatusCode::kCancelled
-                          ? TuningStop::kCancelled
-                          : TuningStop::kDeadlineExceeded);
-      }
-      const auto t = now();
-      if (o.max_duration.count() > 0 && t - s.start >= o.max_duration) {
-        return Finish(TuningStop::kBudgetExhausted);
-      }
-      if (k > 0 && t >= slice_end) {
-        progress_.disk_count = s.alive_count;
-        progress_.density = density;
-        progress_.elapsed_seconds = std::chrono::duration<double>(t - s.start).count();
-        return std::nullopt;
-      }
+      RunControl::Clock::time_point t;
+      const RunCheck check = CheckBeforeAttempt(o, progress_, control, s.start, slice_end, k,
+                                                /*look_at_clock=*/true, &t);
+      if (check == RunCheck::kSliceEnded)
+        return EndSlice(s.alive_count, density, s.start, t, &progress_);
+      if (check != RunCheck::kGoOn) return Finish(StopFor<TuningStop>(check));
       if (s.stage >= s.phases.size()) return Finish(TuningStop::kSaturated);
       const TuningPhase phase = s.phases[s.stage];
       progress_.phase = phase;
@@ -1907,11 +1804,8 @@ absl::StatusOr<std::optional<TuningResult>> SurfaceDensityTuner::Run(
 }
 
 absl::StatusOr<TuningResult> SurfaceDensityTuner::RunToStop(const RunControl& control) {
-  for (;;) {
-    ASSIGN_OR_RETURN(std::optional<TuningResult> result,
-                     Run(control, RunControl::Clock::time_point::max()));
-    if (result.has_value()) return *std::move(result);
-  }
+  return RunSlicesToStop<TuningResult>(
+      [&](RunControl::Clock::time_point end) { return Run(control, end); });
 }
 
 }  // namespace disktune
