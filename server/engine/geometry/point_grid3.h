@@ -18,9 +18,7 @@ namespace disktune {
 
 // A cell of a hashed uniform 3D grid: the floors of a point's coordinates over the cell side.
 struct GridCell3 {
-  int64_t i = 0;
-  int64_t j = 0;
-  int64_t k = 0;
+  int64_t i = 0, j = 0, k = 0;
   friend bool operator==(const GridCell3&, const GridCell3&) = default;
   template <typename H>
   friend H AbslHashValue(H h, const GridCell3& c) {
