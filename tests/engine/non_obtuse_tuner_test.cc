@@ -195,6 +195,37 @@ TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
   }
 }
 
+// With the plain boundary sampling (sub-segments up to 2 r) the repairs must place disks in the
+// narrow bands beside long sub-segments and around pinned disks with too few interior
+// neighbours: the seeded redraws do (issue 11's l_shape_holes case, r = 0.01, nonobtuse_figures'
+// seeds). Before them 5 of these 10 seeds ended non-obtuse, 9 triangles left; now 8, 4 left.
+TEST(NonObtuseTunerTest, LShapePlainBoundaryMostSeedsEndNonObtuse) {
+  const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction sizing = *SizingFunction::Uniform(0.01)->BindTo(domain);
+  int non_obtuse = 0;
+  int64_t left = 0;
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Packing packing = *SampleBoundaryConformingPacking(domain, sizing, seed);
+    const std::vector<Point2> pinned = SortedPinned(packing);
+    NonObtuseOptions options;
+    options.seed = seed;
+    auto tuner = NonObtuseTuner::Create(packing, options);
+    ASSERT_TRUE(tuner.ok()) << tuner.status();
+    auto result = tuner->RunToStop(packing, RunControl());
+    ASSERT_TRUE(result.ok()) << result.status();
+    ExpectValid(packing, "tuned");
+    EXPECT_EQ(SortedPinned(packing), pinned);
+    EXPECT_TRUE(result->sharp_corners.empty());
+    EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+    EXPECT_EQ(MeshObtuse(packing), result->final_quality.obtuse_count);
+    non_obtuse += result->stop == NonObtuseStop::kNonObtuse ? 1 : 0;
+    left += result->final_quality.obtuse_count;
+  }
+  EXPECT_GE(non_obtuse, 8);
+  EXPECT_LE(left, 4);
+}
+
 // The same packing and seed tune to the same disks whatever ran before in the process (no
 // state outlives a tuner: a server tunes many sessions).
 TEST(NonObtuseTunerTest, DeterministicWhateverRanBefore) {
