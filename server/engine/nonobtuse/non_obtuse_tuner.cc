@@ -57,6 +57,7 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
                         const std::vector<SharpCorner>& sharp, int64_t total, double max_angle) {
   int64_t at_sharp = 0, pinned_only = 0, at_pinned = 0, resisted = 0;
   const SharpCorner* sharpest = nullptr;
+  std::vector<bool> corner_met(sharp.size(), false);
   const ObtuseTriangle* pinned_example = nullptr;
   const ObtuseTriangle* corner_example = nullptr;
   const ObtuseTriangle* resisted_example = nullptr;
@@ -75,6 +76,7 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
         packing.pinned(t.vertex[0]) && packing.pinned(t.vertex[1]) && packing.pinned(t.vertex[2]);
     if (corner != sharp.end()) {
       ++at_sharp;
+      corner_met[static_cast<size_t>(corner - sharp.begin())] = true;
       if (sharpest == nullptr || corner->angle_deg < sharpest->angle_deg) sharpest = &*corner;
     } else if (all_pinned) {
       ++pinned_only;
@@ -104,9 +106,10 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
   }
   std::string sep = " ";
   if (at_sharp > 0) {
+    const auto corners_met = std::count(corner_met.begin(), corner_met.end(), true);
     absl::StrAppend(
-        &reason, sep, at_sharp, " are at ", sharp.size(), " polygon corner",
-        sharp.size() == 1 ? "" : "s",
+        &reason, sep, at_sharp, " are at ", corners_met, " polygon corner",
+        corners_met == 1 ? "" : "s",
         absl::StrFormat(" sharper than any non-obtuse mesh allows (%.2f degrees at (%.6g, %.6g), "
                         "under the bound of %.2f degrees: in a conflict-free, maximal packing a "
                         "non-obtuse triangle's angles are at least asin(r_min / (2 r_max)), so "
@@ -291,7 +294,7 @@ absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, N
          {a, b, c},
          std::max({CornerAngleDeg(a, b, c), CornerAngleDeg(b, c, a), CornerAngleDeg(c, a, b)})});
   }
-  result.sharp_corners = CornersForcingObtuse(packing.domain(), packing.sizing());
+  result.sharp_corners = CornersForcingObtuse(packing);
   stop = StopForFinalMesh(stop, result.final_quality, &progress_);
   if (const int64_t left = result.final_quality.obtuse_count; left > 0) {
     result.reason = ExplainLeft(packing, result.obtuse_left, result.sharp_corners, left,

@@ -82,7 +82,8 @@ struct NonObtuseResult {
   MeshQuality initial_quality;
   MeshQuality final_quality;
   // The obtuse triangles of the final mesh (at most kMaxTrianglesReported), and, when some are
-  // left, why: which are pinned in place by the boundary and which resisted every operation.
+  // left, why: which are at corners that force them (sharp_corners), which are pinned in place by
+  // the boundary and which resisted every operation.
   std::vector<ObtuseTriangle> obtuse_left;
   std::string reason;
   // The polygon corners at which every valid packing keeps an obtuse triangle (a lower bound on

@@ -2,51 +2,82 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+
+#include "server/engine/geometry/tolerance.h"
 
 namespace disktune {
 namespace {
 
 constexpr double kDegPerRad = 180 / std::numbers::pi;
 
-// Samples a side of the square around a corner in which the radii are taken: enough for the
-// smooth sizings (radial, linear, grid), whose extremes over a disk lie near its rim.
-constexpr int kRadiusSamples = 16;
+// Nodes a side of the square around a corner on which the sizing is evaluated; between nodes the
+// 1-Lipschitz bound (SizingFunction::BindTo checks it) widens the extremes by half a diagonal.
+constexpr int kRadiusNodes = 17;
+
+bool HasPinnedDiskAt(const Packing& packing, Point2 p) {
+  bool found = false;
+  packing.ForEachWithin(p, kEps * packing.max_radius(), [&](int32_t j, Vector2) {
+    found = found || (packing.pinned(j) && packing.center(j) == p);
+  });
+  return found;
+}
+
+// Whether a boundary edge other than the two ending at ring vertex v comes within `dist` of it.
+bool OtherBoundaryWithin(const Domain& domain, Point2 v, double dist) {
+  std::vector<int32_t> edges;
+  domain.EdgesNear({{v.x - dist, v.y - dist}, {v.x + dist, v.y + dist}}, &edges);
+  return std::any_of(edges.begin(), edges.end(), [&](int32_t k) {
+    const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
+    return s.a != v && s.b != v && SquaredDistanceToSegment(v, s) < dist * dist;
+  });
+}
 
 }  // namespace
+
+double CounterClockwiseAngleDeg(Vector2 from, Vector2 to) {
+  const double angle = std::atan2(Cross(from, to), Dot(from, to)) * kDegPerRad;
+  return angle <= 0 ? angle + 360 : angle;
+}
 
 double InteriorAngleDeg(const Ring& ring, size_t i) {
   const size_t n = ring.size();
   const Point2 v = ring[i];
-  const Vector2 out = ring[(i + 1) % n] - v;
-  const Vector2 in = ring[(i + n - 1) % n] - v;
-  // Counter-clockwise from the outgoing edge to the incoming one: the side the domain is on.
-  const double angle = std::atan2(Cross(out, in), Dot(out, in)) * kDegPerRad;
-  return angle < 0 ? angle + 360 : angle;
+  return CounterClockwiseAngleDeg(ring[(i + 1) % n] - v, ring[(i + n - 1) % n] - v);
 }
 
-std::vector<SharpCorner> CornersForcingObtuse(const Domain& domain, const SizingFunction& sizing) {
+std::vector<SharpCorner> CornersForcingObtuse(const Packing& packing) {
   std::vector<SharpCorner> corners;
+  const Domain& domain = packing.domain();
+  const SizingFunction& sizing = packing.sizing();
   const double reach = 2 * sizing.max_radius();
+  const double step = 2 * reach / (kRadiusNodes - 1);
+  const double between = step * std::numbers::sqrt2 / 2;  // a point's distance to its nearest node
   for (const Polygon& polygon : domain.polygons()) {
     for (const Ring& ring : polygon.rings) {
       for (size_t i = 0; i < ring.size(); ++i) {
         const double angle = InteriorAngleDeg(ring, i);
         if (angle >= 30) continue;  // no sizing bounds an angle above asin(1/2)
-        double r_min = sizing.Radius(ring[i]);
-        double r_max = r_min;
-        for (int a = 0; a <= kRadiusSamples; ++a) {
-          for (int b = 0; b <= kRadiusSamples; ++b) {
-            const Vector2 d{reach * (2.0 * a / kRadiusSamples - 1),
-                            reach * (2.0 * b / kRadiusSamples - 1)};
-            const Point2 p = ring[i] + d;
-            if (SquaredLength(d) > reach * reach || !domain.Contains(p)) continue;
-            const double r = sizing.Radius(p);
+        if (!HasPinnedDiskAt(packing, ring[i])) continue;  // a corner cut off by a chord
+        if (OtherBoundaryWithin(domain, ring[i], kSharpCornerClearRadii * sizing.max_radius())) {
+          continue;
+        }
+        double r_min = sizing.max_radius();
+        double r_max = sizing.min_radius();
+        for (int a = 0; a < kRadiusNodes; ++a) {
+          for (int b = 0; b < kRadiusNodes; ++b) {
+            const double r =
+                sizing.Radius({ring[i].x - reach + a * step, ring[i].y - reach + b * step});
             r_min = std::min(r_min, r);
             r_max = std::max(r_max, r);
           }
         }
-        const double bound = std::asin(r_min / (2 * r_max)) * kDegPerRad;
+        if (!sizing.uniform()) {
+          r_min = std::max(sizing.min_radius(), r_min - between);
+          r_max = std::min(sizing.max_radius(), r_max + between);
+        }
+        const double bound = std::asin(r_min * (1 - kEps) / (2 * r_max * (1 + kEps))) * kDegPerRad;
         if (angle < bound) corners.push_back({ring[i], angle, bound});
       }
     }
