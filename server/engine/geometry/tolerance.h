@@ -22,6 +22,10 @@ inline constexpr double kRoundOff = 1e-12;
 inline constexpr double kCollinearSlack = 1e-14;
 inline constexpr double kZeroAreaSlack = 1e-13;
 
+// A pinned boundary point lies on its edge within this, relative to the domain's bounding box
+// (the round-off of a point a + t (b - a) grows with the coordinates, not with r).
+inline constexpr double kOnBoundarySlack = 1e-11;
+
 // Pads of bounding boxes and grid extents relative to their size, so that a point on the box
 // edge falls inside after round-off of the cell arithmetic.
 inline constexpr double kBoxPad = 1e-9;

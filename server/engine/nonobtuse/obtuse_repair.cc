@@ -9,6 +9,7 @@
 
 #include "server/engine/base/status_macros.h"
 #include "server/engine/geometry/obtuse.h"
+#include "server/engine/nonobtuse/sharp_corners.h"
 #include "server/engine/phases/eject_void_diameter.h"
 #include "server/engine/phases/inject_void_diameter.h"
 
@@ -53,28 +54,26 @@ Vector2 Unit(Vector2 v) {
 }
 
 // Unit directions that split the domain's angle at boundary point p (a polygon vertex or a point
-// of an edge within `tiny`) into equal parts of about kFanAngleDeg, at least two; empty when p
-// is on no edge.
-std::vector<Vector2> FanDirections(const Domain& domain, Point2 p, double tiny) {
+// of an edge) into equal parts of about kFanAngleDeg, at least two; empty when p is on no edge.
+std::vector<Vector2> FanDirections(const Domain& domain, Point2 p) {
+  const Box2& box = domain.bounding_box();
+  const double tiny = kOnBoundarySlack * std::max(box.width(), box.height());
   std::vector<int32_t> edges;
   domain.EdgesNear({{p.x - tiny, p.y - tiny}, {p.x + tiny, p.y + tiny}}, &edges);
-  // The domain lies left of every edge (orientation normalised): its angle at p runs
-  // counter-clockwise from the edge leaving p to the edge arriving at p.
+  // The domain's angle at p runs counter-clockwise from the edge leaving p to the edge arriving.
   std::optional<Vector2> leaving, arriving;
   for (const int32_t k : edges) {
     const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
     if (SquaredDistanceToSegment(p, s) > tiny * tiny) continue;
-    if (s.b != p) leaving = Unit(s.b - p);
-    if (s.a != p) arriving = Unit(s.a - p);
+    if (SquaredDistance(p, s.b) > tiny * tiny) leaving = Unit(s.b - p);
+    if (SquaredDistance(p, s.a) > tiny * tiny) arriving = Unit(s.a - p);
   }
   if (!leaving.has_value() || !arriving.has_value()) return {};
-  double angle = std::atan2(Cross(*leaving, *arriving), Dot(*leaving, *arriving));
-  if (angle <= 0) angle += 2 * std::numbers::pi;
-  const int parts =
-      std::max(2, static_cast<int>(std::lround(angle * 180 / std::numbers::pi / kFanAngleDeg)));
+  const double angle_deg = CounterClockwiseAngleDeg(*leaving, *arriving);
+  const int parts = std::max(2, static_cast<int>(std::lround(angle_deg / kFanAngleDeg)));
   std::vector<Vector2> fan;
   for (int k = 1; k < parts; ++k) {
-    const double t = angle * k / parts;
+    const double t = angle_deg * k / parts * std::numbers::pi / 180;
     fan.push_back({leaving->x * std::cos(t) - leaving->y * std::sin(t),
                    leaving->x * std::sin(t) + leaving->y * std::cos(t)});
   }
@@ -496,7 +495,8 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
   for (const Point2 p : stored_removed) removed.push_back(finder_.ToLocal(reference, p));
   const auto undo = [&] { return UndoReplacement(packing, mesh, stored_removed); };
   // Beside a boundary sub-segment (a seeded draw), a centre closer to the boundary than r/2 would
-  // see a sub-segment at least r long under more than 90 degrees: such draws are not made.
+  // see a sub-segment at least r long under more than 90 degrees (for equal disks; with variable
+  // radii r is taken at the draw, a rule of thumb): such draws, fill included, are given up.
   const double clearance = seeds.empty() ? 0 : 0.5 * r_here;
   const auto place = [&](Point2 local) {
     const Point2 stored = domain.Wrap(local);
@@ -579,10 +579,13 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   }
   if (effort < options_.resampling_from_effort) return out;
   const int tries = options_.resampling_tries * effort;
-  // An obtuse angle at a mobile disk facing an edge of two pinned disks (a boundary sub-segment):
-  // the disk must stand just outside the edge's Thales circle, in a band that random darts
-  // rarely hit when the sub-segment is near 2 r long. Draws that start from a disk there.
-  if (!packing.pinned(c) && packing.pinned(face.vertex[(obtuse + 1) % 3]) &&
+  // The failed operations above may have renumbered disks (refind); a disk keeps its pin.
+  const bool pinned = packing.pinned(face.vertex[obtuse]);
+  // An obtuse angle at a mobile disk facing an edge of two pinned disks (a boundary sub-segment,
+  // or a chord across a narrow part, where the seed below lands outside D and is refused): the
+  // disk must stand just outside the edge's Thales circle, in a band that random darts rarely hit
+  // when the sub-segment is near 2 r long. Draws that start from a disk there.
+  if (!pinned && packing.pinned(face.vertex[(obtuse + 1) % 3]) &&
       packing.pinned(face.vertex[(obtuse + 2) % 3])) {
     const Point2 a = face.corner[(obtuse + 1) % 3], b = face.corner[(obtuse + 2) % 3];
     const Point2 m{(a.x + b.x) / 2, (a.y + b.y) / 2};
@@ -601,11 +604,11 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   // An obtuse angle at a pinned disk: its fan of triangles needs more interior neighbours, each
   // angle at most 90 degrees (two at a straight boundary, where a single one leaves two right
   // angles at best). Draws that start from disks spread evenly over the fan.
-  if (packing.pinned(c) && !packing.domain().periodic()) {
-    const std::vector<Vector2> fan =
-        FanDirections(packing.domain(), face.corner[obtuse], kRoundOff * packing.radius(c));
+  if (pinned && !packing.domain().periodic()) {
+    const std::vector<Vector2> fan = FanDirections(packing.domain(), face.corner[obtuse]);
     for (int k = 0; k < tries && !fan.empty(); ++k) {
-      const double reach = kFanReaches[k % std::size(kFanReaches)] * packing.radius(c);
+      const double reach =
+          kFanReaches[k % std::size(kFanReaches)] * packing.radius(face.vertex[obtuse]);
       std::vector<Point2> seeds;
       for (const Vector2 d : fan) seeds.push_back(face.corner[obtuse] + reach * d);
       if (Resample(packing, mesh, face, obtuse, 2.2 + 0.8 * k / tries, 0, true, seeds, rng, &out) ||
@@ -616,7 +619,6 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   }
   // An obtuse angle at a pinned disk: every other draw is around that disk, whose fan of
   // triangles needs one more interior neighbour (the circumcentre lies beyond the long edge).
-  const bool pinned = packing.pinned(c);
   for (int k = 0; k < tries; ++k) {
     const double reach_radii = 1.2 + 1.8 * k / tries;
     const bool at_vertex = pinned && k % 2 == 1;

@@ -594,7 +594,7 @@ std::vector<std::pair<int32_t, int32_t>> BoundarySubsegmentIndices(const Domain&
   if (domain.periodic() || pinned.empty()) return segments;
   const Box2& box = domain.bounding_box();
   const double size = std::max(box.width(), box.height());
-  const double tol = 1e-11 * size;
+  const double tol = kOnBoundarySlack * size;
   double perimeter = 0;
   for (const Segment2& e : domain.boundary()) perimeter += Distance(e.a, e.b);
   // Cells about the mean spacing of the pinned points: a few points a cell.
