@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -165,6 +166,23 @@ TEST(NonObtuseTunerTest, TorusLowFrequencyPowerNoHigherThanTheMps) {
             absl::StatusCode::kInvalidArgument);
 }
 
+// Tunes a boundary-conforming packing to a stop with `seed`; checks the final state valid and
+// the pinned disks where they were. Nothing when the tuner fails (the failure is reported).
+std::optional<NonObtuseResult> TuneToStopKeepingPins(Packing& packing, uint64_t seed) {
+  const std::vector<Point2> pinned = SortedPinned(packing);
+  NonObtuseOptions options;
+  options.seed = seed;
+  auto tuner = NonObtuseTuner::Create(packing, options);
+  EXPECT_TRUE(tuner.ok()) << tuner.status();
+  if (!tuner.ok()) return std::nullopt;
+  auto result = tuner->RunToStop(packing, RunControl());
+  EXPECT_TRUE(result.ok()) << result.status();
+  if (!result.ok()) return std::nullopt;
+  ExpectValid(packing, "tuned");
+  EXPECT_EQ(SortedPinned(packing), pinned);
+  return *std::move(result);
+}
+
 // With the boundary's sub-segments at most sqrt(2) r, the L-shape with holes (right-angled
 // corners only) ends with no obtuse triangle, uniform and radial, theta_min >= 30 when uniform.
 TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
@@ -177,15 +195,8 @@ TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
                  : *SizingFunction::Uniform(0.02)->BindTo(domain);
       Packing packing = *SampleBoundaryConformingPacking(domain, sizing, seed, {}, {},
                                                          {.max_subsegment_radii = 1.41421356});
-      const std::vector<Point2> pinned = SortedPinned(packing);
-      NonObtuseOptions options;
-      options.seed = seed;
-      auto tuner = NonObtuseTuner::Create(packing, options);
-      ASSERT_TRUE(tuner.ok()) << tuner.status();
-      auto result = tuner->RunToStop(packing, RunControl());
-      ASSERT_TRUE(result.ok()) << result.status();
-      ExpectValid(packing, "tuned");
-      EXPECT_EQ(SortedPinned(packing), pinned);
+      const std::optional<NonObtuseResult> result = TuneToStopKeepingPins(packing, seed);
+      ASSERT_TRUE(result.has_value());
       EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse) << result->reason;
       EXPECT_EQ(MeshObtuse(packing), 0);
       if (!radial) {
@@ -207,15 +218,8 @@ TEST(NonObtuseTunerTest, LShapePlainBoundaryMostSeedsEndNonObtuse) {
   for (uint64_t seed = 1; seed <= 10; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     Packing packing = *SampleBoundaryConformingPacking(domain, sizing, seed);
-    const std::vector<Point2> pinned = SortedPinned(packing);
-    NonObtuseOptions options;
-    options.seed = seed;
-    auto tuner = NonObtuseTuner::Create(packing, options);
-    ASSERT_TRUE(tuner.ok()) << tuner.status();
-    auto result = tuner->RunToStop(packing, RunControl());
-    ASSERT_TRUE(result.ok()) << result.status();
-    ExpectValid(packing, "tuned");
-    EXPECT_EQ(SortedPinned(packing), pinned);
+    const std::optional<NonObtuseResult> result = TuneToStopKeepingPins(packing, seed);
+    ASSERT_TRUE(result.has_value());
     EXPECT_TRUE(result->sharp_corners.empty());
     EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
     EXPECT_EQ(MeshObtuse(packing), result->final_quality.obtuse_count);
