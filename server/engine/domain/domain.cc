@@ -776,6 +776,13 @@ void Domain::EdgesNear(const Box2& box, std::vector<int32_t>* edges) const {
   edges->erase(std::unique(edges->begin(), edges->end()), edges->end());
 }
 
+void Domain::EdgesWithin(Point2 p, double dist, std::vector<int32_t>* edges) const {
+  EdgesNear({{p.x - dist, p.y - dist}, {p.x + dist, p.y + dist}}, edges);
+  std::erase_if(*edges, [&](int32_t k) {
+    return SquaredDistanceToSegment(p, boundary_[static_cast<size_t>(k)]) >= dist * dist;
+  });
+}
+
 std::string Domain::ToString() const {
   if (periodic_) return absl::StrCat("periodic square of side ", side_);
   std::string out = "MULTIPOLYGON (";

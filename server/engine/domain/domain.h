@@ -79,6 +79,8 @@ class Domain {
   // meeting the box is among them (torus: none). Edge k starts at vertices()[k], so the polygon
   // vertices in the box are the first ends of these edges.
   void EdgesNear(const Box2& box, std::vector<int32_t>* edges) const;
+  // The indices into boundary() of the edges closer than `dist` to p, sorted (torus: none).
+  void EdgesWithin(Point2 p, double dist, std::vector<int32_t>* edges) const;
 
   // WKT of the polygons, or a description of the torus.
   std::string ToString() const;

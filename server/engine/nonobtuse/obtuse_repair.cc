@@ -39,15 +39,6 @@ Point2 Circumcenter(const MeshFace& f) {
   return {a.x + (w.y * uu - u.y * ww) / d, a.y + (u.x * ww - w.x * uu) / d};
 }
 
-// Whether p lies within `dist` of the boundary of a polygon domain.
-bool NearBoundary(const Domain& domain, Point2 p, double dist) {
-  std::vector<int32_t> edges;
-  domain.EdgesNear({{p.x - dist, p.y - dist}, {p.x + dist, p.y + dist}}, &edges);
-  return std::any_of(edges.begin(), edges.end(), [&](int32_t k) {
-    return SquaredDistanceToSegment(p, domain.boundary()[static_cast<size_t>(k)]) < dist * dist;
-  });
-}
-
 Vector2 Unit(Vector2 v) {
   const double len = Length(v);
   return len > 0 ? (1 / len) * v : Vector2{};
@@ -59,12 +50,11 @@ std::vector<Vector2> FanDirections(const Domain& domain, Point2 p) {
   const Box2& box = domain.bounding_box();
   const double tiny = kOnBoundarySlack * std::max(box.width(), box.height());
   std::vector<int32_t> edges;
-  domain.EdgesNear({{p.x - tiny, p.y - tiny}, {p.x + tiny, p.y + tiny}}, &edges);
+  domain.EdgesWithin(p, tiny, &edges);
   // The domain's angle at p runs counter-clockwise from the edge leaving p to the edge arriving.
   std::optional<Vector2> leaving, arriving;
   for (const int32_t k : edges) {
     const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
-    if (SquaredDistanceToSegment(p, s) > tiny * tiny) continue;
     if (SquaredDistance(p, s.b) > tiny * tiny) leaving = Unit(s.b - p);
     if (SquaredDistance(p, s.a) > tiny * tiny) arriving = Unit(s.a - p);
   }
@@ -500,7 +490,10 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
   const double clearance = seeds.empty() ? 0 : 0.5 * r_here;
   const auto place = [&](Point2 local) {
     const Point2 stored = domain.Wrap(local);
-    if (clearance > 0 && NearBoundary(domain, stored, clearance)) return false;
+    if (clearance > 0) {
+      domain.EdgesWithin(stored, clearance, &edges_);
+      if (!edges_.empty()) return false;
+    }
     if (!Placeable(packing, mesh, stored, -1)) return false;
     added_.push_back(packing.Add(stored));
     mesh.Added(packing, added_.back());

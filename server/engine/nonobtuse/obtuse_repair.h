@@ -145,6 +145,7 @@ class ObtuseRepair {
   mutable std::vector<int32_t> vertices_;
   std::vector<std::pair<int32_t, Point2>> undo_;  // scratch
   std::vector<int32_t> added_;
+  std::vector<int32_t> edges_;  // scratch
 };
 
 }  // namespace disktune

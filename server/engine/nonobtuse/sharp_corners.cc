@@ -27,10 +27,10 @@ bool HasPinnedDiskAt(const Packing& packing, Point2 p) {
 // Whether a boundary edge other than the two ending at ring vertex v comes within `dist` of it.
 bool OtherBoundaryWithin(const Domain& domain, Point2 v, double dist) {
   std::vector<int32_t> edges;
-  domain.EdgesNear({{v.x - dist, v.y - dist}, {v.x + dist, v.y + dist}}, &edges);
+  domain.EdgesWithin(v, dist, &edges);
   return std::any_of(edges.begin(), edges.end(), [&](int32_t k) {
     const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
-    return s.a != v && s.b != v && SquaredDistanceToSegment(v, s) < dist * dist;
+    return s.a != v && s.b != v;
   });
 }
 
