@@ -208,26 +208,51 @@ TEST(NonObtuseTunerTest, LShapeWithShortSubsegmentsEndsNonObtuse) {
 
 // With the plain boundary sampling (sub-segments up to 2 r) the repairs must place disks in the
 // narrow bands beside long sub-segments and around pinned disks with too few interior
-// neighbours: the seeded redraws do (issue 11's l_shape_holes case, r = 0.01, nonobtuse_figures'
-// seeds). Before them 5 of these 10 seeds ended non-obtuse, 9 triangles left; now 8, 4 left.
-TEST(NonObtuseTunerTest, LShapePlainBoundaryMostSeedsEndNonObtuse) {
+// neighbours: the seeded redraws do, judged after their new disks' relocations (issue 11's
+// l_shape_holes cases, r = 0.01 and radial sizing, nonobtuse_figures' seeds). Before the seeded
+// redraws 5 of the 10 uniform seeds ended non-obtuse, with them 8; with the relocations all 10,
+// and all 10 radial ones (7 before).
+TEST(NonObtuseTunerTest, LShapePlainBoundaryEverySeedEndsNonObtuse) {
   const Domain domain = FromWktFile("l_shape_holes.wkt");
+  const SizingFunction uniform = *SizingFunction::Uniform(0.01)->BindTo(domain);
+  const SizingFunction radial =
+      *SizingFunction::Radial({0.5, 0.5}, 0.005, 0.05, 0.005, 0.02)->BindTo(domain);
+  for (const SizingFunction* sizing : {&uniform, &radial}) {
+    for (uint64_t seed = 1; seed <= 10; ++seed) {
+      SCOPED_TRACE(std::string(sizing == &uniform ? "uniform" : "radial") + " seed " +
+                   std::to_string(seed));
+      Packing packing = *SampleBoundaryConformingPacking(domain, *sizing, seed);
+      const std::optional<NonObtuseResult> result = TuneToStopKeepingPins(packing, seed);
+      ASSERT_TRUE(result.has_value());
+      EXPECT_TRUE(result->sharp_corners.empty());
+      if (sizing == &uniform) {
+        EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
+      }
+      EXPECT_EQ(MeshObtuse(packing), 0);
+      EXPECT_EQ(result->final_quality.obtuse_count, 0);
+      EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse);
+    }
+  }
+}
+
+// The annulus with a notch: a hole of 64 sub-segments 1.96 r long between pinned vertices (each
+// needs its apex in a band 0.2 r deep) and a notch whose mouth corners are 98 degrees. Seeds 3
+// and 4 kept 2 and 1 obtuse triangles (a pinned disk on a straight edge with one interior
+// neighbour, an apex inside a sub-segment's circle) before the seeded redraws were judged after
+// their relocations; now none.
+TEST(NonObtuseTunerTest, AnnulusNotchPlainBoundaryEndsNonObtuse) {
+  const Domain domain = FromWktFile("annulus_notch.wkt");
   const SizingFunction sizing = *SizingFunction::Uniform(0.01)->BindTo(domain);
-  int non_obtuse = 0;
-  int64_t left = 0;
-  for (uint64_t seed = 1; seed <= 10; ++seed) {
+  for (const uint64_t seed : {3u, 4u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     Packing packing = *SampleBoundaryConformingPacking(domain, sizing, seed);
     const std::optional<NonObtuseResult> result = TuneToStopKeepingPins(packing, seed);
     ASSERT_TRUE(result.has_value());
     EXPECT_TRUE(result->sharp_corners.empty());
     EXPECT_GE(result->final_quality.min_angle_deg, 30 - 1e-6);
-    EXPECT_EQ(MeshObtuse(packing), result->final_quality.obtuse_count);
-    non_obtuse += result->stop == NonObtuseStop::kNonObtuse ? 1 : 0;
-    left += result->final_quality.obtuse_count;
+    EXPECT_EQ(MeshObtuse(packing), 0);
+    EXPECT_EQ(result->stop, NonObtuseStop::kNonObtuse);
   }
-  EXPECT_GE(non_obtuse, 8);
-  EXPECT_LE(left, 4);
 }
 
 // The same packing and seed tune to the same disks whatever ran before in the process (no

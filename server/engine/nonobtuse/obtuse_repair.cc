@@ -28,6 +28,8 @@ constexpr double kApexPushes[] = {0.01, 0.04, 0.1};
 constexpr double kFanReaches[] = {1.15, 1.35, 1.6};
 // A fan's triangles at a pinned disk: about this angle each.
 constexpr double kFanAngleDeg = 60;
+// Relocations of a resampling's new disks before it is judged (Polish).
+constexpr int kPolishRounds = 8;
 // At most this many disks hold a circumcentre in an injection (a maximal packing has about 3).
 constexpr size_t kMaxHolders = 8;
 
@@ -111,20 +113,47 @@ ObtuseTally ObtuseRepair::TallyNear(const Packing& packing, const LiveTriangulat
   vertices_.clear();
   packing.ForEachWithin(x, reach, [&](int32_t j, Vector2) { vertices_.push_back(j); });
   ObtuseTally tally;
+  // The extreme angles are found by their cosines (a face's largest angle faces its longest edge,
+  // its smallest its shortest) and turned into degrees once: an atan2 for each corner of the
+  // hundreds of faces a resampling tallies was a quarter of its time.
+  std::array<Point2, 3> widest{}, narrowest{};
+  double widest_cos = 2, narrowest_cos = -2;
   mesh.ForEachFaceAround(packing, vertices_, [&](const MeshFace& face) {
-    double largest;
-    const int obtuse = ObtuseCorner(face, &largest);
-    tally.max_deg = std::max(tally.max_deg, largest);
+    std::array<double, 3> opposite;
     for (int k = 0; k < 3; ++k) {
-      tally.min_deg = std::min(
-          tally.min_deg,
-          CornerAngleDeg(face.corner[k], face.corner[(k + 1) % 3], face.corner[(k + 2) % 3]));
+      opposite[k] = SquaredLength(face.corner[(k + 2) % 3] - face.corner[(k + 1) % 3]);
     }
-    if (obtuse >= 0) {
+    const auto corner_cos = [&](int k) {
+      const Vector2 u = face.corner[(k + 1) % 3] - face.corner[k];
+      const Vector2 w = face.corner[(k + 2) % 3] - face.corner[k];
+      return Dot(u, w) / std::sqrt(SquaredLength(u) * SquaredLength(w));
+    };
+    const auto corner_triple = [&](int k) {
+      return std::array<Point2, 3>{face.corner[k], face.corner[(k + 1) % 3],
+                                   face.corner[(k + 2) % 3]};
+    };
+    const auto longest =
+        static_cast<int>(std::max_element(opposite.begin(), opposite.end()) - opposite.begin());
+    const auto shortest =
+        static_cast<int>(std::min_element(opposite.begin(), opposite.end()) - opposite.begin());
+    if (const double c = corner_cos(longest); c < widest_cos) {
+      widest_cos = c;
+      widest = corner_triple(longest);
+    }
+    if (const double c = corner_cos(shortest); c > narrowest_cos) {
+      narrowest_cos = c;
+      narrowest = corner_triple(shortest);
+    }
+    double largest;
+    if (ObtuseCorner(face) >= 0 && ObtuseCorner(face, &largest) >= 0) {
       ++tally.count;
       tally.excess_deg += largest - 90;
     }
   });
+  if (widest_cos <= 1) tally.max_deg = CornerAngleDeg(widest[0], widest[1], widest[2]);
+  if (narrowest_cos >= -1) {
+    tally.min_deg = CornerAngleDeg(narrowest[0], narrowest[1], narrowest[2]);
+  }
   return tally;
 }
 
@@ -524,6 +553,7 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
     }
   }
   if (!mesh.valid()) return undo();
+  Polish(packing, mesh, rng);
   const ObtuseTally after = TallyNear(packing, mesh, center, reach);
   // A kick: the triangle's vertices all drawn again, at most `slack` more obtuse triangles around
   // for the next passes' relocations to mend (a configuration no single move improves is left
@@ -536,6 +566,29 @@ bool ObtuseRepair::Resample(Packing& packing, LiveTriangulation& mesh, const Mes
   if (after.min_deg < std::min(before.min_deg, 30.0)) return undo();
   if (!after.Improves(before) && !kicked) return undo();
   return KeepReplacement(RepairKind::kResampling, holders.size(), after.count - before.count, out);
+}
+
+void ObtuseRepair::Polish(Packing& packing, LiveTriangulation& mesh, TuningRng& rng) {
+  RepairOutcome scratch;
+  for (int round = 0; round < kPolishRounds; ++round) {
+    // The first obtuse face around the new disks whose vertex among them relocation mends; the
+    // faces are looked up again after each move (a move changes them).
+    bool moved = false;
+    std::vector<std::pair<MeshFace, int>> obtuse;
+    mesh.ForEachFaceAround(packing, added_, [&](const MeshFace& f) {
+      if (const int k = ObtuseCorner(f); k >= 0) obtuse.emplace_back(f, k);
+    });
+    for (const auto& [face, k] : obtuse) {
+      // The obtuse vertex first, then the other two (as Repair).
+      for (int j = 0; j < 3 && !moved; ++j) {
+        const int32_t v = face.vertex[(k + j) % 3];
+        if (std::find(added_.begin(), added_.end(), v) == added_.end()) continue;
+        moved = Relocate(packing, mesh, v, face, k, 1, rng, &scratch);
+      }
+      if (moved) break;
+    }
+    if (!moved) return;
+  }
 }
 
 RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,

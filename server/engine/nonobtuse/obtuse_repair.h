@@ -119,6 +119,10 @@ class ObtuseRepair {
   bool Resample(Packing& packing, LiveTriangulation& mesh, const MeshFace& face, int obtuse,
                 double reach_radii, int slack, bool at_vertex, std::span<const Point2> seeds,
                 TuningRng& rng, RepairOutcome* out);
+  // Relocations of added_ disks at the obtuse faces around them, each kept only when it makes
+  // its faces less obtuse, a few rounds: a random fill leaves obtuse triangles at an MPS's rate,
+  // which single moves mend, so that a draw is judged on what it makes possible.
+  void Polish(Packing& packing, LiveTriangulation& mesh, TuningRng& rng);
   // Removes `holders` (sorted, largest index first) and returns their stored centres; added_ is
   // cleared for the disks that replace them.
   std::vector<Point2> RemoveHolders(Packing& packing, LiveTriangulation& mesh,
