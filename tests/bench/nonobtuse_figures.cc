@@ -1,9 +1,14 @@
 // Issue 11 item 4 (the Table 3 half): non-obtuse tuning of the issue's cases, over seeds, with the
 // paper's Table 3 columns. Not a Google Benchmark: it prints one table row per case and seed, and
 // a summary line per case.
-//   build/tests/bench/nonobtuse_figures [--seeds 10] [--case SUBSTRING] [--max-subsegment X]
+//   build/tests/bench/nonobtuse_figures [--seeds 10] [--first-seed 1] [--case SUBSTRING]
+//       [--max-subsegment X] [--max-idle-passes N] [--dump DIR]
+// Seeds first-seed .. first-seed + seeds - 1 (one seed's run again: --first-seed S --seeds 1).
 // --max-subsegment: the polygons' boundary sampled with sub-segments of at most X radii
 // (BoundarySamplingOptions; 0, the default, as the plain maximal sampling).
+// --max-idle-passes: NonObtuseOptions::max_idle_passes instead of its default (more search).
+// --dump: for each run that keeps obtuse triangles, DIR/"case_seed" lists the radius ("r"), the
+// tuned disks ("v x y pinned radius") and the final mesh ("t i j k"), to study what is left.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +23,7 @@
 #include "server/engine/analysis/spectral_analysis.h"
 #include "server/engine/domain/domain.h"
 #include "server/engine/domain/sizing_function.h"
+#include "server/engine/mesh/delaunay_mesh.h"
 #include "server/engine/nonobtuse/non_obtuse_tuner.h"
 #include "server/engine/packing/packing_verifier.h"
 #include "server/engine/sampling/boundary_sampling.h"
@@ -83,7 +89,8 @@ struct Totals {
   size_t forced_corners = 0;
 };
 
-int Main(int seeds, const char* filter, double max_subsegment) {
+int Main(int first_seed, int seeds, const char* filter, double max_subsegment, int max_idle_passes,
+         const char* dump) {
   std::printf(
       "| case | seed | v initial | v tuned | %% change | theta_min init | theta_min tuned | "
       "theta_max init | theta_max tuned | L_min init | L_min tuned | d_H %% | d_RMS %% | obtuse "
@@ -95,7 +102,7 @@ int Main(int seeds, const char* filter, double max_subsegment) {
     if (filter != nullptr && std::strstr(c.name, filter) == nullptr) continue;
     const Domain domain = DomainOf(c);
     Totals totals;
-    for (int seed = 1; seed <= seeds; ++seed) {
+    for (int seed = first_seed; seed < first_seed + seeds; ++seed) {
       auto packing = Initial(c, domain, static_cast<uint64_t>(seed), max_subsegment);
       if (!packing.ok()) {
         std::fprintf(stderr, "%s seed %d: %s\n", c.name, seed,
@@ -107,6 +114,7 @@ int Main(int seeds, const char* filter, double max_subsegment) {
       const auto start = std::chrono::steady_clock::now();
       NonObtuseOptions options;
       options.seed = static_cast<uint64_t>(seed);
+      if (max_idle_passes > 0) options.max_idle_passes = max_idle_passes;
       auto tuner = NonObtuseTuner::Create(*packing, options);
       if (!tuner.ok()) {
         std::fprintf(stderr, "%s seed %d: %s\n", c.name, seed,
@@ -148,6 +156,22 @@ int Main(int seeds, const char* filter, double max_subsegment) {
                              : "-",
           seconds);
       if (b.obtuse_count > 0) std::printf("|   | reason: %s |\n", result->reason.c_str());
+      if (dump != nullptr && b.obtuse_count > 0) {
+        const std::string path = std::string(dump) + "/" + c.name + "_" + std::to_string(seed);
+        FILE* f = std::fopen(path.c_str(), "w");
+        auto mesh = DelaunayMesh(*packing);
+        if (f == nullptr || !mesh.ok()) {
+          std::fprintf(stderr, "cannot dump to %s\n", path.c_str());
+          return 1;
+        }
+        std::fprintf(f, "r %.17g\n", packing->max_radius());
+        for (int32_t i = 0; i < packing->size(); ++i) {
+          std::fprintf(f, "v %.17g %.17g %d %.17g\n", packing->center(i).x, packing->center(i).y,
+                       packing->pinned(i) ? 1 : 0, packing->radius(i));
+        }
+        for (const auto& t : mesh->triangles) std::fprintf(f, "t %d %d %d\n", t[0], t[1], t[2]);
+        std::fclose(f);
+      }
       std::fflush(stdout);
       ++totals.runs;
       totals.non_obtuse += b.obtuse_count == 0 ? 1 : 0;
@@ -189,19 +213,29 @@ int main(int argc, char** argv) {
   int seeds = 10;
   const char* filter = nullptr;
   double max_subsegment = 0;
+  int first_seed = 1, max_idle_passes = 0;
+  const char* dump = nullptr;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
       seeds = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--first-seed") == 0 && i + 1 < argc) {
+      first_seed = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--max-idle-passes") == 0 && i + 1 < argc) {
+      max_idle_passes = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--dump") == 0 && i + 1 < argc) {
+      dump = argv[++i];
     } else if (std::strcmp(argv[i], "--case") == 0 && i + 1 < argc) {
       filter = argv[++i];
     } else if (std::strcmp(argv[i], "--max-subsegment") == 0 && i + 1 < argc) {
       max_subsegment = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s [--seeds N] [--case SUBSTRING] [--max-subsegment X]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--seeds N] [--first-seed S] [--case SUBSTRING] [--max-subsegment X] "
+                   "[--max-idle-passes N] [--dump DIR]\n",
                    argv[0]);
       return 2;
     }
   }
   if (seeds < 1) seeds = 1;
-  return disktune::Main(seeds, filter, max_subsegment);
+  return disktune::Main(first_seed, seeds, filter, max_subsegment, max_idle_passes, dump);
 }
