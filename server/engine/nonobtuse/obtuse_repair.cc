@@ -46,30 +46,86 @@ Vector2 Unit(Vector2 v) {
   return len > 0 ? (1 / len) * v : Vector2{};
 }
 
-// Unit directions that split the domain's angle at boundary point p (a polygon vertex or a point
-// of an edge) into equal parts of about kFanAngleDeg, at least two; empty when p is on no edge.
-std::vector<Vector2> FanDirections(const Domain& domain, Point2 p) {
+// The unit directions of the boundary at point p (a polygon vertex or a point of an edge): the
+// edge leaving p and the edge arriving, the domain's angle running counter-clockwise from the
+// first to the second. False when p is on no edge.
+bool BoundaryRays(const Domain& domain, Point2 p, Vector2* leaving, Vector2* arriving) {
   const Box2& box = domain.bounding_box();
   const double tiny = kOnBoundarySlack * std::max(box.width(), box.height());
   std::vector<int32_t> edges;
   domain.EdgesWithin(p, tiny, &edges);
-  // The domain's angle at p runs counter-clockwise from the edge leaving p to the edge arriving.
-  std::optional<Vector2> leaving, arriving;
+  std::optional<Vector2> out, in;
   for (const int32_t k : edges) {
     const Segment2& s = domain.boundary()[static_cast<size_t>(k)];
-    if (SquaredDistance(p, s.b) > tiny * tiny) leaving = Unit(s.b - p);
-    if (SquaredDistance(p, s.a) > tiny * tiny) arriving = Unit(s.a - p);
+    if (SquaredDistance(p, s.b) > tiny * tiny) out = Unit(s.b - p);
+    if (SquaredDistance(p, s.a) > tiny * tiny) in = Unit(s.a - p);
   }
-  if (!leaving.has_value() || !arriving.has_value()) return {};
-  const double angle_deg = CounterClockwiseAngleDeg(*leaving, *arriving);
+  if (!out.has_value() || !in.has_value()) return false;
+  *leaving = *out;
+  *arriving = *in;
+  return true;
+}
+
+Vector2 Rotated(Vector2 v, double deg) {
+  const double t = deg * std::numbers::pi / 180;
+  return {v.x * std::cos(t) - v.y * std::sin(t), v.x * std::sin(t) + v.y * std::cos(t)};
+}
+
+// Unit directions that split the domain's angle at boundary point p into equal parts of about
+// kFanAngleDeg, at least two; empty when p is on no edge.
+std::vector<Vector2> FanDirections(const Domain& domain, Point2 p) {
+  Vector2 leaving, arriving;
+  if (!BoundaryRays(domain, p, &leaving, &arriving)) return {};
+  const double angle_deg = CounterClockwiseAngleDeg(leaving, arriving);
   const int parts = std::max(2, static_cast<int>(std::lround(angle_deg / kFanAngleDeg)));
   std::vector<Vector2> fan;
-  for (int k = 1; k < parts; ++k) {
-    const double t = angle_deg * k / parts * std::numbers::pi / 180;
-    fan.push_back({leaving->x * std::cos(t) - leaving->y * std::sin(t),
-                   leaving->x * std::sin(t) + leaving->y * std::cos(t)});
-  }
+  for (int k = 1; k < parts; ++k) fan.push_back(Rotated(leaving, angle_deg * k / parts));
   return fan;
+}
+
+// The disks a fan draw at pinned disk `p` starts from, fitted to its two boundary sub-segments:
+// over each, the apex of an isosceles triangle whose legs are (1 + push) times the larger of r
+// and the sub-segment over sqrt(2) (no closer than r to either end, and the apex angle at most 90
+// degrees), and between them, when the angle left at p is wider than 90 degrees, disks 1.15 r
+// out splitting it evenly. A straight boundary between two sub-segments near r long leaves room
+// for about 60 degrees between the apexes, which the even fan's fixed directions miss. Empty when
+// p's boundary neighbours are not found.
+std::vector<Point2> ApexFanSeeds(const Packing& packing, int32_t p, double push) {
+  const Point2 at = packing.center(p);
+  Vector2 leaving, arriving;
+  if (!BoundaryRays(packing.domain(), at, &leaving, &arriving)) return {};
+  const double r = packing.radius(p);
+  // The nearest pinned disk along each ray: the far end of that sub-segment.
+  double along_leaving = 0, along_arriving = 0;
+  packing.ForEachWithin(at, 2 * packing.max_radius() * (1 + 1e-9), [&](int32_t j, Vector2 d) {
+    if (j == p || !packing.pinned(j)) return;
+    const double len = Length(d);
+    if (len <= 0) return;
+    const auto nearer = [&](Vector2 ray, double* best) {
+      if (Dot(d, ray) > len * (1 - 1e-9) && (*best == 0 || len < *best)) *best = len;
+    };
+    nearer(leaving, &along_leaving);
+    nearer(arriving, &along_arriving);
+  });
+  if (along_leaving == 0 || along_arriving == 0) return {};
+  const double angle_deg = CounterClockwiseAngleDeg(leaving, arriving);
+  const auto apex = [&](double base, double* turn_deg) {
+    const double leg = std::max(r, base / std::numbers::sqrt2) * (1 + push);
+    *turn_deg = std::acos(std::min(1.0, base / (2 * leg))) * 180 / std::numbers::pi;
+    return leg;
+  };
+  double turn_leaving, turn_arriving;
+  const double leg_leaving = apex(along_leaving, &turn_leaving);
+  const double leg_arriving = apex(along_arriving, &turn_arriving);
+  const double middle_deg = angle_deg - turn_leaving - turn_arriving;
+  if (middle_deg < 0) return {};
+  std::vector<Point2> seeds{at + leg_leaving * Rotated(leaving, turn_leaving)};
+  const int parts = static_cast<int>(std::ceil(middle_deg / 90 - 1e-9));
+  for (int k = 1; k < parts; ++k) {
+    seeds.push_back(at + 1.15 * r * Rotated(leaving, turn_leaving + middle_deg * k / parts));
+  }
+  seeds.push_back(at + leg_arriving * Rotated(arriving, -turn_arriving));
+  return seeds;
 }
 
 }  // namespace
@@ -653,10 +709,18 @@ RepairOutcome ObtuseRepair::Repair(Packing& packing, LiveTriangulation& mesh,
   if (pinned && !packing.domain().periodic()) {
     const std::vector<Vector2> fan = FanDirections(packing.domain(), face.corner[obtuse]);
     for (int k = 0; k < tries && !fan.empty(); ++k) {
-      const double reach =
-          kFanReaches[k % std::size(kFanReaches)] * packing.radius(face.vertex[obtuse]);
+      // Every other draw from the apexes over the sub-segments (ApexFanSeeds).
       std::vector<Point2> seeds;
-      for (const Vector2 d : fan) seeds.push_back(face.corner[obtuse] + reach * d);
+      if (k % 2 == 0) {
+        seeds = ApexFanSeeds(packing, face.vertex[obtuse],
+                             kApexPushes[(k / 2) % std::size(kApexPushes)]);
+        // Stored positions, the face's frame on a polygon (only polygons have pinned disks).
+      }
+      if (seeds.empty()) {
+        const double reach =
+            kFanReaches[k % std::size(kFanReaches)] * packing.radius(face.vertex[obtuse]);
+        for (const Vector2 d : fan) seeds.push_back(face.corner[obtuse] + reach * d);
+      }
       if (Resample(packing, mesh, face, obtuse, 2.2 + 0.8 * k / tries, 0, true, seeds, rng, &out) ||
           !refind()) {
         return out;
