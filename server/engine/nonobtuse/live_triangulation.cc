@@ -15,7 +15,6 @@
 #include <utility>
 #include <vector>
 
-#include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "server/engine/geometry/cgal_triangulations.h"
@@ -148,16 +147,42 @@ class TriangulationImpl : public LiveTriangulation::Impl {
     // In the order met around the vertices, each once. Not sorted by handle: a handle is an
     // address, whose order depends on what the process allocated before, and the repairs must
     // not (the same packing and seed tune alike in any process).
-    // The set only answers "met before?" (a linear search was quadratic in the faces near a
-    // repair, a fifth of a 10^6-disk tuning).
+    // A face is met first around the earliest of the listed vertices it has: it is kept there
+    // and skipped around the later ones, which a mark a disk (its place in the list, stamped
+    // with the call) tells, three array reads a face. A set of the faces met (and a linear
+    // search before it) cost a fifth of a tuning.
     faces_.clear();
-    seen_.clear();
-    for (const int32_t i : vertices) {
+    if (++epoch_ == 0) {  // wrapped: old stamps could pass for new ones
+      std::fill(mark_epoch_.begin(), mark_epoch_.end(), 0);
+      epoch_ = 1;
+    }
+    if (mark_epoch_.size() < handles_.size()) {
+      mark_epoch_.resize(handles_.size(), 0);
+      mark_place_.resize(handles_.size(), 0);
+    }
+    const auto place = [&](int32_t i) {
+      return mark_epoch_[i] == epoch_ ? mark_place_[i] : std::numeric_limits<uint32_t>::max();
+    };
+    for (uint32_t k = 0; k < vertices.size(); ++k) {
+      const int32_t i = vertices[k];
+      if (mark_epoch_[i] != epoch_) mark_epoch_[i] = epoch_, mark_place_[i] = k;
+    }
+    for (uint32_t k = 0; k < vertices.size(); ++k) {
+      const int32_t i = vertices[k];
+      if (place(i) != k) continue;  // listed before
       auto c = t_.incident_faces(handles_[i]), done = c;
       if (c == nullptr) continue;
       do {
         const Face_handle h = c;
-        if (seen_.insert(&*h).second) faces_.push_back(h);
+        bool first = true;
+        for (int j = 0; j < 3 && first; ++j) {
+          const Vertex_handle v = h->vertex(j);
+          if constexpr (std::is_same_v<T, ConstrainedDelaunay>) {
+            if (t_.is_infinite(v)) continue;
+          }
+          first = place(v->info()) >= k;
+        }
+        if (first) faces_.push_back(h);
       } while (++c != done);
     }
     MeshFace face;
@@ -224,7 +249,9 @@ class TriangulationImpl : public LiveTriangulation::Impl {
   T t_;
   std::vector<Vertex_handle> handles_;  // by disk index
   mutable std::vector<Face_handle> faces_;
-  mutable absl::flat_hash_set<const void*> seen_;
+  // ForEachFaceAround's marks, by disk index.
+  mutable std::vector<uint32_t> mark_epoch_, mark_place_;
+  mutable uint32_t epoch_ = 0;
   // A flag a disk, which follows its disk as handles_ does: a bounded log (a list of positions
   // grew by tens of points a repair, 100 MB and more in a pass over 10^6 disks).
   std::vector<uint8_t> touched_;
