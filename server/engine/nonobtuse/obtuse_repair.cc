@@ -200,10 +200,11 @@ ObtuseTally ObtuseRepair::TallyNear(const Packing& packing, const LiveTriangulat
       narrowest_cos = c;
       narrowest = corner_triple(shortest);
     }
-    double largest;
-    if (ObtuseCorner(face) >= 0 && ObtuseCorner(face, &largest) >= 0) {
+    // ObtuseCorner's dot test leaves acute faces without an atan2; its corner is `longest`.
+    if (ObtuseCorner(face) >= 0) {
+      const std::array<Point2, 3> o = corner_triple(longest);
       ++tally.count;
-      tally.excess_deg += largest - 90;
+      tally.excess_deg += CornerAngleDeg(o[0], o[1], o[2]) - 90;
     }
   });
   if (widest_cos <= 1) tally.max_deg = CornerAngleDeg(widest[0], widest[1], widest[2]);
