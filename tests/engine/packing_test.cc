@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "tests/engine/packing_test_util.h"
 
 namespace disktune {
@@ -34,6 +36,34 @@ TEST(PackingTest, PinnedFlagsFollowRemoveAndMove) {
   EXPECT_EQ(packing.pinned_count(), 1);
   EXPECT_TRUE(packing.pinned(0));
   EXPECT_FALSE(packing.pinned(1));
+}
+
+// Exact lookups (reach 0) find a disk at a polygon vertex on the bounding box's upper sides,
+// which the grid keeps in its last cells (the annulus's notch corners are its rightmost points):
+// the tuner's passes look their targets up that way, and one such corner was never worked on again.
+TEST(PackingTest, ExactLookupsFindDisksOnTheBoundingBoxsUpperSides) {
+  const Domain annulus = FromWktFile("annulus_notch.wkt");
+  const Domain l_shape = FromWktFile("l_shape_holes.wkt");
+  for (const Domain* domain : {&annulus, &l_shape}) {
+    Packing packing(*domain, *SizingFunction::Uniform(0.01)->BindTo(*domain));
+    const Box2& box = domain->bounding_box();
+    std::vector<Point2> corners;
+    for (const Point2& v : domain->vertices()) {
+      if (v.x == box.hi.x || v.y == box.hi.y || v.x == box.lo.x || v.y == box.lo.y) {
+        corners.push_back(v);
+      }
+    }
+    ASSERT_GE(corners.size(), 2u);
+    for (const Point2& v : corners) packing.AddPinned(v);
+    for (size_t i = 0; i < corners.size(); ++i) {
+      int found = -1;
+      packing.ForEachWithin(corners[i], 0, [&](int32_t j, Vector2) { found = j; });
+      EXPECT_EQ(found, static_cast<int>(i)) << corners[i].x << " " << corners[i].y;
+      found = -1;
+      packing.ForEachInSquare(corners[i], 0, [&](int32_t j, Vector2) { found = j; });
+      EXPECT_EQ(found, static_cast<int>(i)) << corners[i].x << " " << corners[i].y;
+    }
+  }
 }
 
 }  // namespace

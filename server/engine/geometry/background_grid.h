@@ -5,6 +5,8 @@
 #ifndef DISKTUNE_SERVER_ENGINE_GEOMETRY_BACKGROUND_GRID_H_
 #define DISKTUNE_SERVER_ENGINE_GEOMETRY_BACKGROUND_GRID_H_
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -47,8 +49,11 @@ class BackgroundGrid {
       if (x1 - x0 + 1 >= nx_) x0 = 0, x1 = nx_ - 1;
       if (y1 - y0 + 1 >= ny_) y0 = 0, y1 = ny_ - 1;
     } else {
-      x0 = std::max(x0, 0), y0 = std::max(y0, 0);
-      x1 = std::min(x1, nx_ - 1), y1 = std::min(y1, ny_ - 1);
+      // Clamped at both ends, as CellOf clamps: a point on the extent's upper side (a polygon
+      // vertex at the bounding box's right or top) is stored in the last cell, where its own
+      // coordinate floors to one past it, and a query of reach 0 there must still look.
+      x0 = std::clamp(x0, 0, nx_ - 1), y0 = std::clamp(y0, 0, ny_ - 1);
+      x1 = std::clamp(x1, 0, nx_ - 1), y1 = std::clamp(y1, 0, ny_ - 1);
     }
     for (int y = y0; y <= y1; ++y) {
       const int wy = periodic_ ? Wrap(y, ny_) : y;
