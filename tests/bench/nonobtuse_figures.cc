@@ -87,6 +87,9 @@ struct Totals {
   int64_t obtuse_left = 0, relocations = 0, ejections = 0, injections = 0, resamplings = 0;
   // Polygon corners at which every valid packing keeps an obtuse triangle (sharp_corners.h).
   size_t forced_corners = 0;
+  // Boundary sub-segments beside which every valid packing keeps one (forced_subsegments.h),
+  // summed over the runs (each run's pinned disks are its own).
+  size_t forced_subsegments = 0;
 };
 
 int Main(int first_seed, int seeds, const char* filter, double max_subsegment, int max_idle_passes,
@@ -186,22 +189,24 @@ int Main(int first_seed, int seeds, const char* filter, double max_subsegment, i
       totals.injections += p.injections;
       totals.resamplings += p.resamplings;
       totals.forced_corners = result->sharp_corners.size();
+      totals.forced_subsegments += result->forced_subsegments.size();
     }
     summary.emplace_back(&c, totals);
   }
   std::printf(
       "\n| case | runs | non-obtuse | valid | mean %% change | worst %% change | theta_min tuned "
-      "(min) | reloc / eject / inject / resample | obtuse left | forced corners | mean sec "
-      "|\n|---|---|---|---|---|---|---|---|"
-      "---|---|---|\n");
+      "(min) | reloc / eject / inject / resample | obtuse left | forced corners | forced "
+      "sub-segments | mean sec |\n|---|---|---|---|---|---|---|---|"
+      "---|---|---|---|\n");
   for (const auto& [c, t] : summary) {
     std::printf(
-        "| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld / %lld | %lld | %zu | %.2f "
-        "|\n",
+        "| %s | %d | %d | %d | %.2f | %.2f | %.2f | %lld / %lld / %lld / %lld | %lld | %zu | %zu "
+        "| %.2f |\n",
         c->name, t.runs, t.non_obtuse, t.valid, t.sum_change / t.runs, t.worst_change,
         t.min_theta_min, static_cast<long long>(t.relocations), static_cast<long long>(t.ejections),
         static_cast<long long>(t.injections), static_cast<long long>(t.resamplings),
-        static_cast<long long>(t.obtuse_left), t.forced_corners, t.sum_seconds / t.runs);
+        static_cast<long long>(t.obtuse_left), t.forced_corners, t.forced_subsegments,
+        t.sum_seconds / t.runs);
   }
   return 0;
 }

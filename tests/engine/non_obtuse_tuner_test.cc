@@ -255,6 +255,32 @@ TEST(NonObtuseTunerTest, AnnulusNotchPlainBoundaryEndsNonObtuse) {
   }
 }
 
+// The annulus's radial run with seed 8 keeps one obtuse triangle, on the notch's 2.36 r
+// sub-segment beside its reflex tip: forced by its pinned disks (forced_subsegments.h), and the
+// stop reason says so.
+TEST(NonObtuseTunerTest, AnnulusNotchForcedSubsegmentIsExplained) {
+  const Domain domain = FromWktFile("annulus_notch.wkt");
+  const SizingFunction sizing =
+      *SizingFunction::Radial({0.5, 0.5}, 0.005, 0.05, 0.005, 0.02)->BindTo(domain);
+  Packing packing = *SampleBoundaryConformingPacking(domain, sizing, 8);
+  const std::optional<NonObtuseResult> result = TuneToStopKeepingPins(packing, 8);
+  ASSERT_TRUE(result.has_value());
+  EXPECT_EQ(result->stop, NonObtuseStop::kObtuseLeft);
+  ASSERT_EQ(result->forced_subsegments.size(), 1u);
+  const ForcedSubsegment& forced = result->forced_subsegments[0];
+  // Every triangle left faces it (the one the pins force), with its obtuse angle at the apex.
+  ASSERT_FALSE(result->obtuse_left.empty());
+  for (const ObtuseTriangle& t : result->obtuse_left) {
+    const int on = static_cast<int>(std::count(t.vertex.begin(), t.vertex.end(), forced.a) +
+                                    std::count(t.vertex.begin(), t.vertex.end(), forced.b));
+    EXPECT_EQ(on, 2);
+  }
+  EXPECT_EQ(MeshObtuse(packing), static_cast<int64_t>(result->obtuse_left.size()));
+  EXPECT_NE(result->reason.find("faces a boundary sub-segment longer than any disk spans"),
+            std::string::npos)
+      << result->reason;
+}
+
 // The same packing and seed tune to the same disks whatever ran before in the process (no
 // state outlives a tuner: a server tunes many sessions).
 TEST(NonObtuseTunerTest, DeterministicWhateverRanBefore) {

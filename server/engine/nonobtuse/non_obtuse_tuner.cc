@@ -54,8 +54,11 @@ bool IsPolygonVertex(const Domain& domain, Point2 p) {
 
 // Why the triangles left could not be repaired, for the stop reason.
 std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle>& left,
-                        const std::vector<SharpCorner>& sharp, int64_t total, double max_angle) {
-  int64_t at_sharp = 0, pinned_only = 0, at_pinned = 0, resisted = 0;
+                        const std::vector<SharpCorner>& sharp,
+                        const std::vector<ForcedSubsegment>& long_subsegments, int64_t total,
+                        double max_angle) {
+  int64_t at_sharp = 0, beside_long = 0, pinned_only = 0, at_pinned = 0, resisted = 0;
+  const ForcedSubsegment* longest = nullptr;
   const SharpCorner* sharpest = nullptr;
   std::vector<bool> corner_met(sharp.size(), false);
   const ObtuseTriangle* pinned_example = nullptr;
@@ -74,10 +77,20 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
     });
     const bool all_pinned =
         packing.pinned(t.vertex[0]) && packing.pinned(t.vertex[1]) && packing.pinned(t.vertex[2]);
+    // The sub-segment facing the obtuse angle.
+    const int32_t ea = t.vertex[(obtuse + 1) % 3], eb = t.vertex[(obtuse + 2) % 3];
+    const auto subsegment = std::find_if(
+        long_subsegments.begin(), long_subsegments.end(),
+        [&](const auto& s) { return (s.a == ea && s.b == eb) || (s.a == eb && s.b == ea); });
     if (corner != sharp.end()) {
       ++at_sharp;
       corner_met[static_cast<size_t>(corner - sharp.begin())] = true;
       if (sharpest == nullptr || corner->angle_deg < sharpest->angle_deg) sharpest = &*corner;
+    } else if (subsegment != long_subsegments.end()) {
+      ++beside_long;
+      if (longest == nullptr || subsegment->length_radii > longest->length_radii) {
+        longest = &*subsegment;
+      }
     } else if (all_pinned) {
       ++pinned_only;
       if (pinned_example == nullptr || t.max_angle_deg > pinned_example->max_angle_deg) {
@@ -105,11 +118,14 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
     absl::StrAppend(&reason, ":");
   }
   std::string sep = " ";
+  const auto verb = [](int64_t n, const char* one, const char* many) {
+    return n == 1 ? one : many;
+  };
   if (at_sharp > 0) {
     const auto corners_met = std::count(corner_met.begin(), corner_met.end(), true);
     absl::StrAppend(
-        &reason, sep, at_sharp, " are at ", corners_met, " polygon corner",
-        corners_met == 1 ? "" : "s",
+        &reason, sep, at_sharp, verb(at_sharp, " is at ", " are at "), corners_met,
+        " polygon corner", corners_met == 1 ? "" : "s",
         absl::StrFormat(" sharper than any non-obtuse mesh allows (%.2f degrees at (%.6g, %.6g), "
                         "under the bound of %.2f degrees: in a conflict-free, maximal packing a "
                         "non-obtuse triangle's angles are at least asin(r_min / (2 r_max)), so "
@@ -117,25 +133,39 @@ std::string ExplainLeft(const Packing& packing, const std::vector<ObtuseTriangle
                         sharpest->angle_deg, sharpest->at.x, sharpest->at.y, sharpest->bound_deg));
     sep = "; ";
   }
+  if (beside_long > 0) {
+    const Point2 a = packing.center(longest->a), b = packing.center(longest->b);
+    absl::StrAppend(
+        &reason, sep, beside_long,
+        beside_long == 1 ? " faces a boundary sub-segment" : " face boundary sub-segments",
+        " longer than any disk spans",
+        absl::StrFormat(
+            " (%.2f r_max from (%.6g, %.6g) to (%.6g, %.6g), where the boundary across covers "
+            "its middle): near the middle of the half circle on it as diameter, at (%.6g, %.6g), "
+            "is a point that no pinned disk covers and that only a disk centred inside that "
+            "circle can reach, which then sees the sub-segment under more than 90 degrees, so "
+            "every valid packing with these pinned disks keeps an obtuse triangle there",
+            longest->length_radii, a.x, a.y, b.x, b.y, longest->witness.x, longest->witness.y));
+    sep = "; ";
+  }
   if (pinned_only > 0) {
-    absl::StrAppend(&reason, sep, pinned_only,
-                    " have only pinned boundary disks as vertices, which tuning may not move (",
+    absl::StrAppend(&reason, sep, pinned_only, verb(pinned_only, " has", " have"),
+                    " only pinned boundary disks as vertices, which tuning may not move (",
                     pinned_at_corner ? "a polygon corner too sharp for the sub-segments beside it"
                                      : "boundary sub-segments close together",
                     "), e.g. ", where(*pinned_example));
     sep = "; ";
   }
   if (at_pinned > 0) {
-    absl::StrAppend(&reason, sep, at_pinned,
-                    " have their obtuse angle at a pinned boundary disk, with no room for a disk "
-                    "that would split it, e.g. ",
+    absl::StrAppend(&reason, sep, at_pinned, verb(at_pinned, " has its", " have their"),
+                    " obtuse angle at a pinned boundary disk, with no room for a disk that would "
+                    "split it, e.g. ",
                     where(*corner_example));
     sep = "; ";
   }
   if (resisted > 0) {
-    absl::StrAppend(&reason, sep, resisted,
-                    " resisted relocation, ejection and injection of their vertices, e.g. ",
-                    where(*resisted_example));
+    absl::StrAppend(&reason, sep, resisted, " resisted relocation, ejection and injection of ",
+                    verb(resisted, "its", "their"), " vertices, e.g. ", where(*resisted_example));
   }
   return reason;
 }
@@ -295,10 +325,11 @@ absl::StatusOr<NonObtuseResult> NonObtuseTuner::Finish(const Packing& packing, N
          std::max({CornerAngleDeg(a, b, c), CornerAngleDeg(b, c, a), CornerAngleDeg(c, a, b)})});
   }
   result.sharp_corners = CornersForcingObtuse(packing);
+  result.forced_subsegments = SubsegmentsForcingObtuse(packing);
   stop = StopForFinalMesh(stop, result.final_quality, &progress_);
   if (const int64_t left = result.final_quality.obtuse_count; left > 0) {
-    result.reason = ExplainLeft(packing, result.obtuse_left, result.sharp_corners, left,
-                                progress_.max_angle_deg);
+    result.reason = ExplainLeft(packing, result.obtuse_left, result.sharp_corners,
+                                result.forced_subsegments, left, progress_.max_angle_deg);
   }
   result.stop = stop;
   result.progress = progress_;

@@ -20,6 +20,7 @@
 #include "absl/status/statusor.h"
 #include "server/engine/base/run_control.h"
 #include "server/engine/mesh/mesh_quality.h"
+#include "server/engine/nonobtuse/forced_subsegments.h"
 #include "server/engine/nonobtuse/sharp_corners.h"
 #include "server/engine/packing/packing.h"
 #include "server/engine/phases/change_counts.h"
@@ -82,13 +83,17 @@ struct NonObtuseResult {
   MeshQuality initial_quality;
   MeshQuality final_quality;
   // The obtuse triangles of the final mesh (at most kMaxTrianglesReported), and, when some are
-  // left, why: which are at corners that force them (sharp_corners), which are pinned in place by
+  // left, why: which are at corners or beside sub-segments that force them (sharp_corners,
+  // forced_subsegments), which are pinned in place by
   // the boundary and which resisted every operation.
   std::vector<ObtuseTriangle> obtuse_left;
   std::string reason;
   // The polygon corners at which every valid packing keeps an obtuse triangle (a lower bound on
   // what any tuning can leave), whatever this tuning reached.
   std::vector<SharpCorner> sharp_corners;
+  // The boundary sub-segments beside which every valid packing with these pinned disks keeps an
+  // obtuse triangle (forced_subsegments.h).
+  std::vector<ForcedSubsegment> forced_subsegments;
 };
 
 inline constexpr size_t kMaxTrianglesReported = 1000;

@@ -47,13 +47,32 @@ double InteriorAngleDeg(const Ring& ring, size_t i) {
   return CounterClockwiseAngleDeg(ring[(i + 1) % n] - v, ring[(i + n - 1) % n] - v);
 }
 
+void SizingRangeNear(const SizingFunction& sizing, Point2 p, double reach, double* r_min,
+                     double* r_max) {
+  if (sizing.uniform()) {
+    *r_min = sizing.min_radius();
+    *r_max = sizing.max_radius();
+    return;
+  }
+  const double step = 2 * reach / (kRadiusNodes - 1);
+  const double between = step * std::numbers::sqrt2 / 2;  // a point's distance to its nearest node
+  double lo = sizing.max_radius();
+  double hi = sizing.min_radius();
+  for (int a = 0; a < kRadiusNodes; ++a) {
+    for (int b = 0; b < kRadiusNodes; ++b) {
+      const double r = sizing.Radius({p.x - reach + a * step, p.y - reach + b * step});
+      lo = std::min(lo, r);
+      hi = std::max(hi, r);
+    }
+  }
+  *r_min = std::max(sizing.min_radius(), lo - between);
+  *r_max = std::min(sizing.max_radius(), hi + between);
+}
+
 std::vector<SharpCorner> CornersForcingObtuse(const Packing& packing) {
   std::vector<SharpCorner> corners;
   const Domain& domain = packing.domain();
   const SizingFunction& sizing = packing.sizing();
-  const double reach = 2 * sizing.max_radius();
-  const double step = 2 * reach / (kRadiusNodes - 1);
-  const double between = step * std::numbers::sqrt2 / 2;  // a point's distance to its nearest node
   for (const Polygon& polygon : domain.polygons()) {
     for (const Ring& ring : polygon.rings) {
       for (size_t i = 0; i < ring.size(); ++i) {
@@ -63,20 +82,8 @@ std::vector<SharpCorner> CornersForcingObtuse(const Packing& packing) {
         if (OtherBoundaryWithin(domain, ring[i], kSharpCornerClearRadii * sizing.max_radius())) {
           continue;
         }
-        double r_min = sizing.max_radius();
-        double r_max = sizing.min_radius();
-        for (int a = 0; a < kRadiusNodes; ++a) {
-          for (int b = 0; b < kRadiusNodes; ++b) {
-            const double r =
-                sizing.Radius({ring[i].x - reach + a * step, ring[i].y - reach + b * step});
-            r_min = std::min(r_min, r);
-            r_max = std::max(r_max, r);
-          }
-        }
-        if (!sizing.uniform()) {
-          r_min = std::max(sizing.min_radius(), r_min - between);
-          r_max = std::min(sizing.max_radius(), r_max + between);
-        }
+        double r_min = 0, r_max = 0;
+        SizingRangeNear(sizing, ring[i], 2 * sizing.max_radius(), &r_min, &r_max);
         const double bound = std::asin(r_min * (1 - kEps) / (2 * r_max * (1 + kEps))) * kDegPerRad;
         if (angle < bound) corners.push_back({ring[i], angle, bound});
       }

@@ -16,6 +16,7 @@
 
 #include <vector>
 
+#include "server/engine/domain/sizing_function.h"
 #include "server/engine/geometry/geometry.h"
 #include "server/engine/packing/packing.h"
 
@@ -36,6 +37,12 @@ double CounterClockwiseAngleDeg(Vector2 from, Vector2 to);
 
 // The domain's interior angle at ring vertex `i`, in degrees in (0, 360).
 double InteriorAngleDeg(const Ring& ring, size_t i);
+
+// Bounds of `sizing` over the square of half-width `reach` around p: its values on a grid of
+// nodes, widened by the 1-Lipschitz bound between them (BindTo checks it) and kept within the
+// sizing's own bounds; exact for uniform sizing.
+void SizingRangeNear(const SizingFunction& sizing, Point2 p, double reach, double* r_min,
+                     double* r_max);
 
 // The corners of a boundary-conforming `packing`'s domain that carry a pinned disk and are sharper
 // than asin(r_min (1 - kEps) / (2 r_max (1 + kEps))), r_min and r_max bounding the sizing within
