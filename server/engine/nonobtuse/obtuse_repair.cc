@@ -30,6 +30,11 @@ constexpr double kFanReaches[] = {1.15, 1.35, 1.6};
 constexpr double kFanAngleDeg = 60;
 // Relocations of a resampling's new disks before it is judged (Polish).
 constexpr int kPolishRounds = 8;
+// Relocations to a right angle at a pinned disk (Relocate) from this effort on: earlier passes
+// leave those triangles to the fan draws, which give the disk a second interior neighbour and so
+// keep more disks (offered on every pass, the right angles cost 0.5 to 1.5 % more of the
+// vertices on the polygons in nonobtuse_figures; from effort 5, none).
+constexpr int kRightAngleFromEffort = 5;
 // At most this many disks hold a circumcentre in an injection (a maximal packing has about 3).
 constexpr size_t kMaxHolders = 8;
 
@@ -126,6 +131,22 @@ std::vector<Point2> ApexFanSeeds(const Packing& packing, int32_t p, double push)
   }
   seeds.push_back(at + leg_arriving * Rotated(arriving, -turn_arriving));
   return seeds;
+}
+
+// Whether pinned disk o lies on a straight stretch of the boundary (its two rays opposite) with
+// c as its one neighbour in the mesh that is not pinned.
+bool OnlyInteriorNeighbourOnStraightBoundary(const Packing& packing, const LiveTriangulation& mesh,
+                                             int32_t o, int32_t c) {
+  if (!packing.pinned(o)) return false;
+  Vector2 leaving, arriving;
+  if (!BoundaryRays(packing.domain(), packing.center(o), &leaving, &arriving)) return false;
+  if (Dot(leaving, arriving) > -1 + 1e-12) return false;
+  bool only_c = true;
+  const int32_t single[1] = {o};
+  mesh.ForEachFaceAround(packing, single, [&](const MeshFace& f) {
+    for (const int32_t v : f.vertex) only_c = only_c && (v == o || v == c || packing.pinned(v));
+  });
+  return only_c;
 }
 
 }  // namespace
@@ -250,6 +271,7 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
   const auto local = [&](int k) { return face.corner[k] + shift; };
 
   std::vector<Point2> candidates;
+  std::optional<Point2> right_angle;
   // Whether c at y makes the targeted angle at most 90 degrees (the others staying).
   std::function<bool(Point2)> fixes;
   if (kc == obtuse) {
@@ -270,6 +292,14 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
     for (const double push : kPushes) {
       candidates.push_back(pc + (push * Distance(pc, o) - along) * w);
     }
+    // Last of all (below), the right angle itself: at a pinned disk on a straight boundary with
+    // c its one interior neighbour, the two angles c makes there sum to 180 degrees, so 90 and
+    // 90 is the one non-obtuse pair, which every push past it misses. Only there, and only on
+    // late passes (kRightAngleFromEffort).
+    if (effort >= kRightAngleFromEffort &&
+        OnlyInteriorNeighbourOnStraightBoundary(packing, mesh, face.vertex[obtuse], c)) {
+      right_angle = pc - along * w;
+    }
     fixes = [=](Point2 y) { return Dot(y - o, w) > 0; };
   }
   // Then positions that still cover c's void, uniform in the region that does (sifted disks),
@@ -283,6 +313,7 @@ bool ObtuseRepair::Relocate(Packing& packing, LiveTriangulation& mesh, int32_t c
       if (fixes(y) && CoversVoid(packing, y)) candidates.push_back(y);
     }
   }
+  if (right_angle.has_value()) candidates.push_back(*right_angle);
 
   // Every candidate lies within 2 r_max of c (it covers c's void corners, which c covers).
   const double reach = FaceReach(packing, 2 * r);
