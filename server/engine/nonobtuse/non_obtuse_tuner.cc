@@ -205,6 +205,16 @@ struct NonObtuseTuner::State {
   bool relaxing = false;
   int relax_passes = 0;
   NonObtuseStop relaxed_stop = NonObtuseStop::kNonObtuse;
+  // The sub-segments certified forced (forced_subsegments.h), by their pinned ends' positions
+  // (pinned disks never move; their indices may): no repair can mend the triangle facing one,
+  // and the work spent on it could only move its neighbours about.
+  std::vector<std::pair<Point2, Point2>> forced;
+  bool Forced(const MeshFace& face, int obtuse) const {
+    const Point2 a = face.corner[(obtuse + 1) % 3], b = face.corner[(obtuse + 2) % 3];
+    return std::any_of(forced.begin(), forced.end(), [&](const auto& s) {
+      return (s.first == a && s.second == b) || (s.first == b && s.second == a);
+    });
+  }
 };
 
 NonObtuseTuner::NonObtuseTuner(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -227,6 +237,9 @@ absl::StatusOr<NonObtuseTuner> NonObtuseTuner::Create(const Packing& packing,
       options, std::move(mesh), std::move(repair), TuningRng(options.seed), std::move(initial),
       /*targets=*/{}, /*next=*/0, /*pass_repairs=*/0,
       /*idle_passes=*/0, /*started=*/false, /*start=*/{}});
+  for (const ForcedSubsegment& f : SubsegmentsForcingObtuse(packing)) {
+    state->forced.emplace_back(packing.center(f.a), packing.center(f.b));
+  }
   NonObtuseTuner tuner(std::move(state));
   tuner.progress_.disk_count = packing.size();
   tuner.progress_.density = packing.density();
@@ -397,7 +410,7 @@ absl::StatusOr<std::optional<NonObtuseResult>> NonObtuseTuner::Run(
         face = f;
         corner = c;
       });
-      if (corner < 0) continue;
+      if (corner < 0 || s.Forced(face, corner)) continue;
       --since_check;
       const RepairOutcome outcome =
           s.repair.Repair(packing, s.mesh, face, corner, RepairEffort(progress_.passes), s.rng);
