@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "server/engine/geometry/circle_crossing.h"
 #include "server/engine/geometry/tolerance.h"
 #include "server/engine/nonobtuse/sharp_corners.h"
 #include "server/engine/sampling/boundary_sampling.h"
@@ -108,18 +109,18 @@ class Certifier {
   }
 
   // Whether segment s has a point inside the disk of radius h around M deeper than round-off on
-  // the near side.
+  // the near side. The part of s inside the disk runs between its crossings with the circle and
+  // its ends inside; the depth is linear along s, so its largest value there is at one of those.
   bool Enters(const Segment2& s) const {
-    const Vector2 d = s.b - s.a, w = s.a - f_.m;
-    const double qa = SquaredLength(d), qb = Dot(w, d), qc = SquaredLength(w) - f_.h * f_.h;
-    const double disc = qb * qb - qa * qc;
-    if (!(qa > 0) || disc <= 0) return false;
-    const double root = std::sqrt(disc);
-    const double t0 = std::max(0.0, (-qb - root) / qa), t1 = std::min(1.0, (-qb + root) / qa);
-    if (t0 > t1) return false;
-    // The depth is linear along s: its largest value inside is at an end of [t0, t1].
-    const double depth = std::max(Dot(s.a + t0 * d - f_.m, f_.n), Dot(s.a + t1 * d - f_.m, f_.n));
-    return depth > 1e-9 * f_.h;
+    Point2 ends[4];
+    int n = SegmentCrossings(s, f_.m, f_.h, ends);
+    for (const Point2 e : {s.a, s.b}) {
+      if (SquaredDistance(e, f_.m) < f_.h * f_.h) ends[n++] = e;
+    }
+    for (int k = 0; k < n; ++k) {
+      if (Dot(ends[k] - f_.m, f_.n) > 1e-9 * f_.h) return true;
+    }
+    return false;
   }
 
   const Packing& packing_;
